@@ -1,0 +1,2 @@
+//! modal-core: active vibration control of flexible structures in modal space.
+#![cfg_attr(not(feature = "std"), no_std)]
