@@ -1,0 +1,3 @@
+//! Generic dense numerics that faer does not provide. No modal vocabulary.
+
+pub mod gen_sym_eigen;

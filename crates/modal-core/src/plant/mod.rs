@@ -1,0 +1,8 @@
+//! From a modal model plus actuators, disturbances and sensors at
+//! (node, DOF) to the modal state space.
+
+pub mod modal_plant;
+pub mod pattern;
+
+pub use modal_plant::{ModalPlant, PlantError, PlantSpec, StateSpaceMatrices};
+pub use pattern::{LoadPattern, PatternEntry, Quantity, Sensor};
