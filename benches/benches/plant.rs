@@ -36,9 +36,19 @@ fn assembly(c: &mut Criterion) {
         .iter()
         .map(|&(n, d)| LoadPattern::point(format!("a{n}"), n / 10 * 10, d))
         .collect();
-    let dist = [LoadPattern::point("w1", 500_000, Dof::Z), LoadPattern::moment_couple("w2", 10, 20, Dof::Ry)];
+    let dist = [
+        LoadPattern::point("w1", 500_000, Dof::Z),
+        LoadPattern::moment_couple("w2", 10, 20, Dof::Ry),
+    ];
     let sens: Vec<_> = (1..=6)
-        .map(|k| Sensor::point(format!("s{k}"), 100_000 * k as u64, Dof::ALL[k - 1], Quantity::Acceleration))
+        .map(|k| {
+            Sensor::point(
+                format!("s{k}"),
+                100_000 * k as u64,
+                Dof::ALL[k - 1],
+                Quantity::Acceleration,
+            )
+        })
         .collect();
     let spec = PlantSpec {
         modes: None,

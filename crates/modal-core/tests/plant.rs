@@ -17,7 +17,10 @@ fn complex_structure() -> ModalModel {
     let zero = [0.0; 5];
     // Nodes 120, 130, 235 with DOFs x, y, z; only the published values set.
     let rows: [[&[f64; 5]; 3]; 3] = [[&zero, &zero, &n120z], [&zero, &n130y, &zero], [&n235x, &zero, &zero]];
-    let shapes = rows.iter().flat_map(|node| node.iter().flat_map(|v| v.iter().copied())).collect();
+    let shapes = rows
+        .iter()
+        .flat_map(|node| node.iter().flat_map(|v| v.iter().copied()))
+        .collect();
     ModalModel::new(ModalData {
         frequencies_hz: freqs,
         damping: vec![0.01, 0.02, 0.03, 0.04, 0.05],
@@ -56,20 +59,36 @@ fn complex_structure_matrices_of_section_3_6() {
     let w2 = [9.4467e4, 3.8182e5, 9.6642e5, 4.1458e6, 1.5153e7];
     let tzw = [6.1471, 24.7168, 58.9840, 162.8903, 389.2747];
     for r in 0..5 {
-        assert!(rel(-ss.a[(5 + r, r)], w2[r]) < 5e-5, "omega^2 mode {}: {}", r + 1, -ss.a[(5 + r, r)]);
-        assert!(rel(-ss.a[(5 + r, 5 + r)], tzw[r]) < 5e-6, "2 zeta omega mode {}: {}", r + 1, -ss.a[(5 + r, 5 + r)]);
+        assert!(
+            rel(-ss.a[(5 + r, r)], w2[r]) < 5e-5,
+            "omega^2 mode {}: {}",
+            r + 1,
+            -ss.a[(5 + r, r)]
+        );
+        assert!(
+            rel(-ss.a[(5 + r, 5 + r)], tzw[r]) < 5e-6,
+            "2 zeta omega mode {}: {}",
+            r + 1,
+            -ss.a[(5 + r, 5 + r)]
+        );
         assert_eq!(ss.a[(r, 5 + r)], 1.0);
     }
     // B: zero upper half, node 120 Z values below.
     let n120z = [-2.013535, 2.597269, 3.264399, 1.182970, 14.493186];
-    for r in 0..5 {
+    for (r, &v) in n120z.iter().enumerate() {
         assert_eq!(ss.b[(r, 0)], 0.0);
-        assert_eq!(ss.b[(5 + r, 0)], n120z[r]);
+        assert_eq!(ss.b[(5 + r, 0)], v);
     }
     // C = [-phi_s omega^2, -phi_s 2 zeta omega]: the formula, exactly, and the
     // printed numbers as a sanity check (the thesis rounded, ~0.5 %).
-    let c1 = [[-0.0450, 0.0073, -0.4533, -3.6856, 4.4097], [0.0028, 0.2749, 0.0860, -3.5613, -2.0912]];
-    let c2 = [[-0.0293, 0.0047, -0.2766, -1.4481, 1.1328], [0.0018, 0.1780, 0.0525, -1.3992, -0.5372]];
+    let c1 = [
+        [-0.0450, 0.0073, -0.4533, -3.6856, 4.4097],
+        [0.0028, 0.2749, 0.0860, -3.5613, -2.0912],
+    ];
+    let c2 = [
+        [-0.0293, 0.0047, -0.2766, -1.4481, 1.1328],
+        [0.0018, 0.1780, 0.0525, -1.3992, -0.5372],
+    ];
     let phi_s = plant.modal_output();
     let omega = plant.omega();
     let zeta = plant.damping();
@@ -82,8 +101,16 @@ fn complex_structure_matrices_of_section_3_6() {
             // Printed to 4 decimals of 1e7 / 1e3 from rounded intermediates:
             // within 0.5 %, or 1.5 printed units on the smallest entries
             // (C1[0][1]: 0.00721 computed, 0.0073 printed).
-            assert!((ss.c[(i, r)] / 1e7 - c1[i][r]).abs() <= (0.005 * c1[i][r].abs()).max(1.5e-4), "C1[{i}][{r}] = {}", ss.c[(i, r)]);
-            assert!((ss.c[(i, 5 + r)] / 1e3 - c2[i][r]).abs() <= (0.005 * c2[i][r].abs()).max(1.5e-4), "C2[{i}][{r}] = {}", ss.c[(i, 5 + r)]);
+            assert!(
+                (ss.c[(i, r)] / 1e7 - c1[i][r]).abs() <= (0.005 * c1[i][r].abs()).max(1.5e-4),
+                "C1[{i}][{r}] = {}",
+                ss.c[(i, r)]
+            );
+            assert!(
+                (ss.c[(i, 5 + r)] / 1e3 - c2[i][r]).abs() <= (0.005 * c2[i][r].abs()).max(1.5e-4),
+                "C2[{i}][{r}] = {}",
+                ss.c[(i, 5 + r)]
+            );
         }
     }
     // D = phi_s phi_f^T = [-26.54, 9.10] (computed from the published values).
@@ -197,7 +224,10 @@ fn controlled_and_residual_parts_add_up() {
     assert_eq!(ac[(3, 1)], -plant.omega()[2].powi(2));
     let (_, none) = plant.split(&[1, 2, 3, 4, 5, 6]).unwrap();
     assert!(none.is_none());
-    assert!(matches!(plant.split(&[7]), Err(PlantError::Modes(ModelError::UnknownMode { mode: 7, .. }))));
+    assert!(matches!(
+        plant.split(&[7]),
+        Err(PlantError::Modes(ModelError::UnknownMode { mode: 7, .. }))
+    ));
 }
 
 #[test]
@@ -215,17 +245,29 @@ fn bad_patterns_name_the_offender() {
         .unwrap_err()
     };
     let e = spec_err(&[LoadPattern::point("shaker", 99, Dof::Y)], &[]);
-    assert_eq!(e.to_string(), "actuator \"shaker\": unknown node 99: the model has no node with this id");
+    assert_eq!(
+        e.to_string(),
+        "actuator \"shaker\": unknown node 99: the model has no node with this id"
+    );
     let e = spec_err(&[], &[Sensor::point("s", 3, Dof::Z, Quantity::Velocity)]);
-    assert_eq!(e.to_string(), "sensor \"s\": unknown DOF z at node 3: the model carries only y");
+    assert_eq!(
+        e.to_string(),
+        "sensor \"s\": unknown DOF z at node 3: the model carries only y"
+    );
     let e = spec_err(&[LoadPattern::new("empty", vec![])], &[]);
     assert!(matches!(e, PlantError::EmptyPattern { kind: "actuator", .. }));
     let mut bad = LoadPattern::point("nan", 3, Dof::Y);
     bad.entries[0].weight = f64::NAN;
-    assert!(matches!(spec_err(&[bad], &[]), PlantError::NonFinite { what: "weight", .. }));
+    assert!(matches!(
+        spec_err(&[bad], &[]),
+        PlantError::NonFinite { what: "weight", .. }
+    ));
     let mut s = Sensor::point("g", 3, Dof::Y, Quantity::Displacement);
     s.gain = f64::INFINITY;
-    assert!(matches!(spec_err(&[], &[s]), PlantError::NonFinite { what: "gain", .. }));
+    assert!(matches!(
+        spec_err(&[], &[s]),
+        PlantError::NonFinite { what: "gain", .. }
+    ));
     let e = ModalPlant::new(
         &model,
         &PlantSpec {

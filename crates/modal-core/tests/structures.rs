@@ -7,7 +7,6 @@ use modal_core::structures::*;
 const ANALYTIC_HZ: [f64; 6] = [23.088, 92.354, 207.80, 369.4, 577.2, 831.2];
 const NASTRAN_HZ: [f64; 6] = [23.086, 92.306, 207.55, 368.6, 575.12, 826.57];
 
-
 fn analytic(n_modes: usize) -> modal_core::model::ModalModel {
     simply_supported_beam(
         &Beam::THESIS,
@@ -26,7 +25,13 @@ fn analytic_frequencies_equal_the_thesis_to_the_printed_digits() {
     // but truncates mode 1 (23.0885 Hz printed as 23.088).
     let unit = [1e-3, 1e-3, 1e-2, 1e-1, 1e-1, 1e-1];
     for (r, &printed) in ANALYTIC_HZ.iter().enumerate() {
-        assert!((f[r] - printed).abs() < unit[r], "mode {}: {} vs {}", r + 1, f[r], printed);
+        assert!(
+            (f[r] - printed).abs() < unit[r],
+            "mode {}: {} vs {}",
+            r + 1,
+            f[r],
+            printed
+        );
     }
 }
 
@@ -40,7 +45,14 @@ fn euler_bernoulli_fe_is_within_0p1_percent_of_analytic() {
     let exact = analytic(6).frequencies_hz();
     for r in 0..6 {
         let rel = (f[r] / exact[r] - 1.0).abs();
-        assert!(rel < 1e-3, "mode {}: {} vs {} ({:.4} %)", r + 1, f[r], exact[r], 100.0 * rel);
+        assert!(
+            rel < 1e-3,
+            "mode {}: {} vs {} ({:.4} %)",
+            r + 1,
+            f[r],
+            exact[r],
+            100.0 * rel
+        );
     }
 }
 
@@ -49,7 +61,14 @@ fn timoshenko_fe_is_within_0p1_percent_of_nastran() {
     let f = FeBeam::thesis().solve(6, 0.01).unwrap().model.frequencies_hz();
     for r in 0..6 {
         let rel = (f[r] / NASTRAN_HZ[r] - 1.0).abs();
-        assert!(rel < 1e-3, "mode {}: {} vs {} ({:.4} %)", r + 1, f[r], NASTRAN_HZ[r], 100.0 * rel);
+        assert!(
+            rel < 1e-3,
+            "mode {}: {} vs {} ({:.4} %)",
+            r + 1,
+            f[r],
+            NASTRAN_HZ[r],
+            100.0 * rel
+        );
     }
 }
 
@@ -87,8 +106,19 @@ fn timoshenko_fe_converges_to_the_exact_timoshenko_beam() {
 #[test]
 fn fe_modes_are_mass_normalised_for_every_support() {
     use EndCondition::*;
-    for theory in [BeamTheory::EulerBernoulli, BeamTheory::Timoshenko { shear_factor: 5.0 / 6.0 }] {
-        for (left, right) in [(Pinned, Pinned), (Clamped, Free), (Clamped, Clamped), (Free, Free), (Clamped, Pinned)] {
+    for theory in [
+        BeamTheory::EulerBernoulli,
+        BeamTheory::Timoshenko {
+            shear_factor: 5.0 / 6.0,
+        },
+    ] {
+        for (left, right) in [
+            (Pinned, Pinned),
+            (Clamped, Free),
+            (Clamped, Clamped),
+            (Free, Free),
+            (Clamped, Pinned),
+        ] {
             let fe = FeBeam {
                 theory,
                 left,
@@ -118,7 +148,13 @@ fn cantilever_matches_the_euler_bernoulli_closed_form() {
     let c = (b.bending_stiffness() / b.mass_per_length()).sqrt() / (2.0 * std::f64::consts::PI);
     for (r, bl) in [1.8751040687f64, 4.6940911330].iter().enumerate() {
         let exact = bl * bl * c;
-        assert!((f[r] / exact - 1.0).abs() < 1e-6, "mode {}: {} vs {}", r + 1, f[r], exact);
+        assert!(
+            (f[r] / exact - 1.0).abs() < 1e-6,
+            "mode {}: {} vs {}",
+            r + 1,
+            f[r],
+            exact
+        );
     }
     // Constrained DOFs are exactly zero.
     assert_eq!(modes.model.mode_shape(1, Dof::Y).unwrap(), &[0.0, 0.0]);
@@ -188,7 +224,14 @@ fn analytic_shapes_equal_table_5_3_up_to_a_sign_per_mode() {
         let sign = table_sign(&m, r);
         for (i, row) in TABLE_5_3.iter().enumerate() {
             let v = m.mode_shape(i as u64 + 1, Dof::Y).unwrap()[r];
-            assert!((sign * v - row[r]).abs() < SHAPE_TOL, "node {}, mode {}: {} vs {}", i + 1, r + 1, v, row[r]);
+            assert!(
+                (sign * v - row[r]).abs() < SHAPE_TOL,
+                "node {}, mode {}: {} vs {}",
+                i + 1,
+                r + 1,
+                v,
+                row[r]
+            );
         }
     }
 }
@@ -196,13 +239,20 @@ fn analytic_shapes_equal_table_5_3_up_to_a_sign_per_mode() {
 #[test]
 fn analytic_shapes_equal_tables_3_2_and_3_3() {
     let m = analytic(8);
-    let node7 = [0.696291, 0.818539, 0.26596, -0.505885, -0.86066, -0.50589, 0.26596, 0.81854];
+    let node7 = [
+        0.696291, 0.818539, 0.26596, -0.505885, -0.86066, -0.50589, 0.26596, 0.81854,
+    ];
     let v7 = m.mode_shape(7, Dof::Y).unwrap();
     let v11 = m.mode_shape(11, Dof::Y).unwrap();
     for r in 0..8 {
         assert!((v7[r] - node7[r]).abs() < SHAPE_TOL, "node 7 mode {}: {}", r + 1, v7[r]);
         let expect = if r % 2 == 0 { 0.860663 } else { 0.0 };
-        assert!((v11[r].abs() - expect).abs() < SHAPE_TOL, "node 11 mode {}: {}", r + 1, v11[r]);
+        assert!(
+            (v11[r].abs() - expect).abs() < SHAPE_TOL,
+            "node 11 mode {}: {}",
+            r + 1,
+            v11[r]
+        );
     }
 }
 
@@ -240,7 +290,13 @@ fn analytic_rotations_are_the_slopes() {
     for r in 0..3 {
         let dy = (m.mode_shape(302, Dof::Y).unwrap()[r] - m.mode_shape(300, Dof::Y).unwrap()[r]) / (2.0 * h);
         let rz = m.mode_shape(301, Dof::Rz).unwrap()[r];
-        assert!((dy - rz).abs() < 1e-4 * rz.abs().max(1.0), "mode {}: {} vs {}", r + 1, dy, rz);
+        assert!(
+            (dy - rz).abs() < 1e-4 * rz.abs().max(1.0),
+            "mode {}: {} vs {}",
+            r + 1,
+            dy,
+            rz
+        );
     }
 }
 

@@ -54,7 +54,9 @@ pub fn gen_sym_eigen(k: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Result<(Vec<f64>
     }
     let lower = |a: MatRef<'_, f64>, i: usize, j: usize| if i >= j { a[(i, j)] } else { a[(j, i)] };
     let ms = Mat::from_fn(n, n, |i, j| scale[i] * lower(m, i, j) * scale[j]);
-    let llt = ms.llt(Side::Lower).map_err(|_| GenEigenError::MassNotPositiveDefinite)?;
+    let llt = ms
+        .llt(Side::Lower)
+        .map_err(|_| GenEigenError::MassNotPositiveDefinite)?;
     let l = llt.L();
     // C = L^-1 (S K S) L^-T, built from the symmetrised K.
     let ksym = Mat::from_fn(n, n, |i, j| scale[i] * lower(k, i, j) * scale[j]);
@@ -69,10 +71,16 @@ pub fn gen_sym_eigen(k: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Result<(Vec<f64>
     let cmax = (0..n)
         .flat_map(|j| (0..n).map(move |i| (i, j)))
         .fold(0.0f64, |a, (i, j)| a.max(c[(i, j)].abs()));
-    let pow = if cmax > 0.0 && cmax.is_finite() { -cmax.log2().round() } else { 0.0 };
+    let pow = if cmax > 0.0 && cmax.is_finite() {
+        -cmax.log2().round()
+    } else {
+        0.0
+    };
     let s2 = 2f64.powf(pow);
     let c = Mat::from_fn(n, n, |i, j| 0.5 * (c[(i, j)] + c[(j, i)]) * s2);
-    let evd = c.self_adjoint_eigen(Side::Lower).map_err(|_| GenEigenError::NoConvergence)?;
+    let evd = c
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| GenEigenError::NoConvergence)?;
     let (u, sv) = (evd.U(), evd.S());
     let cu = &c * u;
     let mut resid = 0.0f64;
@@ -82,7 +90,8 @@ pub fn gen_sym_eigen(k: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Result<(Vec<f64>
         }
     }
     let cnorm = cmax * s2;
-    if !(resid <= 1e-11 * cnorm.max(f64::MIN_POSITIVE) * (n as f64).sqrt()) {
+    let ok = resid <= 1e-11 * cnorm.max(f64::MIN_POSITIVE) * (n as f64).sqrt();
+    if !ok {
         return Err(GenEigenError::NoConvergence);
     }
     let lambda: Vec<f64> = (0..n).map(|i| sv[i] / s2).collect();
@@ -127,8 +136,14 @@ mod tests {
     fn rejects_indefinite_mass_and_bad_shapes() {
         let k = faer::mat![[1.0, 0.0], [0.0, 1.0]];
         let m = faer::mat![[1.0, 0.0], [0.0, -1.0]];
-        assert_eq!(gen_sym_eigen(k.as_ref(), m.as_ref()).unwrap_err(), GenEigenError::MassNotPositiveDefinite);
+        assert_eq!(
+            gen_sym_eigen(k.as_ref(), m.as_ref()).unwrap_err(),
+            GenEigenError::MassNotPositiveDefinite
+        );
         let m3 = Mat::<f64>::identity(3, 3);
-        assert!(matches!(gen_sym_eigen(k.as_ref(), m3.as_ref()), Err(GenEigenError::Shape { .. })));
+        assert!(matches!(
+            gen_sym_eigen(k.as_ref(), m3.as_ref()),
+            Err(GenEigenError::Shape { .. })
+        ));
     }
 }

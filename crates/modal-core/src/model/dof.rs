@@ -60,11 +60,7 @@ pub struct ParseDofError(pub String);
 
 impl fmt::Display for ParseDofError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "unknown DOF label {:?}: expected one of x, y, z, rx, ry, rz",
-            self.0
-        )
+        write!(f, "unknown DOF label {:?}: expected one of x, y, z, rx, ry, rz", self.0)
     }
 }
 

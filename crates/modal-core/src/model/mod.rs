@@ -291,11 +291,15 @@ impl ModalModel {
     /// order (1/sqrt(kg) for translations).
     pub fn mode_shape(&self, node: u64, dof: Dof) -> Result<&[f64], ModelError> {
         let i = self.node_index(node)?;
-        let k = self.dofs.iter().position(|&d| d == dof).ok_or_else(|| ModelError::UnknownDof {
-            node,
-            dof,
-            available: short_list(&self.dofs),
-        })?;
+        let k = self
+            .dofs
+            .iter()
+            .position(|&d| d == dof)
+            .ok_or_else(|| ModelError::UnknownDof {
+                node,
+                dof,
+                available: short_list(&self.dofs),
+            })?;
         let m = self.n_modes();
         let start = (i * self.dofs.len() + k) * m;
         Ok(&self.shapes[start..start + m])
@@ -349,13 +353,18 @@ impl ModalModel {
                 available: short_list(&self.mode_numbers),
             });
         }
-        self.select_modes(&self.mode_numbers[..n].to_vec())
+        self.select_modes(&self.mode_numbers[..n])
     }
 
     /// The model without its rigid-body modes.
     pub fn without_rigid_body_modes(&self) -> Result<Self, ModelError> {
         let rigid = self.rigid_body_modes();
-        let keep: Vec<u32> = self.mode_numbers.iter().copied().filter(|n| !rigid.contains(n)).collect();
+        let keep: Vec<u32> = self
+            .mode_numbers
+            .iter()
+            .copied()
+            .filter(|n| !rigid.contains(n))
+            .collect();
         self.select_modes(&keep)
     }
 
@@ -413,7 +422,10 @@ mod tests {
         let t = m.truncate(2).unwrap();
         assert_eq!(t.mode_numbers(), &[1, 2]);
         assert!(m.truncate(4).is_err());
-        assert!(matches!(m.select_modes(&[2, 2]), Err(ModelError::DuplicateMode { mode: 2 })));
+        assert!(matches!(
+            m.select_modes(&[2, 2]),
+            Err(ModelError::DuplicateMode { mode: 2 })
+        ));
     }
 
     #[test]
@@ -425,7 +437,10 @@ mod tests {
         assert!(f.rigid_body_modes().is_empty());
         let mut d = two_node_model();
         d.frequencies_hz[0] = -1e-9;
-        assert!(matches!(ModalModel::new(d), Err(ModelError::NegativeFrequency { mode: 1, .. })));
+        assert!(matches!(
+            ModalModel::new(d),
+            Err(ModelError::NegativeFrequency { mode: 1, .. })
+        ));
     }
 
     #[test]
@@ -433,7 +448,10 @@ mod tests {
         let mut m = ModalModel::new(two_node_model()).unwrap();
         m.set_damping(2, 0.05).unwrap();
         assert_eq!(m.damping(), &[0.02, 0.05, 0.02]);
-        assert!(matches!(m.set_damping(2, 1.0), Err(ModelError::DampingOutOfRange { mode: 2, .. })));
+        assert!(matches!(
+            m.set_damping(2, 1.0),
+            Err(ModelError::DampingOutOfRange { mode: 2, .. })
+        ));
         assert!(m.set_damping(9, 0.1).is_err());
         m.set_damping_all(0.01).unwrap();
         assert_eq!(m.damping(), &[0.01; 3]);
@@ -445,7 +463,10 @@ mod tests {
         let mut d = two_node_model();
         d.shapes[7] = f64::NAN;
         let e = ModalModel::new(d).unwrap_err();
-        assert_eq!(e.to_string(), "shapes has a non-finite value (NaN) at node 7, DOF y, mode 2");
+        assert_eq!(
+            e.to_string(),
+            "shapes has a non-finite value (NaN) at node 7, DOF y, mode 2"
+        );
 
         let mut d = two_node_model();
         d.node_ids = vec![7, 7];
@@ -453,7 +474,14 @@ mod tests {
 
         let mut d = two_node_model();
         d.shapes.pop();
-        assert!(matches!(ModalModel::new(d), Err(ModelError::ShapeMismatch { expected: 12, got: 11, .. })));
+        assert!(matches!(
+            ModalModel::new(d),
+            Err(ModelError::ShapeMismatch {
+                expected: 12,
+                got: 11,
+                ..
+            })
+        ));
 
         let mut d = two_node_model();
         d.damping = vec![0.1, 0.2];
@@ -461,22 +489,37 @@ mod tests {
 
         let mut d = two_node_model();
         d.damping = vec![-0.1];
-        assert!(matches!(ModalModel::new(d), Err(ModelError::DampingOutOfRange { mode: 1, .. })));
+        assert!(matches!(
+            ModalModel::new(d),
+            Err(ModelError::DampingOutOfRange { mode: 1, .. })
+        ));
 
         let mut d = two_node_model();
         d.frequencies_hz[1] = f64::INFINITY;
-        assert!(matches!(ModalModel::new(d), Err(ModelError::NonFinite { what: "frequencies_hz", .. })));
+        assert!(matches!(
+            ModalModel::new(d),
+            Err(ModelError::NonFinite {
+                what: "frequencies_hz",
+                ..
+            })
+        ));
 
         let mut d = two_node_model();
         d.dofs = vec![Dof::Y, Dof::Y];
-        assert_eq!(ModalModel::new(d).unwrap_err(), ModelError::DuplicateDof { dof: Dof::Y });
+        assert_eq!(
+            ModalModel::new(d).unwrap_err(),
+            ModelError::DuplicateDof { dof: Dof::Y }
+        );
 
         let mut d = two_node_model();
         d.coordinates = Some(vec![[0.0; 3]]);
         assert!(ModalModel::new(d).is_err());
 
         let m = ModalModel::new(two_node_model()).unwrap();
-        assert_eq!(m.mode_shape(8, Dof::Y).unwrap_err(), ModelError::UnknownNode { node: 8 });
+        assert_eq!(
+            m.mode_shape(8, Dof::Y).unwrap_err(),
+            ModelError::UnknownNode { node: 8 }
+        );
         assert_eq!(
             m.mode_shape(7, Dof::Z).unwrap_err().to_string(),
             "unknown DOF z at node 7: the model carries only y, rz"

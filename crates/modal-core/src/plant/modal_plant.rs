@@ -349,10 +349,19 @@ impl ModalPlant {
             if modes[..k].contains(&n) {
                 return Err(ModelError::DuplicateMode { mode: n }.into());
             }
-            let j = self.mode_numbers.iter().position(|&x| x == n).ok_or_else(|| ModelError::UnknownMode {
-                mode: n,
-                available: self.mode_numbers.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", "),
-            })?;
+            let j = self
+                .mode_numbers
+                .iter()
+                .position(|&x| x == n)
+                .ok_or_else(|| ModelError::UnknownMode {
+                    mode: n,
+                    available: self
+                        .mode_numbers
+                        .iter()
+                        .map(|x| x.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })?;
             idx.push(j);
         }
         let rows = |mat: &Mat<f64>| Mat::from_fn(idx.len(), mat.ncols(), |i, j| mat[(idx[i], j)]);
@@ -376,8 +385,17 @@ impl ModalPlant {
     /// and feedthrough add up: C x = C_c x_c + C_r x_r, D = D_c + D_r.
     pub fn split(&self, controlled: &[u32]) -> Result<(Self, Option<Self>), PlantError> {
         let c = self.subset(controlled)?;
-        let rest: Vec<u32> = self.mode_numbers.iter().copied().filter(|n| !controlled.contains(n)).collect();
-        let r = if rest.is_empty() { None } else { Some(self.subset(&rest)?) };
+        let rest: Vec<u32> = self
+            .mode_numbers
+            .iter()
+            .copied()
+            .filter(|n| !controlled.contains(n))
+            .collect();
+        let r = if rest.is_empty() {
+            None
+        } else {
+            Some(self.subset(&rest)?)
+        };
         Ok((c, r))
     }
 }

@@ -46,8 +46,16 @@ impl LoadPattern {
         Self::new(
             name,
             vec![
-                PatternEntry { node: node_a, dof, weight: 1.0 },
-                PatternEntry { node: node_b, dof, weight: -1.0 },
+                PatternEntry {
+                    node: node_a,
+                    dof,
+                    weight: 1.0,
+                },
+                PatternEntry {
+                    node: node_b,
+                    dof,
+                    weight: -1.0,
+                },
             ],
         )
     }

@@ -64,7 +64,11 @@ pub fn simply_supported_beam(beam: &Beam, opts: &AnalyticBeamOptions) -> Result<
     }
     let l = beam.length_m;
     let amp = (2.0 / (beam.mass_per_length() * l)).sqrt();
-    let dofs = if opts.rotations { vec![Dof::Y, Dof::Rz] } else { vec![Dof::Y] };
+    let dofs = if opts.rotations {
+        vec![Dof::Y, Dof::Rz]
+    } else {
+        vec![Dof::Y]
+    };
     let m = opts.n_modes;
     let mut shapes = Vec::with_capacity(opts.n_nodes * dofs.len() * m);
     let mut coordinates = Vec::with_capacity(opts.n_nodes);

@@ -112,9 +112,19 @@ fn element_matrices(fe: &FeBeam, le: f64) -> ([[f64; 4]; 4], [[f64; 4]; 4]) {
     let ks = ei / (l * l2 * (1.0 + phi));
     let k = [
         [12.0 * ks, 6.0 * l * ks, -12.0 * ks, 6.0 * l * ks],
-        [6.0 * l * ks, (4.0 + phi) * l2 * ks, -6.0 * l * ks, (2.0 - phi) * l2 * ks],
+        [
+            6.0 * l * ks,
+            (4.0 + phi) * l2 * ks,
+            -6.0 * l * ks,
+            (2.0 - phi) * l2 * ks,
+        ],
         [-12.0 * ks, -6.0 * l * ks, 12.0 * ks, -6.0 * l * ks],
-        [6.0 * l * ks, (2.0 - phi) * l2 * ks, -6.0 * l * ks, (4.0 + phi) * l2 * ks],
+        [
+            6.0 * l * ks,
+            (2.0 - phi) * l2 * ks,
+            -6.0 * l * ks,
+            (4.0 + phi) * l2 * ks,
+        ],
     ];
     let p2 = phi * phi;
     let d = (1.0 + phi) * (1.0 + phi);
@@ -125,22 +135,12 @@ fn element_matrices(fe: &FeBeam, le: f64) -> ([[f64; 4]; 4], [[f64; 4]; 4]) {
     let e = (13.0 / 420.0 + 3.0 * phi / 40.0 + p2 / 24.0) * l;
     let f = (1.0 / 105.0 + phi / 60.0 + p2 / 120.0) * l2;
     let g = (1.0 / 140.0 + phi / 60.0 + p2 / 120.0) * l2;
-    let mtrans = [
-        [a, b, c, -e],
-        [b, f, e, -g],
-        [c, e, a, -b],
-        [-e, -g, -b, f],
-    ];
+    let mtrans = [[a, b, c, -e], [b, f, e, -g], [c, e, a, -b], [-e, -g, -b, f]];
     let mr = rho_i / (d * l);
     let p = (0.1 - phi / 2.0) * l;
     let q = (2.0 / 15.0 + phi / 6.0 + p2 / 3.0) * l2;
     let s = (-1.0 / 30.0 - phi / 6.0 + p2 / 6.0) * l2;
-    let mrot = [
-        [1.2, p, -1.2, p],
-        [p, q, -p, s],
-        [-1.2, -p, 1.2, -p],
-        [p, s, -p, q],
-    ];
+    let mrot = [[1.2, p, -1.2, p], [p, q, -p, s], [-1.2, -p, 1.2, -p], [p, s, -p, q]];
     let mut m = [[0.0; 4]; 4];
     for i in 0..4 {
         for j in 0..4 {
@@ -157,7 +157,9 @@ impl FeBeam {
         FeBeam {
             beam: Beam::THESIS,
             n_elements: 20,
-            theory: BeamTheory::Timoshenko { shear_factor: 5.0 / 6.0 },
+            theory: BeamTheory::Timoshenko {
+                shear_factor: 5.0 / 6.0,
+            },
             left: EndCondition::Pinned,
             right: EndCondition::Pinned,
         }

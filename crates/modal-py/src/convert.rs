@@ -1,0 +1,94 @@
+//! numpy <-> core conversions and error mapping. No numerics here.
+
+use faer::Mat;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyAny;
+
+/// The `modalspace.errors` exception classes.
+fn error_class<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("modalspace.errors")?.getattr(name)
+}
+
+/// An `InputError` (subclass of `ModalSpaceError` and `ValueError`).
+pub fn input_error(py: Python<'_>, msg: impl Into<String>) -> PyErr {
+    match error_class(py, "InputError") {
+        Ok(cls) => PyErr::from_value(
+            cls.call1((msg.into(),))
+                .unwrap_or_else(|e| e.into_value(py).into_bound(py).into_any()),
+        ),
+        Err(e) => e,
+    }
+}
+
+/// A `ComputationError` (subclass of `ModalSpaceError` and `RuntimeError`).
+pub fn computation_error(py: Python<'_>, msg: impl Into<String>) -> PyErr {
+    match error_class(py, "ComputationError") {
+        Ok(cls) => PyErr::from_value(
+            cls.call1((msg.into(),))
+                .unwrap_or_else(|e| e.into_value(py).into_bound(py).into_any()),
+        ),
+        Err(e) => e,
+    }
+}
+
+/// A float64 array-like argument, copied to row-major order with its shape.
+///
+/// Accepts anything `numpy.asarray` turns into a real numeric array (lists,
+/// int arrays, C or Fortran order); complex, string and object arrays are a
+/// `TypeError` naming `name`; a wrong number of dimensions a `ValueError`.
+pub fn f64_array(obj: &Bound<'_, PyAny>, name: &str, ndim: usize) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let arr = np
+        .call_method1("asarray", (obj,))
+        .map_err(|_| PyTypeError::new_err(format!("{name}: expected a real numeric array, got {}", type_name(obj))))?;
+    let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u" | "b") {
+        let dtype = arr.getattr("dtype")?.str()?.to_string();
+        return Err(PyTypeError::new_err(format!(
+            "{name}: expected a real numeric (float64) array, got dtype {dtype}"
+        )));
+    }
+    let arr = np.call_method1("asarray", (arr, "float64"))?;
+    let arr = arr
+        .cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| PyTypeError::new_err(format!("{name}: expected a float64 array")))?;
+    let shape = arr.shape().to_vec();
+    if shape.len() != ndim {
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected a {ndim}-D array, got shape {:?}",
+            shape
+        )));
+    }
+    let ro = arr.readonly();
+    let data: Vec<f64> = ro.as_array().iter().copied().collect();
+    Ok((data, shape))
+}
+
+/// A 1-D float64 array argument; a scalar is accepted as length 1.
+pub fn f64_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(vec![v]);
+    }
+    Ok(f64_array(obj, name, 1)?.0)
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
+/// A faer matrix as a new (rows, cols) float64 numpy array.
+pub fn matrix_to_numpy<'py>(py: Python<'py>, m: &Mat<f64>) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
+}
+
+/// A slice as a new 1-D float64 numpy array.
+pub fn vector_to_numpy<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    v.to_vec().into_pyarray(py)
+}

@@ -1,0 +1,27 @@
+//! The `modalspace._native` extension: a thin layer of conversions over
+//! modal-core. The numerics live in modal-core; the Python-facing package
+//! (`python/modalspace`) re-exports these classes.
+
+// Python functions take many keyword arguments by design.
+#![allow(clippy::too_many_arguments)]
+
+mod convert;
+mod model;
+
+use pyo3::prelude::*;
+
+/// Runs the `modalspace` CLI (the same Rust code as the binary) on `argv`
+/// (program name first) and returns its exit code.
+#[pyfunction]
+fn cli_main(py: Python<'_>, argv: Vec<String>) -> i32 {
+    py.detach(|| modal_cli::run(argv))
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<model::PyModalModel>()?;
+    m.add_class::<model::PyStateSpace>()?;
+    m.add_function(wrap_pyfunction!(cli_main, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,28 @@
+"""modalspace: active vibration control of flexible structures in modal space.
+
+Modal data (natural frequencies, damping ratios, mass-normalised mode shapes
+at the user's nodes) in; the modal state space, controller and observer
+design, simulation and analysis out. The numerics run in Rust (modal-core).
+
+Units: frequencies in Hz where a name says ``_hz``, otherwise rad/s; forces
+in N, moments in N m, displacements in m; mode shapes mass-normalised
+(1/sqrt(kg)). Nodes are addressed by the user's node ids, DOFs by the labels
+``x, y, z, rx, ry, rz``; modes by their 1-based mode numbers.
+"""
+
+from ._native import ModalModel, StateSpace, __version__
+from .errors import ComputationError, InputError, ModalSpaceError
+
+simply_supported_beam = ModalModel.simply_supported_beam
+fe_beam = ModalModel.fe_beam
+
+__all__ = [
+    "ModalModel",
+    "StateSpace",
+    "ModalSpaceError",
+    "InputError",
+    "ComputationError",
+    "simply_supported_beam",
+    "fe_beam",
+    "__version__",
+]

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Installs what the tests need and runs every Rust and Python test.
+# Usage: ./test.sh        (from the repository root; works on a fresh machine)
+set -euo pipefail
+cd "$(dirname "$0")"
+
+echo "== installing test dependencies"
+if command -v apt-get >/dev/null 2>&1 && ! command -v ccx >/dev/null 2>&1; then
+  # CalculiX (ccx) regenerates the FE fixtures; installed so a fresh machine matches CI.
+  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq calculix-ccx >/dev/null) \
+    || echo "warning: could not install calculix-ccx"
+fi
+python3 -m pip install -q --upgrade pip >/dev/null 2>&1 || true
+python3 -m pip install -q "pytest>=7" "numpy>=1.21" "scipy>=1.8" "control>=0.9" "pyuff>=2.4" "maturin>=1.5,<2.0"
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+
+echo "== cargo clippy -D warnings"
+cargo clippy --workspace --all-targets -- -D warnings
+
+echo "== cargo test"
+cargo test --workspace
+
+echo "== pip install . (the Python package and the modalspace command)"
+python3 -m pip install -q .
+
+echo "== pytest"
+export MODALSPACE_REQUIRE_PYUFF=1
+python3 -m pytest -q tests
