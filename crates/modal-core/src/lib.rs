@@ -1,2 +1,7 @@
 //! modal-core: active vibration control of flexible structures in modal space.
 #![cfg_attr(not(feature = "std"), no_std)]
+
+#[cfg(feature = "std")]
+pub mod analysis;
+#[cfg(feature = "std")]
+pub mod design;
