@@ -371,17 +371,6 @@ fn place_core(
     let rank_tol = (n.max(b.ncols()) as f64) * f64::EPSILON * smax;
     let r = (0..s.nrows()).filter(|&i| s[i] > rank_tol).count();
 
-    if let Some((pole, multiplicity)) = max_multiplicity(&poles) {
-        if multiplicity > r {
-            return Err(PlaceError::Multiplicity {
-                pole,
-                multiplicity,
-                arg: input_arg,
-                rank: r,
-            });
-        }
-    }
-
     let modes = kalman::pbh_measures(a_bal.as_ref(), b_bal.as_ref())?;
     if let Some(worst) = modes.iter().min_by(|x, y| x.measure.total_cmp(&y.measure)) {
         if worst.measure < PBH_TOL {
@@ -396,6 +385,17 @@ fn place_core(
                     measure: worst.measure,
                     tol: PBH_TOL,
                 },
+            });
+        }
+    }
+
+    if let Some((pole, multiplicity)) = max_multiplicity(&poles) {
+        if multiplicity > r {
+            return Err(PlaceError::Multiplicity {
+                pole,
+                multiplicity,
+                arg: input_arg,
+                rank: r,
             });
         }
     }
@@ -479,8 +479,7 @@ fn finish(
     let achieved = balanced_eigenvalues(closed)?;
     let achieved = match_poles(requested, &achieved);
     let max_rel_error = max_relative_error(requested, &achieved);
-    // `!(x <= tol)` also refuses a NaN error.
-    if !(max_rel_error <= pole_tol) {
+    if max_rel_error.is_nan() || max_rel_error > pole_tol {
         return Err(PlaceError::Inaccurate {
             requested: requested.to_vec(),
             achieved_poles: achieved,
@@ -669,7 +668,7 @@ fn knv_sweeps(
                 _ => s * &c,
             };
             let norm = new.norm_l2();
-            if !(norm > 1e-300) {
+            if norm.is_nan() || norm <= 1e-300 {
                 continue;
             }
             let new = normalized(new);
@@ -709,7 +708,8 @@ fn sherman_morrison(x: &mut Mat<c64>, xinv: &mut Mat<c64>, j: usize, new: &Col<c
     let delta = Col::from_fn(n, |i| new[i] - x[(i, j)]);
     let z = &*xinv * &delta;
     let denom = c64::new(1.0, 0.0) + z[j];
-    if !(denom.norm() > 1e-12) {
+    let denom_norm = denom.norm();
+    if denom_norm.is_nan() || denom_norm <= 1e-12 {
         return false;
     }
     let row = xinv.row(j).to_owned();
@@ -733,7 +733,7 @@ fn inverse_logdet(x: MatRef<'_, c64>) -> Option<(Mat<c64>, f64)> {
     let mut logdet = 0.0;
     for i in 0..u.nrows() {
         let d = u[(i, i)].norm();
-        if !(d > 0.0) || !d.is_finite() {
+        if !d.is_finite() || d <= 0.0 {
             return None;
         }
         logdet += d.ln();
@@ -821,7 +821,7 @@ fn pair_volume(q: &[Col<c64>], x: &Col<c64>) -> f64 {
     let x = normalized(x.clone());
     let r1 = orthogonal_part(q, &x);
     let n1 = r1.norm_l2();
-    if !(n1 > 0.0) {
+    if n1.is_nan() || n1 <= 0.0 {
         return 0.0;
     }
     let mut q2: Vec<Col<c64>> = q.to_vec();
