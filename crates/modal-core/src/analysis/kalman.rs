@@ -117,13 +117,21 @@ pub fn obsv(a: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Result<Mat<f64>, Analysis
 /// `n = 2N` states, so the powers `A^0 ... A^(n-1)` span a dynamic range of
 /// `(omega_max / omega_min)^(2N-1)`, and in physical units the entries of
 /// `A^(n-1) B` are of order `omega_max^(2N)`. For the 6-mode simply supported
-/// beam (23 Hz to 830 Hz, ratio 36) this is `36^11 ~ 1e17 > 1 / eps`: the
-/// later columns are numerically parallel to the highest mode, the low modes
-/// are lost in round-off, and no scaling of the columns can recover them. The
-/// test then reports a rank deficiency for a perfectly controllable beam (or,
-/// with a looser tolerance, full rank for an uncontrollable one). The
-/// [`pbh_controllable_modes`] test does not form powers of `A` and should be
-/// used instead.
+/// beam (23 Hz to 830 Hz, ratio 36; `n = 12`) this is `36^11 ~ 1e17 > 1 / eps`:
+/// the later columns are numerically parallel to the highest mode and the
+/// decisive singular values sit at round-off level. Measured on that beam:
+///
+/// | actuator at | true rank | unscaled `ctrb` + `numpy.linalg.matrix_rank` | this function |
+/// |-------------|-----------|----------------------------------------------|---------------|
+/// | 0.45 m      | 12        | 4 (`cond = 2e41`)                            | 12            |
+/// | 0.5 m       | 6         | 3                                            | 7             |
+///
+/// The unscaled test declares a controllable beam uncontrollable; the scaled
+/// one fixes that case but still miscounts the midspan actuator (its 7th
+/// singular value, `1.7e-14`, is just above the tolerance). No tolerance
+/// separates the two cases reliably. The PBH test
+/// ([`pbh_controllable_modes`]) does not form powers of `A`, separates them by
+/// more than ten orders of magnitude, and should be used instead.
 pub fn kalman_rank(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<usize, AnalysisError> {
     check_square("A", a)?;
     check_rows("B", b, a.nrows(), "n rows (n = A.nrows())")?;
@@ -131,9 +139,6 @@ pub fn kalman_rank(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<usize, Anal
     check_finite("B", b)?;
     let n = a.nrows();
     let m = b.ncols();
-    if n == 0 || m == 0 {
-        return Ok(0);
-    }
     let norm_a = a.norm_l2();
     let a_scaled = if norm_a > 0.0 {
         Mat::from_fn(n, n, |i, j| a[(i, j)] / norm_a)
@@ -303,9 +308,6 @@ fn krylov(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     let n = a.nrows();
     let m = b.ncols();
     let mut out = Mat::<f64>::zeros(n, n * m);
-    if n == 0 || m == 0 {
-        return out;
-    }
     out.as_mut().get_mut(.., 0..m).copy_from(b);
     for k in 1..n {
         let prev = out.as_ref().get(.., (k - 1) * m..k * m).to_owned();
