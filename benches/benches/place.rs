@@ -51,13 +51,7 @@ fn bench_place(c: &mut Criterion) {
                 Err(e) => eprintln!("n = {n}, m = {m}: refused ({e})"),
             }
             group.bench_with_input(BenchmarkId::new(format!("m{m}"), n), &n, |bench, _| {
-                bench.iter(|| {
-                    black_box(place(
-                        black_box(a.as_ref()),
-                        black_box(b.as_ref()),
-                        black_box(&poles),
-                    ))
-                })
+                bench.iter(|| black_box(place(black_box(a.as_ref()), black_box(b.as_ref()), black_box(&poles))))
             });
         }
     }

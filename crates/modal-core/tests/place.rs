@@ -132,11 +132,7 @@ fn double_integrator_closed_form() {
     let poles = [c(-zeta * w, wd), c(-zeta * w, -wd)];
     let r = place(a.as_ref(), b.as_ref(), &poles).unwrap();
     assert!((r.k[(0, 0)] - w * w).abs() < 1e-12 * w * w, "{:?}", r.k);
-    assert!(
-        (r.k[(0, 1)] - 2.0 * zeta * w).abs() < 1e-12 * w,
-        "{:?}",
-        r.k
-    );
+    assert!((r.k[(0, 1)] - 2.0 * zeta * w).abs() < 1e-12 * w, "{:?}", r.k);
 }
 
 #[test]
@@ -180,10 +176,7 @@ fn random_single_input() {
                     max_rel_error,
                     ..
                 }) => {
-                    assert!(
-                        n >= 6 && eigvec_cond > 1e6,
-                        "n = {n}, cond {eigvec_cond:.2e}"
-                    );
+                    assert!(n >= 6 && eigvec_cond > 1e6, "n = {n}, cond {eigvec_cond:.2e}");
                     assert!(max_rel_error > 1e-6);
                     refused += 1;
                 }
@@ -191,9 +184,7 @@ fn random_single_input() {
             }
         }
     }
-    eprintln!(
-        "random single input, n <= 8: {ok} placed (worst max_rel_error {worst:.2e}), {refused} refused"
-    );
+    eprintln!("random single input, n <= 8: {ok} placed (worst max_rel_error {worst:.2e}), {refused} refused");
     assert!(refused <= 3);
 }
 
@@ -202,15 +193,7 @@ fn random_multi_input() {
     let mut rng = Lcg(0x5eed_0002);
     let mut worst: f64 = 0.0;
     let mut worst_cond: f64 = 0.0;
-    for &(n, m) in &[
-        (3usize, 2usize),
-        (4, 2),
-        (6, 2),
-        (6, 3),
-        (10, 2),
-        (10, 4),
-        (16, 3),
-    ] {
+    for &(n, m) in &[(3usize, 2usize), (4, 2), (6, 2), (6, 3), (10, 2), (10, 4), (16, 3)] {
         for _ in 0..5 {
             let a = rng.mat(n, n);
             let b = rng.mat(n, m);
@@ -221,9 +204,7 @@ fn random_multi_input() {
             worst_cond = worst_cond.max(r.eigvec_cond);
         }
     }
-    eprintln!(
-        "random multi input, n <= 16: worst max_rel_error {worst:.2e}, worst cond(X) {worst_cond:.2e}"
-    );
+    eprintln!("random multi input, n <= 16: worst max_rel_error {worst:.2e}, worst cond(X) {worst_cond:.2e}");
 }
 
 #[test]
@@ -485,10 +466,7 @@ fn invalid_options() {
     };
     assert!(matches!(
         place_with(a.as_ref(), b.as_ref(), &poles, &bad),
-        Err(PlaceError::InvalidOption {
-            name: "pole_tol",
-            ..
-        })
+        Err(PlaceError::InvalidOption { name: "pole_tol", .. })
     ));
     let bad = PlaceOptions {
         tol: f64::NAN,
@@ -513,10 +491,7 @@ fn poles_not_closed_under_conjugation() {
         }
     );
     let err = place(a.as_ref(), b.as_ref(), &[c(-1.0, 1.0), c(-1.0, -1.1)]).unwrap_err();
-    assert!(matches!(
-        err,
-        PlaceError::NotConjugateClosed { index: 0, .. }
-    ));
+    assert!(matches!(err, PlaceError::NotConjugateClosed { index: 0, .. }));
 }
 
 #[test]
@@ -766,9 +741,7 @@ fn beam_observer_at_10x_is_accurate_or_refused() {
             eigvec_cond,
             ..
         }) => {
-            eprintln!(
-                "beam observer 10x refused: max_rel_error {max_rel_error:.2e}, cond(X) {eigvec_cond:.2e}"
-            );
+            eprintln!("beam observer 10x refused: max_rel_error {max_rel_error:.2e}, cond(X) {eigvec_cond:.2e}");
             assert_eq!(achieved_poles.len(), 12);
             assert!(max_rel_error > 1e-6);
         }

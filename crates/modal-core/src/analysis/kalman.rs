@@ -13,6 +13,7 @@
 //! power of `A`, and is the one to trust. It also says *which* mode is
 //! uncontrollable ("the actuator at node 11 cannot act on mode 2").
 
+use crate::linalg::eig::balance;
 use faer::{c64, Mat, MatRef};
 
 /// Relative threshold on the PBH measure below which an eigenvalue is
@@ -184,10 +185,7 @@ pub fn kalman_rank(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<usize, Anal
 /// The result is sorted by increasing `|lambda|`, and for equal modulus by
 /// decreasing imaginary part, so that for a lightly damped modal model the
 /// entries `2r, 2r + 1` belong to mode `r + 1`.
-pub fn pbh_controllable_modes(
-    a: MatRef<'_, f64>,
-    b: MatRef<'_, f64>,
-) -> Result<Vec<PbhMode>, AnalysisError> {
+pub fn pbh_controllable_modes(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Vec<PbhMode>, AnalysisError> {
     check_square("A", a)?;
     check_rows("B", b, a.nrows(), "n rows (n = A.nrows())")?;
     check_finite("A", a)?;
@@ -202,10 +200,7 @@ pub fn pbh_controllable_modes(
 ///
 /// `a`: `n x n`, `c`: `p x n`. Zero measure means the mode is invisible to
 /// the sensors (for example a displacement sensor at a node of the mode).
-pub fn pbh_observable_modes(
-    a: MatRef<'_, f64>,
-    c: MatRef<'_, f64>,
-) -> Result<Vec<PbhMode>, AnalysisError> {
+pub fn pbh_observable_modes(a: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Result<Vec<PbhMode>, AnalysisError> {
     check_square("A", a)?;
     check_cols("C", c, a.nrows(), "n columns (n = A.nrows())")?;
     pbh_controllable_modes(a.transpose(), c.transpose()).map_err(|e| match e {
@@ -224,10 +219,7 @@ pub fn pbh_observable_modes(
 }
 
 /// PBH measures of an already balanced pair (see [`pbh_controllable_modes`]).
-pub(crate) fn pbh_measures(
-    a: MatRef<'_, f64>,
-    b: MatRef<'_, f64>,
-) -> Result<Vec<PbhMode>, AnalysisError> {
+pub(crate) fn pbh_measures(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Vec<PbhMode>, AnalysisError> {
     let n = a.nrows();
     let m = b.ncols();
     let norm_a = a.norm_l2();
@@ -312,65 +304,9 @@ fn krylov(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     for k in 1..n {
         let prev = out.as_ref().get(.., (k - 1) * m..k * m).to_owned();
         let next = a * &prev;
-        out.as_mut()
-            .get_mut(.., k * m..(k + 1) * m)
-            .copy_from(&next);
+        out.as_mut().get_mut(.., k * m..(k + 1) * m).copy_from(&next);
     }
     out
-}
-
-/// Balance a square matrix by a diagonal similarity of powers of two
-/// (Parlett-Reinsch / EISPACK `balanc` without permutations).
-///
-/// Returns `(D^-1 A D, d)` with `D = diag(d)`. The transformation is exact in
-/// floating point, so the eigenvalues are unchanged; their computed accuracy
-/// improves for badly scaled matrices.
-pub(crate) fn balance(a: MatRef<'_, f64>) -> (Mat<f64>, Vec<f64>) {
-    const RADIX: f64 = 2.0;
-    const MAX_SWEEPS: usize = 200;
-    let n = a.nrows();
-    let mut m = a.to_owned();
-    let mut d = vec![1.0; n];
-    for _ in 0..MAX_SWEEPS {
-        let mut converged = true;
-        for i in 0..n {
-            let mut c = 0.0;
-            let mut r = 0.0;
-            for j in 0..n {
-                if j != i {
-                    c += m[(j, i)].abs();
-                    r += m[(i, j)].abs();
-                }
-            }
-            if c == 0.0 || r == 0.0 {
-                continue;
-            }
-            let s = c + r;
-            let mut f = 1.0;
-            let mut g = r / RADIX;
-            while c < g && f < 1e150 {
-                f *= RADIX;
-                c *= RADIX * RADIX;
-            }
-            g = r * RADIX;
-            while c >= g && f > 1e-150 {
-                f /= RADIX;
-                c /= RADIX * RADIX;
-            }
-            if (c + r) / f < 0.95 * s {
-                converged = false;
-                d[i] *= f;
-                for j in 0..n {
-                    m[(i, j)] /= f;
-                    m[(j, i)] *= f;
-                }
-            }
-        }
-        if converged {
-            break;
-        }
-    }
-    (m, d)
 }
 
 pub(crate) fn check_square(arg: &'static str, m: MatRef<'_, f64>) -> Result<(), AnalysisError> {
@@ -423,11 +359,7 @@ pub(crate) fn check_finite(arg: &'static str, m: MatRef<'_, f64>) -> Result<(), 
     for j in 0..m.ncols() {
         for i in 0..m.nrows() {
             if !m[(i, j)].is_finite() {
-                return Err(AnalysisError::NonFinite {
-                    arg,
-                    row: i,
-                    col: j,
-                });
+                return Err(AnalysisError::NonFinite { arg, row: i, col: j });
             }
         }
     }

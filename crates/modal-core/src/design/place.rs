@@ -225,11 +225,7 @@ impl From<AnalysisError> for PlaceError {
 /// `a`: `n x n`, `b`: `n x m`, `poles`: `n` values closed under conjugation,
 /// each repeated at most `rank(B)` times. Returns `K` (`m x n`) with the
 /// achieved poles; see [`place_with`].
-pub fn place(
-    a: MatRef<'_, f64>,
-    b: MatRef<'_, f64>,
-    poles: &[c64],
-) -> Result<PlaceResult, PlaceError> {
+pub fn place(a: MatRef<'_, f64>, b: MatRef<'_, f64>, poles: &[c64]) -> Result<PlaceResult, PlaceError> {
     place_with(a, b, poles, &PlaceOptions::default())
 }
 
@@ -260,11 +256,7 @@ pub fn place_with(
 ///
 /// `a`: `n x n`, `c`: `p x n`. Returns `L` (`n x p`) in [`PlaceResult::k`];
 /// see [`place_observer_with`].
-pub fn place_observer(
-    a: MatRef<'_, f64>,
-    c: MatRef<'_, f64>,
-    poles: &[c64],
-) -> Result<PlaceResult, PlaceError> {
+pub fn place_observer(a: MatRef<'_, f64>, c: MatRef<'_, f64>, poles: &[c64]) -> Result<PlaceResult, PlaceError> {
     place_observer_with(a, c, poles, &PlaceOptions::default())
 }
 
@@ -334,10 +326,7 @@ fn place_core(
             expected: format!("{n} poles (n = A.nrows())"),
         });
     }
-    if let Some(i) = poles
-        .iter()
-        .position(|p| !(p.re.is_finite() && p.im.is_finite()))
-    {
+    if let Some(i) = poles.iter().position(|p| !(p.re.is_finite() && p.im.is_finite())) {
         return Err(PlaceError::NonFinite {
             arg: "poles",
             row: i,
@@ -359,7 +348,7 @@ fn place_core(
     let (poles, kinds) = pair_poles(poles)?;
 
     // Balance; the gain of the balanced pair maps back as K D^-1.
-    let (a_bal, d) = kalman::balance(a);
+    let (a_bal, d) = crate::linalg::eig::balance(a);
     let b_bal = Mat::from_fn(n, b.ncols(), |i, j| b[(i, j)] / d[i]);
 
     // SVD of B: B = U S V^T, rank r.
@@ -470,12 +459,7 @@ fn place_core(
 }
 
 /// Recompute and check the achieved poles of the closed loop `closed`.
-fn finish(
-    closed: MatRef<'_, f64>,
-    requested: &[c64],
-    core: Core,
-    pole_tol: f64,
-) -> Result<PlaceResult, PlaceError> {
+fn finish(closed: MatRef<'_, f64>, requested: &[c64], core: Core, pole_tol: f64) -> Result<PlaceResult, PlaceError> {
     let achieved = balanced_eigenvalues(closed)?;
     let achieved = match_poles(requested, &achieved);
     let max_rel_error = max_relative_error(requested, &achieved);
@@ -504,9 +488,7 @@ fn balanced_eigenvalues(m: MatRef<'_, f64>) -> Result<Vec<c64>, PlaceError> {
             eigvec_cond: f64::INFINITY,
         });
     }
-    let (bal, _) = kalman::balance(m);
-    bal.eigenvalues()
-        .map_err(|_| PlaceError::NoConvergence("eigenvalue decomposition"))
+    crate::linalg::eig::eigenvalues(m).ok_or(PlaceError::NoConvergence("eigenvalue decomposition"))
 }
 
 /// Pair complex poles with their conjugates. Returns the poles with each
@@ -571,9 +553,7 @@ fn null_basis(a: MatRef<'_, f64>, u1: MatRef<'_, f64>, lambda: c64, r: usize) ->
         Mat::from_fn(n, r, |i, j| c64::new(q[(i, n - r + j)], 0.0))
     } else {
         let lc = lambda.conj();
-        let m = Mat::from_fn(n, u1.ncols(), |i, j| {
-            c64::new(atu1[(i, j)], 0.0) - lc * u1[(i, j)]
-        });
+        let m = Mat::from_fn(n, u1.ncols(), |i, j| c64::new(atu1[(i, j)], 0.0) - lc * u1[(i, j)]);
         let q = m.qr().compute_Q();
         Mat::from_fn(n, r, |i, j| q[(i, n - r + j)])
     }
@@ -634,12 +614,7 @@ fn initial_eigenvectors(n: usize, kinds: &[Kind], bases: &[Option<Mat<c64>>]) ->
 
 /// KNV method-0 sweeps; returns the number of sweeps. `x` is replaced by the
 /// best (largest `|det|`) matrix seen.
-fn knv_sweeps(
-    x: &mut Mat<c64>,
-    kinds: &[Kind],
-    bases: &[Option<Mat<c64>>],
-    opts: &PlaceOptions,
-) -> usize {
+fn knv_sweeps(x: &mut Mat<c64>, kinds: &[Kind], bases: &[Option<Mat<c64>>], opts: &PlaceOptions) -> usize {
     let n = x.nrows();
     let Some((mut xinv, mut logdet)) = inverse_logdet(x.as_ref()) else {
         return 0;
@@ -658,8 +633,7 @@ fn knv_sweeps(
             let new = match *kind {
                 Kind::Real => {
                     // max |y^H S w| over real unit w.
-                    let p =
-                        Mat::from_fn(c.nrows(), 2, |i, k| if k == 0 { c[i].re } else { c[i].im });
+                    let p = Mat::from_fn(c.nrows(), 2, |i, k| if k == 0 { c[i].re } else { c[i].im });
                     let g = p.transpose() * &p;
                     let v = top_eigenvectors_real(g.as_ref(), 1);
                     let w = &p * Col::from_fn(2, |i| v[0][i]);
@@ -749,11 +723,7 @@ fn condition_number(x: MatRef<'_, c64>) -> Result<f64, PlaceError> {
         .map_err(|_| PlaceError::NoConvergence("singular value decomposition"))?;
     let smax = s.first().copied().unwrap_or(0.0);
     let smin = s.last().copied().unwrap_or(0.0);
-    Ok(if smin > 0.0 {
-        smax / smin
-    } else {
-        f64::INFINITY
-    })
+    Ok(if smin > 0.0 { smax / smin } else { f64::INFINITY })
 }
 
 /// The `count` eigenvectors of the largest eigenvalues of a real symmetric
@@ -922,10 +892,7 @@ mod tests {
         let e = max_relative_error(&req, &m);
         assert!((e - 1e-9).abs() < 1e-12, "{e}");
         // Zero pole: relative to the spectral scale.
-        let e0 = max_relative_error(
-            &[c(0.0, 0.0), c(-10.0, 0.0)],
-            &[c(1e-12, 0.0), c(-10.0, 0.0)],
-        );
+        let e0 = max_relative_error(&[c(0.0, 0.0), c(-10.0, 0.0)], &[c(1e-12, 0.0), c(-10.0, 0.0)]);
         assert!((e0 - 1e-12 / 1e-7).abs() < 1e-9, "{e0}");
     }
 
