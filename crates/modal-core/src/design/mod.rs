@@ -1,1 +1,8 @@
+//! Controller and observer design: pole placement, IMSC, observers.
+
+mod error;
+pub mod imsc;
+pub mod observer;
 pub mod place;
+
+pub use error::DesignError;
