@@ -6,6 +6,8 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 
 #[cfg(feature = "std")]
+pub mod io;
+#[cfg(feature = "std")]
 pub mod linalg;
 #[cfg(feature = "std")]
 pub mod model;
@@ -13,5 +15,3 @@ pub mod model;
 pub mod plant;
 #[cfg(feature = "std")]
 pub mod structures;
-#[cfg(feature = "std")]
-pub mod io;

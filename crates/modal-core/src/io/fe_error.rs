@@ -209,10 +209,18 @@ pub(crate) fn cols(s: &str, from: usize, to: usize) -> &str {
 /// returned as parsed (callers reject them with a line number).
 pub(crate) fn parse_real(s: &str) -> Option<f64> {
     let t = s.trim();
-    if t.is_empty() || !t.bytes().any(|c| c.is_ascii_digit()) {
+    match t.to_ascii_lowercase().as_str() {
+        "nan" | "+nan" | "-nan" => return Some(f64::NAN),
+        "inf" | "+inf" | "infinity" | "+infinity" => return Some(f64::INFINITY),
+        "-inf" | "-infinity" => return Some(f64::NEG_INFINITY),
+        _ => {}
+    }
+    if !t.bytes().any(|c| c.is_ascii_digit()) {
         return None;
     }
-    if t.bytes().all(|c| c.is_ascii_digit() || b"+-.eEdD".contains(&c)) {
+    if t.bytes()
+        .all(|c| c.is_ascii_digit() || b"+-.eEdD".contains(&c))
+    {
         let mut u = t.replace(['d', 'D'], "E");
         // Exponent sign without a letter: insert one.
         let bytes = u.as_bytes();
@@ -223,12 +231,7 @@ pub(crate) fn parse_real(s: &str) -> Option<f64> {
         }
         return u.parse().ok();
     }
-    match t.to_ascii_lowercase().as_str() {
-        "nan" | "+nan" | "-nan" => Some(f64::NAN),
-        "inf" | "+inf" | "infinity" => Some(f64::INFINITY),
-        "-inf" | "-infinity" => Some(f64::NEG_INFINITY),
-        _ => None,
-    }
+    None
 }
 
 /// Splits whitespace-separated Fortran reals, also where E-format values run

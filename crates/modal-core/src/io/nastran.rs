@@ -38,8 +38,8 @@
 //! Units: Nastran files carry none; frequencies are in Hz, coordinates and
 //! shapes are in the model's own units (SI if the model was built in SI).
 
-pub use super::fe_error::{CdHandling, FeReadError, FeReadReport, LocalCdGrid, Normalisation};
 use super::fe_error::{cols, parse_real, shorten, split_reals, Lines};
+pub use super::fe_error::{CdHandling, FeReadError, FeReadReport, LocalCdGrid, Normalisation};
 use crate::model::{Dof, ModalData, ModalModel};
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::io::BufRead;
@@ -53,18 +53,20 @@ const NEG_EIG_TOL: f64 = 1e-4;
 /// True if `head` (the first few kB of a file) looks like a Nastran `.f06`.
 pub fn looks_like_f06(head: &[u8]) -> bool {
     let s = String::from_utf8_lossy(head);
+    if s.starts_with('$') {
+        return false; // punch records start with `$` headers
+    }
+    let lower = s.to_ascii_lowercase();
     [
-        "R E A L   E I G E N",
-        "S O R T E D   B U L K   D A T A",
-        "C A S E    C O N T R O L",
-        "N A S T R A N",
-        "E X E C U T I V E   C O N T R O L",
-        "MSC.NASTRAN",
-        "MSC/NASTRAN",
-        "SIMCENTER NASTRAN",
+        "r e a l   e i g e n",
+        "s o r t e d   b u l k   d a t a",
+        "c a s e    c o n t r o l",
+        "n a s t r a n",
+        "e x e c u t i v e   c o n t r o l",
+        "nastran",
     ]
     .iter()
-    .any(|k| s.contains(k))
+    .any(|k| lower.contains(k))
 }
 
 /// True if `head` looks like a Nastran punch file: 80-column records whose
@@ -113,7 +115,11 @@ impl Frame {
     }
     fn point(&self, p: [f64; 3]) -> [f64; 3] {
         let r = self.rotate(p);
-        [r[0] + self.origin[0], r[1] + self.origin[1], r[2] + self.origin[2]]
+        [
+            r[0] + self.origin[0],
+            r[1] + self.origin[1],
+            r[2] + self.origin[2],
+        ]
     }
 }
 
@@ -124,7 +130,11 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
     let n = dot(a, a).sqrt();
@@ -148,11 +158,15 @@ impl Systems {
             return Ok(Frame::BASIC);
         }
         if depth > 32 {
-            return Err(format!("coordinate system {id}: reference chain too long or circular"));
+            return Err(format!(
+                "coordinate system {id}: reference chain too long or circular"
+            ));
         }
         let Some(c) = self.cord2r.get(&id) else {
             return Err(match self.other.get(&id) {
-                Some(kind) => format!("coordinate system {id} is a {kind}, which this reader does not resolve"),
+                Some(kind) => format!(
+                    "coordinate system {id} is a {kind}, which this reader does not resolve"
+                ),
                 None => format!("coordinate system {id} is not defined in the bulk-data echo"),
             });
         };
@@ -161,7 +175,10 @@ impl Systems {
         let bad = || format!("CORD2R {id}: points A, B, C do not define a system");
         let z = unit(sub(b, a)).ok_or_else(bad)?;
         let ac = sub(cc, a);
-        let xv = sub(ac, [z[0] * dot(ac, z), z[1] * dot(ac, z), z[2] * dot(ac, z)]);
+        let xv = sub(
+            ac,
+            [z[0] * dot(ac, z), z[1] * dot(ac, z), z[2] * dot(ac, z)],
+        );
         let x = unit(xv).ok_or_else(bad)?;
         let y = cross(z, x);
         Ok(Frame {
@@ -196,7 +213,11 @@ fn card_fields(image: &str) -> (String, Vec<String>) {
     let width = if name.ends_with('*') { 16 } else { 8 };
     let n = if width == 16 { 4 } else { 8 };
     let fields = (0..n)
-        .map(|i| cols(image, 8 + i * width, 8 + (i + 1) * width).trim().to_string())
+        .map(|i| {
+            cols(image, 8 + i * width, 8 + (i + 1) * width)
+                .trim()
+                .to_string()
+        })
         .collect();
     (name, fields)
 }
@@ -336,11 +357,17 @@ fn is_eig_row(line: &str) -> Option<(u32, [f64; 5])> {
 
 fn buckling_card(line: &str) -> Option<&'static str> {
     let t = line.trim_start();
-    let t = t.trim_start_matches(|c: char| c.is_ascii_digit()).trim_start();
+    let t = t
+        .trim_start_matches(|c: char| c.is_ascii_digit())
+        .trim_start();
     if t.starts_with('$') {
         return None;
     }
-    let squeezed: String = t.chars().filter(|c| !c.is_whitespace()).collect::<String>().to_ascii_uppercase();
+    let squeezed: String = t
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .collect::<String>()
+        .to_ascii_uppercase();
     if squeezed.starts_with("SOL105") || squeezed.starts_with("SOLSEBUCKL") {
         Some("the executive control is SOL 105 (buckling)")
     } else if squeezed.starts_with("ANALYSIS=BUCK") {
@@ -392,7 +419,11 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                     if let Some(done) = p.take() {
                         bulk.add(done)?;
                     }
-                    *p = Some(Card { line: ln, name, fields });
+                    *p = Some(Card {
+                        line: ln,
+                        name,
+                        fields,
+                    });
                 }
             }
             continue;
@@ -417,9 +448,13 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
         }
         if line.contains("R E A L   E I G E N V A L U E S") {
             if let Some((l, why)) = buckling {
-                return Err(FeReadError::NotNormalModes { line: l, reason: why.to_string() });
+                return Err(FeReadError::NotNormalModes {
+                    line: l,
+                    reason: why.to_string(),
+                });
             }
-            let continuation = matches!(state, State::EigTable { .. }) || (eig_tables > 0 && vectors.is_empty());
+            let continuation =
+                matches!(state, State::EigTable { .. }) || (eig_tables > 0 && vectors.is_empty());
             if !continuation {
                 if eig_tables == 0 {
                     first_subcase = subcase.clone();
@@ -441,7 +476,8 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 .and_then(|s| s.parse().ok())
                 .ok_or_else(|| FeReadError::Syntax {
                     line: ln,
-                    expected: "a mode number after `R E A L   E I G E N V E C T O R   N O .`".into(),
+                    expected: "a mode number after `R E A L   E I G E N V E C T O R   N O .`"
+                        .into(),
                     found: shorten(&line),
                 })?;
             if extra_tables > 0 {
@@ -449,28 +485,31 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 continue;
             }
             let cycles = value_after(&line, "CYCLES =");
-            if vectors.contains_key(&mode) {
+            match vectors.entry(mode) {
                 // The same title again: a page break inside the table, unless
                 // another vector came in between.
-                if last_title_mode != Some(mode) {
-                    return Err(FeReadError::Invalid {
-                        line: ln,
-                        message: format!("eigenvector {mode} printed twice"),
-                    });
+                std::collections::btree_map::Entry::Occupied(_) => {
+                    if last_title_mode != Some(mode) {
+                        return Err(FeReadError::Invalid {
+                            line: ln,
+                            message: format!("eigenvector {mode} printed twice"),
+                        });
+                    }
                 }
-            } else {
-                vectors.insert(
-                    mode,
-                    Vector {
+                std::collections::btree_map::Entry::Vacant(e) => {
+                    e.insert(Vector {
                         line: ln,
                         eigenvalue: last_eigenvalue,
                         cycles,
                         grids: Vec::new(),
-                    },
-                );
+                    });
+                }
             }
             last_title_mode = Some(mode);
-            state = State::Vector { mode, header_seen: false };
+            state = State::Vector {
+                mode,
+                header_seen: false,
+            };
             continue;
         }
         if trimmed.starts_with("EIGENVALUE =") {
@@ -487,7 +526,9 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                     if v.iter().any(|x| !x.is_finite()) {
                         return Err(FeReadError::Invalid {
                             line: ln,
-                            message: format!("mode {mode}: non-finite value in the eigenvalue table"),
+                            message: format!(
+                                "mode {mode}: non-finite value in the eigenvalue table"
+                            ),
                         });
                     }
                     if eig.contains_key(&mode) {
@@ -521,15 +562,17 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 // starting with `1` or `0` is a page header or a new section.
                 let toks: Vec<&str> = trimmed.split_whitespace().collect();
                 let id = toks.first().and_then(|s| s.parse::<u64>().ok());
-                let kind = toks.get(1).copied().filter(|k| matches!(*k, "G" | "S" | "E" | "H"));
-                let (Some(id), Some(kind), true, true) = (id, kind, *header_seen, line.starts_with(' ')) else {
+                let kind = toks
+                    .get(1)
+                    .copied()
+                    .filter(|k| matches!(*k, "G" | "S" | "E" | "H"));
+                let (Some(id), Some(kind), true, true) =
+                    (id, kind, *header_seen, line.starts_with(' '))
+                else {
                     state = State::Other;
                     continue;
                 };
-                let rest = trimmed
-                    .split_once(kind)
-                    .map(|(_, r)| r)
-                    .unwrap_or("");
+                let rest = trimmed.split_once(kind).map(|(_, r)| r).unwrap_or("");
                 let values = split_reals(rest).ok_or_else(|| FeReadError::Syntax {
                     line: ln,
                     expected: "six reals T1 T2 T3 R1 R2 R3 after the point id and type".into(),
@@ -540,14 +583,19 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                         if values.len() != 6 {
                             return Err(FeReadError::Syntax {
                                 line: ln,
-                                expected: format!("6 components (T1..R3) for grid {id}, found {}", values.len()),
+                                expected: format!(
+                                    "6 components (T1..R3) for grid {id}, found {}",
+                                    values.len()
+                                ),
                                 found: shorten(&line),
                             });
                         }
                         if let Some(v) = values.iter().find(|v| !v.is_finite()) {
                             return Err(FeReadError::Invalid {
                                 line: ln,
-                                message: format!("grid {id}, mode {mode}: non-finite component {v}"),
+                                message: format!(
+                                    "grid {id}, mode {mode}: non-finite component {v}"
+                                ),
                             });
                         }
                         let vec = vectors.get_mut(mode).expect("vector inserted at its title");
@@ -576,7 +624,10 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
     }
     let n_lines = lines.line;
     if let Some((l, why)) = buckling {
-        return Err(FeReadError::NotNormalModes { line: l, reason: why.to_string() });
+        return Err(FeReadError::NotNormalModes {
+            line: l,
+            reason: why.to_string(),
+        });
     }
     if vectors.is_empty() {
         return Err(FeReadError::NoModes {
@@ -616,12 +667,17 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 return if *m > last {
                     Err(FeReadError::Truncated {
                         line: n_lines,
-                        expected: format!("the eigenvector of mode {m} (listed at line {})", row.line),
+                        expected: format!(
+                            "the eigenvector of mode {m} (listed at line {})",
+                            row.line
+                        ),
                     })
                 } else {
                     Err(FeReadError::Invalid {
                         line: row.line,
-                        message: format!("mode {m} is in the eigenvalue table but its eigenvector is missing"),
+                        message: format!(
+                            "mode {m} is in the eigenvalue table but its eigenvector is missing"
+                        ),
                     })
                 };
             }
@@ -643,33 +699,38 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
         if v.grids.len() != grid_ids.len() {
             let end = v.grids.last().map(|g| g.2).unwrap_or(v.line);
             let is_last = Some(m) == modes.last();
-            return Err(if is_last && v.grids.len() < grid_ids.len() && end + 1 >= n_lines {
-                FeReadError::Truncated {
-                    line: n_lines,
-                    expected: format!(
-                        "{} grid rows in eigenvector {m} (as in eigenvector {}), found {}",
-                        grid_ids.len(),
-                        modes[0],
-                        v.grids.len()
-                    ),
-                }
-            } else {
-                FeReadError::Invalid {
-                    line: v.line,
-                    message: format!(
-                        "eigenvector {m} has {} grids, expected {} as in eigenvector {}",
-                        v.grids.len(),
-                        grid_ids.len(),
-                        modes[0]
-                    ),
-                }
-            });
+            return Err(
+                if is_last && v.grids.len() < grid_ids.len() && end + 1 >= n_lines {
+                    FeReadError::Truncated {
+                        line: n_lines,
+                        expected: format!(
+                            "{} grid rows in eigenvector {m} (as in eigenvector {}), found {}",
+                            grid_ids.len(),
+                            modes[0],
+                            v.grids.len()
+                        ),
+                    }
+                } else {
+                    FeReadError::Invalid {
+                        line: v.line,
+                        message: format!(
+                            "eigenvector {m} has {} grids, expected {} as in eigenvector {}",
+                            v.grids.len(),
+                            grid_ids.len(),
+                            modes[0]
+                        ),
+                    }
+                },
+            );
         }
         for (k, g) in v.grids.iter().enumerate() {
             if g.0 != grid_ids[k] && !grid_ids.contains(&g.0) {
                 return Err(FeReadError::Invalid {
                     line: g.2,
-                    message: format!("grid {} of eigenvector {m} is not in eigenvector {}", g.0, modes[0]),
+                    message: format!(
+                        "grid {} of eigenvector {m} is not in eigenvector {}",
+                        g.0, modes[0]
+                    ),
                 });
             }
         }
@@ -678,7 +739,12 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
     // Frequencies and eigenvalue clamping.
     let max_eig = modes
         .iter()
-        .map(|m| eig.get(m).map(|r| r.eigenvalue).or(vectors[m].eigenvalue).unwrap_or(0.0))
+        .map(|m| {
+            eig.get(m)
+                .map(|r| r.eigenvalue)
+                .or(vectors[m].eigenvalue)
+                .unwrap_or(0.0)
+        })
         .fold(0.0f64, f64::max);
     let mut freqs = Vec::with_capacity(modes.len());
     for m in &modes {
@@ -702,7 +768,9 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
         }
         let f = if lam < 0.0 {
             if -lam <= NEG_EIG_TOL * max_eig.max(1.0) {
-                report.notes.push(format!("mode {m}: eigenvalue {lam:e} (slightly negative) clamped to 0"));
+                report.notes.push(format!(
+                    "mode {m}: eigenvalue {lam:e} (slightly negative) clamped to 0"
+                ));
                 0.0
             } else {
                 return Err(FeReadError::Invalid {
@@ -725,7 +793,10 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
         .map(|(m, _)| *m)
         .collect();
     if !report.rigid_body_modes.is_empty() {
-        report.notes.push(format!("rigid-body modes (frequency 0): {:?}", report.rigid_body_modes));
+        report.notes.push(format!(
+            "rigid-body modes (frequency 0): {:?}",
+            report.rigid_body_modes
+        ));
     }
 
     // Normalisation.
@@ -753,7 +824,9 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                     .into(),
             );
             let s = gm.iter().map(|g| 1.0 / g.sqrt()).collect();
-            report.normalisation = Normalisation::Rescaled { generalised_mass: gm };
+            report.normalisation = Normalisation::Rescaled {
+                generalised_mass: gm,
+            };
             s
         }
     };
@@ -770,7 +843,9 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 .into(),
         );
     } else if bulk.ougcord_global {
-        report.notes.push("PARAM OUGCORD GLOBAL/BASIC: components are printed in the basic system".into());
+        report
+            .notes
+            .push("PARAM OUGCORD GLOBAL/BASIC: components are printed in the basic system".into());
     }
     for &id in &grid_ids {
         let card = bulk.grids.get(&id);
@@ -812,7 +887,8 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 }
                 None => {
                     if bulk.seen_echo && !bulk.grids.is_empty() {
-                        coord_problem.get_or_insert(format!("grid {id} has no GRID card in the echo"));
+                        coord_problem
+                            .get_or_insert(format!("grid {id} has no GRID card in the echo"));
                     }
                     coords = None;
                 }
@@ -828,14 +904,19 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
             message: "every grid has an unresolved output coordinate system".into(),
         });
     }
-    report.notes.push("damping not in the file: set to 0".into());
-    report.notes.push("units are the model's own (Nastran files state none); frequencies in Hz".into());
+    report
+        .notes
+        .push("damping not in the file: set to 0".into());
+    report
+        .notes
+        .push("units are the model's own (Nastran files state none); frequencies in Hz".into());
 
     // Shapes (n_nodes, 6, n_modes).
     let n_modes = modes.len();
     let mut shapes = vec![0.0; keep.len() * 6 * n_modes];
     for (j, m) in modes.iter().enumerate() {
-        let lookup: HashMap<u64, &[f64; 6]> = vectors[m].grids.iter().map(|g| (g.0, &g.1)).collect();
+        let lookup: HashMap<u64, &[f64; 6]> =
+            vectors[m].grids.iter().map(|g| (g.0, &g.1)).collect();
         for (i, (id, frame)) in keep.iter().zip(&frames).enumerate() {
             let v = lookup[id];
             let (t, r) = match frame {
@@ -925,7 +1006,10 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 if vectors.contains_key(&mode) {
                     return Err(FeReadError::Invalid {
                         line: ln,
-                        message: format!("eigenvector {mode} appears twice in subcase {}", subcase.unwrap_or(0)),
+                        message: format!(
+                            "eigenvector {mode} appears twice in subcase {}",
+                            subcase.unwrap_or(0)
+                        ),
                     });
                 }
                 vectors.insert(
@@ -940,11 +1024,14 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 order.push(mode);
                 current = Some(mode);
             } else if let Some(rest) = h.strip_prefix("SUBCASE ID =") {
-                let id = rest.trim().parse::<u64>().map_err(|_| FeReadError::Syntax {
-                    line: ln,
-                    expected: "`$SUBCASE ID = <integer>`".into(),
-                    found: shorten(line),
-                })?;
+                let id = rest
+                    .trim()
+                    .parse::<u64>()
+                    .map_err(|_| FeReadError::Syntax {
+                        line: ln,
+                        expected: "`$SUBCASE ID = <integer>`".into(),
+                        found: shorten(line),
+                    })?;
                 subcase = Some(id);
                 if block == "EIGENVECTOR"
                     && first_subcase.is_some_and(|f| f != id)
@@ -954,12 +1041,15 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 }
             } else if h.starts_with("REAL OUTPUT") {
                 real = true;
-            } else if h.starts_with("REAL-IMAGINARY OUTPUT") || h.starts_with("MAGNITUDE-PHASE OUTPUT") {
+            } else if h.starts_with("REAL-IMAGINARY OUTPUT")
+                || h.starts_with("MAGNITUDE-PHASE OUTPUT")
+            {
                 real = false;
                 if block == "EIGENVECTOR" {
                     complex_blocks += 1;
                 }
-            } else if h.starts_with("TITLE") || h.starts_with("SUBTITLE") || h.starts_with("LABEL") {
+            } else if h.starts_with("TITLE") || h.starts_with("SUBTITLE") || h.starts_with("LABEL")
+            {
                 current = None;
             } else if !h.contains('=') {
                 // A block name: EIGENVECTOR, ELEMENT FORCES, DISPLACEMENTS, ...
@@ -988,7 +1078,8 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                     message: format!("grid {id} appears twice in eigenvector {mode}"),
                 });
             }
-            vec.grids.push((id, [t[0], t[1], t[2], r[0], r[1], r[2]], l));
+            vec.grids
+                .push((id, [t[0], t[1], t[2], r[0], r[1], r[2]], l));
             continue;
         }
         if let Some((id, _, l)) = pending.take() {
@@ -998,11 +1089,14 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 found: shorten(line),
             });
         }
-        let id = cols(line, 0, 10).trim().parse::<u64>().map_err(|_| FeReadError::Syntax {
-            line: ln,
-            expected: "a point id in columns 1-10".into(),
-            found: shorten(line),
-        })?;
+        let id = cols(line, 0, 10)
+            .trim()
+            .parse::<u64>()
+            .map_err(|_| FeReadError::Syntax {
+                line: ln,
+                expected: "a point id in columns 1-10".into(),
+                found: shorten(line),
+            })?;
         match cols(line, 10, 18).trim() {
             "G" => pending = Some((id, fixed3(cols(line, 18, 72), 0, ln, line)?, ln)),
             "S" | "E" | "H" => {
@@ -1030,7 +1124,10 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
         } else {
             "$EIGENVECTOR blocks with $REAL OUTPUT".into()
         };
-        return Err(FeReadError::NoModes { lines: n_lines, expected: why });
+        return Err(FeReadError::NoModes {
+            lines: n_lines,
+            expected: why,
+        });
     }
     if !other_subcases.is_empty() {
         report.notes.push(format!(
@@ -1039,10 +1136,15 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
         ));
     }
     if complex_blocks > 0 {
-        report.notes.push(format!("{complex_blocks} complex eigenvector blocks skipped"));
+        report.notes.push(format!(
+            "{complex_blocks} complex eigenvector blocks skipped"
+        ));
     }
     if !scalar_points.is_empty() {
-        report.notes.push(format!("{} scalar/extra points not included", scalar_points.len()));
+        report.notes.push(format!(
+            "{} scalar/extra points not included",
+            scalar_points.len()
+        ));
     }
     let modes: Vec<u32> = order;
     let first = &vectors[&modes[0]];
@@ -1081,7 +1183,10 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
         if let Some(g) = v.grids.iter().find(|g| !grid_ids.contains(&g.0)) {
             return Err(FeReadError::Invalid {
                 line: g.2,
-                message: format!("grid {} of eigenvector {m} is not in eigenvector {}", g.0, modes[0]),
+                message: format!(
+                    "grid {} of eigenvector {m} is not in eigenvector {}",
+                    g.0, modes[0]
+                ),
             });
         }
     }
@@ -1101,7 +1206,9 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
         }
         if lam < 0.0 {
             if -lam <= NEG_EIG_TOL * max_eig.max(1.0) {
-                report.notes.push(format!("mode {m}: eigenvalue {lam:e} (slightly negative) clamped to 0"));
+                report.notes.push(format!(
+                    "mode {m}: eigenvalue {lam:e} (slightly negative) clamped to 0"
+                ));
                 freqs.push(0.0);
             } else {
                 return Err(FeReadError::Invalid {
@@ -1120,7 +1227,10 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
         .map(|(m, _)| *m)
         .collect();
     if !report.rigid_body_modes.is_empty() {
-        report.notes.push(format!("rigid-body modes (frequency 0): {:?}", report.rigid_body_modes));
+        report.notes.push(format!(
+            "rigid-body modes (frequency 0): {:?}",
+            report.rigid_body_modes
+        ));
     }
     report.normalisation = Normalisation::Unknown {
         reason: "a punch file does not state the generalised mass; shapes used as punched".into(),
@@ -1128,11 +1238,14 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
     report.notes.push(
         "punch files carry no coordinates and no output coordinate systems (CD): components taken as punched".into(),
     );
-    report.notes.push("damping not in the file: set to 0".into());
+    report
+        .notes
+        .push("damping not in the file: set to 0".into());
     let n_modes = modes.len();
     let mut shapes = vec![0.0; grid_ids.len() * 6 * n_modes];
     for (j, m) in modes.iter().enumerate() {
-        let lookup: HashMap<u64, &[f64; 6]> = vectors[m].grids.iter().map(|g| (g.0, &g.1)).collect();
+        let lookup: HashMap<u64, &[f64; 6]> =
+            vectors[m].grids.iter().map(|g| (g.0, &g.1)).collect();
         for (i, id) in grid_ids.iter().enumerate() {
             for (k, v) in lookup[id].iter().enumerate() {
                 shapes[(i * 6 + k) * n_modes + j] = *v;
@@ -1155,14 +1268,18 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
 /// record layout), with a whitespace fallback; all must be finite.
 fn fixed3(s: &str, offset: usize, line: usize, whole: &str) -> Result<[f64; 3], FeReadError> {
     let s = cols(s, offset.min(s.len()), s.len());
-    let fixed: Option<Vec<f64>> = (0..3).map(|k| parse_real(cols(s, k * 18, (k + 1) * 18))).collect();
+    let fixed: Option<Vec<f64>> = (0..3)
+        .map(|k| parse_real(cols(s, k * 18, (k + 1) * 18)))
+        .collect();
     let vals = match fixed {
         Some(v) => v,
-        None => split_reals(s).filter(|v| v.len() == 3).ok_or_else(|| FeReadError::Syntax {
-            line,
-            expected: "three reals in 18-column fields (columns 19-72)".into(),
-            found: shorten(whole),
-        })?,
+        None => split_reals(s)
+            .filter(|v| v.len() == 3)
+            .ok_or_else(|| FeReadError::Syntax {
+                line,
+                expected: "three reals in 18-column fields (columns 19-72)".into(),
+                found: shorten(whole),
+            })?,
     };
     if let Some(v) = vals.iter().find(|v| !v.is_finite()) {
         return Err(FeReadError::Invalid {
