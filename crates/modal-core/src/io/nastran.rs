@@ -609,9 +609,7 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                         a.copy_from_slice(&values);
                         vec.grids.push((id, a, ln));
                     }
-                    "S" | "E" | "H" => {
-                        scalar_points.insert(id);
-                    }
+                    // S, E, H: scalar / extra points (one value).
                     _ => {
                         scalar_points.insert(id);
                     }
