@@ -10,6 +10,8 @@ pub mod analysis;
 #[cfg(feature = "std")]
 pub mod design;
 #[cfg(feature = "std")]
+pub mod io;
+#[cfg(feature = "std")]
 pub mod linalg;
 #[cfg(feature = "std")]
 pub mod model;

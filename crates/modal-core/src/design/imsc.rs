@@ -148,7 +148,9 @@ pub fn optimal_gain(omega: f64, zeta: f64, r: f64) -> Result<(f64, f64), DesignE
 /// max(rows, cols) eps s_max. Returns (pinv, rank).
 fn pseudo_inverse(a: &Mat<f64>) -> Result<(Mat<f64>, usize), DesignError> {
     let (m, n) = (a.nrows(), a.ncols());
-    let svd = a.thin_svd().map_err(|_| DesignError::NoConvergence("singular value decomposition"))?;
+    let svd = a
+        .thin_svd()
+        .map_err(|_| DesignError::NoConvergence("singular value decomposition"))?;
     let (u, s, v) = (svd.U(), svd.S(), svd.V());
     let k = m.min(n);
     let smax = if k > 0 { s[0] } else { 0.0 };
@@ -159,7 +161,11 @@ fn pseudo_inverse(a: &Mat<f64>) -> Result<(Mat<f64>, usize), DesignError> {
 }
 
 impl ImscDesign {
-    fn from_modal_gains(plant: &ModalPlant, gains: Vec<ModalGain>, allocation: Allocation) -> Result<Self, DesignError> {
+    fn from_modal_gains(
+        plant: &ModalPlant,
+        gains: Vec<ModalGain>,
+        allocation: Allocation,
+    ) -> Result<Self, DesignError> {
         let m = plant.n_modes();
         let b_l = plant.modal_input();
         if b_l.ncols() == 0 {
