@@ -1,1 +1,2 @@
+pub mod closed_loop;
 pub mod kalman;

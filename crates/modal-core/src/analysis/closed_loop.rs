@@ -1,0 +1,227 @@
+//! The full closed loop with spillover (thesis 4.4): the plant with every
+//! modelled mode, and a controller and observer that know only their own
+//! modes.
+//!
+//! Plant (N modes, state x, 2N): x' = A x + B u + B_w w, y = C x + D u + D_w w.
+//! Controller on the modes O (state x_o, a subset of x): u = -K x_hat.
+//! Observer on O: x_hat' = A_o x_hat + B_o u + L (y - C_o x_hat - D_o u),
+//! i.e. it predicts the outputs from its own modes only; what the other
+//! modes put into y reaches it as *observation spillover* L C_r, and what u
+//! does to the other modes is *control spillover* B_r K.
+//!
+//! With z = [x; x_hat]:
+//! z' = [[A, -B K], [L C, A_o - B_o K - L C_o - L (D - D_o) K]] z
+//!      + [B_w; L D_w] w.
+//! Without an observer (reference runs on true modal states): u = -K S x,
+//! S selecting x_o from x, and z = x.
+
+use crate::linalg::eig::eigenvalues;
+use crate::plant::ModalPlant;
+use faer::{c64, Mat};
+
+/// What is wrong with a closed-loop request.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ClosedLoopError {
+    /// A gain of the wrong size.
+    #[error("{arg} is {rows}x{cols}, expected {expected}")]
+    Shape {
+        /// "K" or "L".
+        arg: &'static str,
+        /// Rows given.
+        rows: usize,
+        /// Columns given.
+        cols: usize,
+        /// The expected size.
+        expected: String,
+    },
+    /// A controller mode the plant does not have.
+    #[error(transparent)]
+    Plant(#[from] crate::plant::PlantError),
+    /// NaN or inf in a gain.
+    #[error("{0} has non-finite entries")]
+    NonFinite(&'static str),
+    /// The eigenvalue solver failed.
+    #[error("the closed-loop eigenvalue computation failed")]
+    NoConvergence,
+}
+
+/// One closed-loop eigenvalue pair (or real eigenvalue) with its natural
+/// frequency and damping ratio.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClosedLoopPole {
+    /// The eigenvalue (1/s); for a pair, the one with Im >= 0.
+    pub pole: c64,
+    /// |pole| / (2 pi) (Hz).
+    pub natural_frequency_hz: f64,
+    /// -Re(pole) / |pole|.
+    pub damping: f64,
+}
+
+/// The closed loop as a state-space system, its eigenvalues and verdict.
+#[derive(Clone, Debug)]
+pub struct ClosedLoop {
+    /// Closed-loop state matrix (2N or 2N + 2 m_o square).
+    pub a: Mat<f64>,
+    /// Disturbance input matrix of the closed loop.
+    pub b_w: Mat<f64>,
+    /// Sensor outputs y = c_y z + d_y w.
+    pub c_y: Mat<f64>,
+    /// Sensor feedthrough from w.
+    pub d_y: Mat<f64>,
+    /// Actuator commands u = c_u z.
+    pub c_u: Mat<f64>,
+    /// Every eigenvalue of `a`.
+    pub eigenvalues: Vec<c64>,
+    /// Poles with Im >= 0, by increasing natural frequency.
+    pub poles: Vec<ClosedLoopPole>,
+    /// Largest real part of the eigenvalues (1/s): the stability margin
+    /// (negative = stable).
+    pub max_real_part: f64,
+    /// Control spillover B_r K: (2 N_r, 2 m_o), zero when every mode is controlled.
+    pub control_spillover: Mat<f64>,
+    /// Observation spillover L C_r: (2 m_o, 2 N_r), empty without an observer.
+    pub observation_spillover: Mat<f64>,
+}
+
+impl ClosedLoop {
+    /// Stable when every eigenvalue has a real part below -`tol` (1/s).
+    pub fn is_stable(&self, tol: f64) -> bool {
+        self.max_real_part < -tol
+    }
+
+    /// The closed-loop pole nearest (in the complex plane) to `target`.
+    pub fn nearest_pole(&self, target: c64) -> Option<ClosedLoopPole> {
+        self.poles
+            .iter()
+            .copied()
+            .min_by(|a, b| (a.pole - target).norm().total_cmp(&(b.pole - target).norm()))
+    }
+}
+
+fn check(arg: &'static str, m: &Mat<f64>, rows: usize, cols: usize) -> Result<(), ClosedLoopError> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(ClosedLoopError::Shape {
+            arg,
+            rows: m.nrows(),
+            cols: m.ncols(),
+            expected: format!("{rows}x{cols}"),
+        });
+    }
+    if (0..cols).any(|j| (0..rows).any(|i| !m[(i, j)].is_finite())) {
+        return Err(ClosedLoopError::NonFinite(arg));
+    }
+    Ok(())
+}
+
+/// Positions of the controller modes' states within the plant state.
+fn state_positions(plant: &ModalPlant, modes: &[u32]) -> Vec<usize> {
+    let n = plant.n_modes();
+    let idx: Vec<usize> = modes
+        .iter()
+        .map(|m| plant.mode_numbers().iter().position(|x| x == m).unwrap_or(usize::MAX))
+        .collect();
+    idx.iter().copied().chain(idx.iter().map(|&i| i + n)).collect()
+}
+
+/// Assembles the closed loop of `plant` (every modelled mode) with the
+/// state-feedback gain `k` (n_actuators, 2 m_o) on the modes `modes`, and
+/// optionally the observer gain `l` (2 m_o, n_sensors) on the same modes.
+/// Without `l`, the gain acts on the true modal states.
+pub fn closed_loop(
+    plant: &ModalPlant,
+    modes: &[u32],
+    k: &Mat<f64>,
+    l: Option<&Mat<f64>>,
+) -> Result<ClosedLoop, ClosedLoopError> {
+    let (obs, rest) = plant.split(modes)?;
+    let n = plant.n_states();
+    let no = obs.n_states();
+    let (na, ns, nw) = (
+        plant.actuator_names().len(),
+        plant.sensor_names().len(),
+        plant.disturbance_names().len(),
+    );
+    check("K", k, na, no)?;
+    let pos = state_positions(plant, modes);
+    let ss = plant.matrices();
+    let bk = &ss.b * k; // (n, no)
+    let dk = &ss.d * k; // (ns, no)
+    let control_spillover = match &rest {
+        Some(r) => &r.b() * k,
+        None => Mat::zeros(0, no),
+    };
+    let (a, b_w, c_y, c_u, observation_spillover) = match l {
+        None => {
+            let mut a = ss.a.clone();
+            for (jo, &j) in pos.iter().enumerate() {
+                for i in 0..n {
+                    a[(i, j)] -= bk[(i, jo)];
+                }
+            }
+            let mut c_y = ss.c.clone();
+            let mut c_u = Mat::zeros(na, n);
+            for (jo, &j) in pos.iter().enumerate() {
+                for i in 0..ns {
+                    c_y[(i, j)] -= dk[(i, jo)];
+                }
+                for i in 0..na {
+                    c_u[(i, j)] = -k[(i, jo)];
+                }
+            }
+            (a, ss.b_w.clone(), c_y, c_u, Mat::zeros(0, 0))
+        }
+        Some(l) => {
+            check("L", l, no, ns)?;
+            let o = obs.matrices();
+            let lc = l * &ss.c;
+            let d_minus = &ss.d - &o.d;
+            let obs_block = &o.a - &o.b * k - l * &o.c - l * &d_minus * k;
+            let size = n + no;
+            let mut a = Mat::zeros(size, size);
+            a.as_mut().get_mut(0..n, 0..n).copy_from(&ss.a);
+            a.as_mut().get_mut(0..n, n..size).copy_from(-&bk);
+            a.as_mut().get_mut(n..size, 0..n).copy_from(&lc);
+            a.as_mut().get_mut(n..size, n..size).copy_from(&obs_block);
+            let mut b_w = Mat::zeros(size, nw);
+            b_w.as_mut().get_mut(0..n, ..).copy_from(&ss.b_w);
+            b_w.as_mut().get_mut(n..size, ..).copy_from(l * &ss.d_w);
+            let mut c_y = Mat::zeros(ns, size);
+            c_y.as_mut().get_mut(.., 0..n).copy_from(&ss.c);
+            c_y.as_mut().get_mut(.., n..size).copy_from(-&dk);
+            let mut c_u = Mat::zeros(na, size);
+            c_u.as_mut().get_mut(.., n..size).copy_from(-k);
+            let obs_spill = match &rest {
+                Some(r) => l * &r.c(),
+                None => Mat::zeros(no, 0),
+            };
+            (a, b_w, c_y, c_u, obs_spill)
+        }
+    };
+    let eig = eigenvalues(a.as_ref()).ok_or(ClosedLoopError::NoConvergence)?;
+    let max_real_part = eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+    let mut poles: Vec<ClosedLoopPole> = eig
+        .iter()
+        .filter(|z| z.im >= 0.0)
+        .map(|&z| {
+            let r = z.norm();
+            ClosedLoopPole {
+                pole: z,
+                natural_frequency_hz: r / (2.0 * core::f64::consts::PI),
+                damping: if r > 0.0 { -z.re / r } else { 0.0 },
+            }
+        })
+        .collect();
+    poles.sort_by(|a, b| a.natural_frequency_hz.total_cmp(&b.natural_frequency_hz));
+    Ok(ClosedLoop {
+        a,
+        b_w,
+        c_y,
+        d_y: ss.d_w,
+        c_u,
+        eigenvalues: eig,
+        poles,
+        max_real_part,
+        control_spillover,
+        observation_spillover,
+    })
+}
