@@ -10,7 +10,23 @@ in N, moments in N m, displacements in m; mode shapes mass-normalised
 ``x, y, z, rx, ry, rz``; modes by their 1-based mode numbers.
 """
 
-from ._native import ModalModel, StateSpace, __version__
+from ._native import (
+    ClosedLoop,
+    ImscDesign,
+    ModalModel,
+    Observer,
+    StateSpace,
+    __version__,
+    closed_loop,
+    ctrb,
+    imsc_optimal,
+    imsc_pole_placement,
+    luenberger,
+    obsv,
+    pbh,
+    place,
+    place_observer,
+)
 from .errors import ComputationError, InputError, ModalSpaceError
 
 simply_supported_beam = ModalModel.simply_supported_beam
@@ -19,6 +35,18 @@ fe_beam = ModalModel.fe_beam
 __all__ = [
     "ModalModel",
     "StateSpace",
+    "ImscDesign",
+    "Observer",
+    "ClosedLoop",
+    "place",
+    "place_observer",
+    "ctrb",
+    "obsv",
+    "pbh",
+    "imsc_pole_placement",
+    "imsc_optimal",
+    "luenberger",
+    "closed_loop",
     "ModalSpaceError",
     "InputError",
     "ComputationError",

@@ -76,6 +76,12 @@ pub fn f64_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     Ok(f64_array(obj, name, 1)?.0)
 }
 
+/// A 2-D float64 array argument as a faer matrix.
+pub fn f64_matrix(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Mat<f64>> {
+    let (data, shape) = f64_array(obj, name, 2)?;
+    Ok(Mat::from_fn(shape[0], shape[1], |i, j| data[i * shape[1] + j]))
+}
+
 fn type_name(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type()
         .name()

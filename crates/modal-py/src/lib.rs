@@ -6,6 +6,7 @@
 #![allow(clippy::too_many_arguments)]
 
 mod convert;
+mod design;
 mod model;
 
 use pyo3::prelude::*;
@@ -22,6 +23,18 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<model::PyModalModel>()?;
     m.add_class::<model::PyStateSpace>()?;
+    m.add_class::<design::PyImscDesign>()?;
+    m.add_class::<design::PyObserver>()?;
+    m.add_class::<design::PyClosedLoop>()?;
+    m.add_function(wrap_pyfunction!(design::place, m)?)?;
+    m.add_function(wrap_pyfunction!(design::place_observer, m)?)?;
+    m.add_function(wrap_pyfunction!(design::ctrb, m)?)?;
+    m.add_function(wrap_pyfunction!(design::obsv, m)?)?;
+    m.add_function(wrap_pyfunction!(design::pbh, m)?)?;
+    m.add_function(wrap_pyfunction!(design::imsc_pole_placement, m)?)?;
+    m.add_function(wrap_pyfunction!(design::imsc_optimal, m)?)?;
+    m.add_function(wrap_pyfunction!(design::luenberger, m)?)?;
+    m.add_function(wrap_pyfunction!(design::closed_loop, m)?)?;
     m.add_function(wrap_pyfunction!(cli_main, m)?)?;
     Ok(())
 }

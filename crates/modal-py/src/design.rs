@@ -1,0 +1,477 @@
+//! Design and analysis functions for Python: python-control names for the
+//! low-level ones (`place`, `ctrb`, `obsv`), modal ones on a `StateSpace`.
+
+use crate::convert::{computation_error, f64_matrix, f64_vector, input_error, matrix_to_numpy};
+use crate::model::PyStateSpace;
+use faer::c64;
+use modal_core::analysis::closed_loop::{closed_loop as core_closed_loop, ClosedLoop, ClosedLoopError};
+use modal_core::analysis::kalman;
+use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+use modal_core::design::observer::{luenberger as core_luenberger, luenberger_at, ObserverDesign};
+use modal_core::design::place::{place_observer_with, place_with, PlaceError, PlaceOptions};
+use modal_core::design::DesignError;
+use numpy::PyArray2;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyAny, PyDict};
+
+fn place_error(py: Python<'_>, e: PlaceError) -> PyErr {
+    match e {
+        PlaceError::SingularEigenvectors { .. } | PlaceError::Inaccurate { .. } | PlaceError::NoConvergence(_) => {
+            computation_error(py, e.to_string())
+        }
+        _ => input_error(py, e.to_string()),
+    }
+}
+
+fn design_error(py: Python<'_>, e: DesignError) -> PyErr {
+    match e {
+        DesignError::Place(p) => place_error(py, p),
+        DesignError::NoConvergence(_) => computation_error(py, e.to_string()),
+        _ => input_error(py, e.to_string()),
+    }
+}
+
+fn analysis_error(py: Python<'_>, e: kalman::AnalysisError) -> PyErr {
+    match e {
+        kalman::AnalysisError::NoConvergence(_) => computation_error(py, e.to_string()),
+        _ => input_error(py, e.to_string()),
+    }
+}
+
+/// A (n,) complex array-like as c64 values.
+fn complex_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<c64>> {
+    let np = obj.py().import("numpy")?;
+    let arr = np.call_method1("asarray", (obj,))?;
+    let re = f64_vector(&np.call_method1("real", (&arr,))?, name)?;
+    let im = f64_vector(&np.call_method1("imag", (&arr,))?, name)?;
+    Ok(re.into_iter().zip(im).map(|(r, i)| c64::new(r, i)).collect())
+}
+
+/// c64 values as a (n,) complex128 numpy array.
+fn complex_to_numpy<'py>(py: Python<'py>, v: &[c64]) -> PyResult<Bound<'py, PyAny>> {
+    let list: Vec<pyo3::Bound<'py, pyo3::types::PyComplex>> = v
+        .iter()
+        .map(|z| pyo3::types::PyComplex::from_doubles(py, z.re, z.im))
+        .collect();
+    py.import("numpy")?.call_method1("asarray", (list, "complex128"))
+}
+
+fn options(pole_tol: Option<f64>) -> PlaceOptions {
+    let mut o = PlaceOptions::default();
+    if let Some(t) = pole_tol {
+        o.pole_tol = t;
+    }
+    o
+}
+
+/// place(A, B, poles, *, pole_tol=1e-6) -> K
+///
+/// State-feedback gain K (m, n) with eig(A - B K) = poles (python-control
+/// semantics). Single input: the unique gain by the eigenvector method;
+/// several inputs: robust Kautsky-Nichols-Van Dooren placement. Raises
+/// InputError for an uncontrollable pair or impossible request, and
+/// ComputationError when the achieved poles miss the request by more than
+/// pole_tol (relative): an ill-conditioned placement is refused, never
+/// returned silently.
+#[pyfunction]
+#[pyo3(signature = (A, B, poles, *, pole_tol=None))]
+#[allow(non_snake_case)]
+pub fn place<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    B: &Bound<'py, PyAny>,
+    poles: &Bound<'py, PyAny>,
+    pole_tol: Option<f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (a, b, p) = (
+        f64_matrix(A, "A")?,
+        f64_matrix(B, "B")?,
+        complex_vector(poles, "poles")?,
+    );
+    let opts = options(pole_tol);
+    let res = py
+        .detach(|| place_with(a.as_ref(), b.as_ref(), &p, &opts))
+        .map_err(|e| place_error(py, e))?;
+    Ok(matrix_to_numpy(py, &res.k))
+}
+
+/// place_observer(A, C, poles, *, pole_tol=1e-6) -> L
+///
+/// Observer gain L (n, p) with eig(A - L C) = poles (dual of place).
+#[pyfunction]
+#[pyo3(signature = (A, C, poles, *, pole_tol=None))]
+#[allow(non_snake_case)]
+pub fn place_observer<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    C: &Bound<'py, PyAny>,
+    poles: &Bound<'py, PyAny>,
+    pole_tol: Option<f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (a, c, p) = (
+        f64_matrix(A, "A")?,
+        f64_matrix(C, "C")?,
+        complex_vector(poles, "poles")?,
+    );
+    let opts = options(pole_tol);
+    let res = py
+        .detach(|| place_observer_with(a.as_ref(), c.as_ref(), &p, &opts))
+        .map_err(|e| place_error(py, e))?;
+    Ok(matrix_to_numpy(py, &res.k))
+}
+
+/// ctrb(A, B) -> [B, AB, ..., A^(n-1) B] (python-control semantics).
+#[pyfunction]
+#[allow(non_snake_case)]
+pub fn ctrb<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, B: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (a, b) = (f64_matrix(A, "A")?, f64_matrix(B, "B")?);
+    let m = kalman::ctrb(a.as_ref(), b.as_ref()).map_err(|e| analysis_error(py, e))?;
+    Ok(matrix_to_numpy(py, &m))
+}
+
+/// obsv(A, C) -> [C; CA; ...; C A^(n-1)] (python-control semantics).
+#[pyfunction]
+#[allow(non_snake_case)]
+pub fn obsv<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, C: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (a, c) = (f64_matrix(A, "A")?, f64_matrix(C, "C")?);
+    let m = kalman::obsv(a.as_ref(), c.as_ref()).map_err(|e| analysis_error(py, e))?;
+    Ok(matrix_to_numpy(py, &m))
+}
+
+/// pbh(A, B) -> (eigenvalues, measures)
+///
+/// Per-eigenvalue PBH controllability measure: the normalised smallest
+/// singular value of [A - lambda I, B] (0 = uncontrollable), sorted by
+/// |lambda|. For the observability measure pass (A.T, C.T).
+#[pyfunction]
+#[allow(non_snake_case)]
+pub fn pbh<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    B: &Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyAny>, Vec<f64>)> {
+    let (a, b) = (f64_matrix(A, "A")?, f64_matrix(B, "B")?);
+    let modes = kalman::pbh_controllable_modes(a.as_ref(), b.as_ref()).map_err(|e| analysis_error(py, e))?;
+    let eig: Vec<c64> = modes.iter().map(|m| m.eigenvalue).collect();
+    Ok((complex_to_numpy(py, &eig)?, modes.iter().map(|m| m.measure).collect()))
+}
+
+/// An IMSC design: modal gains g (1/s^2), h (1/s) per controlled mode and the
+/// physical gain K (u = -K x_c, x_c = [eta_c; eta_c']).
+#[pyclass(name = "ImscDesign", module = "modalspace")]
+pub struct PyImscDesign {
+    inner: ImscDesign,
+    modes: Vec<u32>,
+}
+
+#[pymethods]
+impl PyImscDesign {
+    /// (n_actuators, 2 m_c) physical gain.
+    #[getter(K)]
+    fn k<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_to_numpy(py, &self.inner.k)
+    }
+    /// Displacement gains g_r (1/s^2), one per controlled mode.
+    #[getter]
+    fn g(&self) -> Vec<f64> {
+        self.inner.gains.iter().map(|g| g.g).collect()
+    }
+    /// Velocity gains h_r (1/s), one per controlled mode.
+    #[getter]
+    fn h(&self) -> Vec<f64> {
+        self.inner.gains.iter().map(|g| g.h).collect()
+    }
+    /// Controlled mode numbers.
+    #[getter]
+    fn modes(&self) -> Vec<u32> {
+        self.modes.clone()
+    }
+    /// ||B_L K - G|| / ||G||: 0 when the modal forces are realised exactly.
+    #[getter]
+    fn allocation_error(&self) -> f64 {
+        self.inner.allocation_error
+    }
+    /// Whether the actuators realise the modal forces exactly.
+    #[getter]
+    fn exact(&self) -> bool {
+        self.inner.is_exact()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "ImscDesign(modes={:?}, g={:?}, h={:?}, exact={})",
+            self.modes,
+            self.g(),
+            self.h(),
+            self.exact()
+        )
+    }
+}
+
+fn controlled(py: Python<'_>, plant: &PyStateSpace, modes: &[u32]) -> PyResult<modal_core::plant::ModalPlant> {
+    plant
+        .plant
+        .split(modes)
+        .map(|(c, _)| c)
+        .map_err(|e| input_error(py, e.to_string()))
+}
+
+fn allocation(allow_inexact: bool) -> Allocation {
+    if allow_inexact {
+        Allocation::AllowInexact
+    } else {
+        Allocation::RequireExact
+    }
+}
+
+/// imsc_pole_placement(plant, modes, *, damping=1/sqrt(2), keep="natural", poles=None, allow_inexact=False) -> ImscDesign
+///
+/// Independent modal space control by pole placement (thesis 4.2.1) of the
+/// controlled `modes` (mode numbers) of `plant`. keep="natural" keeps each
+/// mode's undamped natural frequency (g = 0, h = 2 omega (zeta_d - zeta));
+/// keep="damped" is the thesis's eq. 4.13 read literally (damped frequency
+/// kept; achieved damping zeta_d / sqrt(1 + zeta_d^2)). poles: explicit
+/// closed-loop poles (one complex pole with Im >= 0 per mode) instead.
+/// With fewer independent actuators than modes the allocation is inexact:
+/// an InputError unless allow_inexact=True.
+#[pyfunction]
+#[pyo3(signature = (plant, modes, *, damping=None, keep="natural", poles=None, allow_inexact=false))]
+pub fn imsc_pole_placement(
+    py: Python<'_>,
+    plant: &PyStateSpace,
+    modes: Vec<u32>,
+    damping: Option<&Bound<'_, PyAny>>,
+    keep: &str,
+    poles: Option<&Bound<'_, PyAny>>,
+    allow_inexact: bool,
+) -> PyResult<PyImscDesign> {
+    let ctrl = controlled(py, plant, &modes)?;
+    let targets: Vec<ImscTarget> = match poles {
+        Some(p) => complex_vector(p, "poles")?
+            .into_iter()
+            .map(|z| ImscTarget::Pole { re: z.re, im: z.im })
+            .collect(),
+        None => {
+            let z = match damping {
+                Some(d) => f64_vector(d, "damping")?,
+                None => vec![std::f64::consts::FRAC_1_SQRT_2],
+            };
+            match keep {
+                "natural" => z.into_iter().map(ImscTarget::Damping).collect(),
+                "damped" => z.into_iter().map(ImscTarget::DampingKeepDampedFrequency).collect(),
+                _ => {
+                    return Err(PyValueError::new_err(format!(
+                        "keep: expected \"natural\" or \"damped\", got {keep:?}"
+                    )))
+                }
+            }
+        }
+    };
+    let inner =
+        ImscDesign::pole_placement(&ctrl, &targets, allocation(allow_inexact)).map_err(|e| design_error(py, e))?;
+    Ok(PyImscDesign { inner, modes })
+}
+
+/// imsc_optimal(plant, modes, *, R=1e-3, allow_inexact=False) -> ImscDesign
+///
+/// Meirovitch's steady-state optimal IMSC (thesis 4.2.2): per mode the LQR
+/// gain of its 2x2 system with Q_r = diag(omega_r^2, 1) and control weight
+/// R (scalar or one per mode).
+#[pyfunction]
+#[pyo3(signature = (plant, modes, *, R=None, allow_inexact=false))]
+#[allow(non_snake_case)]
+pub fn imsc_optimal(
+    py: Python<'_>,
+    plant: &PyStateSpace,
+    modes: Vec<u32>,
+    R: Option<&Bound<'_, PyAny>>,
+    allow_inexact: bool,
+) -> PyResult<PyImscDesign> {
+    let ctrl = controlled(py, plant, &modes)?;
+    let r = match R {
+        Some(r) => f64_vector(r, "R")?,
+        None => vec![1e-3],
+    };
+    let inner = ImscDesign::optimal(&ctrl, &r, allocation(allow_inexact)).map_err(|e| design_error(py, e))?;
+    Ok(PyImscDesign { inner, modes })
+}
+
+/// An observer on a set of modes: gain L (2 m_o, n_sensors).
+#[pyclass(name = "Observer", module = "modalspace")]
+pub struct PyObserver {
+    inner: ObserverDesign,
+}
+
+#[pymethods]
+impl PyObserver {
+    /// (2 m_o, n_sensors) observer gain.
+    #[getter(L)]
+    fn l<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_to_numpy(py, &self.inner.l)
+    }
+    /// Observed mode numbers.
+    #[getter]
+    fn modes(&self) -> Vec<u32> {
+        self.inner.modes.clone()
+    }
+    /// Requested poles of A_o - L C_o (1/s).
+    #[getter]
+    fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        complex_to_numpy(py, &self.inner.poles)
+    }
+    /// Achieved poles, recomputed from L.
+    #[getter]
+    fn achieved_poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        complex_to_numpy(py, &self.inner.achieved_poles)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Observer(modes={:?}, L shape=({}, {}))",
+            self.inner.modes,
+            self.inner.l.nrows(),
+            self.inner.l.ncols()
+        )
+    }
+}
+
+/// luenberger(plant, modes, *, factor=5.0, poles=None, pole_tol=1e-6) -> Observer
+///
+/// Luenberger observer on `modes` of `plant` (dual pole placement) with
+/// poles `factor` times the plant's (thesis: 5-10), or explicit `poles`.
+/// Refuses (ComputationError) a gain whose poles miss the request.
+#[pyfunction]
+#[pyo3(signature = (plant, modes, *, factor=5.0, poles=None, pole_tol=None))]
+pub fn luenberger(
+    py: Python<'_>,
+    plant: &PyStateSpace,
+    modes: Vec<u32>,
+    factor: f64,
+    poles: Option<&Bound<'_, PyAny>>,
+    pole_tol: Option<f64>,
+) -> PyResult<PyObserver> {
+    let obs_plant = controlled(py, plant, &modes)?;
+    let opts = options(pole_tol);
+    let inner = match poles {
+        Some(p) => {
+            let p = complex_vector(p, "poles")?;
+            py.detach(|| luenberger_at(&obs_plant, &p, &opts))
+        }
+        None => py.detach(|| core_luenberger(&obs_plant, factor, &opts)),
+    }
+    .map_err(|e| design_error(py, e))?;
+    Ok(PyObserver { inner })
+}
+
+/// The closed loop of a plant (every modelled mode) with a controller and
+/// optional observer on some modes, with its eigenvalues and spillover.
+#[pyclass(name = "ClosedLoop", module = "modalspace")]
+pub struct PyClosedLoop {
+    inner: ClosedLoop,
+}
+
+#[pymethods]
+impl PyClosedLoop {
+    /// Closed-loop state matrix.
+    #[getter(A)]
+    fn a<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_to_numpy(py, &self.inner.a)
+    }
+    /// Disturbance input matrix.
+    #[getter(B_w)]
+    fn b_w<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_to_numpy(py, &self.inner.b_w)
+    }
+    /// Sensor output matrix (y = C_y z + D_y w).
+    #[getter(C_y)]
+    fn c_y<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_to_numpy(py, &self.inner.c_y)
+    }
+    /// Sensor feedthrough from the disturbances.
+    #[getter(D_y)]
+    fn d_y<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_to_numpy(py, &self.inner.d_y)
+    }
+    /// Actuator command output matrix (u = C_u z).
+    #[getter(C_u)]
+    fn c_u<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_to_numpy(py, &self.inner.c_u)
+    }
+    /// Every closed-loop eigenvalue (1/s).
+    #[getter]
+    fn eigenvalues<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        complex_to_numpy(py, &self.inner.eigenvalues)
+    }
+    /// Largest real part (1/s): negative means stable.
+    #[getter]
+    fn max_real_part(&self) -> f64 {
+        self.inner.max_real_part
+    }
+    /// Stability verdict (every real part below -1e-9 1/s).
+    #[getter]
+    fn stable(&self) -> bool {
+        self.inner.is_stable(1e-9)
+    }
+    /// Control spillover B_r K.
+    #[getter]
+    fn control_spillover<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_to_numpy(py, &self.inner.control_spillover)
+    }
+    /// Observation spillover L C_r.
+    #[getter]
+    fn observation_spillover<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_to_numpy(py, &self.inner.observation_spillover)
+    }
+    /// Poles with Im >= 0 as (natural frequency in Hz, damping ratio) pairs,
+    /// by increasing frequency.
+    #[getter]
+    fn modal_damping(&self) -> Vec<(f64, f64)> {
+        self.inner
+            .poles
+            .iter()
+            .map(|p| (p.natural_frequency_hz, p.damping))
+            .collect()
+    }
+    /// A plain dict of the verdict and poles.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("stable", self.stable())?;
+        d.set_item("max_real_part", self.inner.max_real_part)?;
+        d.set_item("modal_damping", self.modal_damping())?;
+        Ok(d)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "ClosedLoop({} states, {}, max real part {:.4} 1/s)",
+            self.inner.a.nrows(),
+            if self.stable() { "stable" } else { "UNSTABLE" },
+            self.inner.max_real_part
+        )
+    }
+}
+
+/// closed_loop(plant, modes, K, L=None) -> ClosedLoop
+///
+/// The full closed loop: `plant` with every modelled mode, u = -K x_hat with
+/// K (n_actuators, 2 m_o) over the modes `modes`; with an observer gain L
+/// (2 m_o, n_sensors) on the same modes, or on the true modal states when
+/// L is None. Reports eigenvalues, stability and spillover (thesis 4.4).
+#[pyfunction]
+#[pyo3(signature = (plant, modes, K, L=None))]
+#[allow(non_snake_case)]
+pub fn closed_loop(
+    py: Python<'_>,
+    plant: &PyStateSpace,
+    modes: Vec<u32>,
+    K: &Bound<'_, PyAny>,
+    L: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyClosedLoop> {
+    let k = f64_matrix(K, "K")?;
+    let l = L.map(|l| f64_matrix(l, "L")).transpose()?;
+    let inner = py
+        .detach(|| core_closed_loop(&plant.plant, &modes, &k, l.as_ref()))
+        .map_err(|e| match e {
+            ClosedLoopError::NoConvergence => computation_error(py, e.to_string()),
+            _ => input_error(py, e.to_string()),
+        })?;
+    Ok(PyClosedLoop { inner })
+}
