@@ -181,3 +181,33 @@ fn true_state_feedback_leaves_uncontrolled_modes_alone() {
     let want = c64::new(-ZETA_D * plant.omega()[0], plant.omega()[0] * ZETA_D);
     assert!((cl.nearest_pole(want).unwrap().pole - want).norm() < 1e-9 * want.norm());
 }
+
+#[test]
+fn coupled_pole_placement_controls_two_modes_with_one_actuator() {
+    use modal_core::design::coupled::coupled_pole_placement;
+    // Thesis 5.2.2.2: actuator at node 14, modes 1 and 2.
+    let model = beam();
+    let plant = plant_5221(&model, 14);
+    let (ctrl, _) = plant.split(&[1, 2]).unwrap();
+    let d = coupled_pole_placement(&ctrl, &[ImscTarget::Damping(ZETA_D)], &PlaceOptions::default()).unwrap();
+    assert_eq!(d.k.ncols(), 4);
+    // True-state feedback on all 6 modelled modes: modes 1-2 at the requested
+    // damping, the rest untouched, stable.
+    let cl = closed_loop(&plant, &[1, 2], &d.k, None).unwrap();
+    for r in 0..2 {
+        let want = c64::new(-ZETA_D * plant.omega()[r], ZETA_D * plant.omega()[r]);
+        let near = cl.nearest_pole(want).unwrap();
+        assert!(
+            (near.damping - ZETA_D).abs() < 1e-8,
+            "mode {}: damping {}",
+            r + 1,
+            near.damping
+        );
+    }
+    assert!(cl.is_stable(0.0));
+    // At node 11 (a node of mode 2) the pair is uncontrollable.
+    let plant11 = plant_5221(&model, 11);
+    let (ctrl11, _) = plant11.split(&[1, 2]).unwrap();
+    let e = coupled_pole_placement(&ctrl11, &[ImscTarget::Damping(ZETA_D)], &PlaceOptions::default()).unwrap_err();
+    assert!(matches!(e, DesignError::Place(_)), "{e:?}");
+}

@@ -12,7 +12,7 @@
 
 use super::DesignError;
 use crate::plant::ModalPlant;
-use faer::Mat;
+use faer::{c64, Mat};
 
 /// The closed-loop target of one mode under IMSC pole placement.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,30 +87,38 @@ fn check_finite_positive(name: &'static str, v: f64) -> Result<f64, DesignError>
     }
 }
 
+/// The closed-loop pole (Im >= 0) that `target` asks of a mode with natural
+/// frequency `omega` (rad/s).
+pub fn target_pole(omega: f64, target: ImscTarget) -> Result<c64, DesignError> {
+    match target {
+        ImscTarget::Damping(zd) => {
+            check_damping_target(zd)?;
+            Ok(c64::new(-zd * omega, omega * (1.0 - zd * zd).sqrt()))
+        }
+        ImscTarget::DampingKeepDampedFrequency(zd) => {
+            check_damping_target(zd)?;
+            Ok(c64::new(-zd * omega, omega))
+        }
+        ImscTarget::Pole { re, im } => {
+            if re.is_finite() && im.is_finite() && re < 0.0 && im >= 0.0 {
+                Ok(c64::new(re, im))
+            } else {
+                Err(DesignError::InvalidParameter {
+                    name: "pole",
+                    value: re,
+                    expected: "a finite pole re + i im with re < 0 and im >= 0",
+                })
+            }
+        }
+    }
+}
+
 /// The IMSC pole-placement gains (g, h) of a mode with natural frequency
 /// `omega` (rad/s) and damping `zeta`, for `target` (thesis eq. 4.9-4.10:
 /// g = a^2 + b^2 - omega^2, h = 2 a - 2 zeta omega for the pole -a + i b).
 pub fn pole_placement_gain(omega: f64, zeta: f64, target: ImscTarget) -> Result<(f64, f64), DesignError> {
-    let (a, b) = match target {
-        ImscTarget::Damping(zd) => {
-            check_damping_target(zd)?;
-            (zd * omega, omega * (1.0 - zd * zd).sqrt())
-        }
-        ImscTarget::DampingKeepDampedFrequency(zd) => {
-            check_damping_target(zd)?;
-            (zd * omega, omega)
-        }
-        ImscTarget::Pole { re, im } => {
-            if !(re.is_finite() && im.is_finite() && re < 0.0 && im >= 0.0) {
-                return Err(DesignError::InvalidParameter {
-                    name: "pole",
-                    value: re,
-                    expected: "a finite pole re + i im with re < 0 and im >= 0",
-                });
-            }
-            (-re, im)
-        }
-    };
+    let p = target_pole(omega, target)?;
+    let (a, b) = (-p.re, p.im);
     Ok((a * a + b * b - omega * omega, 2.0 * a - 2.0 * zeta * omega))
 }
 

@@ -1,5 +1,6 @@
 //! Controller and observer design: pole placement, IMSC, observers.
 
+pub mod coupled;
 mod error;
 pub mod imsc;
 pub mod observer;
