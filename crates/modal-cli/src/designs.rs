@@ -1,0 +1,121 @@
+//! Every controller a case asks for, with its observer and the verdict of
+//! the full closed loop (all modelled modes, spillover included).
+
+use crate::case::{Case, ControllerSpec, ObserverSpec, OneOrMany};
+use crate::error::CliError;
+use modal_core::analysis::closed_loop::{closed_loop, ClosedLoop};
+use modal_core::design::coupled::coupled_pole_placement;
+use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+use modal_core::design::observer::{luenberger, ObserverDesign};
+use modal_core::design::place::PlaceOptions;
+use modal_core::plant::ModalPlant;
+use faer::Mat;
+
+/// One designed loop.
+pub struct Loop {
+    /// Label, e.g. "imsc-optimal R=0.001".
+    pub label: String,
+    /// Gain over the observer (or controlled) modes: u = -K x_hat.
+    pub k: Mat<f64>,
+    /// Modes of the controller state.
+    pub state_modes: Vec<u32>,
+    /// The full closed loop.
+    pub closed: ClosedLoop,
+}
+
+/// The observer of a case, if any.
+pub fn observer(case: &Case, plant: &ModalPlant, controlled: &[u32]) -> Result<Option<ObserverDesign>, CliError> {
+    let Some(ctrl) = &case.control else { return Ok(None) };
+    match &ctrl.observer {
+        None => Ok(None),
+        Some(ObserverSpec::Luenberger { factor, modes }) => {
+            let modes = modes.clone().unwrap_or_else(|| controlled.to_vec());
+            if let Some(m) = controlled.iter().find(|m| !modes.contains(m)) {
+                return Err(CliError::Input(format!(
+                    "control.observer.modes: must include every controlled mode; mode {m} is missing"
+                )));
+            }
+            let (obs_plant, _) = plant.split(&modes).map_err(|e| CliError::Input(format!("control.observer.modes: {e}")))?;
+            luenberger(&obs_plant, *factor, &PlaceOptions::default())
+                .map(Some)
+                .map_err(|e| CliError::Computation(format!("observer (Luenberger, factor {factor}): {e}")))
+        }
+    }
+}
+
+fn targets(d: &OneOrMany, keep: &str) -> Result<Vec<ImscTarget>, CliError> {
+    d.values()
+        .into_iter()
+        .map(|z| match keep {
+            "natural" => Ok(ImscTarget::Damping(z)),
+            "damped" => Ok(ImscTarget::DampingKeepDampedFrequency(z)),
+            k => Err(CliError::Input(format!(
+                "control.controllers.keep: expected \"natural\" or \"damped\", got {k:?}"
+            ))),
+        })
+        .collect()
+}
+
+/// Spreads a gain over the controlled modes onto the observer state.
+fn widen(k: &Mat<f64>, controlled: &[u32], state_modes: &[u32]) -> Mat<f64> {
+    let (mc, mo) = (controlled.len(), state_modes.len());
+    let mut out = Mat::zeros(k.nrows(), 2 * mo);
+    for (jc, m) in controlled.iter().enumerate() {
+        let jo = state_modes.iter().position(|x| x == m).unwrap_or(jc);
+        for i in 0..k.nrows() {
+            out[(i, jo)] = k[(i, jc)];
+            out[(i, mo + jo)] = k[(i, mc + jc)];
+        }
+    }
+    out
+}
+
+/// Designs every controller of the case and closes each loop.
+pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<ObserverDesign>), CliError> {
+    let Some(ctrl) = &case.control else { return Ok((vec![], None)) };
+    let controlled = ctrl.modes.clone();
+    let (cplant, _) = plant.split(&controlled).map_err(|e| CliError::Input(format!("control.modes: {e}")))?;
+    let obs = observer(case, plant, &controlled)?;
+    let state_modes = obs.as_ref().map_or_else(|| controlled.clone(), |o| o.modes.clone());
+    let mut loops = Vec::new();
+    for (i, spec) in ctrl.controllers.iter().enumerate() {
+        let what = |e: &dyn std::fmt::Display| CliError::Input(format!("control.controllers[{i}]: {e}"));
+        let designs: Vec<(String, Mat<f64>)> = match spec {
+            ControllerSpec::ImscPolePlacement { damping, keep } => {
+                let d = ImscDesign::pole_placement(&cplant, &targets(damping, keep)?, Allocation::RequireExact)
+                    .map_err(|e| what(&e))?;
+                vec![(format!("imsc-pole-placement zeta={}", fmt_list(&damping.values())), d.k)]
+            }
+            ControllerSpec::ImscOptimal { r } => r
+                .values()
+                .into_iter()
+                .map(|r| {
+                    ImscDesign::optimal(&cplant, &[r], Allocation::RequireExact)
+                        .map(|d| (format!("imsc-optimal R={r}"), d.k))
+                        .map_err(|e| what(&e))
+                })
+                .collect::<Result<_, _>>()?,
+            ControllerSpec::CoupledPolePlacement { damping } => {
+                let d = coupled_pole_placement(&cplant, &targets(damping, "natural")?, &PlaceOptions::default())
+                    .map_err(|e| what(&e))?;
+                vec![(format!("coupled-pole-placement zeta={}", fmt_list(&damping.values())), d.k)]
+            }
+        };
+        for (label, k) in designs {
+            let k = widen(&k, &controlled, &state_modes);
+            let closed = closed_loop(plant, &state_modes, &k, obs.as_ref().map(|o| &o.l))
+                .map_err(|e| CliError::Computation(format!("{label}: closed loop: {e}")))?;
+            loops.push(Loop {
+                label,
+                k,
+                state_modes: state_modes.clone(),
+                closed,
+            });
+        }
+    }
+    Ok((loops, obs))
+}
+
+fn fmt_list(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(",")
+}

@@ -1,0 +1,30 @@
+//! CLI failures and their exit codes.
+
+use std::fmt;
+
+/// A CLI failure with its exit code.
+#[derive(Debug)]
+pub enum CliError {
+    /// Bad input (arguments, case files, models): exit code 2.
+    Input(String),
+    /// A failure of the computation: exit code 1.
+    Computation(String),
+}
+
+impl CliError {
+    /// 2 for bad input, 1 for a failed computation.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Computation(_) => 1,
+        }
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CliError::Input(m) | CliError::Computation(m) => f.write_str(m),
+        }
+    }
+}
