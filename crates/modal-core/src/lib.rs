@@ -13,3 +13,5 @@ pub mod model;
 pub mod plant;
 #[cfg(feature = "std")]
 pub mod structures;
+#[cfg(feature = "std")]
+pub mod io;

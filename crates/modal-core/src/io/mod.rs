@@ -1,0 +1,324 @@
+//! Reading and writing modal data files.
+//!
+//! | format | module | read | write | detected by |
+//! |---|---|---|---|---|
+//! | Universal File Format (UFF/UNV, ASCII): datasets 15, 2411, 2420, 164, 55, 2414 | [`uff`] | yes | 2411 + 55 | first non-blank line is `    -1` |
+//! | NPZ, the project's own format (zip of `.npy` arrays) | [`npz`] | yes | yes | zip magic `PK\x03\x04` |
+//! | JSON, the same fields as NPZ | [`json`] | yes | yes | first non-blank byte `{` |
+//! | CSV tables for small hand-made models | [`csv`] | yes | yes | first non-comment line starts with `node,` |
+//! | Nastran f06 / punch, CalculiX frd | (not on this branch) | no | no | content markers |
+//!
+//! Every reader returns the [`ModalModel`] with a [`ReadReport`]: how the
+//! shapes were mass-normalised (stated by the file, rescaled by the reader, or
+//! unknown), whether values were in local coordinate systems, and free-text
+//! notes on every assumption the reader made. Every reader is streaming
+//! (`BufRead`, line by line) where the format allows and never panics: bad
+//! input gives an [`IoError`] naming the line and what was expected.
+
+pub mod csv;
+pub mod json;
+pub mod npz;
+pub mod uff;
+
+mod lines;
+mod numfmt;
+
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
+use std::path::Path;
+
+use crate::model::{ModalModel, ModelError};
+
+/// A modal-data file format, as told by [`detect_format`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Format {
+    /// Universal File Format (ASCII), see [`uff`].
+    Uff,
+    /// The project's NPZ format, see [`npz`].
+    Npz,
+    /// The project's JSON format, see [`json`].
+    Json,
+    /// The project's CSV table, see [`csv`].
+    Csv,
+    /// Nastran printed output (`.f06`).
+    NastranF06,
+    /// Nastran punch output (`.pch`).
+    NastranPunch,
+    /// CalculiX result file (`.frd`, ASCII).
+    CalculixFrd,
+    /// None of the above.
+    Unknown,
+}
+
+/// How the shapes of a model read from a file came to be mass-normalised
+/// (Phi^T M Phi = I).
+#[derive(Clone, Debug, PartialEq)]
+pub enum MassNormalisation {
+    /// The file states that its shapes are mass-normalised: a modal mass of 1
+    /// for every mode (UFF), or the format is mass-normalised by definition
+    /// (NPZ, JSON, CSV).
+    Stated,
+    /// The file gives a modal mass other than 1 for some modes; the reader
+    /// divided those shapes by sqrt(modal mass). One modal mass per mode, in
+    /// model order, in the file's mass unit (1.0 for modes left as they were).
+    Rescaled {
+        /// Modal mass of each mode as the file gave it.
+        modal_masses: Vec<f64>,
+    },
+    /// At least one mode carries no usable modal mass (absent or 0): its
+    /// scale is whatever the writer chose (often "largest component = 1").
+    /// The notes say which modes, and which (if any) were rescaled.
+    Unknown,
+}
+
+/// In which coordinate systems the values of a model read from a file were
+/// given.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CoordinateSystems {
+    /// Every coordinate and shape value was given in the global system.
+    Global,
+    /// Some nodes had a local (Cartesian) definition or displacement system;
+    /// the reader transformed their coordinates and shape values to global.
+    TransformedToGlobal {
+        /// Nodes whose values were transformed.
+        nodes: Vec<u64>,
+    },
+    /// Some nodes' values are in local systems the reader could not resolve
+    /// (system not defined in the file, or not Cartesian): those values are
+    /// kept as the file gave them, in the local system, and listed here.
+    Local {
+        /// Nodes whose coordinates or shape values are in a local system.
+        nodes: Vec<u64>,
+    },
+}
+
+/// What a reader did to produce the model, returned beside it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadReport {
+    /// The format that was read.
+    pub format: Format,
+    /// Mass normalisation of the shapes.
+    pub mass_normalisation: MassNormalisation,
+    /// Coordinate systems of coordinates and shape values.
+    pub coordinate_systems: CoordinateSystems,
+    /// Every assumption, default and conversion, in plain words.
+    pub notes: Vec<String>,
+}
+
+impl ReadReport {
+    /// A report with no notes: stated normalisation, global values.
+    pub fn new(format: Format) -> Self {
+        Self {
+            format,
+            mass_normalisation: MassNormalisation::Stated,
+            coordinate_systems: CoordinateSystems::Global,
+            notes: Vec::new(),
+        }
+    }
+}
+
+/// Why a file could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum IoError {
+    /// The operating system failed to read or write.
+    #[error("I/O error: {0}")]
+    Io(#[from] std::io::Error),
+    /// A text file (UFF, CSV, JSON) holds something other than what the
+    /// format requires at this line (1-based).
+    #[error("line {line}: expected {expected}, found {found}")]
+    Parse {
+        /// 1-based line number.
+        line: usize,
+        /// What the format requires here.
+        expected: String,
+        /// What the file holds (shortened).
+        found: String,
+    },
+    /// An array of a binary file (NPZ) has the wrong type, shape or content.
+    #[error("array {array}: expected {expected}, found {found}")]
+    Array {
+        /// The array (NPZ entry) name.
+        array: String,
+        /// What the format requires.
+        expected: String,
+        /// What the file holds.
+        found: String,
+    },
+    /// The file parsed, but its data do not make a valid modal model.
+    #[error("invalid modal data: {0}")]
+    Model(#[from] ModelError),
+    /// A format this build recognises but cannot read (yet).
+    #[error("{format:?} files are not supported here: {reason}")]
+    Unsupported {
+        /// The detected format.
+        format: Format,
+        /// Why, and what to do instead.
+        reason: String,
+    },
+}
+
+/// Shortens what a file holds for an error message (at most 60 characters,
+/// non-printable bytes escaped).
+pub(crate) fn show(bytes: &[u8]) -> String {
+    let s = String::from_utf8_lossy(bytes);
+    let t = s.trim_end();
+    if t.is_empty() {
+        return "an empty line".to_string();
+    }
+    let mut out: String = t.chars().take(60).collect();
+    if t.chars().count() > 60 {
+        out.push_str("...");
+    }
+    format!("{out:?}")
+}
+
+/// Tells the format of a file from its first bytes (8 KiB are plenty).
+///
+/// Content decides, not the file name: zip magic means NPZ; a first non-blank
+/// line of `    -1` means UFF; `{` means JSON; a first line `node,...` (after
+/// `#` comments) means CSV; Nastran and CalculiX are recognised by their
+/// banners, section titles and record keys.
+pub fn detect_format(head: &[u8]) -> Format {
+    if head.starts_with(b"PK\x03\x04") || head.starts_with(b"PK\x05\x06") {
+        return Format::Npz;
+    }
+    let text = String::from_utf8_lossy(head);
+    let mut first = None;
+    for line in text.lines() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        first = Some(line);
+        break;
+    }
+    let Some(first) = first else {
+        return Format::Unknown;
+    };
+    let t = first.trim();
+    if lines::is_delimiter(first.as_bytes()) || t == "-1" {
+        return Format::Uff;
+    }
+    if t.starts_with('{') {
+        return Format::Json;
+    }
+    // CalculiX frd: records are keyed in columns 1-6, "    1C" first.
+    if first.starts_with("    1C") || first.starts_with("    1U") {
+        return Format::CalculixFrd;
+    }
+    // Nastran punch: `$TITLE   =`, `$EIGENVECTOR`, ... records.
+    if t.starts_with("$TITLE") || t.starts_with("$LABEL") || t.starts_with("$SUBTITLE") || t.starts_with("$EIGENVECTOR") || t.starts_with("$REAL OUTPUT") {
+        return Format::NastranPunch;
+    }
+    for line in text.lines().filter(|l| !l.trim_start().starts_with('#')) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        if line.trim_start().to_ascii_lowercase().starts_with("node,") {
+            return Format::Csv;
+        }
+        break;
+    }
+    const F06_MARKERS: [&str; 8] = [
+        "N A S T R A N",
+        "NASTRAN",
+        "C A S E    C O N T R O L",
+        "E I G E N V",
+        "E I G E N V A L U E S",
+        "ID MSC",
+        "SOL 10",
+        "SIMCENTER",
+    ];
+    let upper = text.to_ascii_uppercase();
+    if F06_MARKERS.iter().any(|m| upper.contains(m)) {
+        return Format::NastranF06;
+    }
+    Format::Unknown
+}
+
+/// Reads a modal model from a file of any supported format, detected from
+/// its content (see [`detect_format`]).
+pub fn read_model(path: impl AsRef<Path>) -> Result<(ModalModel, ReadReport), IoError> {
+    let mut file = File::open(path.as_ref())?;
+    let mut head = Vec::with_capacity(8192);
+    (&mut file).take(8192).read_to_end(&mut head)?;
+    file.seek(SeekFrom::Start(0))?;
+    let format = detect_format(&head);
+    match format {
+        Format::Uff => uff::read_uff(BufReader::with_capacity(1 << 16, file)),
+        Format::Npz => npz::read_npz(BufReader::new(file)),
+        Format::Json => json::read_json(BufReader::new(file)),
+        Format::Csv => csv::read_csv(BufReader::new(file)),
+        Format::NastranF06 | Format::NastranPunch | Format::CalculixFrd => Err(IoError::Unsupported {
+            format,
+            reason: "the Nastran and CalculiX readers are not part of this build".to_string(),
+        }),
+        Format::Unknown => Err(IoError::Unsupported {
+            format,
+            reason: format!(
+                "{}: not UFF, NPZ, JSON, CSV, Nastran or CalculiX (first bytes {})",
+                path.as_ref().display(),
+                show(&head[..head.len().min(40)])
+            ),
+        }),
+    }
+}
+
+/// Writes a model to a file whose format is chosen by the extension:
+/// `.uff`/`.unv` (UFF 2411 + 55), `.npz`, `.json`, `.csv`.
+pub fn write_model(model: &ModalModel, path: impl AsRef<Path>) -> Result<(), IoError> {
+    let path = path.as_ref();
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let format = match ext.as_str() {
+        "uff" | "unv" => Format::Uff,
+        "npz" => Format::Npz,
+        "json" => Format::Json,
+        "csv" => Format::Csv,
+        _ => {
+            return Err(IoError::Unsupported {
+                format: Format::Unknown,
+                reason: format!("{}: write needs a .uff, .unv, .npz, .json or .csv name", path.display()),
+            })
+        }
+    };
+    let file = File::create(path)?;
+    match format {
+        Format::Npz => npz::write_npz(model, file),
+        _ => {
+            let mut w = BufWriter::new(file);
+            match format {
+                Format::Uff => uff::write_uff(model, &mut w)?,
+                Format::Json => json::write_json(model, &mut w)?,
+                _ => csv::write_csv(model, &mut w)?,
+            }
+            w.flush()?;
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_are_told_from_content() {
+        assert_eq!(detect_format(b"    -1\n    55\n"), Format::Uff);
+        assert_eq!(detect_format(b"\n    -1   \n  2411\n"), Format::Uff);
+        assert_eq!(detect_format(b"PK\x03\x04rest"), Format::Npz);
+        assert_eq!(detect_format(b"  {\"node_ids\": []}"), Format::Json);
+        assert_eq!(detect_format(b"# comment\nnode,dof,mode_1\n"), Format::Csv);
+        assert_eq!(detect_format(b"    1C\n    1UUSER\n"), Format::CalculixFrd);
+        assert_eq!(detect_format(b"$TITLE   = X\n$EIGENVECTOR\n"), Format::NastranPunch);
+        assert_eq!(detect_format(b"1\n   N A S T R A N  EXECUTIVE\n"), Format::NastranF06);
+        assert_eq!(detect_format(b"hello"), Format::Unknown);
+        assert_eq!(detect_format(b""), Format::Unknown);
+        assert_eq!(detect_format(&[0xff, 0xfe, 0x00]), Format::Unknown);
+    }
+
+    #[test]
+    fn shown_text_is_short() {
+        assert_eq!(show(b"   "), "an empty line");
+        assert_eq!(show(b"abc  "), "\"abc\"");
+        assert!(show(&[b'x'; 200]).len() < 70);
+    }
+}
