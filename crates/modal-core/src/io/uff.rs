@@ -49,10 +49,12 @@
 //!   kept local and listed ([`CoordinateSystems::Local`]).
 //!
 //! # Scale
-//! The reader is streaming (one line in memory) and keeps each mode's values
-//! in blocks of about 1 MiB, so that assembling the final (node, DOF, mode)
-//! array frees the per-mode blocks as it fills: peak memory stays near one
-//! shape matrix.
+//! The reader is streaming (one line in memory). After the first mode it
+//! splits the nodes into [`STRIPS`] strips and keeps, per strip, one
+//! mode-major array that grows by one mode at a time (`reserve_exact`, no
+//! spare capacity). Assembling the final (node, DOF, mode) array transposes
+//! one strip at a time and frees it, so peak memory is about
+//! (1 + 1/STRIPS) times the shape matrix.
 //!
 //! # Writing
 //! [`write_uff`] writes one 2411 (if the model has coordinates) and one 55
@@ -71,8 +73,8 @@ use super::numfmt::{fmt_e, parse_ints, parse_reals, trim};
 use super::{show, CoordinateSystems, Format, IoError, MassNormalisation, ReadReport};
 use crate::model::{Dof, ModalData, ModalModel};
 
-/// Values per storage block (1 MiB of f64).
-const BLOCK_VALUES: usize = 1 << 17;
+/// Number of node strips the mode data are kept in while reading.
+pub const STRIPS: usize = 16;
 
 fn perr(line: usize, expected: impl Into<String>, found: impl Into<String>) -> IoError {
     IoError::Parse {
@@ -119,12 +121,16 @@ struct State {
     /// Values per node of the modes (3 or 6) and where that was set.
     ndv: usize,
     ndv_line: usize,
-    block_rows: usize,
     node_ids: Vec<u64>,
     node_index: HashMap<u64, usize>,
     modes: Vec<ModeHead>,
-    /// Per mode, blocks of `block_rows` values (rows `node * ndv + k`).
-    data: Vec<Vec<Vec<f64>>>,
+    /// The first mode's values, rows `node * ndv + k`, until the node count
+    /// is known.
+    first: Vec<f64>,
+    /// Rows (`node * ndv + k`) per strip; a multiple of `ndv`.
+    strip_rows: usize,
+    /// Per strip, mode-major: mode j, strip row r at `j * len + r`.
+    strips: Vec<Vec<f64>>,
     /// `stamp[i] == mode + 1` once node i was seen in that mode.
     stamp: Vec<u32>,
     skipped: Vec<(String, usize)>,
@@ -369,7 +375,6 @@ fn check_ndv(st: &mut State, ndv: usize, line: usize, n: u32) -> Result<(), IoEr
     if st.ndv == 0 {
         st.ndv = ndv;
         st.ndv_line = line;
-        st.block_rows = (BLOCK_VALUES / ndv) * ndv;
     } else if st.ndv != ndv {
         return Err(perr(
             line,
@@ -496,12 +501,13 @@ fn read_values<R: BufRead>(lines: &mut Lines<R>, st: &mut State, head: ModeHead,
     let j = st.modes.len();
     let first = j == 0;
     if !first {
+        // One more mode in every strip, zero until read.
         let rows = st.node_ids.len() * ndv;
-        let br = st.block_rows;
-        let blocks = (0..rows.div_ceil(br)).map(|b| vec![0.0; br.min(rows - b * br)]).collect();
-        st.data.push(blocks);
-    } else {
-        st.data.push(Vec::new());
+        for (b, strip) in st.strips.iter_mut().enumerate() {
+            let len = st.strip_rows.min(rows - b * st.strip_rows);
+            strip.reserve_exact(len);
+            strip.resize(strip.len() + len, 0.0);
+        }
     }
     let stamp = j as u32 + 1;
     let mut pos = 0usize;
@@ -556,15 +562,7 @@ fn read_values<R: BufRead>(lines: &mut Lines<R>, st: &mut State, head: ModeHead,
             }
             st.node_ids.push(node);
             st.stamp.push(stamp);
-            let blocks = &mut st.data[0];
-            for &v in &vals[..ndv] {
-                if blocks.last().map_or(true, |b| b.len() == st.block_rows) {
-                    blocks.push(Vec::with_capacity(st.block_rows));
-                }
-                if let Some(b) = blocks.last_mut() {
-                    b.push(v);
-                }
-            }
+            st.first.extend_from_slice(&vals[..ndv]);
         } else {
             let i = if st.node_ids.get(pos) == Some(&node) {
                 pos
@@ -587,8 +585,10 @@ fn read_values<R: BufRead>(lines: &mut Lines<R>, st: &mut State, head: ModeHead,
             seen += 1;
             pos = i + 1;
             let row = i * ndv;
-            let (b, off) = (row / st.block_rows, row % st.block_rows);
-            st.data[j][b][off..off + ndv].copy_from_slice(&vals[..ndv]);
+            let (b, off) = (row / st.strip_rows, row % st.strip_rows);
+            let strip = &mut st.strips[b];
+            let len = strip.len() / (j + 1);
+            strip[j * len + off..j * len + off + ndv].copy_from_slice(&vals[..ndv]);
         }
     }
     let end = lines.line_no();
@@ -596,6 +596,10 @@ fn read_values<R: BufRead>(lines: &mut Lines<R>, st: &mut State, head: ModeHead,
         if st.node_ids.is_empty() {
             return Err(perr(end, format!("node data in dataset {n} (begun at line {start})"), "an empty dataset"));
         }
+        let nodes_per_strip = st.node_ids.len().div_ceil(STRIPS);
+        st.strip_rows = nodes_per_strip * ndv;
+        st.strips = st.first.chunks(st.strip_rows).map(<[f64]>::to_vec).collect();
+        st.first = Vec::new();
     } else if seen != st.node_ids.len() {
         let missing = st.stamp.iter().position(|&s| s != stamp).map_or(0, |i| st.node_ids[i]);
         return Err(perr(
@@ -811,35 +815,45 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         notes.push(format!("complex data: imaginary parts up to {:e} dropped (real parts kept)", st.max_imag));
     }
 
-    // Assembly, freeing each block of every mode once used.
+    // Assembly: transpose each strip (mode-major) into the final (row, mode)
+    // layout and free it; then scale and rotate in place.
     let dofs: Vec<Dof> = Dof::ALL[..ndv].to_vec();
-    let mut shapes = Vec::with_capacity(n_nodes * ndv * m);
-    let nodes_per_block = st.block_rows / ndv;
-    let mut tmp = vec![0.0; ndv * m];
-    for b in 0..n_nodes.div_ceil(nodes_per_block) {
-        let i0 = b * nodes_per_block;
-        for i in i0..(i0 + nodes_per_block).min(n_nodes) {
-            let off = (i - i0) * ndv;
+    let mut shapes: Vec<f64> = Vec::new();
+    shapes.reserve_exact(n_nodes * ndv * m);
+    for strip in st.strips.iter_mut() {
+        let s = std::mem::take(strip);
+        let len = s.len() / m;
+        let base = shapes.len();
+        shapes.resize(base + len * m, 0.0);
+        let out = &mut shapes[base..];
+        // Tiles of 64 rows keep both sides in cache.
+        for r0 in (0..len).step_by(64) {
+            let r1 = (r0 + 64).min(len);
             for j in 0..m {
-                let v = &st.data[j][b][off..off + ndv];
-                let t = &mut tmp[j * ndv..(j + 1) * ndv];
-                for (k, out) in t.iter_mut().enumerate() {
-                    let (g, s) = if k < 3 { (0, trans_scale[j]) } else { (3, rot_scale[j]) };
-                    *out = match &disp_rot[i] {
-                        Some(r) => (r[k - g][0] * v[g] + r[k - g][1] * v[g + 1] + r[k - g][2] * v[g + 2]) * s,
-                        None => v[k] * s,
-                    };
+                for (r, &v) in (r0..r1).zip(&s[j * len + r0..j * len + r1]) {
+                    out[r * m + j] = v;
                 }
             }
-            for k in 0..ndv {
-                shapes.extend((0..m).map(|j| tmp[j * ndv + k]));
-            }
-        }
-        for mode in st.data.iter_mut() {
-            mode[b] = Vec::new();
         }
     }
-    drop(st.data);
+    drop(st.strips);
+    for (i, node) in shapes.chunks_exact_mut(ndv * m).enumerate() {
+        for j in 0..m {
+            let mut v = [0.0; 6];
+            for (k, x) in v[..ndv].iter_mut().enumerate() {
+                *x = node[k * m + j];
+            }
+            if let Some(r) = &disp_rot[i] {
+                for g in (0..ndv).step_by(3) {
+                    let w = mat_vec(r, &[v[g], v[g + 1], v[g + 2]]);
+                    v[g..g + 3].copy_from_slice(&w);
+                }
+            }
+            for (k, x) in v[..ndv].iter().enumerate() {
+                node[k * m + j] = x * if k < 3 { trans_scale[j] } else { rot_scale[j] };
+            }
+        }
+    }
     let model = ModalModel::new(ModalData {
         frequencies_hz: freqs,
         damping,
