@@ -22,7 +22,10 @@ const DOFS: usize = 6;
 const MODES: usize = 50;
 
 fn nodes() -> usize {
-    std::env::var("MODALSPACE_BENCH_NODES").ok().and_then(|v| v.parse().ok()).unwrap_or(100_000)
+    std::env::var("MODALSPACE_BENCH_NODES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(100_000)
 }
 
 fn model(n: usize) -> ModalModel {
@@ -53,12 +56,17 @@ fn file(n: usize) -> PathBuf {
         let t = Instant::now();
         let m = model(n);
         let tmp = path.with_extension("part");
-        let mut w = BufWriter::with_capacity(1 << 20, File::create(&tmp).expect("create bench file"));
+        let mut w =
+            BufWriter::with_capacity(1 << 20, File::create(&tmp).expect("create bench file"));
         write_uff(&m, &mut w).expect("write bench file");
         w.flush().expect("flush");
         drop(w);
         std::fs::rename(&tmp, &path).expect("rename");
-        eprintln!("generated {} in {:.1} s", path.display(), t.elapsed().as_secs_f64());
+        eprintln!(
+            "generated {} in {:.1} s",
+            path.display(),
+            t.elapsed().as_secs_f64()
+        );
     }
     path
 }
@@ -66,12 +74,23 @@ fn file(n: usize) -> PathBuf {
 /// (VmRSS, VmHWM) in bytes.
 fn rss() -> Option<(u64, u64)> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let get = |k: &str| s.lines().find(|l| l.starts_with(k)).and_then(|l| l.split_whitespace().nth(1)).and_then(|v| v.parse::<u64>().ok()).map(|kb| kb * 1024);
+    let get = |k: &str| {
+        s.lines()
+            .find(|l| l.starts_with(k))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse::<u64>().ok())
+            .map(|kb| kb * 1024)
+    };
     Some((get("VmRSS:")?, get("VmHWM:")?))
 }
 
 fn read(path: &PathBuf) -> ModalModel {
-    read_uff(BufReader::with_capacity(1 << 16, File::open(path).expect("open"))).expect("read").0
+    read_uff(BufReader::with_capacity(
+        1 << 16,
+        File::open(path).expect("open"),
+    ))
+    .expect("read")
+    .0
 }
 
 fn bench(c: &mut Criterion) {
@@ -89,7 +108,13 @@ fn bench(c: &mut Criterion) {
     let after = rss();
     assert_eq!(m.shapes().len() as u64 * 8, shape_bytes);
     drop(m);
-    eprintln!("file {:.1} MB, shape matrix {:.1} MB; single read {:.2} s = {:.0} MB/s", bytes as f64 / 1e6, shape_bytes as f64 / 1e6, secs, bytes as f64 / 1e6 / secs);
+    eprintln!(
+        "file {:.1} MB, shape matrix {:.1} MB; single read {:.2} s = {:.0} MB/s",
+        bytes as f64 / 1e6,
+        shape_bytes as f64 / 1e6,
+        secs,
+        bytes as f64 / 1e6 / secs
+    );
     if let (true, Some((rss0, _)), Some((_, hwm))) = (reset, before, after) {
         eprintln!(
             "peak RSS during the read {:.1} MB above the {:.1} MB before it: {:.3} x the shape matrix",
@@ -103,8 +128,12 @@ fn bench(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("uff55_read");
     g.throughput(Throughput::Bytes(bytes));
-    g.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(20));
-    g.bench_function(format!("{n}_nodes_{DOFS}_dof_{MODES}_modes"), |b| b.iter(|| read(&path)));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(20));
+    g.bench_function(format!("{n}_nodes_{DOFS}_dof_{MODES}_modes"), |b| {
+        b.iter(|| read(&path))
+    });
     g.finish();
 }
 

@@ -17,7 +17,9 @@ use modal_core::model::{Dof, ModalData, ModalModel};
 use serde_json::Value;
 
 fn fixture(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
 }
 
 fn temp(name: &str) -> PathBuf {
@@ -29,7 +31,11 @@ fn temp(name: &str) -> PathBuf {
 /// Whether `python3` can import the modules; panics if not and the
 /// environment requires them.
 fn python_has(modules: &str) -> bool {
-    let ok = Command::new("python3").args(["-c", &format!("import {modules}")]).output().map(|o| o.status.success()).unwrap_or(false);
+    let ok = Command::new("python3")
+        .args(["-c", &format!("import {modules}")])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
     if !ok {
         if std::env::var("MODALSPACE_REQUIRE_PYUFF").is_ok_and(|v| v == "1") {
             panic!("python3 cannot import {modules}, and MODALSPACE_REQUIRE_PYUFF=1 requires it (pip install pyuff)");
@@ -40,8 +46,17 @@ fn python_has(modules: &str) -> bool {
 }
 
 fn python(script: &str, args: &[&str]) -> Value {
-    let out = Command::new("python3").arg("-c").arg(script).args(args).output().expect("run python3");
-    assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .args(args)
+        .output()
+        .expect("run python3");
+    assert!(
+        out.status.success(),
+        "python failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("python printed JSON")
 }
 
@@ -51,27 +66,53 @@ fn f(v: &Value) -> f64 {
 
 #[test]
 fn files_written_by_pyuff_read_back_with_the_sidecar_values() {
-    let side: Value = serde_json::from_str(&std::fs::read_to_string(fixture("pyuff_modes.json")).unwrap()).unwrap();
+    let side: Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture("pyuff_modes.json")).unwrap())
+            .unwrap();
     for case in side["cases"].as_array().unwrap() {
         let file = case["file"].as_str().unwrap();
         let (m, r) = read_model(fixture(file)).unwrap();
-        let ids: Vec<u64> = case["node_ids"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+        let ids: Vec<u64> = case["node_ids"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().unwrap())
+            .collect();
         let nd = case["n_dofs"].as_u64().unwrap() as usize;
         assert_eq!(m.node_ids(), &ids[..], "{file}");
         assert_eq!(m.dofs(), &Dof::ALL[..nd]);
-        let masses: Vec<f64> = case["modal_mass"].as_array().unwrap().iter().map(f).collect();
+        let masses: Vec<f64> = case["modal_mass"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(f)
+            .collect();
         if masses.iter().all(|&x| x == 1.0) {
             assert_eq!(r.mass_normalisation, MassNormalisation::Stated);
         } else {
-            assert_eq!(r.mass_normalisation, MassNormalisation::Rescaled { modal_masses: masses.clone() });
+            assert_eq!(
+                r.mass_normalisation,
+                MassNormalisation::Rescaled {
+                    modal_masses: masses.clone()
+                }
+            );
         }
-        for (a, b) in m.frequencies_hz().iter().zip(case["freqs_hz"].as_array().unwrap()) {
+        for (a, b) in m
+            .frequencies_hz()
+            .iter()
+            .zip(case["freqs_hz"].as_array().unwrap())
+        {
             assert!((a - f(b)).abs() <= 1e-12 * f(b));
         }
         for (a, b) in m.damping().iter().zip(case["damping"].as_array().unwrap()) {
             assert_eq!(*a, f(b));
         }
-        for (c, e) in m.coordinates().unwrap().iter().zip(case["coords"].as_array().unwrap()) {
+        for (c, e) in m
+            .coordinates()
+            .unwrap()
+            .iter()
+            .zip(case["coords"].as_array().unwrap())
+        {
             for k in 0..3 {
                 assert!((c[k] - f(&e[k])).abs() <= 1e-15);
             }
@@ -82,7 +123,10 @@ fn files_written_by_pyuff_read_back_with_the_sidecar_values() {
                 let got = m.mode_shape(id, d).unwrap();
                 for (j, g) in got.iter().enumerate() {
                     let want = f(&shapes[i][k][j]) / masses[j].sqrt();
-                    assert!((g - want).abs() <= 1e-12 * want.abs().max(1e-300), "{file} node {id} {d} mode {j}: {g} vs {want}");
+                    assert!(
+                        (g - want).abs() <= 1e-12 * want.abs().max(1e-300),
+                        "{file} node {id} {d} mode {j}: {g} vs {want}"
+                    );
                 }
             }
         }
@@ -97,8 +141,14 @@ fn sample_model(dofs: Vec<Dof>) -> ModalModel {
         damping: vec![0.01, 0.02, 0.0, 0.05],
         node_ids: vec![10, 20, 30, 31, 7, 1000],
         dofs,
-        shapes: (0..n * d * m).map(|v| ((v * 37 % 101) as f64 - 50.0) / 17.0).collect(),
-        coordinates: Some((0..n).map(|i| [i as f64 * 0.25, 0.5 - i as f64 * 0.125, 1e-3 * i as f64]).collect()),
+        shapes: (0..n * d * m)
+            .map(|v| ((v * 37 % 101) as f64 - 50.0) / 17.0)
+            .collect(),
+        coordinates: Some(
+            (0..n)
+                .map(|i| [i as f64 * 0.25, 0.5 - i as f64 * 0.125, 1e-3 * i as f64])
+                .collect(),
+        ),
         mode_numbers: Some(vec![1, 2, 5, 6]),
     })
     .unwrap()
@@ -131,7 +181,11 @@ fn files_written_here_are_read_by_pyuff() {
     if !python_has("pyuff") {
         return;
     }
-    for dofs in [vec![Dof::X, Dof::Y, Dof::Z], Dof::ALL.to_vec(), vec![Dof::Z, Dof::Ry]] {
+    for dofs in [
+        vec![Dof::X, Dof::Y, Dof::Z],
+        Dof::ALL.to_vec(),
+        vec![Dof::Z, Dof::Ry],
+    ] {
         let model = sample_model(dofs.clone());
         let path = temp(&format!("ours_{}.uff", dofs.len()));
         write_uff_file(&model, &path).unwrap();
@@ -153,14 +207,23 @@ fn files_written_here_are_read_by_pyuff() {
             assert_eq!(s["mode_n"].as_u64(), Some(model.mode_numbers()[j] as u64));
             assert!((f(&s["freq"]) - freqs[j]).abs() <= 5e-6 * freqs[j]);
             assert_eq!(f(&s["modal_m"]), 1.0);
-            assert!((f(&s["modal_damp_vis"]) - model.damping()[j]).abs() <= 5e-6 * model.damping()[j]);
+            assert!(
+                (f(&s["modal_damp_vis"]) - model.damping()[j]).abs() <= 5e-6 * model.damping()[j]
+            );
             let r = s["r"].as_array().unwrap();
             assert_eq!(r.len(), if translations_only { 3 } else { 6 });
             for (i, &id) in model.node_ids().iter().enumerate() {
                 for (k, comp) in r.iter().enumerate() {
-                    let want = if dofs.contains(&Dof::ALL[k]) { model.mode_shape(id, Dof::ALL[k]).unwrap()[j] } else { 0.0 };
+                    let want = if dofs.contains(&Dof::ALL[k]) {
+                        model.mode_shape(id, Dof::ALL[k]).unwrap()[j]
+                    } else {
+                        0.0
+                    };
                     let got = f(&comp[i]);
-                    assert!((got - want).abs() <= 5e-6 * want.abs(), "node {id} comp {k} mode {j}: {got} vs {want}");
+                    assert!(
+                        (got - want).abs() <= 5e-6 * want.abs(),
+                        "node {id} comp {k} mode {j}: {got} vs {want}"
+                    );
                 }
             }
         }
@@ -188,12 +251,18 @@ print(json.dumps({k: z[k].tolist() for k in z.files} | {"dtypes": {k: str(z[k].d
     assert_eq!(got["dtypes"]["dofs"], "<U2");
     assert_eq!(got["dtypes"]["node_ids"], "int64");
     assert_eq!(got["dofs"], serde_json::json!(["x", "rz", "y"]));
-    assert_eq!(got["shapes"][4][1][2].as_f64(), Some(model.mode_shape(7, Dof::Rz).unwrap()[2]));
+    assert_eq!(
+        got["shapes"][4][1][2].as_f64(),
+        Some(model.mode_shape(7, Dof::Rz).unwrap()[2])
+    );
     assert_eq!(got["coords"][5][0].as_f64(), Some(1.25));
     assert_eq!(got["mode_numbers"], serde_json::json!([1, 2, 5, 6]));
 
     // numpy's, in both zip flavours and with a Fortran-order array.
-    for (name, call) in [("np_savez.npz", "np.savez"), ("np_compressed.npz", "np.savez_compressed")] {
+    for (name, call) in [
+        ("np_savez.npz", "np.savez"),
+        ("np_compressed.npz", "np.savez_compressed"),
+    ] {
         let path = temp(name);
         python(
             &format!(
@@ -209,11 +278,15 @@ print("{{}}")
             ),
             &[path.to_str().unwrap()],
         );
-        let (m, _) = read_npz(std::io::BufReader::new(std::fs::File::open(&path).unwrap())).unwrap();
+        let (m, _) =
+            read_npz(std::io::BufReader::new(std::fs::File::open(&path).unwrap())).unwrap();
         assert_eq!(m.node_ids(), &[4, 9]);
         assert_eq!(m.dofs(), &[Dof::X, Dof::Y, Dof::Rz]);
         assert_eq!(m.mode_numbers(), &[3, 4]);
-        assert_eq!(m.shapes(), &(0..12).map(|v| v as f64 / 8.0).collect::<Vec<_>>()[..]);
+        assert_eq!(
+            m.shapes(),
+            &(0..12).map(|v| v as f64 / 8.0).collect::<Vec<_>>()[..]
+        );
         assert_eq!(m.coordinates().unwrap()[1], [1.0, 2.0, 3.0]);
     }
 }

@@ -40,13 +40,21 @@ fn perr(line: usize, expected: impl Into<String>, found: impl Into<String>) -> I
 
 fn values(fields: &[&str], m: usize, line: usize, what: &str) -> Result<Vec<f64>, IoError> {
     if fields.len() != 2 + m {
-        return Err(perr(line, format!("{} fields (node, dof and {m} modes) in {what}", 2 + m), format!("{} fields", fields.len())));
+        return Err(perr(
+            line,
+            format!("{} fields (node, dof and {m} modes) in {what}", 2 + m),
+            format!("{} fields", fields.len()),
+        ));
     }
     fields[2..]
         .iter()
         .map(|f| match parse_f64(f.as_bytes()) {
             Some(v) if v.is_finite() => Ok(v),
-            _ => Err(perr(line, format!("a finite number in {what}"), show(f.as_bytes()))),
+            _ => Err(perr(
+                line,
+                format!("a finite number in {what}"),
+                show(f.as_bytes()),
+            )),
         })
         .collect()
 }
@@ -72,14 +80,23 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
         }
         let fields: Vec<&str> = t.split(',').map(str::trim).collect();
         let Some(nums) = &numbers else {
-            if fields.len() < 3 || !fields[0].eq_ignore_ascii_case("node") || !fields[1].eq_ignore_ascii_case("dof") {
+            if fields.len() < 3
+                || !fields[0].eq_ignore_ascii_case("node")
+                || !fields[1].eq_ignore_ascii_case("dof")
+            {
                 return Err(perr(no, "the header node,dof,mode_1,...", show(raw)));
             }
             let mut v = Vec::new();
             for f in &fields[2..] {
                 match f.strip_prefix("mode_").and_then(|n| n.parse::<u32>().ok()) {
                     Some(n) => v.push(n),
-                    None => return Err(perr(no, "mode columns named mode_<number>", show(f.as_bytes()))),
+                    None => {
+                        return Err(perr(
+                            no,
+                            "mode columns named mode_<number>",
+                            show(f.as_bytes()),
+                        ))
+                    }
                 }
             }
             numbers = Some(v);
@@ -89,10 +106,18 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
         let key = fields[0].to_ascii_lowercase();
         if key == "freq_hz" || key == "damping" {
             if !node_ids.is_empty() {
-                return Err(perr(no, format!("the {key} row before the shape rows"), show(raw)));
+                return Err(perr(
+                    no,
+                    format!("the {key} row before the shape rows"),
+                    show(raw),
+                ));
             }
             let v = values(&fields, m, no, &format!("the {key} row"))?;
-            let slot = if key == "freq_hz" { &mut freqs } else { &mut damping };
+            let slot = if key == "freq_hz" {
+                &mut freqs
+            } else {
+                &mut damping
+            };
             if slot.replace(v).is_some() {
                 return Err(perr(no, format!("one {key} row"), "a second one"));
             }
@@ -101,9 +126,22 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
         if freqs.is_none() {
             return Err(perr(no, "a freq_hz row before the shape rows", show(raw)));
         }
-        let node: u64 = fields[0].parse().map_err(|_| perr(no, "a node id (integer >= 0), freq_hz or damping", show(fields[0].as_bytes())))?;
-        let dof: Dof = fields.get(1).copied().unwrap_or("").parse().map_err(|e: crate::model::ParseDofError| perr(no, "a DOF label x y z rx ry rz", e.0))?;
-        let v = values(&fields, m, no, &format!("the row of node {node}, DOF {dof}"))?;
+        let node: u64 = fields[0].parse().map_err(|_| {
+            perr(
+                no,
+                "a node id (integer >= 0), freq_hz or damping",
+                show(fields[0].as_bytes()),
+            )
+        })?;
+        let dof: Dof = fields.get(1).copied().unwrap_or("").parse().map_err(
+            |e: crate::model::ParseDofError| perr(no, "a DOF label x y z rx ry rz", e.0),
+        )?;
+        let v = values(
+            &fields,
+            m,
+            no,
+            &format!("the row of node {node}, DOF {dof}"),
+        )?;
         let i = *node_index.entry(node).or_insert_with(|| {
             node_ids.push(node);
             node_line.push(no);
@@ -117,7 +155,17 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
                 dofs.len() - 1
             }
             None => {
-                return Err(perr(no, format!("a DOF of the first node ({}): every node carries the same DOFs", dofs.iter().map(|d| d.as_str()).collect::<Vec<_>>().join(" ")), dof.to_string()));
+                return Err(perr(
+                    no,
+                    format!(
+                        "a DOF of the first node ({}): every node carries the same DOFs",
+                        dofs.iter()
+                            .map(|d| d.as_str())
+                            .collect::<Vec<_>>()
+                            .join(" ")
+                    ),
+                    dof.to_string(),
+                ));
             }
         };
         let r = &mut rows[i];
@@ -125,7 +173,11 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
             r.resize(k + 1, None);
         }
         if r[k].replace(v).is_some() {
-            return Err(perr(no, format!("one row per node and DOF (node {node}, DOF {dof} is a duplicate)"), show(raw)));
+            return Err(perr(
+                no,
+                format!("one row per node and DOF (node {node}, DOF {dof} is a duplicate)"),
+                show(raw),
+            ));
         }
     }
     let end = lines.line_no();
@@ -141,18 +193,27 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
     let mut report = ReadReport::new(Format::Csv);
     report.notes.push("CSV carries no coordinates".to_string());
     let damping = damping.unwrap_or_else(|| {
-        report.notes.push("no damping row: damping ratio 0 used".to_string());
+        report
+            .notes
+            .push("no damping row: damping ratio 0 used".to_string());
         vec![0.0]
     });
     let (d, m) = (dofs.len(), nums.len());
     let mut shapes = Vec::with_capacity(node_ids.len() * d * m);
     for (i, r) in rows.iter().enumerate() {
-        for k in 0..d {
+        for (k, dof) in dofs.iter().enumerate() {
             match r.get(k).and_then(Option::as_ref) {
                 Some(v) => shapes.extend_from_slice(v),
                 None => {
                     let have = r.iter().filter(|x| x.is_some()).count();
-                    return Err(perr(node_line[i], format!("{d} DOF rows for node {} (as the first node), incl. {}", node_ids[i], dofs[k]), format!("{have}")));
+                    return Err(perr(
+                        node_line[i],
+                        format!(
+                            "{d} DOF rows for node {} (as the first node), incl. {}",
+                            node_ids[i], dof
+                        ),
+                        format!("{have}"),
+                    ));
                 }
             }
         }
@@ -188,7 +249,10 @@ pub fn write_csv<W: Write>(model: &ModalModel, mut w: W) -> Result<(), IoError> 
     }
     writeln!(w)?;
     let rows = model.shapes().chunks(m);
-    let keys = model.node_ids().iter().flat_map(|id| model.dofs().iter().map(move |d| (id, d)));
+    let keys = model
+        .node_ids()
+        .iter()
+        .flat_map(|id| model.dofs().iter().map(move |d| (id, d)));
     for ((id, d), row) in keys.zip(rows) {
         write!(w, "{id},{d}")?;
         for v in row {

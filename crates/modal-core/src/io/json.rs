@@ -76,29 +76,55 @@ pub fn read_json<R: Read>(reader: R) -> Result<(ModalModel, ReadReport), IoError
             return Err(aerr("version", "1", v.to_string()));
         }
     }
-    let dofs = j.dofs.iter().map(|s| s.parse::<Dof>().map_err(|e| aerr("dofs", "labels x y z rx ry rz", e.0))).collect::<Result<Vec<Dof>, _>>()?;
+    let dofs = j
+        .dofs
+        .iter()
+        .map(|s| {
+            s.parse::<Dof>()
+                .map_err(|e| aerr("dofs", "labels x y z rx ry rz", e.0))
+        })
+        .collect::<Result<Vec<Dof>, _>>()?;
     let (n, d, m) = (j.node_ids.len(), dofs.len(), j.freqs_hz.len());
     if j.shapes.len() != n {
-        return Err(aerr("shapes", format!("{n} rows (one per node)"), j.shapes.len().to_string()));
+        return Err(aerr(
+            "shapes",
+            format!("{n} rows (one per node)"),
+            j.shapes.len().to_string(),
+        ));
     }
     let mut shapes = Vec::with_capacity(n * d * m);
     for (i, node) in j.shapes.iter().enumerate() {
         if node.len() != d {
-            return Err(aerr("shapes", format!("{d} DOF rows at node index {i}"), node.len().to_string()));
+            return Err(aerr(
+                "shapes",
+                format!("{d} DOF rows at node index {i}"),
+                node.len().to_string(),
+            ));
         }
         for (k, row) in node.iter().enumerate() {
             if row.len() != m {
-                return Err(aerr("shapes", format!("{m} values (one per mode) at node index {i}, DOF {}", dofs[k]), row.len().to_string()));
+                return Err(aerr(
+                    "shapes",
+                    format!(
+                        "{m} values (one per mode) at node index {i}, DOF {}",
+                        dofs[k]
+                    ),
+                    row.len().to_string(),
+                ));
             }
             shapes.extend_from_slice(row);
         }
     }
     let mut report = ReadReport::new(Format::Json);
     if j.coords.is_none() {
-        report.notes.push("no coords: model without coordinates".to_string());
+        report
+            .notes
+            .push("no coords: model without coordinates".to_string());
     }
     if j.mode_numbers.is_none() {
-        report.notes.push("no mode_numbers: modes numbered 1, 2, ...".to_string());
+        report
+            .notes
+            .push("no mode_numbers: modes numbered 1, 2, ...".to_string());
     }
     let model = ModalModel::new(ModalData {
         frequencies_hz: j.freqs_hz,
@@ -122,9 +148,17 @@ pub fn write_json<W: Write>(model: &ModalModel, writer: W) -> Result<(), IoError
         coords: model.coordinates().map(<[_]>::to_vec),
         freqs_hz: model.frequencies_hz(),
         damping: model.damping().to_vec(),
-        dofs: model.dofs().iter().map(|d| d.as_str().to_string()).collect(),
+        dofs: model
+            .dofs()
+            .iter()
+            .map(|d| d.as_str().to_string())
+            .collect(),
         mode_numbers: Some(model.mode_numbers().to_vec()),
-        shapes: model.shapes().chunks(d * m).map(|node| node.chunks(m).map(<[f64]>::to_vec).collect()).collect(),
+        shapes: model
+            .shapes()
+            .chunks(d * m)
+            .map(|node| node.chunks(m).map(<[f64]>::to_vec).collect())
+            .collect(),
     };
     serde_json::to_writer(writer, &j).map_err(|e| IoError::Io(e.into()))
 }
@@ -156,8 +190,14 @@ mod tests {
         assert_eq!(b.frequencies_hz(), m.frequencies_hz());
         assert_eq!(b.coordinates(), m.coordinates());
         let bad = text.replace("[0.5, 0.4]", "[0.5]");
-        assert!(matches!(read_json(bad.as_bytes()), Err(IoError::Array { .. })));
+        assert!(matches!(
+            read_json(bad.as_bytes()),
+            Err(IoError::Array { .. })
+        ));
         let bad = text.replace("\"version\": 1,", "\"version\": 1, \"mode_number\": 3,");
-        assert!(matches!(read_json(bad.as_bytes()), Err(IoError::Parse { line: 2, .. })));
+        assert!(matches!(
+            read_json(bad.as_bytes()),
+            Err(IoError::Parse { line: 2, .. })
+        ));
     }
 }

@@ -206,7 +206,12 @@ pub fn detect_format(head: &[u8]) -> Format {
         return Format::CalculixFrd;
     }
     // Nastran punch: `$TITLE   =`, `$EIGENVECTOR`, ... records.
-    if t.starts_with("$TITLE") || t.starts_with("$LABEL") || t.starts_with("$SUBTITLE") || t.starts_with("$EIGENVECTOR") || t.starts_with("$REAL OUTPUT") {
+    if t.starts_with("$TITLE")
+        || t.starts_with("$LABEL")
+        || t.starts_with("$SUBTITLE")
+        || t.starts_with("$EIGENVECTOR")
+        || t.starts_with("$REAL OUTPUT")
+    {
         return Format::NastranPunch;
     }
     for line in text.lines().filter(|l| !l.trim_start().starts_with('#')) {
@@ -248,10 +253,12 @@ pub fn read_model(path: impl AsRef<Path>) -> Result<(ModalModel, ReadReport), Io
         Format::Npz => npz::read_npz(BufReader::new(file)),
         Format::Json => json::read_json(BufReader::new(file)),
         Format::Csv => csv::read_csv(BufReader::new(file)),
-        Format::NastranF06 | Format::NastranPunch | Format::CalculixFrd => Err(IoError::Unsupported {
-            format,
-            reason: "the Nastran and CalculiX readers are not part of this build".to_string(),
-        }),
+        Format::NastranF06 | Format::NastranPunch | Format::CalculixFrd => {
+            Err(IoError::Unsupported {
+                format,
+                reason: "the Nastran and CalculiX readers are not part of this build".to_string(),
+            })
+        }
         Format::Unknown => Err(IoError::Unsupported {
             format,
             reason: format!(
@@ -267,7 +274,11 @@ pub fn read_model(path: impl AsRef<Path>) -> Result<(ModalModel, ReadReport), Io
 /// `.uff`/`.unv` (UFF 2411 + 55), `.npz`, `.json`, `.csv`.
 pub fn write_model(model: &ModalModel, path: impl AsRef<Path>) -> Result<(), IoError> {
     let path = path.as_ref();
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     let format = match ext.as_str() {
         "uff" | "unv" => Format::Uff,
         "npz" => Format::Npz,
@@ -276,7 +287,10 @@ pub fn write_model(model: &ModalModel, path: impl AsRef<Path>) -> Result<(), IoE
         _ => {
             return Err(IoError::Unsupported {
                 format: Format::Unknown,
-                reason: format!("{}: write needs a .uff, .unv, .npz, .json or .csv name", path.display()),
+                reason: format!(
+                    "{}: write needs a .uff, .unv, .npz, .json or .csv name",
+                    path.display()
+                ),
             })
         }
     };
@@ -308,8 +322,14 @@ mod tests {
         assert_eq!(detect_format(b"  {\"node_ids\": []}"), Format::Json);
         assert_eq!(detect_format(b"# comment\nnode,dof,mode_1\n"), Format::Csv);
         assert_eq!(detect_format(b"    1C\n    1UUSER\n"), Format::CalculixFrd);
-        assert_eq!(detect_format(b"$TITLE   = X\n$EIGENVECTOR\n"), Format::NastranPunch);
-        assert_eq!(detect_format(b"1\n   N A S T R A N  EXECUTIVE\n"), Format::NastranF06);
+        assert_eq!(
+            detect_format(b"$TITLE   = X\n$EIGENVECTOR\n"),
+            Format::NastranPunch
+        );
+        assert_eq!(
+            detect_format(b"1\n   N A S T R A N  EXECUTIVE\n"),
+            Format::NastranF06
+        );
         assert_eq!(detect_format(b"hello"), Format::Unknown);
         assert_eq!(detect_format(b""), Format::Unknown);
         assert_eq!(detect_format(&[0xff, 0xfe, 0x00]), Format::Unknown);

@@ -66,18 +66,40 @@ fn parse_npy(name: &str, bytes: Vec<u8>) -> Result<Npy, IoError> {
     }
     let (hlen, hstart) = match bytes[6] {
         1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10usize),
-        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
-        v => return Err(aerr(name, ".npy format version 1, 2 or 3", format!("version {v}"))),
+        2 | 3 if bytes.len() >= 12 => (
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+            12,
+        ),
+        v => {
+            return Err(aerr(
+                name,
+                ".npy format version 1, 2 or 3",
+                format!("version {v}"),
+            ))
+        }
     };
-    let hend = hstart.checked_add(hlen).filter(|&e| e <= bytes.len()).ok_or_else(|| aerr(name, "a complete .npy header", "a truncated file"))?;
-    let header = std::str::from_utf8(&bytes[hstart..hend]).map_err(|_| aerr(name, "an ASCII .npy header", "non-ASCII bytes"))?;
-    let descr = dict_str(header, "descr").ok_or_else(|| aerr(name, "a header with 'descr': '<type>'", header.trim()))?;
+    let hend = hstart
+        .checked_add(hlen)
+        .filter(|&e| e <= bytes.len())
+        .ok_or_else(|| aerr(name, "a complete .npy header", "a truncated file"))?;
+    let header = std::str::from_utf8(&bytes[hstart..hend])
+        .map_err(|_| aerr(name, "an ASCII .npy header", "non-ASCII bytes"))?;
+    let descr = dict_str(header, "descr")
+        .ok_or_else(|| aerr(name, "a header with 'descr': '<type>'", header.trim()))?;
     let fortran = match dict_raw(header, "fortran_order").map(|s| s.trim_start()) {
         Some(s) if s.starts_with("True") => true,
         Some(s) if s.starts_with("False") => false,
-        _ => return Err(aerr(name, "a header with 'fortran_order': True/False", header.trim())),
+        _ => {
+            return Err(aerr(
+                name,
+                "a header with 'fortran_order': True/False",
+                header.trim(),
+            ))
+        }
     };
-    let shape = dict_raw(header, "shape").and_then(parse_shape).ok_or_else(|| aerr(name, "a header with 'shape': (n, ...)", header.trim()))?;
+    let shape = dict_raw(header, "shape")
+        .and_then(parse_shape)
+        .ok_or_else(|| aerr(name, "a header with 'shape': (n, ...)", header.trim()))?;
     let d = descr.as_bytes();
     if d.len() < 3 {
         return Err(aerr(name, "a dtype such as '<f8'", descr));
@@ -93,33 +115,66 @@ fn parse_npy(name: &str, bytes: Vec<u8>) -> Result<Npy, IoError> {
         b'u' => Kind::Uint,
         b'U' => Kind::Unicode,
         b'S' | b'a' => Kind::Bytes,
-        _ => return Err(aerr(name, "a numeric or string dtype (no objects, no pickle)", descr)),
+        _ => {
+            return Err(aerr(
+                name,
+                "a numeric or string dtype (no objects, no pickle)",
+                descr,
+            ))
+        }
     };
-    let size: usize = descr[2..].parse().map_err(|_| aerr(name, "a dtype size", descr))?;
+    let size: usize = descr[2..]
+        .parse()
+        .map_err(|_| aerr(name, "a dtype size", descr))?;
     let ok = match kind {
         Kind::Float => size == 4 || size == 8,
         Kind::Int | Kind::Uint => matches!(size, 1 | 2 | 4 | 8),
         Kind::Unicode | Kind::Bytes => (1..=64).contains(&size),
     };
     if !ok {
-        return Err(aerr(name, "f4/f8, i1..i8, u1..u8 or a string of 1 to 64 characters", descr));
+        return Err(aerr(
+            name,
+            "f4/f8, i1..i8, u1..u8 or a string of 1 to 64 characters",
+            descr,
+        ));
     }
-    let item = if kind == Kind::Unicode { 4 * size } else { size };
+    let item = if kind == Kind::Unicode {
+        4 * size
+    } else {
+        size
+    };
     let count = shape.iter().try_fold(1usize, |a, &s| a.checked_mul(s));
     let nbytes = count.and_then(|c| c.checked_mul(item));
     let data = &bytes[hend..];
     if nbytes != Some(data.len()) {
-        return Err(aerr(name, format!("{} bytes of data for shape {shape:?}", nbytes.map_or("too many".to_string(), |n| n.to_string())), format!("{} bytes", data.len())));
+        return Err(aerr(
+            name,
+            format!(
+                "{} bytes of data for shape {shape:?}",
+                nbytes.map_or("too many".to_string(), |n| n.to_string())
+            ),
+            format!("{} bytes", data.len()),
+        ));
     }
     let data = data.to_vec();
-    Ok(Npy { kind, little, size, shape, fortran, data })
+    Ok(Npy {
+        kind,
+        little,
+        size,
+        shape,
+        fortran,
+        data,
+    })
 }
 
 /// The text after `'key':` in a Python dict literal.
 fn dict_raw<'a>(header: &'a str, key: &str) -> Option<&'a str> {
     let pat1 = format!("'{key}':");
     let pat2 = format!("\"{key}\":");
-    let i = header.find(&pat1).map(|i| i + pat1.len()).or_else(|| header.find(&pat2).map(|i| i + pat2.len()))?;
+    let i = header
+        .find(&pat1)
+        .map(|i| i + pat1.len())
+        .or_else(|| header.find(&pat2).map(|i| i + pat2.len()))?;
     Some(&header[i..])
 }
 
@@ -135,7 +190,12 @@ fn dict_str<'a>(header: &'a str, key: &str) -> Option<&'a str> {
 fn parse_shape(raw: &str) -> Option<Vec<usize>> {
     let raw = raw.trim_start().strip_prefix('(')?;
     let inner = &raw[..raw.find(')')?];
-    inner.split(',').map(str::trim).filter(|s| !s.is_empty()).map(|s| s.parse().ok()).collect()
+    inner
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().ok())
+        .collect()
 }
 
 impl Npy {
@@ -171,8 +231,12 @@ impl Npy {
     /// Values in C order as f64.
     fn floats(&self, name: &str) -> Result<Vec<f64>, IoError> {
         let v: Vec<f64> = match self.kind {
-            Kind::Float if self.size == 8 => (0..self.count()).map(|i| f64::from_bits(self.word(i))).collect(),
-            Kind::Float => (0..self.count()).map(|i| f32::from_bits(self.word(i) as u32) as f64).collect(),
+            Kind::Float if self.size == 8 => (0..self.count())
+                .map(|i| f64::from_bits(self.word(i)))
+                .collect(),
+            Kind::Float => (0..self.count())
+                .map(|i| f32::from_bits(self.word(i) as u32) as f64)
+                .collect(),
             Kind::Int | Kind::Uint => self.ints(name)?.into_iter().map(|x| x as f64).collect(),
             _ => return Err(aerr(name, "a numeric array", "strings")),
         };
@@ -202,14 +266,34 @@ impl Npy {
                 .map(|i| {
                     self.bytes_of(i)
                         .chunks_exact(4)
-                        .map(|c| if self.little { u32::from_le_bytes([c[0], c[1], c[2], c[3]]) } else { u32::from_be_bytes([c[0], c[1], c[2], c[3]]) })
+                        .map(|c| {
+                            if self.little {
+                                u32::from_le_bytes([c[0], c[1], c[2], c[3]])
+                            } else {
+                                u32::from_be_bytes([c[0], c[1], c[2], c[3]])
+                            }
+                        })
                         .take_while(|&u| u != 0)
                         .map(|u| char::from_u32(u).unwrap_or('\u{fffd}'))
                         .collect()
                 })
                 .collect(),
-            Kind::Bytes => (0..self.count()).map(|i| self.bytes_of(i).iter().take_while(|&&b| b != 0).map(|&b| b as char).collect()).collect(),
-            _ => return Err(aerr(name, "a string array ('<U2')", format!("{:?}", self.kind))),
+            Kind::Bytes => (0..self.count())
+                .map(|i| {
+                    self.bytes_of(i)
+                        .iter()
+                        .take_while(|&&b| b != 0)
+                        .map(|&b| b as char)
+                        .collect()
+                })
+                .collect(),
+            _ => {
+                return Err(aerr(
+                    name,
+                    "a string array ('<U2')",
+                    format!("{:?}", self.kind),
+                ))
+            }
         };
         Ok(v)
     }
@@ -244,7 +328,11 @@ impl Npy {
 
     fn expect_shape(&self, name: &str, shape: &[usize]) -> Result<(), IoError> {
         if self.shape != shape {
-            return Err(aerr(name, format!("shape {shape:?}"), format!("{:?}", self.shape)));
+            return Err(aerr(
+                name,
+                format!("shape {shape:?}"),
+                format!("{:?}", self.shape),
+            ));
         }
         Ok(())
     }
@@ -262,14 +350,20 @@ fn entry<R: Read + Seek>(zip: &mut zip::ZipArchive<R>, name: &str) -> Result<Opt
         Err(e) => return Err(aerr(name, "a readable zip entry", e.to_string())),
     };
     let mut bytes = Vec::with_capacity(f.size().min(1 << 24) as usize);
-    (&mut f).take(MAX_ENTRY).read_to_end(&mut bytes).map_err(|e| aerr(name, "a readable zip entry", e.to_string()))?;
+    (&mut f)
+        .take(MAX_ENTRY)
+        .read_to_end(&mut bytes)
+        .map_err(|e| aerr(name, "a readable zip entry", e.to_string()))?;
     parse_npy(name, bytes).map(Some)
 }
 
 /// Reads an NPZ model (see the [module docs](self)).
 pub fn read_npz<R: Read + Seek>(reader: R) -> Result<(ModalModel, ReadReport), IoError> {
-    let mut zip = zip::ZipArchive::new(reader).map_err(|e| aerr("(archive)", "a zip archive", e.to_string()))?;
-    let get = |zip: &mut zip::ZipArchive<R>, name: &str| entry(zip, name)?.ok_or_else(|| aerr(name, format!("an entry {name}.npy"), "none"));
+    let mut zip = zip::ZipArchive::new(reader)
+        .map_err(|e| aerr("(archive)", "a zip archive", e.to_string()))?;
+    let get = |zip: &mut zip::ZipArchive<R>, name: &str| {
+        entry(zip, name)?.ok_or_else(|| aerr(name, format!("an entry {name}.npy"), "none"))
+    };
     let ids = get(&mut zip, "node_ids")?;
     let freqs = get(&mut zip, "freqs_hz")?;
     let damping = get(&mut zip, "damping")?;
@@ -280,7 +374,11 @@ pub fn read_npz<R: Read + Seek>(reader: R) -> Result<(ModalModel, ReadReport), I
     let mut report = ReadReport::new(Format::Npz);
 
     if ids.shape.len() != 1 {
-        return Err(aerr("node_ids", "a 1-D array", format!("shape {:?}", ids.shape)));
+        return Err(aerr(
+            "node_ids",
+            "a 1-D array",
+            format!("shape {:?}", ids.shape),
+        ));
     }
     let n = ids.shape[0];
     let node_ids = ids
@@ -289,38 +387,71 @@ pub fn read_npz<R: Read + Seek>(reader: R) -> Result<(ModalModel, ReadReport), I
         .map(|v| u64::try_from(v).map_err(|_| aerr("node_ids", "node ids >= 0", v.to_string())))
         .collect::<Result<Vec<u64>, _>>()?;
     if freqs.shape.len() != 1 {
-        return Err(aerr("freqs_hz", "a 1-D array", format!("shape {:?}", freqs.shape)));
+        return Err(aerr(
+            "freqs_hz",
+            "a 1-D array",
+            format!("shape {:?}", freqs.shape),
+        ));
     }
     let m = freqs.shape[0];
     if damping.shape.len() != 1 {
-        return Err(aerr("damping", "a 1-D array", format!("shape {:?}", damping.shape)));
+        return Err(aerr(
+            "damping",
+            "a 1-D array",
+            format!("shape {:?}", damping.shape),
+        ));
     }
     if dofs.shape.len() != 1 {
-        return Err(aerr("dofs", "a 1-D array", format!("shape {:?}", dofs.shape)));
+        return Err(aerr(
+            "dofs",
+            "a 1-D array",
+            format!("shape {:?}", dofs.shape),
+        ));
     }
     let dof_labels = dofs
         .strings("dofs")?
         .iter()
-        .map(|s| s.parse::<Dof>().map_err(|e| aerr("dofs", "labels x y z rx ry rz", e.0)))
+        .map(|s| {
+            s.parse::<Dof>()
+                .map_err(|e| aerr("dofs", "labels x y z rx ry rz", e.0))
+        })
         .collect::<Result<Vec<Dof>, _>>()?;
     shapes.expect_shape("shapes", &[n, dof_labels.len(), m])?;
     let coordinates = match coords {
         Some(c) => {
             c.expect_shape("coords", &[n, 3])?;
-            Some(c.floats("coords")?.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect())
+            Some(
+                c.floats("coords")?
+                    .chunks_exact(3)
+                    .map(|p| [p[0], p[1], p[2]])
+                    .collect(),
+            )
         }
         None => {
-            report.notes.push("no coords array: model without coordinates".to_string());
+            report
+                .notes
+                .push("no coords array: model without coordinates".to_string());
             None
         }
     };
     let mode_numbers = match numbers {
         Some(a) => {
             a.expect_shape("mode_numbers", &[m])?;
-            Some(a.ints("mode_numbers")?.into_iter().map(|v| u32::try_from(v).map_err(|_| aerr("mode_numbers", "mode numbers in 0..2^32", v.to_string()))).collect::<Result<Vec<u32>, _>>()?)
+            Some(
+                a.ints("mode_numbers")?
+                    .into_iter()
+                    .map(|v| {
+                        u32::try_from(v).map_err(|_| {
+                            aerr("mode_numbers", "mode numbers in 0..2^32", v.to_string())
+                        })
+                    })
+                    .collect::<Result<Vec<u32>, _>>()?,
+            )
         }
         None => {
-            report.notes.push("no mode_numbers array: modes numbered 1, 2, ...".to_string());
+            report
+                .notes
+                .push("no mode_numbers array: modes numbered 1, 2, ...".to_string());
             None
         }
     };
@@ -339,8 +470,13 @@ pub fn read_npz<R: Read + Seek>(reader: R) -> Result<(ModalModel, ReadReport), I
 /// One `.npy` file: version 1.0 header padded to a multiple of 64 bytes.
 fn npy_bytes(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
     let dims: Vec<String> = shape.iter().map(|s| s.to_string()).collect();
-    let shape_txt = if shape.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
-    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape_txt}, }}");
+    let shape_txt = if shape.len() == 1 {
+        format!("({},)", dims[0])
+    } else {
+        format!("({})", dims.join(", "))
+    };
+    let mut header =
+        format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape_txt}, }}");
     while (10 + header.len() + 1) % 64 != 0 {
         header.push(' ');
     }
@@ -362,30 +498,83 @@ pub fn write_npz<W: Write + Seek>(model: &ModalModel, writer: W) -> Result<(), I
     let n = model.n_nodes();
     let m = model.n_modes();
     let mut entries: Vec<(&str, Vec<u8>)> = vec![
-        ("node_ids", npy_bytes("<i8", &[n], &model.node_ids().iter().flat_map(|&v| (v as i64).to_le_bytes()).collect::<Vec<u8>>())),
-        ("freqs_hz", npy_bytes("<f8", &[m], &f64_bytes(model.frequencies_hz()))),
-        ("damping", npy_bytes("<f8", &[m], &f64_bytes(model.damping().iter().copied()))),
+        (
+            "node_ids",
+            npy_bytes(
+                "<i8",
+                &[n],
+                &model
+                    .node_ids()
+                    .iter()
+                    .flat_map(|&v| (v as i64).to_le_bytes())
+                    .collect::<Vec<u8>>(),
+            ),
+        ),
+        (
+            "freqs_hz",
+            npy_bytes("<f8", &[m], &f64_bytes(model.frequencies_hz())),
+        ),
+        (
+            "damping",
+            npy_bytes("<f8", &[m], &f64_bytes(model.damping().iter().copied())),
+        ),
         (
             "dofs",
-            npy_bytes("<U2", &[model.dofs().len()], &model.dofs().iter().flat_map(|d| {
-                let mut c: Vec<u32> = d.as_str().chars().map(u32::from).collect();
-                c.resize(2, 0);
-                c.into_iter().flat_map(u32::to_le_bytes)
-            }).collect::<Vec<u8>>()),
+            npy_bytes(
+                "<U2",
+                &[model.dofs().len()],
+                &model
+                    .dofs()
+                    .iter()
+                    .flat_map(|d| {
+                        let mut c: Vec<u32> = d.as_str().chars().map(u32::from).collect();
+                        c.resize(2, 0);
+                        c.into_iter().flat_map(u32::to_le_bytes)
+                    })
+                    .collect::<Vec<u8>>(),
+            ),
         ),
-        ("shapes", npy_bytes("<f8", &[n, model.dofs().len(), m], &f64_bytes(model.shapes().iter().copied()))),
-        ("mode_numbers", npy_bytes("<i8", &[m], &model.mode_numbers().iter().flat_map(|&v| (v as i64).to_le_bytes()).collect::<Vec<u8>>())),
+        (
+            "shapes",
+            npy_bytes(
+                "<f8",
+                &[n, model.dofs().len(), m],
+                &f64_bytes(model.shapes().iter().copied()),
+            ),
+        ),
+        (
+            "mode_numbers",
+            npy_bytes(
+                "<i8",
+                &[m],
+                &model
+                    .mode_numbers()
+                    .iter()
+                    .flat_map(|&v| (v as i64).to_le_bytes())
+                    .collect::<Vec<u8>>(),
+            ),
+        ),
     ];
     if let Some(c) = model.coordinates() {
-        entries.insert(1, ("coords", npy_bytes("<f8", &[n, 3], &f64_bytes(c.iter().flatten().copied()))));
+        entries.insert(
+            1,
+            (
+                "coords",
+                npy_bytes("<f8", &[n, 3], &f64_bytes(c.iter().flatten().copied())),
+            ),
+        );
     }
     let mut zip = zip::ZipWriter::new(writer);
-    let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored).large_file(true);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Stored)
+        .large_file(true);
     for (name, bytes) in entries {
-        zip.start_file(format!("{name}.npy"), options).map_err(|e| aerr(name, "a writable zip entry", e.to_string()))?;
+        zip.start_file(format!("{name}.npy"), options)
+            .map_err(|e| aerr(name, "a writable zip entry", e.to_string()))?;
         zip.write_all(&bytes)?;
     }
-    zip.finish().map_err(|e| aerr("(archive)", "a writable zip archive", e.to_string()))?;
+    zip.finish()
+        .map_err(|e| aerr("(archive)", "a writable zip archive", e.to_string()))?;
     Ok(())
 }
 
@@ -409,7 +598,15 @@ mod tests {
 
     #[test]
     fn fortran_order_and_big_endian_are_read() {
-        let mut a = parse_npy("a", npy_bytes(">i4", &[2, 3], &(0..6i32).flat_map(i32::to_be_bytes).collect::<Vec<u8>>())).unwrap();
+        let mut a = parse_npy(
+            "a",
+            npy_bytes(
+                ">i4",
+                &[2, 3],
+                &(0..6i32).flat_map(i32::to_be_bytes).collect::<Vec<u8>>(),
+            ),
+        )
+        .unwrap();
         assert_eq!(a.ints("a").unwrap(), vec![0, 1, 2, 3, 4, 5]);
         a.fortran = true;
         assert_eq!(a.ints("a").unwrap(), vec![0, 2, 4, 1, 3, 5]);

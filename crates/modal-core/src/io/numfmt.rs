@@ -8,7 +8,8 @@ use core::fmt::Write as _;
 
 /// Splits a line at ASCII blanks.
 pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
-    line.split(|b| b.is_ascii_whitespace()).filter(|t| !t.is_empty())
+    line.split(|b| b.is_ascii_whitespace())
+        .filter(|t| !t.is_empty())
 }
 
 /// Parses a real number (`E`, `e`, `D` or `d` exponent). `None` if the text
@@ -37,7 +38,11 @@ pub(crate) fn parse_i64(tok: &[u8]) -> Option<i64> {
 /// blank-separated; if that fails (Fortran fields that run together, such as
 /// `4.1E+03-3.1E+03`), the line is cut into fixed fields of `width`
 /// characters. Returns the text of the first field that is not a number.
-pub(crate) fn parse_reals<'a>(line: &'a [u8], width: usize, out: &mut Vec<f64>) -> Result<(), &'a [u8]> {
+pub(crate) fn parse_reals<'a>(
+    line: &'a [u8],
+    width: usize,
+    out: &mut Vec<f64>,
+) -> Result<(), &'a [u8]> {
     let start = out.len();
     let mut bad = None;
     for t in tokens(line) {
@@ -69,7 +74,11 @@ pub(crate) fn parse_reals<'a>(line: &'a [u8], width: usize, out: &mut Vec<f64>) 
 
 /// Parses every integer field of `line` (blank-separated, else fixed fields
 /// of `width` characters) into `out` (cleared first).
-pub(crate) fn parse_ints<'a>(line: &'a [u8], width: usize, out: &mut Vec<i64>) -> Result<(), &'a [u8]> {
+pub(crate) fn parse_ints<'a>(
+    line: &'a [u8],
+    width: usize,
+    out: &mut Vec<i64>,
+) -> Result<(), &'a [u8]> {
     out.clear();
     let mut bad = None;
     for t in tokens(line) {
@@ -98,8 +107,14 @@ pub(crate) fn parse_ints<'a>(line: &'a [u8], width: usize, out: &mut Vec<i64>) -
 
 /// Strips blanks at both ends.
 pub(crate) fn trim(b: &[u8]) -> &[u8] {
-    let s = b.iter().position(|c| !c.is_ascii_whitespace()).unwrap_or(b.len());
-    let e = b.iter().rposition(|c| !c.is_ascii_whitespace()).map_or(s, |e| e + 1);
+    let s = b
+        .iter()
+        .position(|c| !c.is_ascii_whitespace())
+        .unwrap_or(b.len());
+    let e = b
+        .iter()
+        .rposition(|c| !c.is_ascii_whitespace())
+        .map_or(s, |e| e + 1);
     &b[s..e]
 }
 
@@ -126,9 +141,24 @@ mod tests {
 
     #[test]
     fn reals_match_the_standard_parser() {
-        for s in ["1.5", "-0.00000E+00", "9.4999999999999996D-01", "1.2e-308", "4.9e-324", "1e308", "-2.5d3", "1.7976931348623157e308", "0.1", "123456789012345678901234567890"] {
+        for s in [
+            "1.5",
+            "-0.00000E+00",
+            "9.4999999999999996D-01",
+            "1.2e-308",
+            "4.9e-324",
+            "1e308",
+            "-2.5d3",
+            "1.7976931348623157e308",
+            "0.1",
+            "123456789012345678901234567890",
+        ] {
             let std: f64 = s.replace(['D', 'd'], "E").parse().unwrap();
-            assert_eq!(parse_f64(s.as_bytes()).unwrap().to_bits(), std.to_bits(), "{s}");
+            assert_eq!(
+                parse_f64(s.as_bytes()).unwrap().to_bits(),
+                std.to_bits(),
+                "{s}"
+            );
         }
         // A pseudo-random sweep of round-trips, against str::parse.
         let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
@@ -142,7 +172,11 @@ mod tests {
             }
             for s in [format!("{v:e}"), format!("{v:.5e}"), format!("{v}")] {
                 let std: f64 = s.parse().unwrap();
-                assert_eq!(parse_f64(s.as_bytes()).unwrap().to_bits(), std.to_bits(), "{s}");
+                assert_eq!(
+                    parse_f64(s.as_bytes()).unwrap().to_bits(),
+                    std.to_bits(),
+                    "{s}"
+                );
             }
         }
         assert!(parse_f64(b"abc").is_none());

@@ -155,7 +155,9 @@ pub fn read_uff<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
     let mut st = State::default();
     loop {
         let start = lines.line_no() + 1;
-        let Some(line) = lines.next_line()? else { break };
+        let Some(line) = lines.next_line()? else {
+            break;
+        };
         if is_blank(line) {
             continue;
         }
@@ -164,11 +166,21 @@ pub fn read_uff<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
         }
         let head_no = start + 1;
         let Some(head) = lines.next_line()? else {
-            return Err(perr(head_no, "a dataset number after '    -1'", "end of file"));
+            return Err(perr(
+                head_no,
+                "a dataset number after '    -1'",
+                "end of file",
+            ));
         };
         let head_t = trim(head);
-        let number_txt: &[u8] = head_t.split(|b| b.is_ascii_whitespace()).next().unwrap_or(b"");
-        if number_txt.last().is_some_and(|b| b.eq_ignore_ascii_case(&b'b')) {
+        let number_txt: &[u8] = head_t
+            .split(|b| b.is_ascii_whitespace())
+            .next()
+            .unwrap_or(b"");
+        if number_txt
+            .last()
+            .is_some_and(|b| b.eq_ignore_ascii_case(&b'b'))
+        {
             return Err(IoError::Unsupported {
                 format: Format::Uff,
                 reason: format!(
@@ -178,7 +190,10 @@ pub fn read_uff<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
                 ),
             });
         }
-        let Some(number) = std::str::from_utf8(number_txt).ok().and_then(|s| s.parse::<u32>().ok()) else {
+        let Some(number) = std::str::from_utf8(number_txt)
+            .ok()
+            .and_then(|s| s.parse::<u32>().ok())
+        else {
             return Err(perr(head_no, "a dataset number (I6)", show(head)));
         };
         match number {
@@ -199,16 +214,32 @@ pub fn read_uff<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
 
 /// Reads a UFF file by path.
 pub fn read_uff_file(path: impl AsRef<Path>) -> Result<(ModalModel, ReadReport), IoError> {
-    read_uff(std::io::BufReader::with_capacity(1 << 16, File::open(path)?))
+    read_uff(std::io::BufReader::with_capacity(
+        1 << 16,
+        File::open(path)?,
+    ))
 }
 
 /// The next line inside dataset `n` (begun at line `start`); end of file
 /// or the closing delimiter are errors, as the record `what` is required.
-fn record<'a, R: BufRead>(lines: &'a mut Lines<R>, n: u32, start: usize, what: &str) -> Result<&'a [u8], IoError> {
+fn record<'a, R: BufRead>(
+    lines: &'a mut Lines<R>,
+    n: u32,
+    start: usize,
+    what: &str,
+) -> Result<&'a [u8], IoError> {
     let no = lines.line_no() + 1;
     match lines.next_line()? {
-        None => Err(perr(no, format!("{what} of dataset {n} (begun at line {start})"), "end of file")),
-        Some(l) if is_delimiter(l) => Err(perr(no, format!("{what} of dataset {n} (begun at line {start})"), "'    -1' (end of dataset)")),
+        None => Err(perr(
+            no,
+            format!("{what} of dataset {n} (begun at line {start})"),
+            "end of file",
+        )),
+        Some(l) if is_delimiter(l) => Err(perr(
+            no,
+            format!("{what} of dataset {n} (begun at line {start})"),
+            "'    -1' (end of dataset)",
+        )),
         Some(l) => Ok(l),
     }
 }
@@ -217,7 +248,13 @@ fn skip_dataset<R: BufRead>(lines: &mut Lines<R>, n: u32, start: usize) -> Resul
     loop {
         let no = lines.line_no() + 1;
         match lines.next_line()? {
-            None => return Err(perr(no, format!("'    -1' closing dataset {n} (begun at line {start})"), "end of file")),
+            None => {
+                return Err(perr(
+                    no,
+                    format!("'    -1' closing dataset {n} (begun at line {start})"),
+                    "end of file",
+                ))
+            }
             Some(l) if is_delimiter(l) => return Ok(()),
             Some(_) => {}
         }
@@ -225,20 +262,39 @@ fn skip_dataset<R: BufRead>(lines: &mut Lines<R>, n: u32, start: usize) -> Resul
 }
 
 /// Integer fields of a record, at least `min` of them.
-fn ints_of<R: BufRead>(lines: &mut Lines<R>, st: &mut State, n: u32, start: usize, what: &str, min: usize) -> Result<(), IoError> {
+fn ints_of<R: BufRead>(
+    lines: &mut Lines<R>,
+    st: &mut State,
+    n: u32,
+    start: usize,
+    what: &str,
+    min: usize,
+) -> Result<(), IoError> {
     let no = lines.line_no() + 1;
     let l = record(lines, n, start, what)?;
     if let Err(bad) = parse_ints(l, 10, &mut st.ints) {
         return Err(perr(no, format!("{what}: integers (I10)"), show(bad)));
     }
     if st.ints.len() < min {
-        return Err(perr(no, format!("{what}: {min} integers"), format!("{} in {}", st.ints.len(), show(l))));
+        return Err(perr(
+            no,
+            format!("{what}: {min} integers"),
+            format!("{} in {}", st.ints.len(), show(l)),
+        ));
     }
     Ok(())
 }
 
 /// `count` real fields, over as many lines as they take.
-fn reals_of<R: BufRead>(lines: &mut Lines<R>, st: &mut State, n: u32, start: usize, what: &str, width: usize, count: usize) -> Result<(), IoError> {
+fn reals_of<R: BufRead>(
+    lines: &mut Lines<R>,
+    st: &mut State,
+    n: u32,
+    start: usize,
+    what: &str,
+    width: usize,
+    count: usize,
+) -> Result<(), IoError> {
     st.reals.clear();
     while st.reals.len() < count {
         let no = lines.line_no() + 1;
@@ -247,7 +303,11 @@ fn reals_of<R: BufRead>(lines: &mut Lines<R>, st: &mut State, n: u32, start: usi
             return Err(perr(no, format!("{what}: real numbers"), show(bad)));
         }
         if st.reals.len() > count {
-            return Err(perr(no, format!("{what}: {count} real numbers"), format!("{} ({})", st.reals.len(), show(l))));
+            return Err(perr(
+                no,
+                format!("{what}: {count} real numbers"),
+                format!("{} ({})", st.reals.len(), show(l)),
+            ));
         }
         if let Some(v) = st.reals.iter().find(|v| !v.is_finite()) {
             return Err(perr(no, format!("{what}: finite numbers"), v.to_string()));
@@ -265,10 +325,18 @@ fn node_label(v: i64, line: usize, l: &[u8]) -> Result<u64, IoError> {
 
 fn add_node(st: &mut State, label: u64, g: NodeGeom, line: usize) -> Result<(), IoError> {
     if let Some(v) = g.xyz.iter().find(|v| !v.is_finite()) {
-        return Err(perr(line, format!("finite coordinates of node {label}"), v.to_string()));
+        return Err(perr(
+            line,
+            format!("finite coordinates of node {label}"),
+            v.to_string(),
+        ));
     }
     if st.geom.insert(label, g).is_some() {
-        return Err(perr(line, format!("a node label not given before (node {label} is a duplicate)"), label.to_string()));
+        return Err(perr(
+            line,
+            format!("a node label not given before (node {label} is a duplicate)"),
+            label.to_string(),
+        ));
     }
     Ok(())
 }
@@ -284,18 +352,44 @@ fn read_15<R: BufRead>(lines: &mut Lines<R>, st: &mut State) -> Result<(), IoErr
             return Ok(());
         }
         let toks: Vec<&[u8]> = super::numfmt::tokens(l).collect();
-        let bad = || perr(no, "a node record: label, 3 integers, x y z (4I10, 3E13.5)", show(l));
+        let bad = || {
+            perr(
+                no,
+                "a node record: label, 3 integers, x y z (4I10, 3E13.5)",
+                show(l),
+            )
+        };
         let (ints, reals) = if toks.len() == 7 {
             (toks[..4].to_vec(), toks[4..].to_vec())
         } else if l.len() >= 40 + 3 * 13 {
-            ((0..4).map(|i| trim(&l[i * 10..i * 10 + 10])).collect(), (0..3).map(|i| trim(&l[40 + i * 13..53 + i * 13])).collect())
+            (
+                (0..4).map(|i| trim(&l[i * 10..i * 10 + 10])).collect(),
+                (0..3).map(|i| trim(&l[40 + i * 13..53 + i * 13])).collect(),
+            )
         } else {
             return Err(bad());
         };
-        let i: Vec<i64> = ints.iter().map(|t| super::numfmt::parse_i64(t)).collect::<Option<_>>().ok_or_else(bad)?;
-        let r: Vec<f64> = reals.iter().map(|t| super::numfmt::parse_f64(t)).collect::<Option<_>>().ok_or_else(bad)?;
+        let i: Vec<i64> = ints
+            .iter()
+            .map(|t| super::numfmt::parse_i64(t))
+            .collect::<Option<_>>()
+            .ok_or_else(bad)?;
+        let r: Vec<f64> = reals
+            .iter()
+            .map(|t| super::numfmt::parse_f64(t))
+            .collect::<Option<_>>()
+            .ok_or_else(bad)?;
         let label = node_label(i[0], no, l)?;
-        add_node(st, label, NodeGeom { def_cs: i[1], disp_cs: i[2], xyz: [r[0], r[1], r[2]] }, no)?;
+        add_node(
+            st,
+            label,
+            NodeGeom {
+                def_cs: i[1],
+                disp_cs: i[2],
+                xyz: [r[0], r[1], r[2]],
+            },
+            no,
+        )?;
     }
 }
 
@@ -311,15 +405,40 @@ fn read_2411<R: BufRead>(lines: &mut Lines<R>, st: &mut State) -> Result<(), IoE
             return Ok(());
         }
         if let Err(bad) = parse_ints(l, 10, &mut st.ints) {
-            return Err(perr(no, "a node record: label, def. system, disp. system, colour (4I10)", show(bad)));
+            return Err(perr(
+                no,
+                "a node record: label, def. system, disp. system, colour (4I10)",
+                show(bad),
+            ));
         }
         if st.ints.len() != 4 {
-            return Err(perr(no, "a node record: label, def. system, disp. system, colour (4I10)", show(l)));
+            return Err(perr(
+                no,
+                "a node record: label, def. system, disp. system, colour (4I10)",
+                show(l),
+            ));
         }
         let (label, def_cs, disp_cs) = (node_label(st.ints[0], no, l)?, st.ints[1], st.ints[2]);
-        reals_of(lines, st, 2411, no, &format!("coordinates of node {label}"), 25, 3)?;
+        reals_of(
+            lines,
+            st,
+            2411,
+            no,
+            &format!("coordinates of node {label}"),
+            25,
+            3,
+        )?;
         let xyz = [st.reals[0], st.reals[1], st.reals[2]];
-        add_node(st, label, NodeGeom { def_cs, disp_cs, xyz }, no)?;
+        add_node(
+            st,
+            label,
+            NodeGeom {
+                def_cs,
+                disp_cs,
+                xyz,
+            },
+            no,
+        )?;
     }
 }
 
@@ -338,18 +457,45 @@ fn read_2420<R: BufRead>(lines: &mut Lines<R>, st: &mut State) -> Result<(), IoE
             return Ok(());
         }
         if parse_ints(l, 10, &mut st.ints).is_err() || st.ints.len() < 2 {
-            return Err(perr(no, "record 3: system label, type, colour (3I10)", show(l)));
+            return Err(perr(
+                no,
+                "record 3: system label, type, colour (3I10)",
+                show(l),
+            ));
         }
         let (label, kind) = (st.ints[0], st.ints[1]);
         let found = show(l);
         record(lines, 2420, start, "record 4 (system name)")?;
         let mut m = [[0.0; 3]; 4];
         for (r, row) in m.iter_mut().enumerate() {
-            reals_of(lines, st, 2420, start, &format!("row {} of the matrix of system {label}", r + 1), 25, 3)?;
+            reals_of(
+                lines,
+                st,
+                2420,
+                start,
+                &format!("row {} of the matrix of system {label}", r + 1),
+                25,
+                3,
+            )?;
             row.copy_from_slice(&st.reals[..3]);
         }
-        if st.systems.insert(label, CoordSys { kind, rot: [m[0], m[1], m[2]], origin: m[3] }).is_some() {
-            return Err(perr(no, format!("a new coordinate system label (system {label} is a duplicate)"), found));
+        if st
+            .systems
+            .insert(
+                label,
+                CoordSys {
+                    kind,
+                    rot: [m[0], m[1], m[2]],
+                    origin: m[3],
+                },
+            )
+            .is_some()
+        {
+            return Err(perr(
+                no,
+                format!("a new coordinate system label (system {label} is a duplicate)"),
+                found,
+            ));
         }
     }
 }
@@ -359,12 +505,26 @@ fn read_2420<R: BufRead>(lines: &mut Lines<R>, st: &mut State) -> Result<(), IoE
 fn read_164<R: BufRead>(lines: &mut Lines<R>, st: &mut State) -> Result<(), IoError> {
     let start = lines.line_no() - 1;
     let l = record(lines, 164, start, "record 1 (units code and description)")?;
-    let desc = String::from_utf8_lossy(l.get(10..30).unwrap_or(b"")).trim().to_string();
+    let desc = String::from_utf8_lossy(l.get(10..30).unwrap_or(b""))
+        .trim()
+        .to_string();
     let no = lines.line_no() + 1;
-    reals_of(lines, st, 164, start, "record 2 (length, force, temperature factors)", 25, 3)?;
+    reals_of(
+        lines,
+        st,
+        164,
+        start,
+        "record 2 (length, force, temperature factors)",
+        25,
+        3,
+    )?;
     let (lf, ff) = (st.reals[0], st.reals[1]);
     if lf <= 0.0 || ff <= 0.0 {
-        return Err(perr(no, "positive length and force factors", format!("{lf}, {ff}")));
+        return Err(perr(
+            no,
+            "positive length and force factors",
+            format!("{lf}, {ff}"),
+        ));
     }
     st.units = Some((desc, lf, ff));
     skip_dataset(lines, 164, start)
@@ -378,7 +538,10 @@ fn check_ndv(st: &mut State, ndv: usize, line: usize, n: u32) -> Result<(), IoEr
     } else if st.ndv != ndv {
         return Err(perr(
             line,
-            format!("{} values per node, as the first mode (line {})", st.ndv, st.ndv_line),
+            format!(
+                "{} values per node, as the first mode (line {})",
+                st.ndv, st.ndv_line
+            ),
             format!("{ndv} (dataset {n})"),
         ));
     }
@@ -400,32 +563,67 @@ fn read_55<R: BufRead>(lines: &mut Lines<R>, st: &mut State, start: usize) -> Re
     }
     ints_of(lines, st, 55, start, "record 6 (model type, analysis type, data characteristic, data type, data type, values per node)", 6)?;
     let rec6 = lines.line_no();
-    let (analysis, characteristic, data_type, ndv_rec) = (st.ints[1], st.ints[2], st.ints[4], st.ints[5]);
+    let (analysis, characteristic, data_type, ndv_rec) =
+        (st.ints[1], st.ints[2], st.ints[4], st.ints[5]);
     if analysis != 2 {
-        st.skip_note(format!("dataset 55 of analysis type {analysis} (not normal modes)"));
+        st.skip_note(format!(
+            "dataset 55 of analysis type {analysis} (not normal modes)"
+        ));
         return skip_dataset(lines, 55, start);
     }
     let Some(ndv) = ndv_of(characteristic) else {
-        st.skip_note(format!("dataset 55 with data characteristic {characteristic} (not a 3- or 6-DOF vector)"));
+        st.skip_note(format!(
+            "dataset 55 with data characteristic {characteristic} (not a 3- or 6-DOF vector)"
+        ));
         return skip_dataset(lines, 55, start);
     };
     if ndv_rec != ndv as i64 {
-        return Err(perr(rec6, format!("{ndv} values per node (data characteristic {characteristic})"), ndv_rec.to_string()));
+        return Err(perr(
+            rec6,
+            format!("{ndv} values per node (data characteristic {characteristic})"),
+            ndv_rec.to_string(),
+        ));
     }
     let complex = match data_type {
         2 => false,
         5 => true,
-        t => return Err(perr(rec6, "data type 2 (real) or 5 (complex)", t.to_string())),
+        t => {
+            return Err(perr(
+                rec6,
+                "data type 2 (real) or 5 (complex)",
+                t.to_string(),
+            ))
+        }
     };
     check_ndv(st, ndv, rec6, 55)?;
-    ints_of(lines, st, 55, start, "record 7 (NINT, NRVAL, load case, mode number)", 2)?;
+    ints_of(
+        lines,
+        st,
+        55,
+        start,
+        "record 7 (NINT, NRVAL, load case, mode number)",
+        2,
+    )?;
     let rec7 = lines.line_no();
     let (nint, nrval) = (st.ints[0], st.ints[1]);
-    if !(1..=10).contains(&nint) || !(1..=12).contains(&nrval) || st.ints.len() < 2 + nint as usize {
-        return Err(perr(rec7, "record 7: 1 <= NINT <= 10, 1 <= NRVAL <= 12, then NINT integers", format!("{:?}", st.ints)));
+    if !(1..=10).contains(&nint) || !(1..=12).contains(&nrval) || st.ints.len() < 2 + nint as usize
+    {
+        return Err(perr(
+            rec7,
+            "record 7: 1 <= NINT <= 10, 1 <= NRVAL <= 12, then NINT integers",
+            format!("{:?}", st.ints),
+        ));
     }
     let number = if nint >= 2 { st.ints[3] } else { 0 };
-    reals_of(lines, st, 55, start, "record 8 (frequency, modal mass, viscous and hysteretic damping)", 13, nrval as usize)?;
+    reals_of(
+        lines,
+        st,
+        55,
+        start,
+        "record 8 (frequency, modal mass, viscous and hysteretic damping)",
+        13,
+        nrval as usize,
+    )?;
     let r = |i: usize| st.reals.get(i).copied().unwrap_or(0.0);
     let head = ModeHead {
         number,
@@ -440,48 +638,113 @@ fn read_55<R: BufRead>(lines: &mut Lines<R>, st: &mut State, start: usize) -> Re
 }
 
 /// Dataset 2414 (analysis data).
-fn read_2414<R: BufRead>(lines: &mut Lines<R>, st: &mut State, start: usize) -> Result<(), IoError> {
+fn read_2414<R: BufRead>(
+    lines: &mut Lines<R>,
+    st: &mut State,
+    start: usize,
+) -> Result<(), IoError> {
     record(lines, 2414, start, "record 1 (analysis dataset label)")?;
     record(lines, 2414, start, "record 2 (analysis dataset name)")?;
     ints_of(lines, st, 2414, start, "record 3 (dataset location)", 1)?;
     let location = st.ints[0];
     for k in 4..=8 {
-        record(lines, 2414, start, &format!("record {k} (ID line {})", k - 3))?;
+        record(
+            lines,
+            2414,
+            start,
+            &format!("record {k} (ID line {})", k - 3),
+        )?;
     }
-    ints_of(lines, st, 2414, start, "record 9 (model type, analysis type, data characteristic, result type, data type, values)", 6)?;
+    ints_of(
+        lines,
+        st,
+        2414,
+        start,
+        "record 9 (model type, analysis type, data characteristic, result type, data type, values)",
+        6,
+    )?;
     let rec9 = lines.line_no();
-    let (analysis, characteristic, result, data_type, nvaldc) = (st.ints[1], st.ints[2], st.ints[3], st.ints[4], st.ints[5]);
+    let (analysis, characteristic, result, data_type, nvaldc) =
+        (st.ints[1], st.ints[2], st.ints[3], st.ints[4], st.ints[5]);
     if location != 1 {
-        st.skip_note(format!("dataset 2414 at location {location} (not data at nodes)"));
+        st.skip_note(format!(
+            "dataset 2414 at location {location} (not data at nodes)"
+        ));
         return skip_dataset(lines, 2414, start);
     }
     if analysis != 2 {
-        st.skip_note(format!("dataset 2414 of analysis type {analysis} (not normal modes)"));
+        st.skip_note(format!(
+            "dataset 2414 of analysis type {analysis} (not normal modes)"
+        ));
         return skip_dataset(lines, 2414, start);
     }
     if result != 8 {
-        st.skip_note(format!("dataset 2414 of result type {result} (not displacement)"));
+        st.skip_note(format!(
+            "dataset 2414 of result type {result} (not displacement)"
+        ));
         return skip_dataset(lines, 2414, start);
     }
     let Some(ndv) = ndv_of(characteristic) else {
-        st.skip_note(format!("dataset 2414 with data characteristic {characteristic} (not a 3- or 6-DOF vector)"));
+        st.skip_note(format!(
+            "dataset 2414 with data characteristic {characteristic} (not a 3- or 6-DOF vector)"
+        ));
         return skip_dataset(lines, 2414, start);
     };
     if nvaldc != ndv as i64 {
-        return Err(perr(rec9, format!("{ndv} values per node (data characteristic {characteristic})"), nvaldc.to_string()));
+        return Err(perr(
+            rec9,
+            format!("{ndv} values per node (data characteristic {characteristic})"),
+            nvaldc.to_string(),
+        ));
     }
     let complex = match data_type {
         2 | 4 => false,
         5 | 6 => true,
-        t => return Err(perr(rec9, "data type 2 or 4 (real) or 5 or 6 (complex)", t.to_string())),
+        t => {
+            return Err(perr(
+                rec9,
+                "data type 2 or 4 (real) or 5 or 6 (complex)",
+                t.to_string(),
+            ))
+        }
     };
     check_ndv(st, ndv, rec9, 2414)?;
-    ints_of(lines, st, 2414, start, "record 10 (integer analysis data 1-8)", 6)?;
+    ints_of(
+        lines,
+        st,
+        2414,
+        start,
+        "record 10 (integer analysis data 1-8)",
+        6,
+    )?;
     let number = st.ints[5];
-    ints_of(lines, st, 2414, start, "record 11 (integer analysis data 9-10)", 0)?;
-    reals_of(lines, st, 2414, start, "record 12 (real analysis data 1-6)", 13, 6)?;
+    ints_of(
+        lines,
+        st,
+        2414,
+        start,
+        "record 11 (integer analysis data 9-10)",
+        0,
+    )?;
+    reals_of(
+        lines,
+        st,
+        2414,
+        start,
+        "record 12 (real analysis data 1-6)",
+        13,
+        6,
+    )?;
     let r = st.reals.clone();
-    reals_of(lines, st, 2414, start, "record 13 (real analysis data 7-12)", 13, 6)?;
+    reals_of(
+        lines,
+        st,
+        2414,
+        start,
+        "record 13 (real analysis data 7-12)",
+        13,
+        6,
+    )?;
     let head = ModeHead {
         number,
         freq_hz: r[1],
@@ -495,7 +758,14 @@ fn read_2414<R: BufRead>(lines: &mut Lines<R>, st: &mut State, start: usize) -> 
 }
 
 /// Records "node number" / "values" up to the closing delimiter, for one mode.
-fn read_values<R: BufRead>(lines: &mut Lines<R>, st: &mut State, head: ModeHead, n: u32, start: usize, complex: bool) -> Result<(), IoError> {
+fn read_values<R: BufRead>(
+    lines: &mut Lines<R>,
+    st: &mut State,
+    head: ModeHead,
+    n: u32,
+    start: usize,
+    complex: bool,
+) -> Result<(), IoError> {
     let ndv = st.ndv;
     let per_node = if complex { 2 * ndv } else { ndv };
     let j = st.modes.len();
@@ -516,7 +786,11 @@ fn read_values<R: BufRead>(lines: &mut Lines<R>, st: &mut State, head: ModeHead,
     loop {
         let no = lines.line_no() + 1;
         let Some(l) = lines.next_line()? else {
-            return Err(perr(no, format!("a node number or '    -1' closing dataset {n} (begun at line {start})"), "end of file"));
+            return Err(perr(
+                no,
+                format!("a node number or '    -1' closing dataset {n} (begun at line {start})"),
+                "end of file",
+            ));
         };
         if is_delimiter(l) {
             break;
@@ -524,7 +798,13 @@ fn read_values<R: BufRead>(lines: &mut Lines<R>, st: &mut State, head: ModeHead,
         let t = trim(l);
         let node = match super::numfmt::parse_i64(t) {
             Some(v) if v > 0 => v as u64,
-            _ => return Err(perr(no, format!("a node number (I10) in dataset {n} (begun at line {start})"), show(l))),
+            _ => {
+                return Err(perr(
+                    no,
+                    format!("a node number (I10) in dataset {n} (begun at line {start})"),
+                    show(l),
+                ))
+            }
         };
         // The values, over one or more lines (6 per line in the standard).
         st.reals.clear();
@@ -533,24 +813,47 @@ fn read_values<R: BufRead>(lines: &mut Lines<R>, st: &mut State, head: ModeHead,
             let l = match lines.next_line()? {
                 Some(l) if !is_delimiter(l) => l,
                 other => {
-                    let found = if other.is_some() { "'    -1' (end of dataset)".to_string() } else { "end of file".to_string() };
-                    return Err(perr(vno, format!("{per_node} values for node {node} (have {})", st.reals.len()), found));
+                    let found = if other.is_some() {
+                        "'    -1' (end of dataset)".to_string()
+                    } else {
+                        "end of file".to_string()
+                    };
+                    return Err(perr(
+                        vno,
+                        format!(
+                            "{per_node} values for node {node} (have {})",
+                            st.reals.len()
+                        ),
+                        found,
+                    ));
                 }
             };
             if let Err(bad) = parse_reals(l, 13, &mut st.reals) {
-                return Err(perr(vno, format!("{per_node} real values for node {node}"), show(bad)));
+                return Err(perr(
+                    vno,
+                    format!("{per_node} real values for node {node}"),
+                    show(bad),
+                ));
             }
             if st.reals.len() > per_node {
-                return Err(perr(vno, format!("{per_node} values for node {node}"), format!("{} values ({})", st.reals.len(), show(l))));
+                return Err(perr(
+                    vno,
+                    format!("{per_node} values for node {node}"),
+                    format!("{} values ({})", st.reals.len(), show(l)),
+                ));
             }
             if let Some(v) = st.reals.iter().find(|v| !v.is_finite()) {
-                return Err(perr(vno, format!("finite values for node {node}"), v.to_string()));
+                return Err(perr(
+                    vno,
+                    format!("finite values for node {node}"),
+                    v.to_string(),
+                ));
             }
         }
         if complex {
-            for k in 0..ndv {
-                vals[k] = st.reals[2 * k];
-                st.max_imag = st.max_imag.max(st.reals[2 * k + 1].abs());
+            for (v, pair) in vals[..ndv].iter_mut().zip(st.reals.chunks_exact(2)) {
+                *v = pair[0];
+                st.max_imag = st.max_imag.max(pair[1].abs());
             }
         } else {
             vals[..ndv].copy_from_slice(&st.reals[..ndv]);
@@ -572,7 +875,10 @@ fn read_values<R: BufRead>(lines: &mut Lines<R>, st: &mut State, head: ModeHead,
                     None => {
                         return Err(perr(
                             no,
-                            format!("a node of the first mode (dataset at line {})", st.modes[0].line),
+                            format!(
+                                "a node of the first mode (dataset at line {})",
+                                st.modes[0].line
+                            ),
                             format!("node {node}, not in the first mode"),
                         ))
                     }
@@ -594,17 +900,32 @@ fn read_values<R: BufRead>(lines: &mut Lines<R>, st: &mut State, head: ModeHead,
     let end = lines.line_no();
     if first {
         if st.node_ids.is_empty() {
-            return Err(perr(end, format!("node data in dataset {n} (begun at line {start})"), "an empty dataset"));
+            return Err(perr(
+                end,
+                format!("node data in dataset {n} (begun at line {start})"),
+                "an empty dataset",
+            ));
         }
         let nodes_per_strip = st.node_ids.len().div_ceil(STRIPS);
         st.strip_rows = nodes_per_strip * ndv;
-        st.strips = st.first.chunks(st.strip_rows).map(<[f64]>::to_vec).collect();
+        st.strips = st
+            .first
+            .chunks(st.strip_rows)
+            .map(<[f64]>::to_vec)
+            .collect();
         st.first = Vec::new();
     } else if seen != st.node_ids.len() {
-        let missing = st.stamp.iter().position(|&s| s != stamp).map_or(0, |i| st.node_ids[i]);
+        let missing = st
+            .stamp
+            .iter()
+            .position(|&s| s != stamp)
+            .map_or(0, |i| st.node_ids[i]);
         return Err(perr(
             end,
-            format!("data for every node of the first mode ({} nodes), e.g. node {missing}", st.node_ids.len()),
+            format!(
+                "data for every node of the first mode ({} nodes), e.g. node {missing}",
+                st.node_ids.len()
+            ),
             format!("{seen} nodes in dataset {n} (begun at line {start})"),
         ));
     }
@@ -620,9 +941,17 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         let found = if st.skipped.is_empty() {
             "none".to_string()
         } else {
-            st.skipped.iter().map(|(w, c)| format!("{c} x {w}")).collect::<Vec<_>>().join(", ")
+            st.skipped
+                .iter()
+                .map(|(w, c)| format!("{c} x {w}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         };
-        return Err(perr(last_line, "at least one normal-mode dataset (55 or 2414, analysis type 2, displacement at nodes)", found));
+        return Err(perr(
+            last_line,
+            "at least one normal-mode dataset (55 or 2414, analysis type 2, displacement at nodes)",
+            found,
+        ));
     }
     let m = st.modes.len();
     let ndv = st.ndv;
@@ -635,13 +964,21 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
     // Mode numbers.
     let mut numbers: Vec<u32> = Vec::with_capacity(m);
     if st.modes.iter().any(|h| h.number <= 0) {
-        notes.push("mode numbers not stated (0) in the file: modes numbered 1, 2, ... in file order".to_string());
+        notes.push(
+            "mode numbers not stated (0) in the file: modes numbered 1, 2, ... in file order"
+                .to_string(),
+        );
         numbers.extend(1..=m as u32);
     } else {
         for h in &st.modes {
-            let n = u32::try_from(h.number).map_err(|_| perr(h.line, "a mode number below 2^32", h.number.to_string()))?;
+            let n = u32::try_from(h.number)
+                .map_err(|_| perr(h.line, "a mode number below 2^32", h.number.to_string()))?;
             if numbers.contains(&n) {
-                return Err(perr(h.line, format!("a new mode number (mode {n} was given before)"), n.to_string()));
+                return Err(perr(
+                    h.line,
+                    format!("a new mode number (mode {n} was given before)"),
+                    n.to_string(),
+                ));
             }
             numbers.push(n);
         }
@@ -657,10 +994,16 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         }
         if f < 0.0 {
             if f > -crate::model::RIGID_BODY_HZ {
-                notes.push(format!("mode {n}: frequency {f} Hz clamped to 0 (rigid-body mode)"));
+                notes.push(format!(
+                    "mode {n}: frequency {f} Hz clamped to 0 (rigid-body mode)"
+                ));
                 f = 0.0;
             } else {
-                return Err(perr(h.line, format!("a non-negative frequency for mode {n}"), f.to_string()));
+                return Err(perr(
+                    h.line,
+                    format!("a non-negative frequency for mode {n}"),
+                    f.to_string(),
+                ));
             }
         }
         freqs.push(f);
@@ -680,15 +1023,25 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
             0.0
         };
         if !(0.0..1.0).contains(&z) {
-            return Err(perr(h.line, format!("a damping ratio in [0, 1) for mode {n}"), z.to_string()));
+            return Err(perr(
+                h.line,
+                format!("a damping ratio in [0, 1) for mode {n}"),
+                z.to_string(),
+            ));
         }
         damping.push(z);
     }
     if !from_hyst.is_empty() {
-        notes.push(format!("modes {}: no viscous damping ratio; half the hysteretic ratio used", list(&from_hyst)));
+        notes.push(format!(
+            "modes {}: no viscous damping ratio; half the hysteretic ratio used",
+            list(&from_hyst)
+        ));
     }
     if !none.is_empty() {
-        notes.push(format!("modes {}: no damping in the file; damping ratio 0 used", list(&none)));
+        notes.push(format!(
+            "modes {}: no damping in the file; damping ratio 0 used",
+            list(&none)
+        ));
     }
 
     // Mass normalisation: per-mode factor 1/sqrt(modal mass).
@@ -699,14 +1052,21 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         if mm == 0.0 {
             unknown.push(numbers[j]);
         } else if mm < 0.0 {
-            return Err(perr(h.line, format!("a positive modal mass for mode {}", numbers[j]), mm.to_string()));
+            return Err(perr(
+                h.line,
+                format!("a positive modal mass for mode {}", numbers[j]),
+                mm.to_string(),
+            ));
         } else if (mm - 1.0).abs() > 1e-6 {
             scale[j] = 1.0 / mm.sqrt();
             rescaled.push(numbers[j]);
         }
     }
     if !rescaled.is_empty() {
-        notes.push(format!("modes {}: modal mass other than 1; shapes divided by sqrt(modal mass)", list(&rescaled)));
+        notes.push(format!(
+            "modes {}: modal mass other than 1; shapes divided by sqrt(modal mass)",
+            list(&rescaled)
+        ));
     }
     report.mass_normalisation = if !unknown.is_empty() {
         notes.push(format!(
@@ -741,8 +1101,12 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         }
     };
     let known = |j: usize| st.modes[j].modal_mass != 0.0;
-    let trans_scale: Vec<f64> = (0..m).map(|j| scale[j] * if known(j) { mf.sqrt() } else { 1.0 }).collect();
-    let rot_scale: Vec<f64> = (0..m).map(|j| scale[j] * if known(j) { lf * mf.sqrt() } else { 1.0 }).collect();
+    let trans_scale: Vec<f64> = (0..m)
+        .map(|j| scale[j] * if known(j) { mf.sqrt() } else { 1.0 })
+        .collect();
+    let rot_scale: Vec<f64> = (0..m)
+        .map(|j| scale[j] * if known(j) { lf * mf.sqrt() } else { 1.0 })
+        .collect();
 
     // Geometry and coordinate systems.
     let mut transformed = Vec::new();
@@ -788,14 +1152,22 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         notes.push("no node coordinates (no dataset 15 or 2411)".to_string());
         None
     } else if no_geom > 0 {
-        notes.push(format!("{no_geom} nodes with mode data have no coordinates: coordinates dropped"));
+        notes.push(format!(
+            "{no_geom} nodes with mode data have no coordinates: coordinates dropped"
+        ));
         None
     } else {
         Some(coords)
     };
-    let extra = st.geom.keys().filter(|id| !st.node_index.contains_key(id)).count();
+    let extra = st
+        .geom
+        .keys()
+        .filter(|id| !st.node_index.contains_key(id))
+        .count();
     if extra > 0 {
-        notes.push(format!("{extra} nodes of the geometry carry no mode data and were left out"));
+        notes.push(format!(
+            "{extra} nodes of the geometry carry no mode data and were left out"
+        ));
     }
     if !transformed.is_empty() {
         notes.push(format!("{} nodes in local Cartesian systems (2420): coordinates and shape values transformed to global", transformed.len()));
@@ -812,7 +1184,10 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         CoordinateSystems::Global
     };
     if st.max_imag > 0.0 {
-        notes.push(format!("complex data: imaginary parts up to {:e} dropped (real parts kept)", st.max_imag));
+        notes.push(format!(
+            "complex data: imaginary parts up to {:e} dropped (real parts kept)",
+            st.max_imag
+        ));
     }
 
     // Assembly: transpose each strip (mode-major) into the final (row, mode)
@@ -908,7 +1283,10 @@ pub fn write_uff<W: Write>(model: &ModalModel, mut w: W) -> Result<(), IoError> 
     let translations_only = model.dofs().iter().all(|d| !d.is_rotation());
     let (characteristic, ndv) = if translations_only { (2, 3) } else { (3, 6) };
     // Column k of the file (x y z rx ry rz) comes from the model's DOF index.
-    let cols: Vec<Option<usize>> = Dof::ALL[..ndv].iter().map(|d| model.dofs().iter().position(|e| e == d)).collect();
+    let cols: Vec<Option<usize>> = Dof::ALL[..ndv]
+        .iter()
+        .map(|d| model.dofs().iter().position(|e| e == d))
+        .collect();
     let m = model.n_modes();
     let nd = model.dofs().len();
     let shapes = model.shapes();
@@ -916,12 +1294,22 @@ pub fn write_uff<W: Write>(model: &ModalModel, mut w: W) -> Result<(), IoError> 
     for (j, (&number, &f)) in model.mode_numbers().iter().zip(&freqs).enumerate() {
         writeln!(w, "    -1")?;
         pad80(&mut w, "    55")?;
-        pad80(&mut w, "modalspace normal modes (mass-normalised, SI units)")?;
+        pad80(
+            &mut w,
+            "modalspace normal modes (mass-normalised, SI units)",
+        )?;
         pad80(&mut w, "NONE")?;
         pad80(&mut w, "NONE")?;
         pad80(&mut w, "NONE")?;
-        pad80(&mut w, &format!("      MODE{number:>10}  FREQUENCY{f:>13.5E}"))?;
-        writeln!(w, "{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}", 1, 2, characteristic, 8, 2, ndv)?;
+        pad80(
+            &mut w,
+            &format!("      MODE{number:>10}  FREQUENCY{f:>13.5E}"),
+        )?;
+        writeln!(
+            w,
+            "{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}",
+            1, 2, characteristic, 8, 2, ndv
+        )?;
         writeln!(w, "{:>10}{:>10}{:>10}{:>10}", 2, 4, 1, number)?;
         s.clear();
         for v in [f, 1.0, model.damping()[j], 0.0] {
@@ -986,7 +1374,12 @@ mod tests {
         let text = "    -1\n    55\nNONE\nNONE\nNONE\nNONE\nNONE\n         1         2         2         8         2         3\n         2         4         1         1\n  1.00000e+01  4.00000e+00  0.00000e+00  0.00000e+00\n         1\n  2.0 4.0 6.0\n    -1\n";
         let (m, r) = read_uff(text.as_bytes()).unwrap();
         assert_eq!(m.shapes(), &[1.0, 2.0, 3.0]);
-        assert_eq!(r.mass_normalisation, MassNormalisation::Rescaled { modal_masses: vec![4.0] });
+        assert_eq!(
+            r.mass_normalisation,
+            MassNormalisation::Rescaled {
+                modal_masses: vec![4.0]
+            }
+        );
         let (m, r) = read_uff(text.replace("4.00000e+00", "0.00000e+00").as_bytes()).unwrap();
         assert_eq!(m.shapes(), &[2.0, 4.0, 6.0]);
         assert_eq!(r.mass_normalisation, MassNormalisation::Unknown);
