@@ -13,6 +13,9 @@ fi
 python3 -m pip install -q --upgrade pip >/dev/null 2>&1 || true
 python3 -m pip install -q "pytest>=7" "numpy>=1.21" "scipy>=1.8" "control>=0.9" "pyuff>=2.4" "maturin>=1.5,<2.0"
 
+# The interop tests (Rust and Python) must fail, not skip, when pyuff or numpy is missing.
+export MODALSPACE_REQUIRE_PYUFF=1
+
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 
@@ -26,5 +29,5 @@ echo "== pip install . (the Python package and the modalspace command)"
 python3 -m pip install -q .
 
 echo "== pytest"
-export MODALSPACE_REQUIRE_PYUFF=1
+
 python3 -m pytest -q tests

@@ -36,12 +36,6 @@ pub struct Case {
     /// Controlled modes, controllers and observer.
     #[serde(default)]
     pub control: Option<ControlSection>,
-    /// Disturbance signals and integration.
-    #[serde(default)]
-    pub simulation: Option<SimulationSection>,
-    /// Frequency-response range.
-    #[serde(default)]
-    pub frf: Option<FrfSection>,
     /// Free-text notes carried into the summary.
     #[serde(default)]
     pub notes: Vec<String>,
@@ -243,34 +237,6 @@ pub enum ObserverSpec {
     },
 }
 
-/// Simulation settings.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimulationSection {
-    /// Fixed step (s).
-    #[serde(default = "default_dt")]
-    pub dt_s: f64,
-    /// Duration (s).
-    #[serde(default = "default_duration")]
-    pub duration_s: f64,
-    /// Integrator: "ode1" .. "ode8", "zoh".
-    #[serde(default = "default_solver")]
-    pub solver: String,
-}
-
-/// FRF range.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FrfSection {
-    /// Lowest frequency (Hz).
-    pub f_min_hz: f64,
-    /// Highest frequency (Hz).
-    pub f_max_hz: f64,
-    /// Number of log-spaced frequencies.
-    #[serde(default = "default_nfreq")]
-    pub n: usize,
-}
-
 fn default_nodes() -> usize {
     21
 }
@@ -324,18 +290,6 @@ fn default_r() -> OneOrMany {
 }
 fn default_factor() -> f64 {
     5.0
-}
-fn default_dt() -> f64 {
-    1e-4
-}
-fn default_duration() -> f64 {
-    1.0
-}
-fn default_solver() -> String {
-    "ode4".into()
-}
-fn default_nfreq() -> usize {
-    1000
 }
 
 /// 1-based line of byte offset `pos` in `text`.
@@ -468,8 +422,12 @@ impl Case {
                     damping: 0.0,
                     rotations: *rotations,
                 };
-                let m = simply_supported_beam(&beam_of(beam), &opts).map_err(|e| CliError::Input(format!("model: {e}")))?;
-                (damped(m, &modes.damping)?, format!("analytic simply supported beam, {n_nodes} nodes"))
+                let m =
+                    simply_supported_beam(&beam_of(beam), &opts).map_err(|e| CliError::Input(format!("model: {e}")))?;
+                (
+                    damped(m, &modes.damping)?,
+                    format!("analytic simply supported beam, {n_nodes} nodes"),
+                )
             }
             ModelSection::FeBeam {
                 beam,
@@ -515,8 +473,10 @@ impl Case {
             let e = entries(a.node, &a.dof, &a.entries, &format!("actuators[{k}]"))?;
             actuators.push(LoadPattern::new(point_name(&a.name, &e, ""), e));
             let limit = a.limit_n.unwrap_or(f64::INFINITY);
-            if !(limit > 0.0) {
-                return Err(CliError::Input(format!("actuators[{k}].limit_n: expected > 0, got {limit}")));
+            if limit.is_nan() || limit <= 0.0 {
+                return Err(CliError::Input(format!(
+                    "actuators[{k}].limit_n: expected > 0, got {limit}"
+                )));
             }
             limits_n.push(limit);
         }
@@ -534,7 +494,10 @@ impl Case {
         for (k, s) in self.sensors.iter().enumerate() {
             let what = format!("sensors[{k}]");
             let e = entries(s.node, &s.dof, &s.entries, &what)?;
-            let quantity: Quantity = s.quantity.parse().map_err(|m| CliError::Input(format!("{what}.quantity: {m}")))?;
+            let quantity: Quantity = s
+                .quantity
+                .parse()
+                .map_err(|m| CliError::Input(format!("{what}.quantity: {m}")))?;
             sensors.push(Sensor {
                 name: point_name(&s.name, &e, &format!("{}:", quantity.as_str())),
                 quantity,

@@ -25,18 +25,30 @@ pub fn check_report(case: &Case, plant: &ModalPlant) -> Result<(String, Vec<Stri
     let modes = plant.mode_numbers();
     let b = plant.modal_input();
     let s = plant.modal_output();
-    let _ = writeln!(out, "Controllability: |phi| at each actuator, per mode (relative to its best mode)");
+    let _ = writeln!(
+        out,
+        "Controllability: |phi| at each actuator, per mode (relative to its best mode)"
+    );
     for (j, name) in plant.actuator_names().iter().enumerate() {
         let p = participation((0..plant.n_modes()).map(|r| b[(r, j)]));
-        let row: Vec<String> = p.iter().map(|(a, rel)| format!("{a:.4} ({:.0}%)", 100.0 * rel)).collect();
+        let row: Vec<String> = p
+            .iter()
+            .map(|(a, rel)| format!("{a:.4} ({:.0}%)", 100.0 * rel))
+            .collect();
         let _ = writeln!(out, "  {name:<20} {}", row.join("  "));
         for (r, (_, rel)) in p.iter().enumerate() {
             if *rel < UNREACHABLE {
-                warnings.push(format!("actuator {name} cannot act on mode {} (it sits on a node of the mode)", modes[r]));
+                warnings.push(format!(
+                    "actuator {name} cannot act on mode {} (it sits on a node of the mode)",
+                    modes[r]
+                ));
             }
         }
     }
-    let _ = writeln!(out, "Observability: |phi| x omega^k at each sensor (k = 0, 1, 2 for displacement, velocity, acceleration)");
+    let _ = writeln!(
+        out,
+        "Observability: |phi| x omega^k at each sensor (k = 0, 1, 2 for displacement, velocity, acceleration)"
+    );
     for (i, name) in plant.sensor_names().iter().enumerate() {
         let k = match plant.quantities()[i] {
             Quantity::Displacement => 0,
@@ -48,7 +60,10 @@ pub fn check_report(case: &Case, plant: &ModalPlant) -> Result<(String, Vec<Stri
         let _ = writeln!(out, "  {name:<20} {}", row.join("  "));
         for (r, (_, rel)) in p.iter().enumerate() {
             if *rel < UNREACHABLE {
-                warnings.push(format!("sensor {name} cannot see mode {} (it sits on a node of the mode)", modes[r]));
+                warnings.push(format!(
+                    "sensor {name} cannot see mode {} (it sits on a node of the mode)",
+                    modes[r]
+                ));
             }
         }
     }
@@ -58,7 +73,11 @@ pub fn check_report(case: &Case, plant: &ModalPlant) -> Result<(String, Vec<Stri
     } else if case.control.is_some() {
         let _ = writeln!(out, "Observer: none (true-state feedback, a reference run)");
     }
-    let _ = writeln!(out, "Closed loops (all {} modelled modes, spillover included):", plant.n_modes());
+    let _ = writeln!(
+        out,
+        "Closed loops (all {} modelled modes, spillover included):",
+        plant.n_modes()
+    );
     for l in &loops {
         let verdict = if l.closed.is_stable(1e-9) { "stable" } else { "UNSTABLE" };
         let _ = writeln!(

@@ -3,22 +3,18 @@
 
 use crate::case::{Case, ControllerSpec, ObserverSpec, OneOrMany};
 use crate::error::CliError;
+use faer::Mat;
 use modal_core::analysis::closed_loop::{closed_loop, ClosedLoop};
 use modal_core::design::coupled::coupled_pole_placement;
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::observer::{luenberger, ObserverDesign};
 use modal_core::design::place::PlaceOptions;
 use modal_core::plant::ModalPlant;
-use faer::Mat;
 
 /// One designed loop.
 pub struct Loop {
     /// Label, e.g. "imsc-optimal R=0.001".
     pub label: String,
-    /// Gain over the observer (or controlled) modes: u = -K x_hat.
-    pub k: Mat<f64>,
-    /// Modes of the controller state.
-    pub state_modes: Vec<u32>,
     /// The full closed loop.
     pub closed: ClosedLoop,
 }
@@ -35,7 +31,9 @@ pub fn observer(case: &Case, plant: &ModalPlant, controlled: &[u32]) -> Result<O
                     "control.observer.modes: must include every controlled mode; mode {m} is missing"
                 )));
             }
-            let (obs_plant, _) = plant.split(&modes).map_err(|e| CliError::Input(format!("control.observer.modes: {e}")))?;
+            let (obs_plant, _) = plant
+                .split(&modes)
+                .map_err(|e| CliError::Input(format!("control.observer.modes: {e}")))?;
             luenberger(&obs_plant, *factor, &PlaceOptions::default())
                 .map(Some)
                 .map_err(|e| CliError::Computation(format!("observer (Luenberger, factor {factor}): {e}")))
@@ -72,9 +70,13 @@ fn widen(k: &Mat<f64>, controlled: &[u32], state_modes: &[u32]) -> Mat<f64> {
 
 /// Designs every controller of the case and closes each loop.
 pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<ObserverDesign>), CliError> {
-    let Some(ctrl) = &case.control else { return Ok((vec![], None)) };
+    let Some(ctrl) = &case.control else {
+        return Ok((vec![], None));
+    };
     let controlled = ctrl.modes.clone();
-    let (cplant, _) = plant.split(&controlled).map_err(|e| CliError::Input(format!("control.modes: {e}")))?;
+    let (cplant, _) = plant
+        .split(&controlled)
+        .map_err(|e| CliError::Input(format!("control.modes: {e}")))?;
     let obs = observer(case, plant, &controlled)?;
     let state_modes = obs.as_ref().map_or_else(|| controlled.clone(), |o| o.modes.clone());
     let mut loops = Vec::new();
@@ -98,19 +100,17 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
             ControllerSpec::CoupledPolePlacement { damping } => {
                 let d = coupled_pole_placement(&cplant, &targets(damping, "natural")?, &PlaceOptions::default())
                     .map_err(|e| what(&e))?;
-                vec![(format!("coupled-pole-placement zeta={}", fmt_list(&damping.values())), d.k)]
+                vec![(
+                    format!("coupled-pole-placement zeta={}", fmt_list(&damping.values())),
+                    d.k,
+                )]
             }
         };
         for (label, k) in designs {
             let k = widen(&k, &controlled, &state_modes);
             let closed = closed_loop(plant, &state_modes, &k, obs.as_ref().map(|o| &o.l))
                 .map_err(|e| CliError::Computation(format!("{label}: closed loop: {e}")))?;
-            loops.push(Loop {
-                label,
-                k,
-                state_modes: state_modes.clone(),
-                closed,
-            });
+            loops.push(Loop { label, closed });
         }
     }
     Ok((loops, obs))

@@ -69,7 +69,10 @@ fn load(arg: &CaseArg) -> Result<(Case, PathBuf), CliError> {
             let name = name.as_deref().unwrap_or(examples::DEFAULT);
             let text = examples::lookup(name).ok_or_else(|| {
                 let names: Vec<&str> = examples::EXAMPLES.iter().map(|e| e.0).collect();
-                CliError::Input(format!("unknown example {name:?}: the examples are {}", names.join(", ")))
+                CliError::Input(format!(
+                    "unknown example {name:?}: the examples are {}",
+                    names.join(", ")
+                ))
             })?;
             Ok((Case::parse(text, &format!("example {name}"))?, PathBuf::from(".")))
         }
@@ -85,8 +88,8 @@ fn execute(command: Command) -> Result<(), CliError> {
         Command::Examples { show } => {
             match show {
                 Some(name) => {
-                    let text = examples::lookup(&name)
-                        .ok_or_else(|| CliError::Input(format!("unknown example {name:?}")))?;
+                    let text =
+                        examples::lookup(&name).ok_or_else(|| CliError::Input(format!("unknown example {name:?}")))?;
                     print!("{text}");
                 }
                 None => {

@@ -45,10 +45,15 @@ pub fn run(case: &Case, base: &Path) -> Result<(), CliError> {
     let row = |v: Vec<f64>| v.iter().map(|x| format!("{x:10.4}")).collect::<Vec<_>>().join(" ");
     let m = plant.n_modes();
     for (j, name) in plant.actuator_names().iter().enumerate() {
-        println!("  B_L ({name:<18}) {}", row((0..m).map(|r| ss.b[(m + r, j)]).collect()));
+        let limit = built.limits_n[j];
+        let limit = if limit.is_finite() { format!("  |F| <= {limit} N") } else { String::new() };
+        println!("  B_L ({name:<18}) {}{limit}", row((0..m).map(|r| ss.b[(m + r, j)]).collect()));
     }
     for (j, name) in plant.disturbance_names().iter().enumerate() {
-        println!("  B_w ({name:<18}) {}", row((0..m).map(|r| ss.b_w[(m + r, j)]).collect()));
+        println!(
+            "  B_w ({name:<18}) {}",
+            row((0..m).map(|r| ss.b_w[(m + r, j)]).collect())
+        );
     }
     println!();
     let (text, warnings) = check_report(case, plant)?;
