@@ -1,0 +1,114 @@
+//! Dense linear-algebra building blocks that faer 0.24 does not export.
+//!
+//! * [`qz`]: generalized real Schur form of a matrix pair (a thin wrapper
+//!   around faer's public Hessenberg-triangular reduction and QZ iteration)
+//!   and the real Schur form of a single matrix derived from it.
+//! * [`qz_reorder`]: reordering of a generalized real Schur form by adjacent
+//!   block swaps (Kagstrom 1993, the algorithm of LAPACK `tgexc`/`tgex2`).
+//! * [`balance`]: symplectic (Hamiltonian-structure preserving) balancing.
+//! * [`lyapunov`]: continuous and discrete Lyapunov equations
+//!   (Bartels-Stewart on the real Schur form, plus an eigenvector-based
+//!   solver used for defect correction at large sizes).
+//! * [`expm`]: matrix exponential by scaling and squaring (Higham 2005).
+//!
+//! All functions take `faer::MatRef<'_, f64>` and return `faer::Mat<f64>`.
+
+pub mod balance;
+pub mod expm;
+pub mod lyapunov;
+pub mod qz;
+pub mod qz_reorder;
+mod small;
+
+pub use expm::expm;
+pub use lyapunov::{dlyap, lyap};
+
+/// Errors of the dense kernels in this module.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinalgError {
+    /// An argument does not have the required shape.
+    #[error("argument `{arg}` has shape {found:?}, expected {expected:?}")]
+    Shape {
+        /// Name of the offending argument.
+        arg: &'static str,
+        /// Required `(rows, cols)`.
+        expected: (usize, usize),
+        /// Actual `(rows, cols)`.
+        found: (usize, usize),
+    },
+    /// An argument contains NaN or infinity.
+    #[error("argument `{arg}` contains NaN or infinite entries")]
+    NonFinite {
+        /// Name of the offending argument.
+        arg: &'static str,
+    },
+    /// An argument that must be symmetric is not.
+    #[error("argument `{arg}` is not symmetric")]
+    NotSymmetric {
+        /// Name of the offending argument.
+        arg: &'static str,
+    },
+    /// The QZ iteration did not converge (or produced non-finite values).
+    #[error("QZ iteration did not converge")]
+    NoConvergence,
+    /// Two adjacent diagonal blocks of a generalized Schur form could not be
+    /// swapped stably (their eigenvalues are too close).
+    #[error("Schur block swap at position {position} failed: eigenvalues too close")]
+    SwapFailed {
+        /// Row/column index of the first block.
+        position: usize,
+    },
+    /// The Lyapunov/Stein operator is (numerically) singular: `A` has
+    /// eigenvalues with `l_i + l_j = 0` (continuous) or `l_i l_j = 1`
+    /// (discrete).
+    #[error("the Lyapunov operator is singular: separation {separation:e}")]
+    SingularLyapunov {
+        /// Smallest `|l_i + l_j|` (continuous) or `|1 - l_i l_j|` (discrete)
+        /// relative to the norm of `A`.
+        separation: f64,
+    },
+}
+
+/// Checks that `m` is `rows x cols` and finite.
+pub(crate) fn check_matrix(
+    m: faer::MatRef<'_, f64>,
+    arg: &'static str,
+    rows: usize,
+    cols: usize,
+) -> Result<(), LinalgError> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(LinalgError::Shape {
+            arg,
+            expected: (rows, cols),
+            found: (m.nrows(), m.ncols()),
+        });
+    }
+    if !is_finite(m) {
+        return Err(LinalgError::NonFinite { arg });
+    }
+    Ok(())
+}
+
+/// `true` if every entry is finite.
+pub(crate) fn is_finite(m: faer::MatRef<'_, f64>) -> bool {
+    (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
+}
+
+/// `true` if `m` is symmetric up to `100 eps max|m|`.
+pub(crate) fn is_symmetric(m: faer::MatRef<'_, f64>) -> bool {
+    let scale = m.norm_max();
+    let tol = 100.0 * f64::EPSILON * scale;
+    (0..m.ncols()).all(|j| (0..j).all(|i| (m[(i, j)] - m[(j, i)]).abs() <= tol))
+}
+
+/// `(m + m^T) / 2`.
+pub(crate) fn symmetrize(m: faer::MatRef<'_, f64>) -> faer::Mat<f64> {
+    faer::Mat::from_fn(m.nrows(), m.ncols(), |i, j| 0.5 * (m[(i, j)] + m[(j, i)]))
+}
+
+/// Matrix 1-norm (maximum absolute column sum).
+pub(crate) fn norm_1(m: faer::MatRef<'_, f64>) -> f64 {
+    (0..m.ncols())
+        .map(|j| (0..m.nrows()).map(|i| m[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
