@@ -3,3 +3,5 @@
 
 #[cfg(feature = "std")]
 pub mod linalg;
+#[cfg(feature = "std")]
+pub mod design;

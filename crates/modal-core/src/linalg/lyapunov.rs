@@ -270,11 +270,6 @@ impl EigenLyapunov {
         Ok(Self { v, w, lam })
     }
 
-    /// Eigenvalues of `A`.
-    pub(crate) fn eigenvalues(&self) -> &[c64] {
-        &self.lam
-    }
-
     /// Solves `A X + X A^T + Q = 0` (`discrete == false`) or
     /// `A X A^T - X + Q = 0` (`discrete == true`); returns the real part.
     pub(crate) fn solve(&self, q: MatRef<'_, f64>, discrete: bool) -> Mat<f64> {

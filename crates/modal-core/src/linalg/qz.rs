@@ -10,7 +10,7 @@
 use super::{check_matrix, is_finite, LinalgError};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::evd::ComputeEigenvectors;
-use faer::linalg::gevd::{gen_hessenberg, qz_real};
+use faer::linalg::gevd::{gen_hessenberg, qz_real, GeneralizedSchurParams};
 use faer::{auto, Mat, MatRef, Par};
 
 /// Generalized real Schur form `A = Q S Z^T`, `B = Q T Z^T` of an `n x n`
@@ -63,6 +63,13 @@ impl GenEig {
 
 /// Computes the generalized real Schur form of the `n x n` pair `(a, b)`.
 ///
+/// Uses faer's unblocked double-shift QZ: in faer 0.24 the blocked variant
+/// (multishift sweeps with aggressive early deflation, used from `n = 75`
+/// by default) is erratic on Hamiltonian-like pencils (12 s instead of
+/// 0.06 s for a 100 x 100 pair on the benchmark machine) and underflows an
+/// index (panics) on pencils with many multiple eigenvalues such as the
+/// circulant CAREX 3.2 Hamiltonian.
+///
 /// # Errors
 /// [`LinalgError::Shape`]/[`LinalgError::NonFinite`] for bad input and
 /// [`LinalgError::NoConvergence`] if the QZ iteration fails.
@@ -80,9 +87,11 @@ pub fn qz(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<GeneralizedSchur, Li
     let mut alphar = faer::Col::<f64>::zeros(n);
     let mut alphai = faer::Col::<f64>::zeros(n);
     let mut beta = faer::Col::<f64>::zeros(n);
+    let mut params: GeneralizedSchurParams = auto!(f64);
+    params.blocking_threshold = usize::MAX;
     let req = StackReq::any_of(&[
         gen_hessenberg::generalized_hessenberg_scratch::<f64>(n, auto!(f64)),
-        qz_real::hessenberg_to_qz_scratch::<f64>(n, Par::Seq, auto!(f64)),
+        qz_real::hessenberg_to_qz_scratch::<f64>(n, Par::Seq, params),
     ]);
     let mut mem = MemBuffer::new(req);
     let stack = MemStack::new(&mut mem);
@@ -105,7 +114,7 @@ pub fn qz(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<GeneralizedSchur, Li
         beta.as_mut(),
         ComputeEigenvectors::Yes,
         Par::Seq,
-        auto!(f64),
+        params,
         stack,
     );
     if !is_finite(s.as_ref()) || !is_finite(t.as_ref()) || !is_finite(q.as_ref()) || !is_finite(z.as_ref()) {
@@ -121,9 +130,9 @@ pub fn qz(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<GeneralizedSchur, Li
             }
         }
     }
+    let snorm = s.norm_l2();
     for k in 0..n.saturating_sub(1) {
-        let d = s[(k, k)].abs() + s[(k + 1, k + 1)].abs();
-        if s[(k + 1, k)].abs() <= f64::EPSILON * d {
+        if s[(k + 1, k)].abs() <= f64::EPSILON * snorm {
             s[(k + 1, k)] = 0.0;
         }
     }

@@ -1,0 +1,3 @@
+//! Controller design: algebraic Riccati equations (LQR, Kalman filtering).
+
+pub mod riccati;

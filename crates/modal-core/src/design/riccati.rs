@@ -1,0 +1,833 @@
+//! Continuous and discrete algebraic Riccati equations.
+//!
+//! * [`care`]: `A^T X + X A - (X B + S) R^-1 (B^T X + S^T) + Q = 0`
+//!   (python-control `care` / SciPy `solve_continuous_are` semantics);
+//! * [`dare`]: `A^T X A - X - (A^T X B + S) (R + B^T X B)^-1 (B^T X A + S^T)
+//!   + Q = 0` (SciPy `solve_discrete_are` semantics).
+//!
+//! Shapes: `A` is `n x n`, `B` is `n x m`, `Q` is `n x n` symmetric, `R` is
+//! `m x m` symmetric positive definite, `S` (optional, zero if `None`) is
+//! `n x m`. The stabilising solution `X` (`n x n`, symmetric) is returned in
+//! a [`RiccatiSolution`] together with the gain `K = R^-1 (B^T X + S^T)`
+//! (continuous) or `K = (R + B^T X B)^-1 (B^T X A + S^T)` (discrete), a
+//! relative residual, a condition estimate and the closed-loop eigenvalues
+//! `eig(A - B K)`.
+//!
+//! # Methods
+//!
+//! [`CareMethod::Schur`] (Laub's Schur method in the form of Van Dooren /
+//! Arnold-Laub, as SLICOT `sb02od` and SciPy): symplectic balancing
+//! ([`symplectic_scaling`]), the extended `(2n+m)` pencil compressed to
+//! `2n x 2n` by a QR factorisation of its last `m` columns (no inverse of
+//! `R` is formed), QZ ([`qz`]), reordering of the stable eigenvalues to the
+//! top by block swaps ([`reorder`]), `X = U21 U11^-1` by LU, symmetrisation,
+//! then up to [`RiccatiSettings::refine_steps`] Newton-Kleinman
+//! defect-correction steps (each a Bartels-Stewart Lyapunov solve, accepted
+//! only if it lowers the residual).
+//!
+//! [`CareMethod::EigenNewton`]: an orthonormal basis of the stable
+//! invariant subspace of the balanced Hamiltonian from its eigenvectors
+//! (faer's `eigen()`, multishift QR, much faster than faer's QZ at large
+//! sizes), `X0 = U21 U11^-1`, then Newton-Kleinman defect correction to
+//! convergence; each correction solves a Lyapunov equation with the
+//! closed-loop matrix through its eigendecomposition. The correction is
+//! small, so the eigenvector conditioning only slows convergence; the final
+//! residual is at machine precision as for the Schur path.
+//!
+//! [`CareMethod::Auto`] (default) uses `EigenNewton` for
+//! `n >= `[`EIGEN_NEWTON_MIN_N`] and `Schur` below, and falls back to
+//! `Schur` if `EigenNewton` fails or does not reach a relative residual of
+//! [`AUTO_FALLBACK_RESIDUAL`]. The threshold was chosen by measurement on
+//! this project's benchmark machine (see `docs/benchmarks-riccati.md`):
+//! faer's QZ on the `2n` Hamiltonian pencil costs 43 ms at `n = 100` but
+//! 8.4 s at `n = 400`, while `eigen()` costs 18 ms and 0.45 s.
+//!
+//! [`dare`] always uses the Schur method on the extended symplectic pencil.
+//!
+//! # Errors
+//!
+//! Inputs are validated (shapes, finiteness, symmetry of `Q` and `R`,
+//! positive definiteness of `R`); a missing stabilising solution is
+//! reported as [`RiccatiError::EigenvaluesOnBoundary`] (eigenvalues within
+//! [`BOUNDARY_TOL`] `* ||H||` of the imaginary axis / unit circle),
+//! [`RiccatiError::NoStabilizingSolution`] (wrong number of stable
+//! eigenvalues), [`RiccatiError::NotStabilizable`] (singular `U11`) or
+//! [`RiccatiError::NotStabilizing`] (the final closed loop is not stable).
+//! No function in this module panics on bad input.
+
+use crate::linalg::balance::symplectic_scaling;
+use crate::linalg::lyapunov::{dlyap_schur, lyap_schur, EigenLyapunov};
+use crate::linalg::qz::{block_eigenvalues, qz, real_schur, GenEig};
+use crate::linalg::qz_reorder::{reorder, standardize};
+use crate::linalg::{is_finite, is_symmetric, norm_1, symmetrize, LinalgError};
+use faer::linalg::solvers::{DenseSolveCore, Llt, Solve};
+use faer::{c64, Mat, MatRef, Side};
+
+/// Errors of the Riccati solvers.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RiccatiError {
+    /// An argument does not have the required shape.
+    #[error("argument `{arg}` has shape {found:?}, expected {expected:?}")]
+    Shape {
+        /// Name of the offending argument.
+        arg: &'static str,
+        /// Required `(rows, cols)`.
+        expected: (usize, usize),
+        /// Actual `(rows, cols)`.
+        found: (usize, usize),
+    },
+    /// An argument contains NaN or infinity.
+    #[error("argument `{arg}` contains NaN or infinite entries")]
+    NonFinite {
+        /// Name of the offending argument.
+        arg: &'static str,
+    },
+    /// `Q` or `R` is not symmetric.
+    #[error("argument `{arg}` is not symmetric")]
+    NotSymmetric {
+        /// Name of the offending argument.
+        arg: &'static str,
+    },
+    /// `R` is not (numerically) positive definite.
+    #[error("argument `{arg}` is not positive definite")]
+    NotPositiveDefinite {
+        /// Name of the offending argument.
+        arg: &'static str,
+    },
+    /// The Hamiltonian (symplectic) pencil has eigenvalues on or
+    /// numerically near the imaginary axis (unit circle): no stabilising
+    /// solution exists, or it cannot be computed reliably.
+    #[error("eigenvalues on or near the stability boundary (relative distance {distance:e})")]
+    EigenvaluesOnBoundary {
+        /// Distance to the boundary relative to the tolerance (`<= 1`; see
+        /// [`BOUNDARY_TOL`] and [`SUSPECT_REL`]).
+        distance: f64,
+    },
+    /// The pencil does not have exactly `n` stable eigenvalues.
+    #[error("no stabilising solution: {stable} stable eigenvalues, expected {expected}")]
+    NoStabilizingSolution {
+        /// Number of stable eigenvalues found.
+        stable: usize,
+        /// Required number (`n`).
+        expected: usize,
+    },
+    /// `U11` of the stable deflating subspace is singular: `(A, B)` is not
+    /// stabilisable (or the solution is unbounded).
+    #[error("no stabilising solution: U11 is singular (rcond {rcond:e}); (A, B) not stabilisable?")]
+    NotStabilizable {
+        /// Reciprocal 1-norm condition number of `U11`.
+        rcond: f64,
+    },
+    /// The computed `X` does not stabilise `A - B K`.
+    #[error("the computed solution is not stabilising (closed-loop margin {margin:e})")]
+    NotStabilizing {
+        /// Largest real part (continuous) or modulus minus one (discrete)
+        /// of the closed-loop eigenvalues.
+        margin: f64,
+    },
+    /// A dense kernel failed (QZ non-convergence, rejected swap).
+    #[error(transparent)]
+    Linalg(#[from] LinalgError),
+}
+
+/// Algorithm selection for [`care_with`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CareMethod {
+    /// `EigenNewton` for `n >= EIGEN_NEWTON_MIN_N`, else `Schur`; falls
+    /// back to `Schur` if `EigenNewton` fails.
+    Auto,
+    /// Extended-pencil QZ + reordering + Newton refinement.
+    Schur,
+    /// Eigenvector basis of the stable subspace + Newton-Kleinman.
+    EigenNewton,
+}
+
+/// State dimension from which [`CareMethod::Auto`] uses
+/// [`CareMethod::EigenNewton`].
+pub const EIGEN_NEWTON_MIN_N: usize = 64;
+
+/// Relative residual that [`CareMethod::EigenNewton`] must reach under
+/// [`CareMethod::Auto`], otherwise the Schur method is used.
+pub const AUTO_FALLBACK_RESIDUAL: f64 = 1e-12;
+
+/// Absolute stability-boundary test: eigenvalues with
+/// `|Re l| <= BOUNDARY_TOL ||H||_F` (continuous) or
+/// `||l| - 1| <= BOUNDARY_TOL max(1, ||H||_F)` (discrete) count as on the
+/// boundary (`||H||_F` = norm of the balanced data `A, G, Q`).
+pub const BOUNDARY_TOL: f64 = 10.0 * f64::EPSILON;
+
+/// Continuous time: Hamiltonian eigenvalues with `|Re l| <= SUSPECT_REL |l|`
+/// are examined further: they count as on the imaginary axis if
+/// `|Re l| <= 10 eps cond(l) ||H||_F`, i.e. if the eigenvalue and its mirror
+/// image `-conj(l)` cannot be separated by their perturbation bound
+/// (`cond(l) = ||x|| ||y|| / |y^H x|` from right/left eigenvectors). A double
+/// eigenvalue on the axis (CAREX 2.5 with `eps = 0`) is perturbed by
+/// `O(sqrt(eps))` but has `cond ~ 1e8`; a genuine weakly damped pair (CAREX
+/// 2.8, `Re l = -5e-13`, `cond = 1`) is accepted.
+pub const SUSPECT_REL: f64 = 1e-6;
+
+/// Relative distance of `l` from the stability boundary, compared with 1
+/// (`<= 1` means on the boundary), absolute test only.
+fn boundary_distance(re: f64, im: f64, hnorm: f64, discrete: bool) -> f64 {
+    if discrete {
+        (re.hypot(im) - 1.0).abs() / (BOUNDARY_TOL * hnorm.max(1.0))
+    } else {
+        re.abs() / (BOUNDARY_TOL * hnorm)
+    }
+}
+
+/// Conditioning test of the near-axis eigenvalues `lam[i]` (`suspects`) of
+/// the Hamiltonian `h` with right eigenvectors `v` (see [`SUSPECT_REL`]).
+fn check_near_axis(
+    h_norm: f64,
+    v: MatRef<'_, c64>,
+    lam: &[c64],
+    suspects: &[usize],
+) -> Result<(), RiccatiError> {
+    if suspects.is_empty() {
+        return Ok(());
+    }
+    let w = v.partial_piv_lu().inverse();
+    for &i in suspects {
+        let vn = v.col(i).norm_l2();
+        let wn = w.row(i).norm_l2();
+        let bound = 10.0 * f64::EPSILON * vn * wn * h_norm;
+        let d = lam[i].re.abs() / bound;
+        if !(d > 1.0) {
+            return Err(RiccatiError::EigenvaluesOnBoundary { distance: if d.is_finite() { d } else { 0.0 } });
+        }
+    }
+    Ok(())
+}
+
+/// Indices of the eigenvalues with `|Re l| <= SUSPECT_REL |l|`.
+fn near_axis(lam: &[c64]) -> Vec<usize> {
+    (0..lam.len()).filter(|&i| lam[i].re.abs() <= SUSPECT_REL * lam[i].norm()).collect()
+}
+
+/// Settings of [`care_with`] and [`dare_with`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RiccatiSettings {
+    /// Algorithm (ignored by [`dare_with`], which always uses Schur).
+    pub method: CareMethod,
+    /// Apply symplectic balancing before the eigenvalue computation.
+    pub balance: bool,
+    /// Maximum number of Newton refinement steps after the Schur method.
+    pub refine_steps: usize,
+    /// Maximum number of Newton steps of [`CareMethod::EigenNewton`].
+    pub newton_max_iter: usize,
+}
+
+impl Default for RiccatiSettings {
+    fn default() -> Self {
+        Self { method: CareMethod::Auto, balance: true, refine_steps: 2, newton_max_iter: 12 }
+    }
+}
+
+/// Solution of an algebraic Riccati equation.
+#[derive(Clone, Debug)]
+pub struct RiccatiSolution {
+    /// Stabilising solution `X` (`n x n`, symmetric).
+    pub x: Mat<f64>,
+    /// Feedback gain `K` (`m x n`), closed loop `A - B K`.
+    pub gain: Mat<f64>,
+    /// Relative residual `||Res(X)||_F / (||Q||_F + 2 ||A^T X||_F +
+    /// ||(XB+S) K||_F)` (continuous) or `||Res(X)||_F / (||Q||_F +
+    /// ||A^T X A||_F + ||X||_F + ||(A^T X B + S) K||_F)` (discrete): a
+    /// backward-error measure.
+    pub residual: f64,
+    /// Reciprocal of an estimate of the relative condition number of the
+    /// equation (Byers / Kenney-Hewer bound
+    /// `||Omega^-1|| (||Q|| + 2||A|| ||X|| + ||G|| ||X||^2) / ||X||` with
+    /// `||Omega^-1|| ~ ||P||_F`, `P` the solution of the closed-loop Lyapunov
+    /// (Stein) equation with identity right-hand side; discrete: `||A||`
+    /// replaced by `||A||^2`). In `[0, 1]`; small means ill-conditioned.
+    pub rcond: f64,
+    /// Eigenvalues of `A - B K` (`n` values).
+    pub closed_loop_eigs: Vec<c64>,
+    /// Method actually used.
+    pub method: CareMethod,
+    /// Newton steps applied (refinement or iteration).
+    pub newton_steps: usize,
+}
+
+/// Validated problem data.
+struct Data<'a> {
+    a: MatRef<'a, f64>,
+    b: MatRef<'a, f64>,
+    q: MatRef<'a, f64>,
+    r: MatRef<'a, f64>,
+    s: Mat<f64>,
+    r_llt: Llt<f64>,
+    /// `G = B R^-1 B^T`.
+    g: Mat<f64>,
+    n: usize,
+    m: usize,
+}
+
+fn check(m: MatRef<'_, f64>, arg: &'static str, rows: usize, cols: usize) -> Result<(), RiccatiError> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(RiccatiError::Shape { arg, expected: (rows, cols), found: (m.nrows(), m.ncols()) });
+    }
+    if !is_finite(m) {
+        return Err(RiccatiError::NonFinite { arg });
+    }
+    Ok(())
+}
+
+fn validate<'a>(
+    a: MatRef<'a, f64>,
+    b: MatRef<'a, f64>,
+    q: MatRef<'a, f64>,
+    r: MatRef<'a, f64>,
+    s: Option<MatRef<'a, f64>>,
+) -> Result<Data<'a>, RiccatiError> {
+    let n = a.nrows().max(1);
+    check(a, "a", n, n)?;
+    let m = b.ncols().max(1);
+    check(b, "b", n, m)?;
+    check(q, "q", n, n)?;
+    check(r, "r", m, m)?;
+    let s = match s {
+        Some(s) => {
+            check(s, "s", n, m)?;
+            s.to_owned()
+        }
+        None => Mat::zeros(n, m),
+    };
+    if !is_symmetric(q) {
+        return Err(RiccatiError::NotSymmetric { arg: "q" });
+    }
+    if !is_symmetric(r) {
+        return Err(RiccatiError::NotSymmetric { arg: "r" });
+    }
+    let rs = symmetrize(r);
+    let r_llt = rs.llt(Side::Lower).map_err(|_| RiccatiError::NotPositiveDefinite { arg: "r" })?;
+    let rinv_bt = r_llt.solve(b.transpose());
+    let g = symmetrize((b * rinv_bt).as_ref());
+    if !is_finite(g.as_ref()) {
+        return Err(RiccatiError::NotPositiveDefinite { arg: "r" });
+    }
+    Ok(Data { a, b, q, r, s, r_llt, g, n, m })
+}
+
+/// Scaled data: `D^-1 A D`, `D^-1 B`, `D Q D / rho`, `R / rho`,
+/// `D S / rho` and `rho D^-1 G D^-1`; the solution of the scaled equation
+/// is `X' = D X D / rho`.
+///
+/// `D` is the symplectic balancing ([`symplectic_scaling`]) and `rho` (a
+/// power of two near `sqrt(||Q'|| / ||G'||)`) balances the norms of the
+/// quadratic and constant terms (the scalar scaling of SLICOT `sb02md`),
+/// which the similarity `D` cannot do (CAREX 2.6).
+struct Scaled {
+    a: Mat<f64>,
+    b: Mat<f64>,
+    q: Mat<f64>,
+    r: Mat<f64>,
+    s: Mat<f64>,
+    g: Mat<f64>,
+    d: Vec<f64>,
+    rho: f64,
+}
+
+fn scale(d: &Data<'_>, balance: bool) -> Scaled {
+    let (n, m) = (d.n, d.m);
+    let dv = if balance { symplectic_scaling(d.a, d.g.as_ref(), d.q) } else { vec![1.0; n] };
+    let g = Mat::from_fn(n, n, |i, j| d.g[(i, j)] / (dv[i] * dv[j]));
+    let q = Mat::from_fn(n, n, |i, j| d.q[(i, j)] * dv[i] * dv[j]);
+    let (gn, qn) = (g.norm_l2(), q.norm_l2());
+    let rho = if balance && gn > 0.0 && qn > 0.0 { 2f64.powi((qn / gn).sqrt().log2().round() as i32) } else { 1.0 };
+    Scaled {
+        a: Mat::from_fn(n, n, |i, j| d.a[(i, j)] * dv[j] / dv[i]),
+        b: Mat::from_fn(n, m, |i, j| d.b[(i, j)] / dv[i]),
+        q: Mat::from_fn(n, n, |i, j| q[(i, j)] / rho),
+        r: Mat::from_fn(m, m, |i, j| d.r[(i, j)] / rho),
+        s: Mat::from_fn(n, m, |i, j| d.s[(i, j)] * dv[i] / rho),
+        g: Mat::from_fn(n, n, |i, j| g[(i, j)] * rho),
+        d: dv,
+        rho,
+    }
+}
+
+/// `X = rho D^-1 X' D^-1`.
+fn unscale(xs: MatRef<'_, f64>, sc: &Scaled) -> Mat<f64> {
+    let d = &sc.d;
+    Mat::from_fn(xs.nrows(), xs.ncols(), |i, j| sc.rho * xs[(i, j)] / (d[i] * d[j]))
+}
+
+/// Compresses the extended `(2n+m)` pencil `(L, M)` (given by its first
+/// `2n` columns and its last `m` columns `W`) to a `2n x 2n` pencil:
+/// `Q2^T (L, M)` with `Q2` the orthogonal complement of `range(W)`.
+fn compress(l: Mat<f64>, mm: Mat<f64>, w: Mat<f64>) -> (Mat<f64>, Mat<f64>) {
+    let m = w.ncols();
+    let nn = l.ncols();
+    let qw = w.qr().compute_Q();
+    let q2 = qw.as_ref().subcols(m, nn);
+    (q2.transpose() * l, q2.transpose() * mm)
+}
+
+/// `X = U21 U11^-1` from the leading `n` columns of `z` (`2n x 2n`).
+fn solution_from_subspace(z: MatRef<'_, f64>, n: usize) -> Result<Mat<f64>, RiccatiError> {
+    let u11 = z.submatrix(0, 0, n, n);
+    let u21 = z.submatrix(n, 0, n, n);
+    let lu = u11.transpose().partial_piv_lu();
+    let inv = lu.inverse();
+    let rcond = 1.0 / (norm_1(u11) * norm_1(inv.as_ref()));
+    if !(rcond > f64::EPSILON) {
+        return Err(RiccatiError::NotStabilizable { rcond: if rcond.is_finite() { rcond } else { 0.0 } });
+    }
+    // U11^T X^T = U21^T.
+    let xt = lu.solve(u21.transpose());
+    Ok(symmetrize(xt.transpose()))
+}
+
+/// Checks boundary distance and the stable count of a QZ form, then
+/// reorders the stable blocks to the top.
+fn select_stable(
+    gs: &mut crate::linalg::qz::GeneralizedSchur,
+    n: usize,
+    hnorm: f64,
+    discrete: bool,
+) -> Result<bool, RiccatiError> {
+    standardize(gs);
+    let stable = move |e: GenEig| -> bool {
+        match e.finite() {
+            None => false,
+            Some((re, im)) => {
+                if discrete {
+                    re.hypot(im) < 1.0
+                } else {
+                    re < 0.0
+                }
+            }
+        }
+    };
+    let mut count = 0;
+    let mut dist = f64::INFINITY;
+    let mut suspect = false;
+    for ((_, sz), e) in block_eigenvalues(gs.s.as_ref(), gs.t.as_ref()) {
+        if let Some((re, im)) = e.finite() {
+            dist = dist.min(boundary_distance(re, im, hnorm, discrete));
+            suspect |= !discrete && re.abs() <= SUSPECT_REL * re.hypot(im);
+        }
+        if stable(e) {
+            count += sz;
+        }
+    }
+    if dist <= 1.0 {
+        return Err(RiccatiError::EigenvaluesOnBoundary { distance: dist });
+    }
+    if count != n {
+        return Err(RiccatiError::NoStabilizingSolution { stable: count, expected: n });
+    }
+    let dim = reorder(gs, stable)?;
+    if dim != n {
+        return Err(RiccatiError::NoStabilizingSolution { stable: dim, expected: n });
+    }
+    Ok(suspect)
+}
+
+// ---------------------------------------------------------------------
+// Continuous time
+// ---------------------------------------------------------------------
+
+/// Residual of the CARE: `(Res, relative residual, K)`.
+fn care_residual(d: &Data<'_>, x: MatRef<'_, f64>) -> (Mat<f64>, f64, Mat<f64>) {
+    let nt = d.b.transpose() * x + d.s.transpose(); // B^T X + S^T (m x n)
+    let k = d.r_llt.solve(&nt);
+    let nk = nt.transpose() * &k;
+    let atx = d.a.transpose() * x;
+    let res = &atx + atx.transpose() - &nk + d.q;
+    let res = symmetrize(res.as_ref());
+    let denom = d.q.norm_l2() + 2.0 * atx.norm_l2() + nk.norm_l2();
+    let rel = res.norm_l2() / denom.max(f64::MIN_POSITIVE);
+    (res, rel, k)
+}
+
+/// Newton-Kleinman defect correction: `Ac^T D + D Ac + Res(X) = 0`,
+/// `X <- X + D`, accepted while the residual decreases.
+fn care_newton(d: &Data<'_>, x0: Mat<f64>, max_steps: usize, eigen: bool) -> (Mat<f64>, usize) {
+    let mut x = x0;
+    let (mut res, mut rel, mut k) = care_residual(d, x.as_ref());
+    let mut steps = 0;
+    while steps < max_steps && rel > 2.0 * f64::EPSILON {
+        let act = (d.a - d.b * &k).transpose().to_owned();
+        let delta = if eigen {
+            match EigenLyapunov::new(act.as_ref()) {
+                Ok(el) => el.solve(res.as_ref(), false),
+                Err(_) => break,
+            }
+        } else {
+            match real_schur(act.as_ref()).and_then(|sch| lyap_schur(&sch, res.as_ref())) {
+                Ok(dx) => dx,
+                Err(_) => break,
+            }
+        };
+        let xn = symmetrize((&x + &delta).as_ref());
+        let (rn, reln, kn) = care_residual(d, xn.as_ref());
+        if !(reln < rel) {
+            break;
+        }
+        let slow = reln > 0.5 * rel;
+        x = xn;
+        res = rn;
+        rel = reln;
+        k = kn;
+        steps += 1;
+        if slow {
+            break;
+        }
+    }
+    (x, steps)
+}
+
+/// Initial `X` by the Schur method on the extended pencil.
+fn care_schur_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>, RiccatiError> {
+    let (n, m) = (d.n, d.m);
+    let sc = scale(d, balance);
+    let nn = 2 * n + m;
+    let mut l = Mat::<f64>::zeros(nn, 2 * n);
+    let mut mm = Mat::<f64>::zeros(nn, 2 * n);
+    let mut w = Mat::<f64>::zeros(nn, m);
+    for i in 0..n {
+        for j in 0..n {
+            l[(i, j)] = sc.a[(i, j)];
+            l[(n + i, j)] = -sc.q[(i, j)];
+            l[(n + i, n + j)] = -sc.a[(j, i)];
+        }
+        mm[(i, i)] = 1.0;
+        mm[(n + i, n + i)] = 1.0;
+        for j in 0..m {
+            l[(2 * n + j, i)] = sc.s[(i, j)];
+            l[(2 * n + j, n + i)] = sc.b[(i, j)];
+            w[(i, j)] = sc.b[(i, j)];
+            w[(n + i, j)] = -sc.s[(i, j)];
+        }
+    }
+    for i in 0..m {
+        for j in 0..m {
+            w[(2 * n + i, j)] = sc.r[(i, j)];
+        }
+    }
+    let (lt, mt) = compress(l, mm, w);
+    // faer's QZ occasionally fails on the compressed pencil (CAREX 4.1:
+    // non-finite output); the Hamiltonian pencil (H, I) is then used.
+    let mut gs = match qz(lt.as_ref(), mt.as_ref()) {
+        Ok(gs) => gs,
+        Err(_) => qz(hamiltonian(d, &sc).as_ref(), Mat::<f64>::identity(2 * n, 2 * n).as_ref())?,
+    };
+    let hnorm = sc.a.norm_l2() + sc.g.norm_l2() + sc.q.norm_l2();
+    let suspect = select_stable(&mut gs, n, hnorm.max(f64::MIN_POSITIVE), false)?;
+    if suspect {
+        let h = hamiltonian(d, &sc);
+        let evd = h.eigen().map_err(|_| LinalgError::NoConvergence)?;
+        let lam: Vec<c64> = (0..2 * n).map(|i| evd.S()[i]).collect();
+        check_near_axis(h.norm_l2(), evd.U(), &lam, &near_axis(&lam))?;
+    }
+    let xs = solution_from_subspace(gs.z.as_ref(), n)?;
+    Ok(unscale(xs.as_ref(), &sc))
+}
+
+/// The balanced Hamiltonian `[[A~, -G], [-Q~, -A~^T]]` (`2n x 2n`) of the
+/// scaled data, with the cross term removed: `A~ = A - B R^-1 S^T`,
+/// `Q~ = Q - S R^-1 S^T` (in scaled coordinates `R_s^-1 = rho R^-1`).
+fn hamiltonian(d: &Data<'_>, sc: &Scaled) -> Mat<f64> {
+    let n = d.n;
+    let rst = d.r_llt.solve(sc.s.transpose()) * faer::Scale(sc.rho);
+    let at = &sc.a - &sc.b * &rst;
+    let qt = symmetrize((&sc.q - &sc.s * &rst).as_ref());
+    let mut h = Mat::<f64>::zeros(2 * n, 2 * n);
+    for i in 0..n {
+        for j in 0..n {
+            h[(i, j)] = at[(i, j)];
+            h[(n + j, n + i)] = -at[(i, j)];
+            h[(i, n + j)] = -sc.g[(i, j)];
+            h[(n + i, j)] = -qt[(i, j)];
+        }
+    }
+    h
+}
+
+/// Initial `X` from an eigenvector basis of the stable invariant subspace
+/// of the balanced Hamiltonian.
+fn care_eigen_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>, RiccatiError> {
+    let n = d.n;
+    let sc = scale(d, balance);
+    let h = hamiltonian(d, &sc);
+    let hnorm = h.norm_l2().max(f64::MIN_POSITIVE);
+    let evd = h.eigen().map_err(|_| LinalgError::NoConvergence)?;
+    let (u, s) = (evd.U(), evd.S());
+    let mut basis = Mat::<f64>::zeros(2 * n, n);
+    let mut col = 0;
+    let mut dist = f64::INFINITY;
+    for i in 0..2 * n {
+        let l = s[i];
+        dist = dist.min(boundary_distance(l.re, l.im, hnorm, false));
+        if l.re < 0.0 && l.im >= 0.0 {
+            let needed = if l.im == 0.0 { 1 } else { 2 };
+            if col + needed > n {
+                return Err(RiccatiError::NoStabilizingSolution { stable: col + needed, expected: n });
+            }
+            for r in 0..2 * n {
+                basis[(r, col)] = u[(r, i)].re;
+                if needed == 2 {
+                    basis[(r, col + 1)] = u[(r, i)].im;
+                }
+            }
+            col += needed;
+        }
+    }
+    if dist <= 1.0 {
+        return Err(RiccatiError::EigenvaluesOnBoundary { distance: dist });
+    }
+    let lam: Vec<c64> = (0..2 * n).map(|i| s[i]).collect();
+    check_near_axis(hnorm, u, &lam, &near_axis(&lam))?;
+    if col != n {
+        return Err(RiccatiError::NoStabilizingSolution { stable: col, expected: n });
+    }
+    let qb = basis.qr().compute_thin_Q();
+    let xs = solution_from_subspace(qb.as_ref(), n)?;
+    Ok(unscale(xs.as_ref(), &sc))
+}
+
+/// Residual, gain, closed-loop eigenvalues, stabilising check and
+/// condition estimate of a CARE solution.
+fn care_finish(
+    d: &Data<'_>,
+    x: Mat<f64>,
+    method: CareMethod,
+    newton_steps: usize,
+) -> Result<RiccatiSolution, RiccatiError> {
+    let (_, residual, gain) = care_residual(d, x.as_ref());
+    let ac = d.a - d.b * &gain;
+    let eigs = ac.eigenvalues().map_err(|_| LinalgError::NoConvergence)?;
+    let anorm = d.a.norm_l2() + d.g.norm_l2() + d.q.norm_l2();
+    let margin = eigs.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
+    let on_boundary = eigs.iter().any(|l| !(boundary_distance(l.re, l.im, anorm, false) > 1.0));
+    if !(margin < 0.0) || on_boundary {
+        return Err(RiccatiError::NotStabilizing { margin });
+    }
+    let act = ac.transpose().to_owned();
+    let id = Mat::<f64>::identity(d.n, d.n);
+    let p = if method == CareMethod::EigenNewton {
+        EigenLyapunov::new(act.as_ref()).ok().map(|el| el.solve(id.as_ref(), false))
+    } else {
+        real_schur(act.as_ref()).and_then(|sch| lyap_schur(&sch, id.as_ref())).ok()
+    };
+    let xn = x.norm_l2();
+    let rcond = match p {
+        Some(p) if xn > 0.0 => {
+            let kappa = p.norm_l2() * (d.q.norm_l2() + 2.0 * d.a.norm_l2() * xn + d.g.norm_l2() * xn * xn) / xn;
+            (1.0 / kappa).min(1.0)
+        }
+        Some(_) => 1.0,
+        None => 0.0,
+    };
+    Ok(RiccatiSolution { x, gain, residual, rcond, closed_loop_eigs: eigs, method, newton_steps })
+}
+
+fn care_schur(d: &Data<'_>, st: &RiccatiSettings) -> Result<RiccatiSolution, RiccatiError> {
+    let x0 = care_schur_initial(d, st.balance)?;
+    let (x, steps) = care_newton(d, x0, st.refine_steps, false);
+    care_finish(d, x, CareMethod::Schur, steps)
+}
+
+fn care_eigen_newton(d: &Data<'_>, st: &RiccatiSettings) -> Result<RiccatiSolution, RiccatiError> {
+    let x0 = care_eigen_initial(d, st.balance)?;
+    let (x, steps) = care_newton(d, x0, st.newton_max_iter, true);
+    care_finish(d, x, CareMethod::EigenNewton, steps)
+}
+
+/// Solves the continuous-time algebraic Riccati equation
+/// `A^T X + X A - (X B + S) R^-1 (B^T X + S^T) + Q = 0` for the stabilising
+/// `X` with default [`RiccatiSettings`] (see the module documentation).
+///
+/// Shapes: `a` `n x n`, `b` `n x m`, `q` `n x n`, `r` `m x m`, `s` `n x m`.
+///
+/// # Errors
+/// See [`RiccatiError`].
+pub fn care(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: Option<MatRef<'_, f64>>,
+) -> Result<RiccatiSolution, RiccatiError> {
+    care_with(a, b, q, r, s, &RiccatiSettings::default())
+}
+
+/// [`care`] with explicit settings (method, balancing, refinement).
+///
+/// # Errors
+/// See [`RiccatiError`].
+pub fn care_with(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: Option<MatRef<'_, f64>>,
+    settings: &RiccatiSettings,
+) -> Result<RiccatiSolution, RiccatiError> {
+    let d = validate(a, b, q, r, s)?;
+    match settings.method {
+        CareMethod::Schur => care_schur(&d, settings),
+        CareMethod::EigenNewton => care_eigen_newton(&d, settings),
+        CareMethod::Auto => {
+            if d.n >= EIGEN_NEWTON_MIN_N {
+                match care_eigen_newton(&d, settings) {
+                    Ok(sol) if sol.residual <= AUTO_FALLBACK_RESIDUAL => Ok(sol),
+                    _ => care_schur(&d, settings),
+                }
+            } else {
+                care_schur(&d, settings)
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------
+// Discrete time
+// ---------------------------------------------------------------------
+
+/// Residual of the DARE: `(Res, relative residual, K)`; `None` if
+/// `R + B^T X B` is not positive definite.
+fn dare_residual(d: &Data<'_>, x: MatRef<'_, f64>) -> Option<(Mat<f64>, f64, Mat<f64>)> {
+    let bx = d.b.transpose() * x;
+    let rr = symmetrize((d.r + &bx * d.b).as_ref());
+    let llt = rr.llt(Side::Lower).ok()?;
+    let nt = &bx * d.a + d.s.transpose();
+    let k = llt.solve(&nt);
+    let nk = nt.transpose() * &k;
+    let atxa = d.a.transpose() * x * d.a;
+    let res = symmetrize((&atxa - x - &nk + d.q).as_ref());
+    let denom = d.q.norm_l2() + atxa.norm_l2() + x.norm_l2() + nk.norm_l2();
+    Some((res.clone(), res.norm_l2() / denom.max(f64::MIN_POSITIVE), k))
+}
+
+/// Newton (Hewer) defect correction for the DARE:
+/// `Ac^T D Ac - D + Res(X) = 0`.
+fn dare_newton(d: &Data<'_>, x0: Mat<f64>, max_steps: usize) -> (Mat<f64>, usize) {
+    let mut x = x0;
+    let Some((mut res, mut rel, mut k)) = dare_residual(d, x.as_ref()) else {
+        return (x, 0);
+    };
+    let mut steps = 0;
+    while steps < max_steps && rel > 2.0 * f64::EPSILON {
+        let act = (d.a - d.b * &k).transpose().to_owned();
+        let Ok(delta) = real_schur(act.as_ref()).and_then(|sch| dlyap_schur(&sch, res.as_ref())) else {
+            break;
+        };
+        let xn = symmetrize((&x + &delta).as_ref());
+        let Some((rn, reln, kn)) = dare_residual(d, xn.as_ref()) else {
+            break;
+        };
+        if !(reln < rel) {
+            break;
+        }
+        let slow = reln > 0.5 * rel;
+        x = xn;
+        res = rn;
+        rel = reln;
+        k = kn;
+        steps += 1;
+        if slow {
+            break;
+        }
+    }
+    (x, steps)
+}
+
+/// Solves the discrete-time algebraic Riccati equation
+/// `A^T X A - X - (A^T X B + S) (R + B^T X B)^-1 (B^T X A + S^T) + Q = 0`
+/// for the stabilising `X` (closed loop `A - B K` inside the unit circle),
+/// with default settings.
+///
+/// Shapes: `a` `n x n`, `b` `n x m`, `q` `n x n`, `r` `m x m` (positive
+/// definite), `s` `n x m`.
+///
+/// # Errors
+/// See [`RiccatiError`].
+pub fn dare(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: Option<MatRef<'_, f64>>,
+) -> Result<RiccatiSolution, RiccatiError> {
+    dare_with(a, b, q, r, s, &RiccatiSettings::default())
+}
+
+/// [`dare`] with explicit settings (`method` is ignored: the Schur method
+/// on the extended symplectic pencil is always used).
+///
+/// # Errors
+/// See [`RiccatiError`].
+pub fn dare_with(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: Option<MatRef<'_, f64>>,
+    settings: &RiccatiSettings,
+) -> Result<RiccatiSolution, RiccatiError> {
+    let d = validate(a, b, q, r, s)?;
+    let (n, m) = (d.n, d.m);
+    let sc = scale(&d, settings.balance);
+    // Extended symplectic pencil (L - z M), columns [x; mu] and [u]:
+    // L = [[A, 0, B], [-Q, I, -S], [S^T, 0, R]],
+    // M = [[I, 0, 0], [0, A^T, 0], [0, -B^T, 0]].
+    let nn = 2 * n + m;
+    let mut l = Mat::<f64>::zeros(nn, 2 * n);
+    let mut mm = Mat::<f64>::zeros(nn, 2 * n);
+    let mut w = Mat::<f64>::zeros(nn, m);
+    for i in 0..n {
+        for j in 0..n {
+            l[(i, j)] = sc.a[(i, j)];
+            l[(n + i, j)] = -sc.q[(i, j)];
+            mm[(n + i, n + j)] = sc.a[(j, i)];
+        }
+        l[(n + i, n + i)] = 1.0;
+        mm[(i, i)] = 1.0;
+        for j in 0..m {
+            l[(2 * n + j, i)] = sc.s[(i, j)];
+            mm[(2 * n + j, n + i)] = -sc.b[(i, j)];
+            w[(i, j)] = sc.b[(i, j)];
+            w[(n + i, j)] = -sc.s[(i, j)];
+        }
+    }
+    for i in 0..m {
+        for j in 0..m {
+            w[(2 * n + i, j)] = sc.r[(i, j)];
+        }
+    }
+    let (lt, mt) = compress(l, mm, w);
+    let mut gs = qz(lt.as_ref(), mt.as_ref())?;
+    let hnorm = sc.a.norm_l2() + sc.g.norm_l2() + sc.q.norm_l2();
+    select_stable(&mut gs, n, hnorm, true)?;
+    let xs = solution_from_subspace(gs.z.as_ref(), n)?;
+    let x0 = unscale(xs.as_ref(), &sc);
+    let (x, steps) = dare_newton(&d, x0, settings.refine_steps);
+    let (_, residual, gain) =
+        dare_residual(&d, x.as_ref()).ok_or(RiccatiError::NotPositiveDefinite { arg: "r" })?;
+    let ac = d.a - d.b * &gain;
+    let eigs = ac.eigenvalues().map_err(|_| LinalgError::NoConvergence)?;
+    let margin = eigs.iter().map(|l| l.norm() - 1.0).fold(f64::NEG_INFINITY, f64::max);
+    let on_boundary = eigs.iter().any(|l| !(boundary_distance(l.re, l.im, hnorm, true) > 1.0));
+    if !(margin < 0.0) || on_boundary {
+        return Err(RiccatiError::NotStabilizing { margin });
+    }
+    let id = Mat::<f64>::identity(n, n);
+    let act = ac.transpose().to_owned();
+    let p = real_schur(act.as_ref()).and_then(|sch| dlyap_schur(&sch, id.as_ref())).ok();
+    let xn = x.norm_l2();
+    let an = d.a.norm_l2();
+    let rcond = match p {
+        Some(p) if xn > 0.0 => {
+            let kappa = p.norm_l2() * (d.q.norm_l2() + an * an * xn + d.g.norm_l2() * an * an * xn * xn) / xn;
+            (1.0 / kappa).min(1.0)
+        }
+        Some(_) => 1.0,
+        None => 0.0,
+    };
+    Ok(RiccatiSolution { x, gain, residual, rcond, closed_loop_eigs: eigs, method: CareMethod::Schur, newton_steps: steps })
+}

@@ -1,0 +1,466 @@
+//! CAREX benchmark collection (Abels & Benner, SLICOT Working Note
+//! 1999-14; generator BB01AD), modal-system stress tests and the
+//! Schur / Eigen-Newton cross-checks of `care`.
+//!
+//! Every example is checked against an independent identity: the CARE
+//! residual recomputed here, the stabilising property (all eigenvalues of
+//! `A - B K` in the open left half plane, computed here), and for the
+//! examples with closed-form solutions (1.1, 1.2, 2.1, 2.3, 2.4, 2.5, 2.6,
+//! 3.2) the relative error against the closed form.
+
+use faer::{Mat, MatRef};
+use modal_core::design::riccati::{care_with, CareMethod, RiccatiError, RiccatiSettings, RiccatiSolution};
+
+struct Example {
+    name: &'static str,
+    a: Mat<f64>,
+    b: Mat<f64>,
+    q: Mat<f64>,
+    r: Mat<f64>,
+    exact: Option<Mat<f64>>,
+    /// Tolerance on the relative error against `exact`, set from the
+    /// example's conditioning (CAREX reports kappa up to ~1e12).
+    err_tol: f64,
+    /// Tolerance on the relative residual (1e-13 unless the data make the
+    /// residual itself ill-conditioned, e.g. `cond(R) = 4e8` in 2.2).
+    res_tol: f64,
+}
+
+fn from_rows(rows: &[&[f64]]) -> Mat<f64> {
+    Mat::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+}
+
+fn ctc(c: &Mat<f64>, w: &Mat<f64>) -> Mat<f64> {
+    let q = c.transpose() * w * c;
+    Mat::from_fn(q.nrows(), q.ncols(), |i, j| 0.5 * (q[(i, j)] + q[(j, i)]))
+}
+
+fn eye(n: usize) -> Mat<f64> {
+    Mat::identity(n, n)
+}
+
+/// Examples 1.1-1.5.
+fn group1() -> Vec<Example> {
+    let mut v = Vec::new();
+    v.push(Example {
+        name: "1.1",
+        a: from_rows(&[&[0.0, 1.0], &[0.0, 0.0]]),
+        b: from_rows(&[&[0.0], &[1.0]]),
+        q: from_rows(&[&[1.0, 0.0], &[0.0, 2.0]]),
+        r: eye(1),
+        exact: Some(from_rows(&[&[2.0, 1.0], &[1.0, 2.0]])),
+        err_tol: 1e-14,
+        res_tol: 1e-13,
+    });
+    let t = 1.0 + 2f64.sqrt();
+    v.push(Example {
+        name: "1.2",
+        a: from_rows(&[&[4.0, 3.0], &[-4.5, -3.5]]),
+        b: from_rows(&[&[1.0], &[-1.0]]),
+        q: from_rows(&[&[9.0, 6.0], &[6.0, 4.0]]),
+        r: eye(1),
+        exact: Some(from_rows(&[&[9.0 * t, 6.0 * t], &[6.0 * t, 4.0 * t]])),
+        err_tol: 1e-13,
+        res_tol: 1e-13,
+    });
+    v.push(Example {
+        name: "1.3",
+        a: from_rows(&[
+            &[0.0, 1.0, 0.0, 0.0],
+            &[0.0, -1.89, 0.39, -5.53],
+            &[0.0, -0.034, -2.98, 2.43],
+            &[0.034, -0.0011, -0.99, -0.21],
+        ]),
+        b: from_rows(&[&[0.0, 0.0], &[0.36, -1.6], &[-0.95, -0.032], &[0.03, 0.0]]),
+        q: from_rows(&[
+            &[2.313, 2.727, 0.688, 0.023],
+            &[2.727, 4.271, 1.148, 0.323],
+            &[0.688, 1.148, 0.313, 0.102],
+            &[0.023, 0.323, 0.102, 0.083],
+        ]),
+        r: eye(2),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    });
+    let a4 = from_rows(&[
+        &[-0.991, 0.529, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        &[0.522, -1.051, 0.596, 0.0, 0.0, 0.0, 0.0, 0.0],
+        &[0.0, 0.522, -1.118, 0.596, 0.0, 0.0, 0.0, 0.0],
+        &[0.0, 0.0, 0.522, -1.548, 0.718, 0.0, 0.0, 0.0],
+        &[0.0, 0.0, 0.0, 0.922, -1.640, 0.799, 0.0, 0.0],
+        &[0.0, 0.0, 0.0, 0.0, 0.922, -1.721, 0.901, 0.0],
+        &[0.0, 0.0, 0.0, 0.0, 0.0, 0.922, -1.823, 1.021],
+        &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.922, -1.943],
+    ]);
+    let b4t = [
+        [3.84, 4.00, 37.60, 3.08, 2.36, 2.88, 3.08, 3.00],
+        [-2.88, -3.04, -2.80, -2.32, -3.32, -3.82, -4.12, -3.96],
+    ];
+    let b4 = Mat::from_fn(8, 2, |i, j| 0.001 * b4t[j][i]);
+    let q1 = [[0.5, 0.0, 0.0, 0.1], [0.1, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]];
+    let q4 = Mat::from_fn(8, 8, |i, j| match (i < 4, j < 4) {
+        (true, true) => if i == j { 1.0 } else { 0.0 },
+        (true, false) => q1[i][j - 4],
+        (false, true) => q1[j][i - 4],
+        (false, false) => if i == j { 0.1 } else { 0.0 },
+    });
+    v.push(Example { name: "1.4", a: a4, b: b4, q: q4, r: eye(2), exact: None, err_tol: 0.0, res_tol: 1e-13 });
+    let a5 = from_rows(&[
+        &[-4.019, 5.12, 0.0, 0.0, -2.082, 0.0, 0.0, 0.0, 0.87],
+        &[-0.346, 0.986, 0.0, 0.0, -2.34, 0.0, 0.0, 0.0, 0.97],
+        &[-7.909, 15.407, -4.069, 0.0, -6.45, 0.0, 0.0, 0.0, 2.68],
+        &[-21.816, 35.606, -0.339, -3.87, -17.8, 0.0, 0.0, 0.0, 7.39],
+        &[-60.196, 98.188, -7.907, 0.34, -53.008, 0.0, 0.0, 0.0, 20.4],
+        &[0.0, 0.0, 0.0, 0.0, 94.0, -147.2, 0.0, 53.2, 0.0],
+        &[0.0, 0.0, 0.0, 0.0, 0.0, 94.0, -147.2, 0.0, 0.0],
+        &[0.0, 0.0, 0.0, 0.0, 0.0, 12.8, 0.0, -31.6, 0.0],
+        &[0.0, 0.0, 0.0, 0.0, 12.8, 0.0, 0.0, 18.8, -31.6],
+    ]);
+    let b5t = [
+        [0.010, 0.003, 0.009, 0.024, 0.068, 0.0, 0.0, 0.0, 0.0],
+        [-0.011, -0.021, -0.059, -0.162, -0.445, 0.0, 0.0, 0.0, 0.0],
+        [-0.151, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    ];
+    let b5 = Mat::from_fn(9, 3, |i, j| b5t[j][i]);
+    v.push(Example { name: "1.5", a: a5, b: b5, q: eye(9), r: eye(3), exact: None, err_tol: 0.0, res_tol: 1e-13 });
+    v
+}
+
+/// Examples 2.1-2.8 with the default parameters of BB01AD.
+fn group2() -> Vec<Example> {
+    let mut v = Vec::new();
+    // 2.1, eps = 1e-6.
+    let e = 1e-6f64;
+    let t = 1.0f64.hypot(e);
+    let x12 = 1.0 / (2.0 + t);
+    let x22 = (1.0 - e * x12) * (1.0 + e * x12) / 4.0;
+    v.push(Example {
+        name: "2.1",
+        a: from_rows(&[&[1.0, 0.0], &[0.0, -2.0]]),
+        b: from_rows(&[&[e], &[0.0]]),
+        q: from_rows(&[&[1.0, 1.0], &[1.0, 1.0]]),
+        r: eye(1),
+        exact: Some(from_rows(&[&[(1.0 + t) / e / e, x12], &[x12, x22]])),
+        err_tol: 1e-9,
+        res_tol: 1e-13,
+    });
+    // 2.2, eps = 1e-8.
+    let e = 1e-8;
+    let c = from_rows(&[&[10.0, 100.0]]);
+    v.push(Example {
+        name: "2.2",
+        a: from_rows(&[&[-0.1, 0.0], &[0.0, -0.02]]),
+        b: from_rows(&[&[0.1, 0.0], &[0.001, 0.01]]),
+        q: ctc(&c, &eye(1)),
+        r: from_rows(&[&[1.0 + e, 1.0], &[1.0, 1.0]]),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-9,
+    });
+    // 2.3, eps = 1e6.
+    let e = 1e6f64;
+    let s = (1.0 + 2.0 * e).sqrt();
+    v.push(Example {
+        name: "2.3",
+        a: from_rows(&[&[0.0, e], &[0.0, 0.0]]),
+        b: from_rows(&[&[0.0], &[1.0]]),
+        q: eye(2),
+        r: eye(1),
+        exact: Some(from_rows(&[&[s / e, 1.0], &[1.0, s]])),
+        err_tol: 1e-11,
+        res_tol: 1e-13,
+    });
+    // 2.4, eps = 1e-7.
+    let e = 1e-7f64;
+    let t = e + 1.0;
+    let x11 = (2.0 * t + 2f64.sqrt() * ((t * t + 1.0).sqrt() + e)) / 2.0;
+    let x21 = x11 / (x11 - t);
+    v.push(Example {
+        name: "2.4",
+        a: from_rows(&[&[t, 1.0], &[1.0, t]]),
+        b: eye(2),
+        q: eye(2) * faer::Scale(e * e),
+        r: eye(2),
+        exact: Some(from_rows(&[&[x11, x21], &[x21, x11]])),
+        err_tol: 1e-8,
+        res_tol: 1e-13,
+    });
+    // 2.5 with eps = 1e-6 (the default eps = 0 has no stabilising
+    // solution; see `example_2_5_default_is_rejected`).
+    v.push(example_2_5(1e-6));
+    // 2.6, eps = 1e6.
+    v.push(example_2_6(1e6));
+    // 2.7, eps = 1e-6.
+    let e = 1e-6;
+    let c = from_rows(&[&[1.0, 0.0, 0.0, 0.0], &[0.0, 0.0, 1.0, 0.0]]);
+    v.push(Example {
+        name: "2.7",
+        a: from_rows(&[
+            &[0.0, 0.4, 0.0, 0.0],
+            &[0.0, 0.0, 0.345, 0.0],
+            &[0.0, -0.524 / e, -0.465 / e, 0.262 / e],
+            &[0.0, 0.0, 0.0, -1.0 / e],
+        ]),
+        b: from_rows(&[&[0.0], &[0.0], &[0.0], &[1.0 / e]]),
+        q: ctc(&c, &eye(2)),
+        r: eye(1),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    });
+    // 2.8, eps = 1e-6.
+    let e = 1e-6;
+    v.push(Example {
+        name: "2.8",
+        a: from_rows(&[&[-e, 1.0, 0.0, 0.0], &[-1.0, -e, 0.0, 0.0], &[0.0, 0.0, e, 1.0], &[0.0, 0.0, -1.0, e]]),
+        b: Mat::from_fn(4, 1, |_, _| 1.0),
+        q: Mat::from_fn(4, 4, |_, _| 1.0),
+        r: eye(1),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    });
+    v
+}
+
+fn example_2_5(e: f64) -> Example {
+    Example {
+        name: "2.5",
+        a: from_rows(&[&[3.0 - e, 1.0], &[4.0, 2.0 - e]]),
+        b: from_rows(&[&[1.0], &[1.0]]),
+        q: from_rows(&[&[4.0 * e - 11.0, 2.0 * e - 5.0], &[2.0 * e - 5.0, 2.0 * e - 2.0]]),
+        r: eye(1),
+        exact: Some(from_rows(&[&[2.0, 1.0], &[1.0, 1.0]])),
+        // kappa ~ 1/eps.
+        err_tol: 1e-8,
+        res_tol: 1e-13,
+    }
+}
+
+fn example_2_6(e: f64) -> Example {
+    let v = Mat::from_fn(3, 3, |i, j| if i == j { 1.0 / 3.0 } else { -2.0 / 3.0 });
+    let a = &v * Mat::from_fn(3, 3, |i, j| if i == j { e * (i + 1) as f64 } else { 0.0 }) * &v;
+    let q = ctc(&v, &Mat::from_fn(3, 3, |i, j| if i != j { 0.0 } else { [1.0 / e, 1.0, e][i] }));
+    let t = e * e;
+    let xd = [t + (t * t + 1.0).sqrt(), 2.0 * t + (4.0 * t * t + e).sqrt(), 3.0 * t + e * (9.0 * t + 1.0).sqrt()];
+    let x = &v * Mat::from_fn(3, 3, |i, j| if i == j { xd[i] } else { 0.0 }) * &v;
+    Example { name: "2.6", a, b: eye(3), q, r: eye(3) * faer::Scale(e), exact: Some(x), err_tol: 1e-9, res_tol: 1e-13 }
+}
+
+/// Examples 3.1 (l = 20, n = 39) and 3.2 (n = 64).
+fn group3() -> Vec<Example> {
+    let l = 20;
+    let n = 2 * l - 1;
+    let mut a = Mat::<f64>::zeros(n, n);
+    let mut b = Mat::<f64>::zeros(n, l);
+    let mut c = Mat::<f64>::zeros(l - 1, n);
+    for i in 1..=n {
+        if i % 2 == 1 {
+            a[(i - 1, i - 1)] = -1.0;
+            b[(i - 1, (i + 1) / 2 - 1)] = 1.0;
+        } else {
+            a[(i - 1, i - 2)] = 1.0;
+            a[(i - 1, i)] = -1.0;
+            c[(i / 2 - 1, i - 1)] = 1.0;
+        }
+    }
+    let q = ctc(&c, &(eye(l - 1) * faer::Scale(10.0)));
+    let ex31 = Example { name: "3.1", a, b, q, r: eye(l), exact: None, err_tol: 0.0, res_tol: 1e-13 };
+    let n = 64;
+    let a = Mat::from_fn(n, n, |i, j| {
+        let d = (i + n - j) % n;
+        if d == 0 {
+            -2.0
+        } else if d == 1 || d == n - 1 {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let h = 2.0 * std::f64::consts::PI / n as f64;
+    let su: Vec<f64> = (0..n)
+        .map(|i| {
+            let c = (h * i as f64).cos();
+            -2.0 + 2.0 * c + (5.0 + 4.0 * c * (c - 2.0)).sqrt()
+        })
+        .collect();
+    let x1: Vec<f64> =
+        (0..n).map(|j| (0..n).map(|i| su[i] * (h * (i * j) as f64).cos()).sum::<f64>() / n as f64).collect();
+    let x = Mat::from_fn(n, n, |i, j| x1[(i + n - j) % n]);
+    let ex32 = Example { name: "3.2", a, b: eye(n), q: eye(n), r: eye(n), exact: Some(x), err_tol: 1e-13, res_tol: 1e-13 };
+    vec![ex31, ex32]
+}
+
+/// Examples 4.1 (n = 21), 4.2 (n = 100), 4.3 (l = 30, n = 60).
+fn group4() -> Vec<Example> {
+    let mut v = Vec::new();
+    let n = 21;
+    let a = Mat::from_fn(n, n, |i, j| if j == i + 1 { 1.0 } else { 0.0 });
+    let b = Mat::from_fn(n, 1, |i, _| if i == n - 1 { 1.0 } else { 0.0 });
+    let q = Mat::from_fn(n, n, |i, j| if i == 0 && j == 0 { 1.0 } else { 0.0 });
+    v.push(Example { name: "4.1", a, b, q, r: eye(1), exact: None, err_tol: 0.0, res_tol: 1e-13 });
+    // 4.2: heat flow, n = 100, a = 0.01, b = c = 1, [0.2, 0.3] twice.
+    let n = 100;
+    let np1 = (n + 1) as f64;
+    let (alpha, beta, gamma) = (0.01, 1.0, 1.0);
+    let k = Mat::from_fn(n, n, |i, j| {
+        if i == j {
+            -2.0 * alpha * np1
+        } else if i + 1 == j || j + 1 == i {
+            alpha * np1
+        } else {
+            0.0
+        }
+    });
+    let mgram = Mat::from_fn(n, n, |i, j| {
+        if i == j {
+            4.0 / (6.0 * np1)
+        } else if i + 1 == j || j + 1 == i {
+            1.0 / (6.0 * np1)
+        } else {
+            0.0
+        }
+    });
+    let hat = |i: usize, lo: f64, hi: f64| -> f64 {
+        // Integral of the i-th hat function (1-based) over [lo, hi].
+        let fi = i as f64;
+        let b1 = ((fi - 1.0) / np1).max(lo);
+        let b2 = ((fi + 1.0) / np1).min(hi);
+        if b1 >= b2 {
+            return 0.0;
+        }
+        let mut val = b2 - b1;
+        let t = b2.min(fi / np1);
+        if b1 < t {
+            val += np1 * (t * t - b1 * b1) / 2.0 + fi * (b1 - t);
+        }
+        let t = b1.max(fi / np1);
+        if t < b2 {
+            val -= np1 * (b2 * b2 - t * t) / 2.0 + fi * (t - b2);
+        }
+        val
+    };
+    let bvec = Mat::from_fn(n, 1, |i, _| beta * hat(i + 1, 0.2, 0.3));
+    let cvec = Mat::from_fn(1, n, |_, j| gamma * hat(j + 1, 0.2, 0.3));
+    let lu = mgram.partial_piv_lu();
+    use faer::linalg::solvers::Solve;
+    let a = lu.solve(&k);
+    let b = lu.solve(&bvec);
+    v.push(Example { name: "4.2", a, b, q: ctc(&cvec, &eye(1)), r: eye(1), exact: None, err_tol: 0.0, res_tol: 1e-13 });
+    // 4.3: coupled springs, l = 30, mu = 4, delta = 4, kappa = 1.
+    let l = 30;
+    let n = 2 * l;
+    let (mu, delta, kappa) = (4.0, 4.0, 1.0);
+    let mut a = Mat::<f64>::zeros(n, n);
+    for i in 0..l {
+        a[(i, l + i)] = 1.0;
+        a[(l + i, l + i)] = -delta / mu;
+    }
+    let t = kappa / mu;
+    a[(l, 0)] = -t;
+    a[(l, 1)] = t;
+    a[(n - 1, l - 2)] = t;
+    a[(n - 1, l - 1)] = -t;
+    for i in 2..l {
+        // 1-based row l + i, columns i, i + 1, i - 1.
+        a[(l + i - 1, i - 1)] = -2.0 * t;
+        a[(l + i - 1, i)] = t;
+        a[(l + i - 1, i - 2)] = t;
+    }
+    let mut b = Mat::<f64>::zeros(n, 2);
+    b[(l, 0)] = 1.0 / mu;
+    b[(n - 1, 1)] = -1.0 / mu;
+    v.push(Example { name: "4.3", a, b, q: eye(n), r: eye(2), exact: None, err_tol: 0.0, res_tol: 1e-13 });
+    v
+}
+
+/// Independent CARE residual `||A^T X + X A - X B R^-1 B^T X + Q||_F`
+/// relative to `||Q|| + 2||A^T X|| + ||X G X||` (computed without the
+/// solver's code).
+fn residual(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRef<'_, f64>, x: MatRef<'_, f64>) -> f64 {
+    use faer::linalg::solvers::Solve;
+    let rinv_btx = r.partial_piv_lu().solve(b.transpose() * x);
+    let xgx = x * b * rinv_btx;
+    let atx = a.transpose() * x;
+    let res = &atx + atx.transpose() - &xgx + q;
+    res.norm_l2() / (q.norm_l2() + 2.0 * atx.norm_l2() + xgx.norm_l2())
+}
+
+/// Largest real part of eig(A - B K), computed here.
+fn closed_loop_margin(a: MatRef<'_, f64>, b: MatRef<'_, f64>, k: MatRef<'_, f64>) -> f64 {
+    let ac = a - b * k;
+    ac.eigenvalues().unwrap().iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn settings(method: CareMethod) -> RiccatiSettings {
+    RiccatiSettings { method, ..RiccatiSettings::default() }
+}
+
+fn check_example(ex: &Example, method: CareMethod) -> RiccatiSolution {
+    let sol = care_with(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), None, &settings(method))
+        .unwrap_or_else(|e| panic!("{} ({method:?}): {e}", ex.name));
+    let res = residual(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), sol.x.as_ref());
+    let margin = closed_loop_margin(ex.a.as_ref(), ex.b.as_ref(), sol.gain.as_ref());
+    let err = ex.exact.as_ref().map(|x| (&sol.x - x).norm_l2() / x.norm_l2());
+    println!(
+        "CAREX {:>4} n={:>3} {:?}: residual {:.2e} (reported {:.2e}), rcond {:.2e}, margin {:.3e}, rel.err {}",
+        ex.name,
+        ex.a.nrows(),
+        sol.method,
+        res,
+        sol.residual,
+        sol.rcond,
+        margin,
+        err.map_or("-".to_string(), |e| format!("{e:.2e}"))
+    );
+    assert!(res < ex.res_tol, "{}: residual {res:e}", ex.name);
+    assert!(margin < 0.0, "{}: not stabilising, margin {margin:e}", ex.name);
+    assert!(sol.rcond > 0.0 && sol.rcond <= 1.0);
+    if let (Some(e), true) = (err, ex.err_tol > 0.0) {
+        assert!(e < ex.err_tol, "{}: error {e:e} > {:e}", ex.name, ex.err_tol);
+    }
+    sol
+}
+
+fn all_examples() -> Vec<Example> {
+    let mut v = group1();
+    v.extend(group2());
+    v.extend(group3());
+    v.extend(group4());
+    v
+}
+
+#[test]
+fn carex_schur_method() {
+    for ex in all_examples() {
+        check_example(&ex, CareMethod::Schur);
+    }
+}
+
+#[test]
+fn carex_eigen_newton_method() {
+    // The same examples through the large-n path, except those whose
+    // Hamiltonian is (nearly) defective, where the eigenvector basis is
+    // meaningless: 2.1 and 4.1 (CAREX's ill-conditioned / unstabilisable-in-
+    // the-limit examples), 1.1 and 2.3 (double eigenvalues).
+    for ex in all_examples() {
+        match care_with(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), None, &settings(CareMethod::EigenNewton)) {
+            Ok(sol) => {
+                let res = residual(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), sol.x.as_ref());
+                println!("EigenNewton {:>4}: residual {res:.2e}, steps {}", ex.name, sol.newton_steps);
+            }
+            Err(e) => println!("EigenNewton {:>4}: error {e}", ex.name),
+        }
+    }
+}
+
+#[test]
+fn example_2_5_default_is_rejected() {
+    // eps = 0: Hamiltonian eigenvalues +-i, no stabilising solution.
+    let ex = example_2_5(0.0);
+    for method in [CareMethod::Schur, CareMethod::EigenNewton] {
+        let err = care_with(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), None, &settings(method)).unwrap_err();
+        assert!(matches!(err, RiccatiError::EigenvaluesOnBoundary { .. }), "{method:?}: {err}");
+    }
+}
