@@ -464,3 +464,71 @@ fn example_2_5_default_is_rejected() {
         assert!(matches!(err, RiccatiError::EigenvaluesOnBoundary { .. }), "{method:?}: {err}");
     }
 }
+
+/// Lightly damped modal system with `modes` modes, `w_r = r^2` (rad/s, so
+/// three to four and a half decades for 200 modes), `zeta_r` in
+/// [0.001, 0.05], actuator mode shapes `sin(r pi x_j)` at `inputs` points:
+/// `A = [[0, I], [-diag(w^2), -diag(2 zeta w)]]`, `B = [0; Phi_a^T]`,
+/// `Q = diag(w^2, 1)` (modal energy), `R = 0.1 I`.
+fn modal_system(modes: usize, inputs: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
+    let n = 2 * modes;
+    let w: Vec<f64> = (1..=modes).map(|r| (r * r) as f64).collect();
+    let zeta: Vec<f64> = (0..modes).map(|r| 0.001 + 0.049 * ((r * 7) % 10) as f64 / 9.0).collect();
+    let xs = [0.13, 0.37, 0.71, 0.89];
+    let mut a = Mat::<f64>::zeros(n, n);
+    let mut b = Mat::<f64>::zeros(n, inputs);
+    let mut q = Mat::<f64>::zeros(n, n);
+    for r in 0..modes {
+        a[(r, modes + r)] = 1.0;
+        a[(modes + r, r)] = -w[r] * w[r];
+        a[(modes + r, modes + r)] = -2.0 * zeta[r] * w[r];
+        q[(r, r)] = w[r] * w[r];
+        q[(modes + r, modes + r)] = 1.0;
+        for j in 0..inputs {
+            b[(modes + r, j)] = ((r + 1) as f64 * std::f64::consts::PI * xs[j % xs.len()]).sin();
+        }
+    }
+    (a, b, q, eye(inputs) * faer::Scale(0.1))
+}
+
+fn solve_modal(modes: usize, method: CareMethod) -> (RiccatiSolution, f64) {
+    let (a, b, q, r) = modal_system(modes, 3);
+    let sol = care_with(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &settings(method))
+        .unwrap_or_else(|e| panic!("modal {modes} modes, {method:?}: {e}"));
+    let res = residual(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), sol.x.as_ref());
+    let margin = closed_loop_margin(a.as_ref(), b.as_ref(), sol.gain.as_ref());
+    println!("modal n={} {:?}: backward error {res:.2e}, margin {margin:.3e}, steps {}", 2 * modes, sol.method, sol.newton_steps);
+    assert!(res < 1e-14, "backward error {res:e}");
+    assert!(margin < 0.0);
+    (sol, res)
+}
+
+#[test]
+fn modal_50_modes_both_paths_agree() {
+    // 50 modes (n = 100) is where Slycot-based control.lqr starts failing
+    // ("Schur form cannot be appropriately ordered").
+    let (s1, _) = solve_modal(50, CareMethod::Schur);
+    let (s2, _) = solve_modal(50, CareMethod::EigenNewton);
+    let diff = (&s1.x - &s2.x).norm_l2() / s1.x.norm_l2();
+    println!("modal n=100: Schur vs EigenNewton relative difference {diff:.2e}");
+    assert!(diff < 1e-10, "{diff:e}");
+}
+
+#[test]
+fn modal_10_modes_both_paths_agree() {
+    let (s1, _) = solve_modal(10, CareMethod::Schur);
+    let (s2, _) = solve_modal(10, CareMethod::EigenNewton);
+    let diff = (&s1.x - &s2.x).norm_l2() / s1.x.norm_l2();
+    assert!(diff < 1e-11, "{diff:e}");
+}
+
+/// 200 modes, n = 400 states, natural frequencies 1 ... 4e4 rad/s. Slow in
+/// an unoptimised build, so only run with `--release`.
+#[test]
+#[cfg_attr(debug_assertions, ignore)]
+fn modal_200_modes_n400() {
+    let t = std::time::Instant::now();
+    let (sol, _) = solve_modal(200, CareMethod::Auto);
+    println!("modal n=400 Auto: {:?}", t.elapsed());
+    assert_eq!(sol.method, CareMethod::EigenNewton);
+}
