@@ -2,6 +2,6 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 
 #[cfg(feature = "std")]
-pub mod linalg;
-#[cfg(feature = "std")]
 pub mod design;
+#[cfg(feature = "std")]
+pub mod linalg;

@@ -9,7 +9,9 @@
 //! 3.2) the relative error against the closed form.
 
 use faer::{Mat, MatRef};
-use modal_core::design::riccati::{care_with, CareMethod, RiccatiError, RiccatiSettings, RiccatiSolution};
+use modal_core::design::riccati::{
+    care_with, CareMethod, RiccatiError, RiccatiSettings, RiccatiSolution,
+};
 
 struct Example {
     name: &'static str,
@@ -98,14 +100,40 @@ fn group1() -> Vec<Example> {
         [-2.88, -3.04, -2.80, -2.32, -3.32, -3.82, -4.12, -3.96],
     ];
     let b4 = Mat::from_fn(8, 2, |i, j| 0.001 * b4t[j][i]);
-    let q1 = [[0.5, 0.0, 0.0, 0.1], [0.1, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]];
+    let q1 = [
+        [0.5, 0.0, 0.0, 0.1],
+        [0.1, 0.0, 0.0, 0.0],
+        [0.0, 0.5, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 0.0],
+    ];
     let q4 = Mat::from_fn(8, 8, |i, j| match (i < 4, j < 4) {
-        (true, true) => if i == j { 1.0 } else { 0.0 },
+        (true, true) => {
+            if i == j {
+                1.0
+            } else {
+                0.0
+            }
+        }
         (true, false) => q1[i][j - 4],
         (false, true) => q1[j][i - 4],
-        (false, false) => if i == j { 0.1 } else { 0.0 },
+        (false, false) => {
+            if i == j {
+                0.1
+            } else {
+                0.0
+            }
+        }
     });
-    v.push(Example { name: "1.4", a: a4, b: b4, q: q4, r: eye(2), exact: None, err_tol: 0.0, res_tol: 1e-13 });
+    v.push(Example {
+        name: "1.4",
+        a: a4,
+        b: b4,
+        q: q4,
+        r: eye(2),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    });
     let a5 = from_rows(&[
         &[-4.019, 5.12, 0.0, 0.0, -2.082, 0.0, 0.0, 0.0, 0.87],
         &[-0.346, 0.986, 0.0, 0.0, -2.34, 0.0, 0.0, 0.0, 0.97],
@@ -123,7 +151,16 @@ fn group1() -> Vec<Example> {
         [-0.151, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     ];
     let b5 = Mat::from_fn(9, 3, |i, j| b5t[j][i]);
-    v.push(Example { name: "1.5", a: a5, b: b5, q: eye(9), r: eye(3), exact: None, err_tol: 0.0, res_tol: 1e-13 });
+    v.push(Example {
+        name: "1.5",
+        a: a5,
+        b: b5,
+        q: eye(9),
+        r: eye(3),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    });
     v
 }
 
@@ -213,7 +250,12 @@ fn group2() -> Vec<Example> {
     let e = 1e-6;
     v.push(Example {
         name: "2.8",
-        a: from_rows(&[&[-e, 1.0, 0.0, 0.0], &[-1.0, -e, 0.0, 0.0], &[0.0, 0.0, e, 1.0], &[0.0, 0.0, -1.0, e]]),
+        a: from_rows(&[
+            &[-e, 1.0, 0.0, 0.0],
+            &[-1.0, -e, 0.0, 0.0],
+            &[0.0, 0.0, e, 1.0],
+            &[0.0, 0.0, -1.0, e],
+        ]),
         b: Mat::from_fn(4, 1, |_, _| 1.0),
         q: Mat::from_fn(4, 4, |_, _| 1.0),
         r: eye(1),
@@ -229,7 +271,10 @@ fn example_2_5(e: f64) -> Example {
         name: "2.5",
         a: from_rows(&[&[3.0 - e, 1.0], &[4.0, 2.0 - e]]),
         b: from_rows(&[&[1.0], &[1.0]]),
-        q: from_rows(&[&[4.0 * e - 11.0, 2.0 * e - 5.0], &[2.0 * e - 5.0, 2.0 * e - 2.0]]),
+        q: from_rows(&[
+            &[4.0 * e - 11.0, 2.0 * e - 5.0],
+            &[2.0 * e - 5.0, 2.0 * e - 2.0],
+        ]),
         r: eye(1),
         exact: Some(from_rows(&[&[2.0, 1.0], &[1.0, 1.0]])),
         // kappa ~ 1/eps.
@@ -241,11 +286,27 @@ fn example_2_5(e: f64) -> Example {
 fn example_2_6(e: f64) -> Example {
     let v = Mat::from_fn(3, 3, |i, j| if i == j { 1.0 / 3.0 } else { -2.0 / 3.0 });
     let a = &v * Mat::from_fn(3, 3, |i, j| if i == j { e * (i + 1) as f64 } else { 0.0 }) * &v;
-    let q = ctc(&v, &Mat::from_fn(3, 3, |i, j| if i != j { 0.0 } else { [1.0 / e, 1.0, e][i] }));
+    let q = ctc(
+        &v,
+        &Mat::from_fn(3, 3, |i, j| if i != j { 0.0 } else { [1.0 / e, 1.0, e][i] }),
+    );
     let t = e * e;
-    let xd = [t + (t * t + 1.0).sqrt(), 2.0 * t + (4.0 * t * t + e).sqrt(), 3.0 * t + e * (9.0 * t + 1.0).sqrt()];
+    let xd = [
+        t + (t * t + 1.0).sqrt(),
+        2.0 * t + (4.0 * t * t + e).sqrt(),
+        3.0 * t + e * (9.0 * t + 1.0).sqrt(),
+    ];
     let x = &v * Mat::from_fn(3, 3, |i, j| if i == j { xd[i] } else { 0.0 }) * &v;
-    Example { name: "2.6", a, b: eye(3), q, r: eye(3) * faer::Scale(e), exact: Some(x), err_tol: 1e-9, res_tol: 1e-13 }
+    Example {
+        name: "2.6",
+        a,
+        b: eye(3),
+        q,
+        r: eye(3) * faer::Scale(e),
+        exact: Some(x),
+        err_tol: 1e-9,
+        res_tol: 1e-13,
+    }
 }
 
 /// Examples 3.1 (l = 20, n = 39) and 3.2 (n = 64).
@@ -258,7 +319,7 @@ fn group3() -> Vec<Example> {
     for i in 1..=n {
         if i % 2 == 1 {
             a[(i - 1, i - 1)] = -1.0;
-            b[(i - 1, (i + 1) / 2 - 1)] = 1.0;
+            b[(i - 1, i.div_ceil(2) - 1)] = 1.0;
         } else {
             a[(i - 1, i - 2)] = 1.0;
             a[(i - 1, i)] = -1.0;
@@ -266,7 +327,16 @@ fn group3() -> Vec<Example> {
         }
     }
     let q = ctc(&c, &(eye(l - 1) * faer::Scale(10.0)));
-    let ex31 = Example { name: "3.1", a, b, q, r: eye(l), exact: None, err_tol: 0.0, res_tol: 1e-13 };
+    let ex31 = Example {
+        name: "3.1",
+        a,
+        b,
+        q,
+        r: eye(l),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    };
     let n = 64;
     let a = Mat::from_fn(n, n, |i, j| {
         let d = (i + n - j) % n;
@@ -285,10 +355,25 @@ fn group3() -> Vec<Example> {
             -2.0 + 2.0 * c + (5.0 + 4.0 * c * (c - 2.0)).sqrt()
         })
         .collect();
-    let x1: Vec<f64> =
-        (0..n).map(|j| (0..n).map(|i| su[i] * (h * (i * j) as f64).cos()).sum::<f64>() / n as f64).collect();
+    let x1: Vec<f64> = (0..n)
+        .map(|j| {
+            (0..n)
+                .map(|i| su[i] * (h * (i * j) as f64).cos())
+                .sum::<f64>()
+                / n as f64
+        })
+        .collect();
     let x = Mat::from_fn(n, n, |i, j| x1[(i + n - j) % n]);
-    let ex32 = Example { name: "3.2", a, b: eye(n), q: eye(n), r: eye(n), exact: Some(x), err_tol: 1e-13, res_tol: 1e-13 };
+    let ex32 = Example {
+        name: "3.2",
+        a,
+        b: eye(n),
+        q: eye(n),
+        r: eye(n),
+        exact: Some(x),
+        err_tol: 1e-13,
+        res_tol: 1e-13,
+    };
     vec![ex31, ex32]
 }
 
@@ -299,7 +384,16 @@ fn group4() -> Vec<Example> {
     let a = Mat::from_fn(n, n, |i, j| if j == i + 1 { 1.0 } else { 0.0 });
     let b = Mat::from_fn(n, 1, |i, _| if i == n - 1 { 1.0 } else { 0.0 });
     let q = Mat::from_fn(n, n, |i, j| if i == 0 && j == 0 { 1.0 } else { 0.0 });
-    v.push(Example { name: "4.1", a, b, q, r: eye(1), exact: None, err_tol: 0.0, res_tol: 1e-13 });
+    v.push(Example {
+        name: "4.1",
+        a,
+        b,
+        q,
+        r: eye(1),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    });
     // 4.2: heat flow, n = 100, a = 0.01, b = c = 1, [0.2, 0.3] twice.
     let n = 100;
     let np1 = (n + 1) as f64;
@@ -347,7 +441,16 @@ fn group4() -> Vec<Example> {
     use faer::linalg::solvers::Solve;
     let a = lu.solve(&k);
     let b = lu.solve(&bvec);
-    v.push(Example { name: "4.2", a, b, q: ctc(&cvec, &eye(1)), r: eye(1), exact: None, err_tol: 0.0, res_tol: 1e-13 });
+    v.push(Example {
+        name: "4.2",
+        a,
+        b,
+        q: ctc(&cvec, &eye(1)),
+        r: eye(1),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    });
     // 4.3: coupled springs, l = 30, mu = 4, delta = 4, kappa = 1.
     let l = 30;
     let n = 2 * l;
@@ -371,14 +474,29 @@ fn group4() -> Vec<Example> {
     let mut b = Mat::<f64>::zeros(n, 2);
     b[(l, 0)] = 1.0 / mu;
     b[(n - 1, 1)] = -1.0 / mu;
-    v.push(Example { name: "4.3", a, b, q: eye(n), r: eye(2), exact: None, err_tol: 0.0, res_tol: 1e-13 });
+    v.push(Example {
+        name: "4.3",
+        a,
+        b,
+        q: eye(n),
+        r: eye(2),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    });
     v
 }
 
 /// Independent CARE residual `||A^T X + X A - X B R^-1 B^T X + Q||_F`
 /// relative to `||Q|| + 2||A^T X|| + ||X G X||` (computed without the
 /// solver's code).
-fn residual(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRef<'_, f64>, x: MatRef<'_, f64>) -> f64 {
+fn residual(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    x: MatRef<'_, f64>,
+) -> f64 {
     use faer::linalg::solvers::Solve;
     let rinv_btx = r.partial_piv_lu().solve(b.transpose() * x);
     let xgx = x * b * rinv_btx;
@@ -390,19 +508,42 @@ fn residual(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRe
 /// Largest real part of eig(A - B K), computed here.
 fn closed_loop_margin(a: MatRef<'_, f64>, b: MatRef<'_, f64>, k: MatRef<'_, f64>) -> f64 {
     let ac = a - b * k;
-    ac.eigenvalues().unwrap().iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max)
+    ac.eigenvalues()
+        .unwrap()
+        .iter()
+        .map(|l| l.re)
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 fn settings(method: CareMethod) -> RiccatiSettings {
-    RiccatiSettings { method, ..RiccatiSettings::default() }
+    RiccatiSettings {
+        method,
+        ..RiccatiSettings::default()
+    }
 }
 
 fn check_example(ex: &Example, method: CareMethod) -> RiccatiSolution {
-    let sol = care_with(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), None, &settings(method))
-        .unwrap_or_else(|e| panic!("{} ({method:?}): {e}", ex.name));
-    let res = residual(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), sol.x.as_ref());
+    let sol = care_with(
+        ex.a.as_ref(),
+        ex.b.as_ref(),
+        ex.q.as_ref(),
+        ex.r.as_ref(),
+        None,
+        &settings(method),
+    )
+    .unwrap_or_else(|e| panic!("{} ({method:?}): {e}", ex.name));
+    let res = residual(
+        ex.a.as_ref(),
+        ex.b.as_ref(),
+        ex.q.as_ref(),
+        ex.r.as_ref(),
+        sol.x.as_ref(),
+    );
     let margin = closed_loop_margin(ex.a.as_ref(), ex.b.as_ref(), sol.gain.as_ref());
-    let err = ex.exact.as_ref().map(|x| (&sol.x - x).norm_l2() / x.norm_l2());
+    let err = ex
+        .exact
+        .as_ref()
+        .map(|x| (&sol.x - x).norm_l2() / x.norm_l2());
     println!(
         "CAREX {:>4} n={:>3} {:?}: residual {:.2e} (reported {:.2e}), rcond {:.2e}, margin {:.3e}, rel.err {}",
         ex.name,
@@ -415,10 +556,19 @@ fn check_example(ex: &Example, method: CareMethod) -> RiccatiSolution {
         err.map_or("-".to_string(), |e| format!("{e:.2e}"))
     );
     assert!(res < ex.res_tol, "{}: residual {res:e}", ex.name);
-    assert!(margin < 0.0, "{}: not stabilising, margin {margin:e}", ex.name);
+    assert!(
+        margin < 0.0,
+        "{}: not stabilising, margin {margin:e}",
+        ex.name
+    );
     assert!(sol.rcond > 0.0 && sol.rcond <= 1.0);
     if let (Some(e), true) = (err, ex.err_tol > 0.0) {
-        assert!(e < ex.err_tol, "{}: error {e:e} > {:e}", ex.name, ex.err_tol);
+        assert!(
+            e < ex.err_tol,
+            "{}: error {e:e} > {:e}",
+            ex.name,
+            ex.err_tol
+        );
     }
     sol
 }
@@ -445,10 +595,26 @@ fn carex_eigen_newton_method() {
     // meaningless: 2.1 and 4.1 (CAREX's ill-conditioned / unstabilisable-in-
     // the-limit examples), 1.1 and 2.3 (double eigenvalues).
     for ex in all_examples() {
-        match care_with(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), None, &settings(CareMethod::EigenNewton)) {
+        match care_with(
+            ex.a.as_ref(),
+            ex.b.as_ref(),
+            ex.q.as_ref(),
+            ex.r.as_ref(),
+            None,
+            &settings(CareMethod::EigenNewton),
+        ) {
             Ok(sol) => {
-                let res = residual(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), sol.x.as_ref());
-                println!("EigenNewton {:>4}: residual {res:.2e}, steps {}", ex.name, sol.newton_steps);
+                let res = residual(
+                    ex.a.as_ref(),
+                    ex.b.as_ref(),
+                    ex.q.as_ref(),
+                    ex.r.as_ref(),
+                    sol.x.as_ref(),
+                );
+                println!(
+                    "EigenNewton {:>4}: residual {res:.2e}, steps {}",
+                    ex.name, sol.newton_steps
+                );
             }
             Err(e) => println!("EigenNewton {:>4}: error {e}", ex.name),
         }
@@ -460,8 +626,19 @@ fn example_2_5_default_is_rejected() {
     // eps = 0: Hamiltonian eigenvalues +-i, no stabilising solution.
     let ex = example_2_5(0.0);
     for method in [CareMethod::Schur, CareMethod::EigenNewton] {
-        let err = care_with(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), None, &settings(method)).unwrap_err();
-        assert!(matches!(err, RiccatiError::EigenvaluesOnBoundary { .. }), "{method:?}: {err}");
+        let err = care_with(
+            ex.a.as_ref(),
+            ex.b.as_ref(),
+            ex.q.as_ref(),
+            ex.r.as_ref(),
+            None,
+            &settings(method),
+        )
+        .unwrap_err();
+        assert!(
+            matches!(err, RiccatiError::EigenvaluesOnBoundary { .. }),
+            "{method:?}: {err}"
+        );
     }
 }
 
@@ -473,7 +650,9 @@ fn example_2_5_default_is_rejected() {
 fn modal_system(modes: usize, inputs: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
     let n = 2 * modes;
     let w: Vec<f64> = (1..=modes).map(|r| (r * r) as f64).collect();
-    let zeta: Vec<f64> = (0..modes).map(|r| 0.001 + 0.049 * ((r * 7) % 10) as f64 / 9.0).collect();
+    let zeta: Vec<f64> = (0..modes)
+        .map(|r| 0.001 + 0.049 * ((r * 7) % 10) as f64 / 9.0)
+        .collect();
     let xs = [0.13, 0.37, 0.71, 0.89];
     let mut a = Mat::<f64>::zeros(n, n);
     let mut b = Mat::<f64>::zeros(n, inputs);
@@ -493,17 +672,38 @@ fn modal_system(modes: usize, inputs: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>, M
 
 fn solve_modal(modes: usize, method: CareMethod) -> (RiccatiSolution, f64) {
     let (a, b, q, r) = modal_system(modes, 3);
-    let sol = care_with(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &settings(method))
-        .unwrap_or_else(|e| panic!("modal {modes} modes, {method:?}: {e}"));
-    let res = residual(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), sol.x.as_ref());
+    let sol = care_with(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+        None,
+        &settings(method),
+    )
+    .unwrap_or_else(|e| panic!("modal {modes} modes, {method:?}: {e}"));
+    let res = residual(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+        sol.x.as_ref(),
+    );
     let margin = closed_loop_margin(a.as_ref(), b.as_ref(), sol.gain.as_ref());
-    println!("modal n={} {:?}: backward error {res:.2e}, margin {margin:.3e}, steps {}", 2 * modes, sol.method, sol.newton_steps);
+    println!(
+        "modal n={} {:?}: backward error {res:.2e}, margin {margin:.3e}, steps {}",
+        2 * modes,
+        sol.method,
+        sol.newton_steps
+    );
     assert!(res < 1e-14, "backward error {res:e}");
     assert!(margin < 0.0);
     (sol, res)
 }
 
+/// The Schur path at n = 100 takes ~2 s optimised (faer's unblocked QZ),
+/// far longer unoptimised: release only.
 #[test]
+#[cfg_attr(debug_assertions, ignore)]
 fn modal_50_modes_both_paths_agree() {
     // 50 modes (n = 100) is where Slycot-based control.lqr starts failing
     // ("Schur form cannot be appropriately ordered").

@@ -38,9 +38,12 @@
 //! `n >= `[`EIGEN_NEWTON_MIN_N`] and `Schur` below, and falls back to
 //! `Schur` if `EigenNewton` fails or does not reach a relative residual of
 //! [`AUTO_FALLBACK_RESIDUAL`]. The threshold was chosen by measurement on
-//! this project's benchmark machine (see `docs/benchmarks-riccati.md`):
-//! faer's QZ on the `2n` Hamiltonian pencil costs 43 ms at `n = 100` but
-//! 8.4 s at `n = 400`, while `eigen()` costs 18 ms and 0.45 s.
+//! this project's 2-core benchmark machine (`docs/benchmarks-riccati.md`,
+//! modal systems): Schur 0.46 ms vs EigenNewton 0.38 ms at `n = 10`,
+//! 2.1 ms vs 1.5 ms at `n = 20`, 2.3 s vs 35 ms at `n = 100`. faer's QZ is
+//! only usable unblocked (see [`qz`]) and becomes the bottleneck beyond
+//! `n ~ 16`; for smaller `n` the Schur path is kept because it is the
+//! most robust (no eigenvector basis, works for defective Hamiltonians).
 //!
 //! [`dare`] always uses the Schur method on the extended symplectic pencil.
 //!
@@ -113,7 +116,9 @@ pub enum RiccatiError {
     },
     /// `U11` of the stable deflating subspace is singular: `(A, B)` is not
     /// stabilisable (or the solution is unbounded).
-    #[error("no stabilising solution: U11 is singular (rcond {rcond:e}); (A, B) not stabilisable?")]
+    #[error(
+        "no stabilising solution: U11 is singular (rcond {rcond:e}); (A, B) not stabilisable?"
+    )]
     NotStabilizable {
         /// Reciprocal 1-norm condition number of `U11`.
         rcond: f64,
@@ -144,7 +149,7 @@ pub enum CareMethod {
 
 /// State dimension from which [`CareMethod::Auto`] uses
 /// [`CareMethod::EigenNewton`].
-pub const EIGEN_NEWTON_MIN_N: usize = 64;
+pub const EIGEN_NEWTON_MIN_N: usize = 16;
 
 /// Relative residual that [`CareMethod::EigenNewton`] must reach under
 /// [`CareMethod::Auto`], otherwise the Schur method is used.
@@ -193,8 +198,10 @@ fn check_near_axis(
         let wn = w.row(i).norm_l2();
         let bound = 10.0 * f64::EPSILON * vn * wn * h_norm;
         let d = lam[i].re.abs() / bound;
-        if !(d > 1.0) {
-            return Err(RiccatiError::EigenvaluesOnBoundary { distance: if d.is_finite() { d } else { 0.0 } });
+        if d.is_nan() || d <= 1.0 {
+            return Err(RiccatiError::EigenvaluesOnBoundary {
+                distance: if d.is_finite() { d } else { 0.0 },
+            });
         }
     }
     Ok(())
@@ -202,7 +209,9 @@ fn check_near_axis(
 
 /// Indices of the eigenvalues with `|Re l| <= SUSPECT_REL |l|`.
 fn near_axis(lam: &[c64]) -> Vec<usize> {
-    (0..lam.len()).filter(|&i| lam[i].re.abs() <= SUSPECT_REL * lam[i].norm()).collect()
+    (0..lam.len())
+        .filter(|&i| lam[i].re.abs() <= SUSPECT_REL * lam[i].norm())
+        .collect()
 }
 
 /// Settings of [`care_with`] and [`dare_with`].
@@ -220,7 +229,12 @@ pub struct RiccatiSettings {
 
 impl Default for RiccatiSettings {
     fn default() -> Self {
-        Self { method: CareMethod::Auto, balance: true, refine_steps: 2, newton_max_iter: 12 }
+        Self {
+            method: CareMethod::Auto,
+            balance: true,
+            refine_steps: 2,
+            newton_max_iter: 12,
+        }
     }
 }
 
@@ -265,9 +279,18 @@ struct Data<'a> {
     m: usize,
 }
 
-fn check(m: MatRef<'_, f64>, arg: &'static str, rows: usize, cols: usize) -> Result<(), RiccatiError> {
+fn check(
+    m: MatRef<'_, f64>,
+    arg: &'static str,
+    rows: usize,
+    cols: usize,
+) -> Result<(), RiccatiError> {
     if m.nrows() != rows || m.ncols() != cols {
-        return Err(RiccatiError::Shape { arg, expected: (rows, cols), found: (m.nrows(), m.ncols()) });
+        return Err(RiccatiError::Shape {
+            arg,
+            expected: (rows, cols),
+            found: (m.nrows(), m.ncols()),
+        });
     }
     if !is_finite(m) {
         return Err(RiccatiError::NonFinite { arg });
@@ -302,13 +325,25 @@ fn validate<'a>(
         return Err(RiccatiError::NotSymmetric { arg: "r" });
     }
     let rs = symmetrize(r);
-    let r_llt = rs.llt(Side::Lower).map_err(|_| RiccatiError::NotPositiveDefinite { arg: "r" })?;
+    let r_llt = rs
+        .llt(Side::Lower)
+        .map_err(|_| RiccatiError::NotPositiveDefinite { arg: "r" })?;
     let rinv_bt = r_llt.solve(b.transpose());
     let g = symmetrize((b * rinv_bt).as_ref());
     if !is_finite(g.as_ref()) {
         return Err(RiccatiError::NotPositiveDefinite { arg: "r" });
     }
-    Ok(Data { a, b, q, r, s, r_llt, g, n, m })
+    Ok(Data {
+        a,
+        b,
+        q,
+        r,
+        s,
+        r_llt,
+        g,
+        n,
+        m,
+    })
 }
 
 /// Scaled data: `D^-1 A D`, `D^-1 B`, `D Q D / rho`, `R / rho`,
@@ -332,11 +367,19 @@ struct Scaled {
 
 fn scale(d: &Data<'_>, balance: bool) -> Scaled {
     let (n, m) = (d.n, d.m);
-    let dv = if balance { symplectic_scaling(d.a, d.g.as_ref(), d.q) } else { vec![1.0; n] };
+    let dv = if balance {
+        symplectic_scaling(d.a, d.g.as_ref(), d.q)
+    } else {
+        vec![1.0; n]
+    };
     let g = Mat::from_fn(n, n, |i, j| d.g[(i, j)] / (dv[i] * dv[j]));
     let q = Mat::from_fn(n, n, |i, j| d.q[(i, j)] * dv[i] * dv[j]);
     let (gn, qn) = (g.norm_l2(), q.norm_l2());
-    let rho = if balance && gn > 0.0 && qn > 0.0 { 2f64.powi((qn / gn).sqrt().log2().round() as i32) } else { 1.0 };
+    let rho = if balance && gn > 0.0 && qn > 0.0 {
+        2f64.powi((qn / gn).sqrt().log2().round() as i32)
+    } else {
+        1.0
+    };
     Scaled {
         a: Mat::from_fn(n, n, |i, j| d.a[(i, j)] * dv[j] / dv[i]),
         b: Mat::from_fn(n, m, |i, j| d.b[(i, j)] / dv[i]),
@@ -352,7 +395,9 @@ fn scale(d: &Data<'_>, balance: bool) -> Scaled {
 /// `X = rho D^-1 X' D^-1`.
 fn unscale(xs: MatRef<'_, f64>, sc: &Scaled) -> Mat<f64> {
     let d = &sc.d;
-    Mat::from_fn(xs.nrows(), xs.ncols(), |i, j| sc.rho * xs[(i, j)] / (d[i] * d[j]))
+    Mat::from_fn(xs.nrows(), xs.ncols(), |i, j| {
+        sc.rho * xs[(i, j)] / (d[i] * d[j])
+    })
 }
 
 /// Compresses the extended `(2n+m)` pencil `(L, M)` (given by its first
@@ -373,8 +418,10 @@ fn solution_from_subspace(z: MatRef<'_, f64>, n: usize) -> Result<Mat<f64>, Ricc
     let lu = u11.transpose().partial_piv_lu();
     let inv = lu.inverse();
     let rcond = 1.0 / (norm_1(u11) * norm_1(inv.as_ref()));
-    if !(rcond > f64::EPSILON) {
-        return Err(RiccatiError::NotStabilizable { rcond: if rcond.is_finite() { rcond } else { 0.0 } });
+    if rcond.is_nan() || rcond <= f64::EPSILON {
+        return Err(RiccatiError::NotStabilizable {
+            rcond: if rcond.is_finite() { rcond } else { 0.0 },
+        });
     }
     // U11^T X^T = U21^T.
     let xt = lu.solve(u21.transpose());
@@ -418,11 +465,17 @@ fn select_stable(
         return Err(RiccatiError::EigenvaluesOnBoundary { distance: dist });
     }
     if count != n {
-        return Err(RiccatiError::NoStabilizingSolution { stable: count, expected: n });
+        return Err(RiccatiError::NoStabilizingSolution {
+            stable: count,
+            expected: n,
+        });
     }
     let dim = reorder(gs, stable)?;
     if dim != n {
-        return Err(RiccatiError::NoStabilizingSolution { stable: dim, expected: n });
+        return Err(RiccatiError::NoStabilizingSolution {
+            stable: dim,
+            expected: n,
+        });
     }
     Ok(suspect)
 }
@@ -465,7 +518,7 @@ fn care_newton(d: &Data<'_>, x0: Mat<f64>, max_steps: usize, eigen: bool) -> (Ma
         };
         let xn = symmetrize((&x + &delta).as_ref());
         let (rn, reln, kn) = care_residual(d, xn.as_ref());
-        if !(reln < rel) {
+        if reln.is_nan() || reln >= rel {
             break;
         }
         let slow = reln > 0.5 * rel;
@@ -514,7 +567,10 @@ fn care_schur_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>, RiccatiEr
     // non-finite output); the Hamiltonian pencil (H, I) is then used.
     let mut gs = match qz(lt.as_ref(), mt.as_ref()) {
         Ok(gs) => gs,
-        Err(_) => qz(hamiltonian(d, &sc).as_ref(), Mat::<f64>::identity(2 * n, 2 * n).as_ref())?,
+        Err(_) => qz(
+            hamiltonian(d, &sc).as_ref(),
+            Mat::<f64>::identity(2 * n, 2 * n).as_ref(),
+        )?,
     };
     let hnorm = sc.a.norm_l2() + sc.g.norm_l2() + sc.q.norm_l2();
     let suspect = select_stable(&mut gs, n, hnorm.max(f64::MIN_POSITIVE), false)?;
@@ -566,7 +622,10 @@ fn care_eigen_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>, RiccatiEr
         if l.re < 0.0 && l.im >= 0.0 {
             let needed = if l.im == 0.0 { 1 } else { 2 };
             if col + needed > n {
-                return Err(RiccatiError::NoStabilizingSolution { stable: col + needed, expected: n });
+                return Err(RiccatiError::NoStabilizingSolution {
+                    stable: col + needed,
+                    expected: n,
+                });
             }
             for r in 0..2 * n {
                 basis[(r, col)] = u[(r, i)].re;
@@ -583,7 +642,10 @@ fn care_eigen_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>, RiccatiEr
     let lam: Vec<c64> = (0..2 * n).map(|i| s[i]).collect();
     check_near_axis(hnorm, u, &lam, &near_axis(&lam))?;
     if col != n {
-        return Err(RiccatiError::NoStabilizingSolution { stable: col, expected: n });
+        return Err(RiccatiError::NoStabilizingSolution {
+            stable: col,
+            expected: n,
+        });
     }
     let qb = basis.qr().compute_thin_Q();
     let xs = solution_from_subspace(qb.as_ref(), n)?;
@@ -606,27 +668,44 @@ fn care_finish(
     let eigs = ac.eigenvalues().map_err(|_| LinalgError::NoConvergence)?;
     let anorm = d.a.norm_l2() + d.g.norm_l2() + d.q.norm_l2();
     let margin = eigs.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
-    let on_boundary = eigs.iter().any(|l| !(boundary_distance(l.re, l.im, anorm, false) > 1.0));
-    if !(margin < 0.0) || on_boundary {
+    let on_boundary = eigs.iter().any(|l| {
+        boundary_distance(l.re, l.im, anorm, false).partial_cmp(&1.0)
+            != Some(core::cmp::Ordering::Greater)
+    });
+    if margin.is_nan() || margin >= 0.0 || on_boundary {
         return Err(RiccatiError::NotStabilizing { margin });
     }
     let act = ac.transpose().to_owned();
     let id = Mat::<f64>::identity(d.n, d.n);
     let p = if method == CareMethod::EigenNewton {
-        EigenLyapunov::new(act.as_ref()).ok().map(|el| el.solve(id.as_ref(), false))
+        EigenLyapunov::new(act.as_ref())
+            .ok()
+            .map(|el| el.solve(id.as_ref(), false))
     } else {
-        real_schur(act.as_ref()).and_then(|sch| lyap_schur(&sch, id.as_ref())).ok()
+        real_schur(act.as_ref())
+            .and_then(|sch| lyap_schur(&sch, id.as_ref()))
+            .ok()
     };
     let xn = x.norm_l2();
     let rcond = match p {
         Some(p) if xn > 0.0 => {
-            let kappa = p.norm_l2() * (d.q.norm_l2() + 2.0 * d.a.norm_l2() * xn + d.g.norm_l2() * xn * xn) / xn;
+            let kappa = p.norm_l2()
+                * (d.q.norm_l2() + 2.0 * d.a.norm_l2() * xn + d.g.norm_l2() * xn * xn)
+                / xn;
             (1.0 / kappa).min(1.0)
         }
         Some(_) => 1.0,
         None => 0.0,
     };
-    Ok(RiccatiSolution { x, gain, residual, rcond, closed_loop_eigs: eigs, method, newton_steps })
+    Ok(RiccatiSolution {
+        x,
+        gain,
+        residual,
+        rcond,
+        closed_loop_eigs: eigs,
+        method,
+        newton_steps,
+    })
 }
 
 fn care_schur(d: &Data<'_>, st: &RiccatiSettings) -> Result<RiccatiSolution, RiccatiError> {
@@ -717,14 +796,15 @@ fn dare_newton(d: &Data<'_>, x0: Mat<f64>, max_steps: usize) -> (Mat<f64>, usize
     let mut steps = 0;
     while steps < max_steps && rel > 2.0 * f64::EPSILON {
         let act = (d.a - d.b * &k).transpose().to_owned();
-        let Ok(delta) = real_schur(act.as_ref()).and_then(|sch| dlyap_schur(&sch, res.as_ref())) else {
+        let Ok(delta) = real_schur(act.as_ref()).and_then(|sch| dlyap_schur(&sch, res.as_ref()))
+        else {
             break;
         };
         let xn = symmetrize((&x + &delta).as_ref());
         let Some((rn, reln, kn)) = dare_residual(d, xn.as_ref()) else {
             break;
         };
-        if !(reln < rel) {
+        if reln.is_nan() || reln >= rel {
             break;
         }
         let slow = reln > 0.5 * rel;
@@ -817,25 +897,43 @@ pub fn dare_with(
         dare_residual(&d, x.as_ref()).ok_or(RiccatiError::NotPositiveDefinite { arg: "r" })?;
     let ac = d.a - d.b * &gain;
     let eigs = ac.eigenvalues().map_err(|_| LinalgError::NoConvergence)?;
-    let margin = eigs.iter().map(|l| l.norm() - 1.0).fold(f64::NEG_INFINITY, f64::max);
-    let on_boundary = eigs.iter().any(|l| !(boundary_distance(l.re, l.im, hnorm, true) > 1.0));
-    if !(margin < 0.0) || on_boundary {
+    let margin = eigs
+        .iter()
+        .map(|l| l.norm() - 1.0)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let on_boundary = eigs.iter().any(|l| {
+        boundary_distance(l.re, l.im, hnorm, true).partial_cmp(&1.0)
+            != Some(core::cmp::Ordering::Greater)
+    });
+    if margin.is_nan() || margin >= 0.0 || on_boundary {
         return Err(RiccatiError::NotStabilizing { margin });
     }
     let id = Mat::<f64>::identity(n, n);
     let act = ac.transpose().to_owned();
-    let p = real_schur(act.as_ref()).and_then(|sch| dlyap_schur(&sch, id.as_ref())).ok();
+    let p = real_schur(act.as_ref())
+        .and_then(|sch| dlyap_schur(&sch, id.as_ref()))
+        .ok();
     let xn = x.norm_l2();
     let an = d.a.norm_l2();
     let rcond = match p {
         Some(p) if xn > 0.0 => {
-            let kappa = p.norm_l2() * (d.q.norm_l2() + an * an * xn + d.g.norm_l2() * an * an * xn * xn) / xn;
+            let kappa = p.norm_l2()
+                * (d.q.norm_l2() + an * an * xn + d.g.norm_l2() * an * an * xn * xn)
+                / xn;
             (1.0 / kappa).min(1.0)
         }
         Some(_) => 1.0,
         None => 0.0,
     };
-    Ok(RiccatiSolution { x, gain, residual, rcond, closed_loop_eigs: eigs, method: CareMethod::Schur, newton_steps: steps })
+    Ok(RiccatiSolution {
+        x,
+        gain,
+        residual,
+        rcond,
+        closed_loop_eigs: eigs,
+        method: CareMethod::Schur,
+        newton_steps: steps,
+    })
 }
 
 #[cfg(test)]
@@ -844,7 +942,10 @@ mod tests {
     use faer::mat;
 
     fn settings(method: CareMethod) -> RiccatiSettings {
-        RiccatiSettings { method, ..RiccatiSettings::default() }
+        RiccatiSettings {
+            method,
+            ..RiccatiSettings::default()
+        }
     }
 
     #[test]
@@ -853,29 +954,49 @@ mod tests {
         let (a, b, q, r) = (0.5f64, 2.0f64, 3.0f64, 0.7f64);
         let exact = r * (a + (a * a + b * b * q / r).sqrt()) / (b * b);
         for method in [CareMethod::Schur, CareMethod::EigenNewton] {
-            let sol =
-                care_with(mat![[a]].as_ref(), mat![[b]].as_ref(), mat![[q]].as_ref(), mat![[r]].as_ref(), None, &settings(method))
-                    .unwrap();
+            let sol = care_with(
+                mat![[a]].as_ref(),
+                mat![[b]].as_ref(),
+                mat![[q]].as_ref(),
+                mat![[r]].as_ref(),
+                None,
+                &settings(method),
+            )
+            .unwrap();
             assert!((sol.x[(0, 0)] - exact).abs() < 1e-14 * exact, "{method:?}");
             assert!((sol.gain[(0, 0)] - b * exact / r).abs() < 1e-13 * exact);
             assert!(sol.closed_loop_eigs[0].re < 0.0);
         }
         // a = 2, b = q = r = 1: x^2 - 4x - 1 = 0 -> x = 2 + sqrt(5).
-        let sol = dare(mat![[2.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), None).unwrap();
+        let sol = dare(
+            mat![[2.0]].as_ref(),
+            mat![[1.0]].as_ref(),
+            mat![[1.0]].as_ref(),
+            mat![[1.0]].as_ref(),
+            None,
+        )
+        .unwrap();
         assert!((sol.x[(0, 0)] - (2.0 + 5f64.sqrt())).abs() < 1e-14 * 4.3);
         assert!(sol.closed_loop_eigs[0].norm() < 1.0);
     }
 
     /// Deterministic pseudo-random numbers in [-1, 1) (64-bit LCG).
     fn rand_mat(rows: usize, cols: usize, seed: u64) -> Mat<f64> {
-        let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut state = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         Mat::from_fn(rows, cols, |_, _| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         })
     }
 
-    fn random_system(n: usize, m: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
+    /// `(A, B, Q, R, S)`.
+    type System = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>);
+
+    fn random_system(n: usize, m: usize) -> System {
         let a = rand_mat(n, n, 1);
         let b = rand_mat(n, m, 2);
         let c = Mat::from_fn(n, n, |i, j| ((i + 2 * j) as f64 * 0.3).sin());
@@ -890,7 +1011,14 @@ mod tests {
         // With S, the CARE equals the one with A~ = A - B R^-1 S^T,
         // Q~ = Q - S R^-1 S^T and no cross term (independent identity).
         let (a, b, q, r, s) = random_system(12, 3);
-        let sol = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), Some(s.as_ref())).unwrap();
+        let sol = care(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            r.as_ref(),
+            Some(s.as_ref()),
+        )
+        .unwrap();
         let rinv = r.partial_piv_lu().inverse();
         let at = &a - &b * &rinv * s.transpose();
         let qt = &q - &s * &rinv * s.transpose();
@@ -898,8 +1026,15 @@ mod tests {
         let sol2 = care(at.as_ref(), b.as_ref(), qt.as_ref(), r.as_ref(), None).unwrap();
         assert!((&sol.x - &sol2.x).norm_l2() < 1e-12 * sol.x.norm_l2());
         assert!(sol.residual < 1e-14, "{}", sol.residual);
-        let sol3 = care_with(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), Some(s.as_ref()), &settings(CareMethod::EigenNewton))
-            .unwrap();
+        let sol3 = care_with(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            r.as_ref(),
+            Some(s.as_ref()),
+            &settings(CareMethod::EigenNewton),
+        )
+        .unwrap();
         assert!((&sol.x - &sol3.x).norm_l2() < 1e-12 * sol.x.norm_l2());
     }
 
@@ -907,14 +1042,25 @@ mod tests {
     fn dare_random_residual_and_stability() {
         let (a, b, q, r, s) = random_system(15, 2);
         let a = a * faer::Scale(0.4);
-        let sol = dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), Some(s.as_ref())).unwrap();
+        let sol = dare(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            r.as_ref(),
+            Some(s.as_ref()),
+        )
+        .unwrap();
         // Independent residual.
         let x = &sol.x;
         let rr = &r + b.transpose() * x * &b;
         let nt = b.transpose() * x * &a + s.transpose();
         let k = rr.partial_piv_lu().inverse() * &nt;
         let res = a.transpose() * x * &a - x - nt.transpose() * &k + &q;
-        assert!(res.norm_l2() < 1e-13 * (q.norm_l2() + x.norm_l2()), "{}", res.norm_l2());
+        assert!(
+            res.norm_l2() < 1e-13 * (q.norm_l2() + x.norm_l2()),
+            "{}",
+            res.norm_l2()
+        );
         let ac = &a - &b * &k;
         for l in ac.eigenvalues().unwrap() {
             assert!(l.norm() < 1.0);
@@ -928,11 +1074,32 @@ mod tests {
         let b = Mat::<f64>::ones(3, 1);
         let q = Mat::<f64>::identity(3, 3);
         let r = Mat::<f64>::identity(1, 1);
-        let e = care(a.as_ref(), b.as_ref(), q.as_ref(), Mat::<f64>::identity(2, 2).as_ref(), None).unwrap_err();
+        let e = care(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            Mat::<f64>::identity(2, 2).as_ref(),
+            None,
+        )
+        .unwrap_err();
         assert!(matches!(e, RiccatiError::Shape { arg: "r", .. }), "{e}");
-        let e = care(a.as_ref(), Mat::<f64>::ones(2, 1).as_ref(), q.as_ref(), r.as_ref(), None).unwrap_err();
+        let e = care(
+            a.as_ref(),
+            Mat::<f64>::ones(2, 1).as_ref(),
+            q.as_ref(),
+            r.as_ref(),
+            None,
+        )
+        .unwrap_err();
         assert!(matches!(e, RiccatiError::Shape { arg: "b", .. }), "{e}");
-        let e = dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), Some(Mat::<f64>::ones(2, 1).as_ref())).unwrap_err();
+        let e = dare(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            r.as_ref(),
+            Some(Mat::<f64>::ones(2, 1).as_ref()),
+        )
+        .unwrap_err();
         assert!(matches!(e, RiccatiError::Shape { arg: "s", .. }), "{e}");
         let mut qn = q.clone();
         qn[(1, 2)] = f64::NAN;
@@ -942,10 +1109,30 @@ mod tests {
         qs[(0, 2)] = 0.5;
         let e = care(a.as_ref(), b.as_ref(), qs.as_ref(), r.as_ref(), None).unwrap_err();
         assert!(matches!(e, RiccatiError::NotSymmetric { arg: "q" }), "{e}");
-        let e = care(a.as_ref(), b.as_ref(), q.as_ref(), mat![[-1.0]].as_ref(), None).unwrap_err();
-        assert!(matches!(e, RiccatiError::NotPositiveDefinite { arg: "r" }), "{e}");
-        let e = dare(a.as_ref(), b.as_ref(), q.as_ref(), mat![[0.0]].as_ref(), None).unwrap_err();
-        assert!(matches!(e, RiccatiError::NotPositiveDefinite { arg: "r" }), "{e}");
+        let e = care(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            mat![[-1.0]].as_ref(),
+            None,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, RiccatiError::NotPositiveDefinite { arg: "r" }),
+            "{e}"
+        );
+        let e = dare(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            mat![[0.0]].as_ref(),
+            None,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, RiccatiError::NotPositiveDefinite { arg: "r" }),
+            "{e}"
+        );
     }
 
     #[test]
@@ -956,9 +1143,22 @@ mod tests {
         let q = Mat::<f64>::identity(2, 2);
         let r = mat![[1.0]];
         for method in [CareMethod::Schur, CareMethod::EigenNewton] {
-            let e = care_with(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &settings(method)).unwrap_err();
+            let e = care_with(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                None,
+                &settings(method),
+            )
+            .unwrap_err();
             assert!(
-                matches!(e, RiccatiError::NotStabilizable { .. } | RiccatiError::NoStabilizingSolution { .. } | RiccatiError::EigenvaluesOnBoundary { .. }),
+                matches!(
+                    e,
+                    RiccatiError::NotStabilizable { .. }
+                        | RiccatiError::NoStabilizingSolution { .. }
+                        | RiccatiError::EigenvaluesOnBoundary { .. }
+                ),
                 "{method:?}: {e}"
             );
         }
@@ -966,16 +1166,35 @@ mod tests {
         let a = mat![[0.0, 1.0], [-1.0, 0.0]];
         let q = Mat::<f64>::zeros(2, 2);
         for method in [CareMethod::Schur, CareMethod::EigenNewton] {
-            let e = care_with(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, &settings(method));
+            let e = care_with(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                None,
+                &settings(method),
+            );
             // Q = 0: X = 0 is the unique PSD solution but A - B K = A is not
             // stable; it must not be returned as stabilising.
             assert!(e.is_err(), "{method:?}: {e:?}");
         }
         // Discrete: eigenvalue on the unit circle, not reachable.
         let a = mat![[1.0, 0.0], [0.0, 0.5]];
-        let e = dare(a.as_ref(), b.as_ref(), Mat::<f64>::identity(2, 2).as_ref(), r.as_ref(), None).unwrap_err();
+        let e = dare(
+            a.as_ref(),
+            b.as_ref(),
+            Mat::<f64>::identity(2, 2).as_ref(),
+            r.as_ref(),
+            None,
+        )
+        .unwrap_err();
         assert!(
-            matches!(e, RiccatiError::NotStabilizable { .. } | RiccatiError::NoStabilizingSolution { .. } | RiccatiError::EigenvaluesOnBoundary { .. }),
+            matches!(
+                e,
+                RiccatiError::NotStabilizable { .. }
+                    | RiccatiError::NoStabilizingSolution { .. }
+                    | RiccatiError::EigenvaluesOnBoundary { .. }
+            ),
             "{e}"
         );
     }

@@ -95,11 +95,19 @@ mod tests {
             let mut m = 0.0f64;
             for i in 0..2 {
                 for j in 0..2 {
-                    m = m.max(s(i, j).abs()).max((g[(i, j)] / (d[i] * d[j])).abs()).max((q[(i, j)] * d[i] * d[j]).abs());
+                    m = m
+                        .max(s(i, j).abs())
+                        .max((g[(i, j)] / (d[i] * d[j])).abs())
+                        .max((q[(i, j)] * d[i] * d[j]).abs());
                 }
             }
             m
         };
-        assert!(h_norm(&d) < 0.1 * h_norm(&[1.0, 1.0]), "{} vs {}", h_norm(&d), h_norm(&[1.0, 1.0]));
+        assert!(
+            h_norm(&d) < 0.1 * h_norm(&[1.0, 1.0]),
+            "{} vs {}",
+            h_norm(&d),
+            h_norm(&[1.0, 1.0])
+        );
     }
 }

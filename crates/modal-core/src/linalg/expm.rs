@@ -9,7 +9,7 @@ use faer::{Mat, MatRef, Scale};
 /// `theta_m` of Higham (2005), Table 2.3, for `m = 3, 5, 7, 9, 13`.
 const THETA: [(usize, f64); 5] = [
     (3, 1.495_585_217_958_292e-2),
-    (5, 2.539_398_330_063_230e-1),
+    (5, 2.539_398_330_063_23e-1),
     (7, 9.504_178_996_162_932e-1),
     (9, 2.097_847_961_257_068e0),
     (13, 5.371_920_351_148_152e0),
@@ -20,7 +20,9 @@ fn pade_coefficients(m: usize) -> &'static [f64] {
     match m {
         3 => &[120.0, 60.0, 12.0, 1.0],
         5 => &[30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0],
-        7 => &[17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0],
+        7 => &[
+            17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0,
+        ],
         9 => &[
             17643225600.0,
             8821612800.0,
@@ -86,17 +88,23 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgError> {
         }
     }
     let theta13 = THETA[4].1;
-    let s = if norm > theta13 { (norm / theta13).log2().ceil() as i32 } else { 0 };
+    let s = if norm > theta13 {
+        (norm / theta13).log2().ceil() as i32
+    } else {
+        0
+    };
     let a = a * Scale(0.5f64.powi(s));
     let b = pade_coefficients(13);
     let a2 = &a * &a;
     let a4 = &a2 * &a2;
     let a6 = &a4 * &a2;
     let u_hi = &a6 * Scale(b[13]) + &a4 * Scale(b[11]) + &a2 * Scale(b[9]);
-    let u_inner = &a6 * u_hi + &a6 * Scale(b[7]) + &a4 * Scale(b[5]) + &a2 * Scale(b[3]) + &id * Scale(b[1]);
+    let u_inner =
+        &a6 * u_hi + &a6 * Scale(b[7]) + &a4 * Scale(b[5]) + &a2 * Scale(b[3]) + &id * Scale(b[1]);
     let u = &a * u_inner;
     let v_hi = &a6 * Scale(b[12]) + &a4 * Scale(b[10]) + &a2 * Scale(b[8]);
-    let v = &a6 * v_hi + &a6 * Scale(b[6]) + &a4 * Scale(b[4]) + &a2 * Scale(b[2]) + &id * Scale(b[0]);
+    let v =
+        &a6 * v_hi + &a6 * Scale(b[6]) + &a4 * Scale(b[4]) + &a2 * Scale(b[2]) + &id * Scale(b[0]);
     let mut r = solve_pade(u, v);
     for _ in 0..s {
         r = &r * &r;
@@ -130,7 +138,11 @@ mod tests {
         }
         // Nilpotent: exp([[0, t], [0, 0]]) = [[1, t], [0, 1]].
         let a = faer::mat![[0.0, 7.0], [0.0, 0.0]];
-        close(&expm(a.as_ref()).unwrap(), &faer::mat![[1.0, 7.0], [0.0, 1.0]], 1e-15);
+        close(
+            &expm(a.as_ref()).unwrap(),
+            &faer::mat![[1.0, 7.0], [0.0, 1.0]],
+            1e-15,
+        );
         // Rotation generator.
         let t = 10.0f64;
         let a = faer::mat![[0.0, -t], [t, 0.0]];

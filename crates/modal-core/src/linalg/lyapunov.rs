@@ -59,7 +59,11 @@ pub fn lyap_schur(schur: &RealSchur, q: MatRef<'_, f64>) -> Result<Mat<f64>, Lin
     let c = -(schur.u.transpose() * q * &schur.u);
     let y = solve_continuous_quasi_triangular(schur.t.as_ref(), c.as_ref());
     let x = &schur.u * y * schur.u.transpose();
-    Ok(if is_symmetric(q) { symmetrize(x.as_ref()) } else { x })
+    Ok(if is_symmetric(q) {
+        symmetrize(x.as_ref())
+    } else {
+        x
+    })
 }
 
 /// [`dlyap`] given the real Schur form `A = U T U^T`.
@@ -73,7 +77,11 @@ pub fn dlyap_schur(schur: &RealSchur, q: MatRef<'_, f64>) -> Result<Mat<f64>, Li
     let c = -(schur.u.transpose() * q * &schur.u);
     let y = solve_discrete_quasi_triangular(schur.t.as_ref(), c.as_ref());
     let x = &schur.u * y * schur.u.transpose();
-    Ok(if is_symmetric(q) { symmetrize(x.as_ref()) } else { x })
+    Ok(if is_symmetric(q) {
+        symmetrize(x.as_ref())
+    } else {
+        x
+    })
 }
 
 /// Eigenvalues of a quasi-triangular matrix, conjugate pairs expanded.
@@ -167,7 +175,10 @@ fn small_block_solve(
 }
 
 /// Solves `T Y + Y T^T = C` for upper quasi-triangular `T` (`n x n`).
-pub(crate) fn solve_continuous_quasi_triangular(t: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Mat<f64> {
+pub(crate) fn solve_continuous_quasi_triangular(
+    t: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> Mat<f64> {
     let n = t.nrows();
     let blk = blocks(t);
     let mut y = Mat::<f64>::zeros(n, n);
@@ -297,7 +308,8 @@ mod tests {
 
     fn stable_matrix(n: usize) -> Mat<f64> {
         Mat::from_fn(n, n, |i, j| {
-            ((i * 17 + j * 5) as f64 * 0.3).sin() * 0.5 + if i == j { -2.0 - i as f64 * 0.1 } else { 0.0 }
+            ((i * 17 + j * 5) as f64 * 0.3).sin() * 0.5
+                + if i == j { -2.0 - i as f64 * 0.1 } else { 0.0 }
         })
     }
 
@@ -312,7 +324,10 @@ mod tests {
         let a = faer::mat![[0.0, 1.0], [-w * w, -2.0 * z * w]];
         let q = faer::mat![[0.0, 0.0], [0.0, 1.0]];
         let x = lyap(a.as_ref(), q.as_ref()).unwrap();
-        let exact = faer::mat![[1.0 / (4.0 * z * w * w * w), 0.0], [0.0, 1.0 / (4.0 * z * w)]];
+        let exact = faer::mat![
+            [1.0 / (4.0 * z * w * w * w), 0.0],
+            [0.0, 1.0 / (4.0 * z * w)]
+        ];
         assert!((&x - &exact).norm_l2() < 1e-13 * exact.norm_l2());
         // Random stable 30 x 30 with non-symmetric Q: residual.
         let n = 30;
@@ -320,7 +335,11 @@ mod tests {
         let q = Mat::from_fn(n, n, |i, j| ((i + 3 * j) as f64).cos());
         let x = lyap(a.as_ref(), q.as_ref()).unwrap();
         let r = &a * &x + &x * a.transpose() + &q;
-        assert!(r.norm_l2() < 1e-13 * (q.norm_l2() + 2.0 * a.norm_l2() * x.norm_l2()), "{}", r.norm_l2());
+        assert!(
+            r.norm_l2() < 1e-13 * (q.norm_l2() + 2.0 * a.norm_l2() * x.norm_l2()),
+            "{}",
+            r.norm_l2()
+        );
     }
 
     #[test]
@@ -333,7 +352,11 @@ mod tests {
         let q = Mat::from_fn(n, n, |i, j| 1.0 / (1.0 + i as f64 + j as f64));
         let x = dlyap(a.as_ref(), q.as_ref()).unwrap();
         let r = &a * &x * a.transpose() - &x + &q;
-        assert!(r.norm_l2() < 1e-13 * (q.norm_l2() + x.norm_l2()), "{}", r.norm_l2());
+        assert!(
+            r.norm_l2() < 1e-13 * (q.norm_l2() + x.norm_l2()),
+            "{}",
+            r.norm_l2()
+        );
         // X is the sum of A^k Q A^kT: compare with 200 terms of the series.
         let mut s = q.clone();
         let mut term = q.clone();
@@ -349,11 +372,20 @@ mod tests {
         // Eigenvalues +1 and -1: l_1 + l_2 = 0.
         let a = faer::mat![[1.0, 0.0], [0.0, -1.0]];
         let q = Mat::<f64>::identity(2, 2);
-        assert!(matches!(lyap(a.as_ref(), q.as_ref()), Err(LinalgError::SingularLyapunov { .. })));
+        assert!(matches!(
+            lyap(a.as_ref(), q.as_ref()),
+            Err(LinalgError::SingularLyapunov { .. })
+        ));
         // Eigenvalue on the unit circle.
         let a = faer::mat![[0.0, 1.0], [-1.0, 0.0]];
-        assert!(matches!(dlyap(a.as_ref(), q.as_ref()), Err(LinalgError::SingularLyapunov { .. })));
-        assert!(matches!(lyap(a.as_ref(), Mat::<f64>::zeros(3, 3).as_ref()), Err(LinalgError::Shape { arg: "q", .. })));
+        assert!(matches!(
+            dlyap(a.as_ref(), q.as_ref()),
+            Err(LinalgError::SingularLyapunov { .. })
+        ));
+        assert!(matches!(
+            lyap(a.as_ref(), Mat::<f64>::zeros(3, 3).as_ref()),
+            Err(LinalgError::Shape { arg: "q", .. })
+        ));
     }
 
     #[test]
@@ -362,11 +394,15 @@ mod tests {
         let a = stable_matrix(n);
         let q = Mat::from_fn(n, n, |i, j| 1.0 / (1.0 + i as f64 + j as f64));
         let x1 = lyap(a.as_ref(), q.as_ref()).unwrap();
-        let x2 = EigenLyapunov::new(a.as_ref()).unwrap().solve(q.as_ref(), false);
+        let x2 = EigenLyapunov::new(a.as_ref())
+            .unwrap()
+            .solve(q.as_ref(), false);
         assert!((&x1 - &x2).norm_l2() < 1e-11 * x1.norm_l2());
         let a = a * faer::Scale(0.2);
         let x1 = dlyap(a.as_ref(), q.as_ref()).unwrap();
-        let x2 = EigenLyapunov::new(a.as_ref()).unwrap().solve(q.as_ref(), true);
+        let x2 = EigenLyapunov::new(a.as_ref())
+            .unwrap()
+            .solve(q.as_ref(), true);
         assert!((&x1 - &x2).norm_l2() < 1e-11 * x1.norm_l2());
     }
 }

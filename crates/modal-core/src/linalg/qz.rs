@@ -117,7 +117,11 @@ pub fn qz(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<GeneralizedSchur, Li
         params,
         stack,
     );
-    if !is_finite(s.as_ref()) || !is_finite(t.as_ref()) || !is_finite(q.as_ref()) || !is_finite(z.as_ref()) {
+    if !is_finite(s.as_ref())
+        || !is_finite(t.as_ref())
+        || !is_finite(q.as_ref())
+        || !is_finite(z.as_ref())
+    {
         return Err(LinalgError::NoConvergence);
     }
     // Clean the structure: exact zeros below the quasi-diagonal of S and
@@ -191,11 +195,28 @@ pub fn blocks(s: MatRef<'_, f64>) -> Vec<(usize, usize)> {
 /// 2 (`t` upper triangular on the block). For a 2x2 block the eigenvalue
 /// with non-negative imaginary part is returned; if the 2x2 block has real
 /// eigenvalues, `im` is `0` and the one of larger modulus is returned.
-pub fn block_eigenvalue(s: MatRef<'_, f64>, t: MatRef<'_, f64>, start: usize, size: usize) -> GenEig {
+pub fn block_eigenvalue(
+    s: MatRef<'_, f64>,
+    t: MatRef<'_, f64>,
+    start: usize,
+    size: usize,
+) -> GenEig {
     let k = start;
     if size == 1 {
         let (a, b) = (s[(k, k)], t[(k, k)]);
-        return if b < 0.0 { GenEig { re: -a, im: 0.0, beta: -b } } else { GenEig { re: a, im: 0.0, beta: b } };
+        return if b < 0.0 {
+            GenEig {
+                re: -a,
+                im: 0.0,
+                beta: -b,
+            }
+        } else {
+            GenEig {
+                re: a,
+                im: 0.0,
+                beta: b,
+            }
+        };
     }
     let (s11, s12, s21, s22) = (s[(k, k)], s[(k, k + 1)], s[(k + 1, k)], s[(k + 1, k + 1)]);
     let (t11, t12, t22) = (t[(k, k)], t[(k, k + 1)], t[(k + 1, k + 1)]);
@@ -204,22 +225,37 @@ pub fn block_eigenvalue(s: MatRef<'_, f64>, t: MatRef<'_, f64>, start: usize, si
     let qb = -(s11 * t22 + s22 * t11 - s21 * t12);
     let qc = s11 * s22 - s12 * s21;
     if qa == 0.0 {
-        return GenEig { re: 1.0, im: 0.0, beta: 0.0 };
+        return GenEig {
+            re: 1.0,
+            im: 0.0,
+            beta: 0.0,
+        };
     }
     let disc = qb * qb - 4.0 * qa * qc;
     if disc < 0.0 {
-        GenEig { re: -qb / (2.0 * qa), im: (-disc).sqrt() / (2.0 * qa).abs(), beta: 1.0 }
+        GenEig {
+            re: -qb / (2.0 * qa),
+            im: (-disc).sqrt() / (2.0 * qa).abs(),
+            beta: 1.0,
+        }
     } else {
         let root = -qb - qb.signum() * disc.sqrt();
         let l = root / (2.0 * qa);
-        GenEig { re: l, im: 0.0, beta: 1.0 }
+        GenEig {
+            re: l,
+            im: 0.0,
+            beta: 1.0,
+        }
     }
 }
 
 /// All generalized eigenvalues of a quasi-triangular pair, each complex
 /// pair listed once (non-negative imaginary part) together with its block.
 pub fn block_eigenvalues(s: MatRef<'_, f64>, t: MatRef<'_, f64>) -> Vec<((usize, usize), GenEig)> {
-    blocks(s).into_iter().map(|(k, sz)| ((k, sz), block_eigenvalue(s, t, k, sz))).collect()
+    blocks(s)
+        .into_iter()
+        .map(|(k, sz)| ((k, sz), block_eigenvalue(s, t, k, sz)))
+        .collect()
 }
 
 #[cfg(test)]
@@ -227,14 +263,18 @@ mod tests {
     use super::*;
 
     fn test_matrix(n: usize) -> Mat<f64> {
-        Mat::from_fn(n, n, |i, j| ((i * 13 + j * 7) as f64 * 0.37).sin() + if i == j { 0.5 } else { 0.0 })
+        Mat::from_fn(n, n, |i, j| {
+            ((i * 13 + j * 7) as f64 * 0.37).sin() + if i == j { 0.5 } else { 0.0 }
+        })
     }
 
     #[test]
     fn qz_reconstructs_pair() {
         let n = 12;
         let a = test_matrix(n);
-        let b = Mat::from_fn(n, n, |i, j| ((i + 2 * j) as f64).cos() + if i == j { 4.0 } else { 0.0 });
+        let b = Mat::from_fn(n, n, |i, j| {
+            ((i + 2 * j) as f64).cos() + if i == j { 4.0 } else { 0.0 }
+        });
         let gs = qz(a.as_ref(), b.as_ref()).unwrap();
         let ea = &gs.q * &gs.s * gs.z.transpose() - &a;
         let eb = &gs.q * &gs.t * gs.z.transpose() - &b;
@@ -255,7 +295,11 @@ mod tests {
         let id = Mat::<f64>::identity(n, n);
         let mut tr = 0.0;
         for ((_, sz), ev) in block_eigenvalues(rs.t.as_ref(), id.as_ref()) {
-            tr += if sz == 2 { 2.0 * ev.re } else { ev.re / ev.beta };
+            tr += if sz == 2 {
+                2.0 * ev.re
+            } else {
+                ev.re / ev.beta
+            };
         }
         let tra: f64 = (0..n).map(|i| a[(i, i)]).sum();
         assert!((tr - tra).abs() < 1e-12, "{tr} vs {tra}");

@@ -70,16 +70,28 @@ fn split_if_real(gs: &mut GeneralizedSchur, k: usize) -> bool {
         }
     };
     let (r0, r1) = ((m(0, 0).hypot(m(0, 1))), (m(1, 0).hypot(m(1, 1))));
-    let (v0, v1) = if r0 >= r1 { (-m(0, 1), m(0, 0)) } else { (-m(1, 1), m(1, 0)) };
+    let (v0, v1) = if r0 >= r1 {
+        (-m(0, 1), m(0, 0))
+    } else {
+        (-m(1, 1), m(1, 0))
+    };
     let nv = v0.hypot(v1);
-    let (c, s) = if nv == 0.0 { (1.0, 0.0) } else { (v0 / nv, v1 / nv) };
+    let (c, s) = if nv == 0.0 {
+        (1.0, 0.0)
+    } else {
+        (v0 / nv, v1 / nv)
+    };
     rot_cols(gs.s.as_mut(), k, c, s, 0..k + 2);
     rot_cols(gs.t.as_mut(), k, c, s, 0..k + 2);
     rot_cols(gs.z.as_mut(), k, c, s, 0..n);
     // Now S e_k and T e_k are parallel on rows k, k+1: zero the (k+1, k)
     // entry of the larger one with a left rotation.
     let use_t = gs.t[(k, k)].hypot(gs.t[(k + 1, k)]) >= gs.s[(k, k)].hypot(gs.s[(k + 1, k)]) * 1e-3;
-    let (f, g) = if use_t { (gs.t[(k, k)], gs.t[(k + 1, k)]) } else { (gs.s[(k, k)], gs.s[(k + 1, k)]) };
+    let (f, g) = if use_t {
+        (gs.t[(k, k)], gs.t[(k + 1, k)])
+    } else {
+        (gs.s[(k, k)], gs.s[(k + 1, k)])
+    };
     let (c, s) = givens(f, g);
     rot_rows(gs.s.as_mut(), k, c, s, k..n);
     rot_rows(gs.t.as_mut(), k, c, s, k..n);
@@ -107,7 +119,12 @@ pub fn standardize(gs: &mut GeneralizedSchur) {
 /// # Errors
 /// [`LinalgError::SwapFailed`] if the swap would not be backward stable; `gs`
 /// is then left unchanged.
-pub fn swap_adjacent(gs: &mut GeneralizedSchur, j: usize, p: usize, q: usize) -> Result<(), LinalgError> {
+pub fn swap_adjacent(
+    gs: &mut GeneralizedSchur,
+    j: usize,
+    p: usize,
+    q: usize,
+) -> Result<(), LinalgError> {
     let n = gs.s.nrows();
     let m = p + q;
     let mut a = [[0.0; 4]; 4];
@@ -183,7 +200,7 @@ pub fn swap_adjacent(gs: &mut GeneralizedSchur, j: usize, p: usize, q: usize) ->
         }
     }
     let thresh = (100.0 * f64::EPSILON * dnorm).max(f64::MIN_POSITIVE);
-    if !(low <= thresh) {
+    if low.is_nan() || low > thresh {
         return Err(LinalgError::SwapFailed { position: j });
     }
     // Apply globally: rows j..j+m (columns j..n) by Qs^T, columns j..j+m
@@ -256,12 +273,20 @@ fn size_one_tail_cleanup(gs: &mut GeneralizedSchur, j: usize, m: usize) -> bool 
 ///
 /// # Errors
 /// [`LinalgError::SwapFailed`] if a swap is rejected.
-pub fn reorder(gs: &mut GeneralizedSchur, select: impl Fn(GenEig) -> bool) -> Result<usize, LinalgError> {
+pub fn reorder(
+    gs: &mut GeneralizedSchur,
+    select: impl Fn(GenEig) -> bool,
+) -> Result<usize, LinalgError> {
     standardize(gs);
     // Current block list (size, selected) in order.
     let mut list: Vec<(usize, bool)> = blocks(gs.s.as_ref())
         .into_iter()
-        .map(|(k, sz)| (sz, select(block_eigenvalue(gs.s.as_ref(), gs.t.as_ref(), k, sz))))
+        .map(|(k, sz)| {
+            (
+                sz,
+                select(block_eigenvalue(gs.s.as_ref(), gs.t.as_ref(), k, sz)),
+            )
+        })
         .collect();
     let mut placed = 0usize; // number of leading blocks already selected
     let mut dim = 0usize;
@@ -285,7 +310,11 @@ pub fn reorder(gs: &mut GeneralizedSchur, select: impl Fn(GenEig) -> bool) -> Re
     // Swaps may split 2x2 blocks or merge nothing; verify the final
     // structure matches the bookkeeping.
     let final_blocks = blocks(gs.s.as_ref());
-    let lead: usize = final_blocks.iter().take_while(|(k, _)| *k < dim).map(|(_, sz)| *sz).sum();
+    let lead: usize = final_blocks
+        .iter()
+        .take_while(|(k, _)| *k < dim)
+        .map(|(_, sz)| *sz)
+        .sum();
     if lead != dim {
         return Err(LinalgError::SwapFailed { position: dim });
     }
@@ -318,7 +347,9 @@ mod tests {
     fn reorder_moves_left_half_plane_first() {
         let n = 16;
         let a = Mat::from_fn(n, n, |i, j| ((i * 5 + j * 11) as f64 * 0.71).sin());
-        let b = Mat::from_fn(n, n, |i, j| ((i * 3 + j) as f64 * 0.2).cos() + if i == j { 3.0 } else { 0.0 });
+        let b = Mat::from_fn(n, n, |i, j| {
+            ((i * 3 + j) as f64 * 0.2).cos() + if i == j { 3.0 } else { 0.0 }
+        });
         let mut gs = qz(a.as_ref(), b.as_ref()).unwrap();
         standardize(&mut gs);
         let eig_before = super::super::qz::block_eigenvalues(gs.s.as_ref(), gs.t.as_ref());

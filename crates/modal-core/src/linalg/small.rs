@@ -1,6 +1,10 @@
 //! Kernels on tiny dense matrices (at most 8 x 8) used by the block swaps
 //! and the block substitutions of Bartels-Stewart.
 
+// Index loops mirror the textbook elimination/Householder formulas on
+// fixed-size arrays; iterator rewrites obscure them.
+#![allow(clippy::needless_range_loop)]
+
 /// Fixed-capacity dense square matrix for the Kronecker systems of the
 /// block swaps (`n <= 8`).
 pub(crate) type Small8 = [[f64; 8]; 8];
