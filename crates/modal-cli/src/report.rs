@@ -46,8 +46,15 @@ pub fn run(case: &Case, base: &Path) -> Result<(), CliError> {
     let m = plant.n_modes();
     for (j, name) in plant.actuator_names().iter().enumerate() {
         let limit = built.limits_n[j];
-        let limit = if limit.is_finite() { format!("  |F| <= {limit} N") } else { String::new() };
-        println!("  B_L ({name:<18}) {}{limit}", row((0..m).map(|r| ss.b[(m + r, j)]).collect()));
+        let limit = if limit.is_finite() {
+            format!("  |F| <= {limit} N")
+        } else {
+            String::new()
+        };
+        println!(
+            "  B_L ({name:<18}) {}{limit}",
+            row((0..m).map(|r| ss.b[(m + r, j)]).collect())
+        );
     }
     for (j, name) in plant.disturbance_names().iter().enumerate() {
         println!(

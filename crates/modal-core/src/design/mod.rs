@@ -1,9 +1,11 @@
-//! Controller and observer design: pole placement, IMSC, observers.
+//! Controller and observer design: Riccati equations (LQR, Kalman),
+//! pole placement, IMSC, coupled control, observers.
 
 pub mod coupled;
 mod error;
 pub mod imsc;
 pub mod observer;
 pub mod place;
+pub mod riccati;
 
 pub use error::DesignError;
