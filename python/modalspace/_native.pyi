@@ -215,4 +215,40 @@ def luenberger(
     pole_tol: Optional[float] = None,
 ) -> Observer: ...
 def closed_loop(plant: StateSpace, modes: Sequence[int], K: ArrayLike, L: Optional[ArrayLike] = None) -> ClosedLoop: ...
+class StateFeedback:
+    """A gain K (n_actuators, 2 m_c) on the controlled modes, u = -K x_c."""
+
+    @property
+    def K(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def modes(self) -> list[int]: ...
+    @property
+    def poles(self) -> npt.NDArray[np.complex128]: ...
+
+Gain = Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.complex128]]
+
+def care(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, S: Optional[ArrayLike] = None) -> npt.NDArray[np.float64]: ...
+def dare(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, S: Optional[ArrayLike] = None) -> npt.NDArray[np.float64]: ...
+def lqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, N: Optional[ArrayLike] = None) -> Gain:
+    """(K, X, E): u = -K x, E = eig(A - B K)."""
+def dlqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, N: Optional[ArrayLike] = None) -> Gain: ...
+def lqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike, NN: Optional[ArrayLike] = None) -> Gain:
+    """(L, P, E): steady-state Kalman gain, E = eig(A - L C)."""
+def dlqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike, NN: Optional[ArrayLike] = None) -> Gain: ...
+def lyap(A: ArrayLike, Q: ArrayLike) -> npt.NDArray[np.float64]:
+    """X with A X + X A' + Q = 0."""
+def gram(A: ArrayLike, BC: ArrayLike, type: str) -> npt.NDArray[np.float64]:
+    """Controllability ("c") or observability ("o") Gramian."""
+def coupled_pole_placement(
+    plant: StateSpace, modes: Sequence[int], *, damping: Union[float, Sequence[float], None] = None, pole_tol: Optional[float] = None
+) -> StateFeedback: ...
+def coupled_lqr(plant: StateSpace, modes: Sequence[int], *, R: Union[float, Sequence[float], None] = None) -> StateFeedback:
+    """LQR with Q = 1/2 blockdiag(Omega^2, I)."""
+def kalman(
+    plant: StateSpace,
+    modes: Sequence[int],
+    *,
+    process_noise: Union[float, Sequence[float], None] = None,
+    sensor_noise: Union[float, Sequence[float], None] = None,
+) -> Observer: ...
 def cli_main(argv: Sequence[str]) -> int: ...

@@ -211,3 +211,55 @@ fn coupled_pole_placement_controls_two_modes_with_one_actuator() {
     let e = coupled_pole_placement(&ctrl11, &[ImscTarget::Damping(ZETA_D)], &PlaceOptions::default()).unwrap_err();
     assert!(matches!(e, DesignError::Place(_)), "{e:?}");
 }
+
+#[test]
+fn imsc_optimal_equals_lqr_of_the_modal_2x2() {
+    use modal_core::design::lqr::lqr;
+    let model = beam();
+    let (w, z) = (model.omega()[0], 0.01);
+    let a = faer::mat![[0.0, 1.0], [-w * w, -2.0 * z * w]];
+    let b = faer::mat![[0.0], [1.0]];
+    let q = faer::mat![[w * w, 0.0], [0.0, 1.0]];
+    let r = faer::mat![[1e-3]];
+    let sol = lqr(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None).unwrap();
+    let (g, h) = optimal_gain(w, z, 1e-3).unwrap();
+    assert!(
+        (sol.gain[(0, 0)] / g - 1.0).abs() < 1e-10,
+        "{} vs {g}",
+        sol.gain[(0, 0)]
+    );
+    assert!(
+        (sol.gain[(0, 1)] / h - 1.0).abs() < 1e-10,
+        "{} vs {h}",
+        sol.gain[(0, 1)]
+    );
+    assert!(sol.residual < 1e-13);
+}
+
+#[test]
+fn coupled_lqr_and_kalman_observer_close_a_stable_loop() {
+    use modal_core::design::lqr::{coupled_lqr, energy_weighting, kalman_observer};
+    let model = beam();
+    let plant = plant_5221(&model, 14);
+    let (ctrl, _) = plant.split(&[1, 2]).unwrap();
+    let q = energy_weighting(&ctrl);
+    assert_eq!(q[(0, 0)], 0.5 * ctrl.omega()[0].powi(2));
+    assert_eq!(q[(3, 3)], 0.5);
+    let lq = coupled_lqr(&ctrl, &[1e-4]).unwrap();
+    assert!(lq.eigenvalues.iter().all(|e| e.re < 0.0));
+    let kf = kalman_observer(&ctrl, &[1.0], &[1e-12]).unwrap();
+    assert_eq!((kf.gain.nrows(), kf.gain.ncols()), (4, 1));
+    // The observer's own error dynamics are stable (A - L C).
+    let err = ctrl.a() - &kf.gain * ctrl.c();
+    let eig = modal_core::linalg::eig::eigenvalues(err.as_ref()).unwrap();
+    assert!(eig.iter().all(|e| e.re < 0.0));
+    // Bad weights are typed errors.
+    assert!(matches!(
+        coupled_lqr(&ctrl, &[-1.0]),
+        Err(DesignError::InvalidParameter { name: "R", .. })
+    ));
+    assert!(matches!(
+        kalman_observer(&ctrl, &[1.0, 2.0, 3.0], &[1.0]),
+        Err(DesignError::Shape { .. })
+    ));
+}

@@ -5,10 +5,14 @@ use crate::convert::{computation_error, f64_matrix, f64_vector, input_error, mat
 use crate::model::PyStateSpace;
 use faer::c64;
 use modal_core::analysis::closed_loop::{closed_loop as core_closed_loop, ClosedLoop, ClosedLoopError};
-use modal_core::analysis::kalman;
+use modal_core::analysis::gramian::{gram as core_gram, GramKind};
+use modal_core::analysis::kalman as kalman_matrices;
+use modal_core::design::coupled::coupled_pole_placement as core_coupled;
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+use modal_core::design::lqr::{self as core_lqr, GainSolution};
 use modal_core::design::observer::{luenberger as core_luenberger, luenberger_at, ObserverDesign};
 use modal_core::design::place::{place_observer_with, place_with, PlaceError, PlaceOptions};
+use modal_core::design::riccati::{self, RiccatiError};
 use modal_core::design::DesignError;
 use numpy::PyArray2;
 use pyo3::exceptions::PyValueError;
@@ -27,14 +31,15 @@ fn place_error(py: Python<'_>, e: PlaceError) -> PyErr {
 fn design_error(py: Python<'_>, e: DesignError) -> PyErr {
     match e {
         DesignError::Place(p) => place_error(py, p),
+        DesignError::Riccati(r) => riccati_error(py, r),
         DesignError::NoConvergence(_) => computation_error(py, e.to_string()),
         _ => input_error(py, e.to_string()),
     }
 }
 
-fn analysis_error(py: Python<'_>, e: kalman::AnalysisError) -> PyErr {
+fn analysis_error(py: Python<'_>, e: kalman_matrices::AnalysisError) -> PyErr {
     match e {
-        kalman::AnalysisError::NoConvergence(_) => computation_error(py, e.to_string()),
+        kalman_matrices::AnalysisError::NoConvergence(_) => computation_error(py, e.to_string()),
         _ => input_error(py, e.to_string()),
     }
 }
@@ -126,7 +131,7 @@ pub fn place_observer<'py>(
 #[allow(non_snake_case)]
 pub fn ctrb<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, B: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let (a, b) = (f64_matrix(A, "A")?, f64_matrix(B, "B")?);
-    let m = kalman::ctrb(a.as_ref(), b.as_ref()).map_err(|e| analysis_error(py, e))?;
+    let m = kalman_matrices::ctrb(a.as_ref(), b.as_ref()).map_err(|e| analysis_error(py, e))?;
     Ok(matrix_to_numpy(py, &m))
 }
 
@@ -135,7 +140,7 @@ pub fn ctrb<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, B: &Bound<'py, PyAny>) 
 #[allow(non_snake_case)]
 pub fn obsv<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, C: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let (a, c) = (f64_matrix(A, "A")?, f64_matrix(C, "C")?);
-    let m = kalman::obsv(a.as_ref(), c.as_ref()).map_err(|e| analysis_error(py, e))?;
+    let m = kalman_matrices::obsv(a.as_ref(), c.as_ref()).map_err(|e| analysis_error(py, e))?;
     Ok(matrix_to_numpy(py, &m))
 }
 
@@ -152,7 +157,7 @@ pub fn pbh<'py>(
     B: &Bound<'py, PyAny>,
 ) -> PyResult<(Bound<'py, PyAny>, Vec<f64>)> {
     let (a, b) = (f64_matrix(A, "A")?, f64_matrix(B, "B")?);
-    let modes = kalman::pbh_controllable_modes(a.as_ref(), b.as_ref()).map_err(|e| analysis_error(py, e))?;
+    let modes = kalman_matrices::pbh_controllable_modes(a.as_ref(), b.as_ref()).map_err(|e| analysis_error(py, e))?;
     let eig: Vec<c64> = modes.iter().map(|m| m.eigenvalue).collect();
     Ok((complex_to_numpy(py, &eig)?, modes.iter().map(|m| m.measure).collect()))
 }
@@ -474,4 +479,397 @@ pub fn closed_loop(
             _ => input_error(py, e.to_string()),
         })?;
     Ok(PyClosedLoop { inner })
+}
+
+fn riccati_error(py: Python<'_>, e: RiccatiError) -> PyErr {
+    match e {
+        RiccatiError::Shape { .. }
+        | RiccatiError::NonFinite { .. }
+        | RiccatiError::NotSymmetric { .. }
+        | RiccatiError::NotPositiveDefinite { .. } => input_error(py, e.to_string()),
+        _ => computation_error(py, format!("no stabilising solution: {e}")),
+    }
+}
+
+type Gain<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyAny>);
+
+fn gain_tuple<'py>(py: Python<'py>, g: &GainSolution) -> PyResult<Gain<'py>> {
+    Ok((
+        matrix_to_numpy(py, &g.gain),
+        matrix_to_numpy(py, &g.x),
+        complex_to_numpy(py, &g.eigenvalues)?,
+    ))
+}
+
+fn opt_matrix(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<faer::Mat<f64>>> {
+    obj.map(|o| f64_matrix(o, name)).transpose()
+}
+
+/// care(A, B, Q, R, S=None) -> X
+///
+/// Stabilising solution of A'X + XA - (XB + S) R^-1 (B'X + S') + Q = 0
+/// (scipy.linalg.solve_continuous_are semantics). Hamiltonian Schur method
+/// (small n) or eigenvector basis + Newton-Kleinman (n >= 16), each checked
+/// by its residual. ComputationError when no stabilising solution exists.
+#[pyfunction]
+#[pyo3(signature = (A, B, Q, R, S=None))]
+#[allow(non_snake_case)]
+pub fn care<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    B: &Bound<'py, PyAny>,
+    Q: &Bound<'py, PyAny>,
+    R: &Bound<'py, PyAny>,
+    S: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (a, b, q, r, s) = (
+        f64_matrix(A, "A")?,
+        f64_matrix(B, "B")?,
+        f64_matrix(Q, "Q")?,
+        f64_matrix(R, "R")?,
+        opt_matrix(S, "S")?,
+    );
+    let sol = py
+        .detach(|| {
+            riccati::care(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                s.as_ref().map(|s| s.as_ref()),
+            )
+        })
+        .map_err(|e| riccati_error(py, e))?;
+    Ok(matrix_to_numpy(py, &sol.x))
+}
+
+/// dare(A, B, Q, R, S=None) -> X
+///
+/// Stabilising solution of the discrete ARE
+/// A'XA - X - (A'XB + S)(B'XB + R)^-1 (B'XA + S') + Q = 0
+/// (scipy.linalg.solve_discrete_are semantics).
+#[pyfunction]
+#[pyo3(signature = (A, B, Q, R, S=None))]
+#[allow(non_snake_case)]
+pub fn dare<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    B: &Bound<'py, PyAny>,
+    Q: &Bound<'py, PyAny>,
+    R: &Bound<'py, PyAny>,
+    S: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (a, b, q, r, s) = (
+        f64_matrix(A, "A")?,
+        f64_matrix(B, "B")?,
+        f64_matrix(Q, "Q")?,
+        f64_matrix(R, "R")?,
+        opt_matrix(S, "S")?,
+    );
+    let sol = py
+        .detach(|| {
+            riccati::dare(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                s.as_ref().map(|s| s.as_ref()),
+            )
+        })
+        .map_err(|e| riccati_error(py, e))?;
+    Ok(matrix_to_numpy(py, &sol.x))
+}
+
+/// lqr(A, B, Q, R, N=None) -> (K, X, E)
+///
+/// python-control's lqr: u = -K x, K = R^-1 (B'X + N'), E = eig(A - B K).
+#[pyfunction]
+#[pyo3(signature = (A, B, Q, R, N=None))]
+#[allow(non_snake_case)]
+pub fn lqr<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    B: &Bound<'py, PyAny>,
+    Q: &Bound<'py, PyAny>,
+    R: &Bound<'py, PyAny>,
+    N: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Gain<'py>> {
+    let (a, b, q, r, n) = (
+        f64_matrix(A, "A")?,
+        f64_matrix(B, "B")?,
+        f64_matrix(Q, "Q")?,
+        f64_matrix(R, "R")?,
+        opt_matrix(N, "N")?,
+    );
+    let sol = py
+        .detach(|| {
+            core_lqr::lqr(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                n.as_ref().map(|s| s.as_ref()),
+            )
+        })
+        .map_err(|e| riccati_error(py, e))?;
+    gain_tuple(py, &sol)
+}
+
+/// dlqr(A, B, Q, R, N=None) -> (K, X, E): python-control's dlqr.
+#[pyfunction]
+#[pyo3(signature = (A, B, Q, R, N=None))]
+#[allow(non_snake_case)]
+pub fn dlqr<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    B: &Bound<'py, PyAny>,
+    Q: &Bound<'py, PyAny>,
+    R: &Bound<'py, PyAny>,
+    N: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Gain<'py>> {
+    let (a, b, q, r, n) = (
+        f64_matrix(A, "A")?,
+        f64_matrix(B, "B")?,
+        f64_matrix(Q, "Q")?,
+        f64_matrix(R, "R")?,
+        opt_matrix(N, "N")?,
+    );
+    let sol = py
+        .detach(|| {
+            core_lqr::dlqr(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                n.as_ref().map(|s| s.as_ref()),
+            )
+        })
+        .map_err(|e| riccati_error(py, e))?;
+    gain_tuple(py, &sol)
+}
+
+/// lqe(A, G, C, QN, RN, NN=None) -> (L, P, E)
+///
+/// python-control's lqe: steady-state Kalman gain of x' = Ax + Gw,
+/// y = Cx + v; E = eig(A - L C).
+#[pyfunction]
+#[pyo3(signature = (A, G, C, QN, RN, NN=None))]
+#[allow(non_snake_case)]
+pub fn lqe<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    G: &Bound<'py, PyAny>,
+    C: &Bound<'py, PyAny>,
+    QN: &Bound<'py, PyAny>,
+    RN: &Bound<'py, PyAny>,
+    NN: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Gain<'py>> {
+    let (a, g, c) = (f64_matrix(A, "A")?, f64_matrix(G, "G")?, f64_matrix(C, "C")?);
+    let (qn, rn, nn) = (f64_matrix(QN, "QN")?, f64_matrix(RN, "RN")?, opt_matrix(NN, "NN")?);
+    let sol = py
+        .detach(|| {
+            core_lqr::lqe(
+                a.as_ref(),
+                g.as_ref(),
+                c.as_ref(),
+                qn.as_ref(),
+                rn.as_ref(),
+                nn.as_ref().map(|s| s.as_ref()),
+            )
+        })
+        .map_err(|e| riccati_error(py, e))?;
+    gain_tuple(py, &sol)
+}
+
+/// dlqe(A, G, C, QN, RN, NN=None) -> (L, P, E): python-control's dlqe
+/// (predictor form x[k+1] = A x + B u + L (y - C x)).
+#[pyfunction]
+#[pyo3(signature = (A, G, C, QN, RN, NN=None))]
+#[allow(non_snake_case)]
+pub fn dlqe<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    G: &Bound<'py, PyAny>,
+    C: &Bound<'py, PyAny>,
+    QN: &Bound<'py, PyAny>,
+    RN: &Bound<'py, PyAny>,
+    NN: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Gain<'py>> {
+    let (a, g, c) = (f64_matrix(A, "A")?, f64_matrix(G, "G")?, f64_matrix(C, "C")?);
+    let (qn, rn, nn) = (f64_matrix(QN, "QN")?, f64_matrix(RN, "RN")?, opt_matrix(NN, "NN")?);
+    let sol = py
+        .detach(|| {
+            core_lqr::dlqe(
+                a.as_ref(),
+                g.as_ref(),
+                c.as_ref(),
+                qn.as_ref(),
+                rn.as_ref(),
+                nn.as_ref().map(|s| s.as_ref()),
+            )
+        })
+        .map_err(|e| riccati_error(py, e))?;
+    gain_tuple(py, &sol)
+}
+
+/// lyap(A, Q) -> X solving A X + X A' + Q = 0 (python-control semantics).
+#[pyfunction]
+#[allow(non_snake_case)]
+pub fn lyap<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, Q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (a, q) = (f64_matrix(A, "A")?, f64_matrix(Q, "Q")?);
+    let x = modal_core::linalg::lyap(a.as_ref(), q.as_ref()).map_err(|e| input_error(py, e.to_string()))?;
+    Ok(matrix_to_numpy(py, &x))
+}
+
+/// gram(A, BC, type) -> W: the controllability ("c", pass B) or
+/// observability ("o", pass C) Gramian of a stable system.
+#[pyfunction]
+#[pyo3(signature = (A, BC, r#type))]
+#[allow(non_snake_case)]
+pub fn gram<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    BC: &Bound<'py, PyAny>,
+    r#type: &str,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let kind = match r#type {
+        "c" => GramKind::Controllability,
+        "o" => GramKind::Observability,
+        t => {
+            return Err(PyValueError::new_err(format!(
+                "type: expected \"c\" or \"o\", got {t:?}"
+            )))
+        }
+    };
+    let (a, bc) = (f64_matrix(A, "A")?, f64_matrix(BC, "BC")?);
+    let w = core_gram(a.as_ref(), bc.as_ref(), kind).map_err(|e| input_error(py, e.to_string()))?;
+    Ok(matrix_to_numpy(py, &w))
+}
+
+/// A state-feedback gain on the controlled modes with its closed-loop poles.
+#[pyclass(name = "StateFeedback", module = "modalspace")]
+pub struct PyStateFeedback {
+    k: faer::Mat<f64>,
+    modes: Vec<u32>,
+    poles: Vec<c64>,
+}
+
+#[pymethods]
+impl PyStateFeedback {
+    /// (n_actuators, 2 m_c) gain, u = -K x_c.
+    #[getter(K)]
+    fn k<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix_to_numpy(py, &self.k)
+    }
+    /// Controlled mode numbers.
+    #[getter]
+    fn modes(&self) -> Vec<u32> {
+        self.modes.clone()
+    }
+    /// Closed-loop poles of A_c - B_c K.
+    #[getter]
+    fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        complex_to_numpy(py, &self.poles)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "StateFeedback(modes={:?}, K shape=({}, {}))",
+            self.modes,
+            self.k.nrows(),
+            self.k.ncols()
+        )
+    }
+}
+
+/// coupled_pole_placement(plant, modes, *, damping=1/sqrt(2), pole_tol=1e-6) -> StateFeedback
+///
+/// Pole placement on the whole controlled modal state (A_c, B_c): each mode
+/// gets damping `damping` at its undamped natural frequency. Works with
+/// fewer actuators than modes, as long as each mode is controllable.
+#[pyfunction]
+#[pyo3(signature = (plant, modes, *, damping=None, pole_tol=None))]
+pub fn coupled_pole_placement(
+    py: Python<'_>,
+    plant: &PyStateSpace,
+    modes: Vec<u32>,
+    damping: Option<&Bound<'_, PyAny>>,
+    pole_tol: Option<f64>,
+) -> PyResult<PyStateFeedback> {
+    let ctrl = controlled(py, plant, &modes)?;
+    let z = match damping {
+        Some(d) => f64_vector(d, "damping")?,
+        None => vec![std::f64::consts::FRAC_1_SQRT_2],
+    };
+    let targets: Vec<ImscTarget> = z.into_iter().map(ImscTarget::Damping).collect();
+    let opts = options(pole_tol);
+    let d = core_coupled(&ctrl, &targets, &opts).map_err(|e| design_error(py, e))?;
+    Ok(PyStateFeedback {
+        k: d.k,
+        modes,
+        poles: d.achieved_poles,
+    })
+}
+
+/// coupled_lqr(plant, modes, *, R=1e-3) -> StateFeedback
+///
+/// LQR on the controlled modal state with the energy weighting
+/// Q = 1/2 blockdiag(Omega^2, I) and R scalar or one per actuator.
+#[pyfunction]
+#[pyo3(signature = (plant, modes, *, R=None))]
+#[allow(non_snake_case)]
+pub fn coupled_lqr(
+    py: Python<'_>,
+    plant: &PyStateSpace,
+    modes: Vec<u32>,
+    R: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyStateFeedback> {
+    let ctrl = controlled(py, plant, &modes)?;
+    let r = match R {
+        Some(r) => f64_vector(r, "R")?,
+        None => vec![1e-3],
+    };
+    let sol = py
+        .detach(|| core_lqr::coupled_lqr(&ctrl, &r))
+        .map_err(|e| design_error(py, e))?;
+    Ok(PyStateFeedback {
+        k: sol.gain,
+        modes,
+        poles: sol.eigenvalues,
+    })
+}
+
+/// kalman(plant, modes, *, process_noise=1.0, sensor_noise=1e-12) -> Observer
+///
+/// Steady-state Kalman observer on `modes`: process noise (N^2 s, per
+/// disturbance input, or per actuator when the plant has none) and sensor
+/// noise covariances (per sensor, in the sensor's units squared times s).
+#[pyfunction]
+#[pyo3(signature = (plant, modes, *, process_noise=None, sensor_noise=None))]
+pub fn kalman(
+    py: Python<'_>,
+    plant: &PyStateSpace,
+    modes: Vec<u32>,
+    process_noise: Option<&Bound<'_, PyAny>>,
+    sensor_noise: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyObserver> {
+    let obs_plant = controlled(py, plant, &modes)?;
+    let qn = process_noise
+        .map(|p| f64_vector(p, "process_noise"))
+        .transpose()?
+        .unwrap_or(vec![1.0]);
+    let rn = sensor_noise
+        .map(|p| f64_vector(p, "sensor_noise"))
+        .transpose()?
+        .unwrap_or(vec![1e-12]);
+    let sol = py
+        .detach(|| core_lqr::kalman_observer(&obs_plant, &qn, &rn))
+        .map_err(|e| design_error(py, e))?;
+    Ok(PyObserver {
+        inner: ObserverDesign {
+            modes,
+            l: sol.gain,
+            poles: sol.eigenvalues.clone(),
+            achieved_poles: sol.eigenvalues,
+        },
+    })
 }

@@ -35,6 +35,22 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design::imsc_optimal, m)?)?;
     m.add_function(wrap_pyfunction!(design::luenberger, m)?)?;
     m.add_function(wrap_pyfunction!(design::closed_loop, m)?)?;
+    m.add_class::<design::PyStateFeedback>()?;
+    for f in [
+        wrap_pyfunction!(design::care, m)?,
+        wrap_pyfunction!(design::dare, m)?,
+        wrap_pyfunction!(design::lqr, m)?,
+        wrap_pyfunction!(design::dlqr, m)?,
+        wrap_pyfunction!(design::lqe, m)?,
+        wrap_pyfunction!(design::dlqe, m)?,
+        wrap_pyfunction!(design::lyap, m)?,
+        wrap_pyfunction!(design::gram, m)?,
+        wrap_pyfunction!(design::coupled_pole_placement, m)?,
+        wrap_pyfunction!(design::coupled_lqr, m)?,
+        wrap_pyfunction!(design::kalman, m)?,
+    ] {
+        m.add_function(f)?;
+    }
     m.add_function(wrap_pyfunction!(cli_main, m)?)?;
     Ok(())
 }

@@ -1,2 +1,3 @@
 pub mod closed_loop;
+pub mod gramian;
 pub mod kalman;

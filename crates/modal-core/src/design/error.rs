@@ -71,6 +71,9 @@ pub enum DesignError {
     /// The plant could not be split or assembled.
     #[error(transparent)]
     Plant(#[from] PlantError),
+    /// A Riccati equation has no (computable) stabilising solution.
+    #[error(transparent)]
+    Riccati(#[from] super::riccati::RiccatiError),
     /// A numerical routine did not converge.
     #[error("{0} did not converge")]
     NoConvergence(&'static str),

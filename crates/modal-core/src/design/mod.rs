@@ -4,6 +4,7 @@
 pub mod coupled;
 mod error;
 pub mod imsc;
+pub mod lqr;
 pub mod observer;
 pub mod place;
 pub mod riccati;

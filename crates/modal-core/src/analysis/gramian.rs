@@ -1,0 +1,65 @@
+//! Controllability and observability Gramians: exact, by Lyapunov solves
+//! (python-control's `gram`), and the per-mode closed form of a lightly
+//! damped modal system.
+
+use crate::linalg::{lyap, LinalgError};
+use crate::plant::ModalPlant;
+use faer::{Mat, MatRef};
+
+/// Which Gramian.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GramKind {
+    /// W_c: A W + W A' + B B' = 0 (pass B).
+    Controllability,
+    /// W_o: A' W + W A + C' C = 0 (pass C).
+    Observability,
+}
+
+/// The Gramian of a stable system (A Hurwitz); `bc` is B (n, m) for
+/// [`GramKind::Controllability`] or C (p, n) for [`GramKind::Observability`].
+pub fn gram(a: MatRef<'_, f64>, bc: MatRef<'_, f64>, kind: GramKind) -> Result<Mat<f64>, LinalgError> {
+    match kind {
+        GramKind::Controllability => lyap(a, (bc * bc.transpose()).as_ref()),
+        GramKind::Observability => lyap(a.transpose(), (bc.transpose() * bc).as_ref()),
+    }
+}
+
+/// Per-mode controllability from each actuator: the displacement entry of
+/// the mode's own 2x2 Gramian, b_rj^2 / (4 zeta_r omega_r^3) (s m^2 / N^2
+/// scale), exact for an isolated mode and the leading term for well
+/// separated, lightly damped modes. An (m, n_actuators) matrix; infinite
+/// for an undamped or rigid-body mode that the actuator moves.
+pub fn modal_controllability(plant: &ModalPlant) -> Mat<f64> {
+    let b = plant.modal_input();
+    Mat::from_fn(plant.n_modes(), b.ncols(), |r, j| {
+        let (w, z) = (plant.omega()[r], plant.damping()[r]);
+        let num = b[(r, j)] * b[(r, j)];
+        if num == 0.0 {
+            0.0
+        } else {
+            num / (4.0 * z * w * w * w)
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn single_mode_closed_form_equals_the_lyapunov_gramian() {
+        let (w, z, b) = (145.0, 0.01, 0.86);
+        let a = faer::mat![[0.0, 1.0], [-w * w, -2.0 * z * w]];
+        let bm = faer::mat![[0.0], [b]];
+        let wc = gram(a.as_ref(), bm.as_ref(), GramKind::Controllability).unwrap();
+        let closed = b * b / (4.0 * z * w * w * w);
+        assert!((wc[(0, 0)] / closed - 1.0).abs() < 1e-10);
+        assert!((wc[(1, 1)] / (closed * w * w) - 1.0).abs() < 1e-10);
+        assert!(wc[(0, 1)].abs() < 1e-10 * closed * w);
+        // Observability of a displacement sensor: the dual.
+        let c = faer::mat![[b, 0.0]];
+        let wo = gram(a.as_ref(), c.as_ref(), GramKind::Observability).unwrap();
+        let res = a.transpose() * &wo + &wo * &a + c.transpose() * &c;
+        assert!(res.norm_max() < 1e-10 * wo.norm_max());
+    }
+}

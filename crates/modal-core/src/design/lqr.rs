@@ -1,0 +1,228 @@
+//! LQR and steady-state Kalman gains with python-control's semantics, on
+//! the Riccati solvers of [`super::riccati`]; and the modal versions: coupled
+//! LQR with the energy weighting, and a Kalman observer on chosen modes.
+
+use super::riccati::{care, dare, RiccatiError, RiccatiSolution};
+use super::DesignError;
+use crate::plant::ModalPlant;
+use faer::{c64, Mat, MatRef};
+
+/// A regulator or estimator gain with its Riccati solution.
+#[derive(Clone, Debug)]
+pub struct GainSolution {
+    /// The gain: K (m, n) of u = -K x for [`lqr`]/[`dlqr`]; L (n, p) for
+    /// [`lqe`]/[`dlqe`].
+    pub gain: Mat<f64>,
+    /// The stabilising Riccati solution (X for a regulator, the error
+    /// covariance P for an estimator).
+    pub x: Mat<f64>,
+    /// Closed-loop eigenvalues: of A - B K, or of A - L C.
+    pub eigenvalues: Vec<c64>,
+    /// Relative residual of the Riccati equation.
+    pub residual: f64,
+    /// Reciprocal condition estimate of the Riccati equation.
+    pub rcond: f64,
+}
+
+fn from_regulator(sol: RiccatiSolution) -> GainSolution {
+    GainSolution {
+        gain: sol.gain,
+        x: sol.x,
+        eigenvalues: sol.closed_loop_eigs,
+        residual: sol.residual,
+        rcond: sol.rcond,
+    }
+}
+
+fn from_dual(sol: RiccatiSolution) -> GainSolution {
+    GainSolution {
+        gain: sol.gain.transpose().to_owned(),
+        x: sol.x,
+        eigenvalues: sol.closed_loop_eigs,
+        residual: sol.residual,
+        rcond: sol.rcond,
+    }
+}
+
+/// `lqr(A, B, Q, R, N)`: u = -K x minimising the integral of
+/// x'Qx + u'Ru + 2x'Nu; K = R^-1 (B'X + N').
+pub fn lqr(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    n: Option<MatRef<'_, f64>>,
+) -> Result<GainSolution, RiccatiError> {
+    care(a, b, q, r, n).map(from_regulator)
+}
+
+/// `dlqr(A, B, Q, R, N)`: the discrete-time regulator,
+/// K = (B'XB + R)^-1 (B'XA + N').
+pub fn dlqr(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    n: Option<MatRef<'_, f64>>,
+) -> Result<GainSolution, RiccatiError> {
+    dare(a, b, q, r, n).map(from_regulator)
+}
+
+fn noise_weight(g: MatRef<'_, f64>, qn: MatRef<'_, f64>) -> Mat<f64> {
+    g * qn * g.transpose()
+}
+
+/// `lqe(A, G, C, QN, RN, NN)`: the steady-state Kalman gain of
+/// x' = A x + G w, y = C x + v with E[ww'] = QN, E[vv'] = RN, E[wv'] = NN:
+/// L = (P C' + G NN) RN^-1, P the stabilising solution of the dual CARE.
+pub fn lqe(
+    a: MatRef<'_, f64>,
+    g: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+    qn: MatRef<'_, f64>,
+    rn: MatRef<'_, f64>,
+    nn: Option<MatRef<'_, f64>>,
+) -> Result<GainSolution, RiccatiError> {
+    check_g(g, qn)?;
+    let q = noise_weight(g, qn);
+    let s = nn.map(|nn| g * nn);
+    care(
+        a.transpose(),
+        c.transpose(),
+        q.as_ref(),
+        rn,
+        s.as_ref().map(|s| s.as_ref()),
+    )
+    .map(from_dual)
+}
+
+/// `dlqe(A, G, C, QN, RN, NN)`: the discrete steady-state Kalman gain in
+/// python-control's predictor form x[k+1] = A x + B u + L (y - C x):
+/// L = (A P C' + G NN)(C P C' + RN)^-1 from the dual DARE.
+pub fn dlqe(
+    a: MatRef<'_, f64>,
+    g: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+    qn: MatRef<'_, f64>,
+    rn: MatRef<'_, f64>,
+    nn: Option<MatRef<'_, f64>>,
+) -> Result<GainSolution, RiccatiError> {
+    check_g(g, qn)?;
+    let q = noise_weight(g, qn);
+    let s = nn.map(|nn| g * nn);
+    dare(
+        a.transpose(),
+        c.transpose(),
+        q.as_ref(),
+        rn,
+        s.as_ref().map(|s| s.as_ref()),
+    )
+    .map(from_dual)
+}
+
+fn check_g(g: MatRef<'_, f64>, qn: MatRef<'_, f64>) -> Result<(), RiccatiError> {
+    if qn.nrows() != g.ncols() || qn.ncols() != g.ncols() {
+        return Err(RiccatiError::Shape {
+            arg: "QN",
+            expected: (g.ncols(), g.ncols()),
+            found: (qn.nrows(), qn.ncols()),
+        });
+    }
+    Ok(())
+}
+
+/// The energy weighting of the modal state (thesis 4.2.2):
+/// Q = 1/2 blockdiag(Omega^2, I), so x'Qx is the modal strain plus kinetic
+/// energy (J).
+pub fn energy_weighting(plant: &ModalPlant) -> Mat<f64> {
+    let m = plant.n_modes();
+    Mat::from_fn(2 * m, 2 * m, |i, j| match (i == j, i < m) {
+        (true, true) => 0.5 * plant.omega()[i] * plant.omega()[i],
+        (true, false) => 0.5,
+        _ => 0.0,
+    })
+}
+
+/// Coupled LQR on every mode of `plant` (the controlled plant) with the
+/// energy weighting and R = r I (one weight for all actuators) or
+/// diag(r) (one per actuator).
+pub fn coupled_lqr(plant: &ModalPlant, r: &[f64]) -> Result<GainSolution, DesignError> {
+    let na = plant.actuator_names().len();
+    if na == 0 {
+        return Err(DesignError::NoActuators);
+    }
+    let weights = match r.len() {
+        1 => vec![r[0]; na],
+        n if n == na => r.to_vec(),
+        n => {
+            return Err(DesignError::Shape {
+                arg: "R",
+                expected: format!("1 or {na} values (one per actuator)"),
+                got: n.to_string(),
+            })
+        }
+    };
+    if let Some(&bad) = weights.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
+        return Err(DesignError::InvalidParameter {
+            name: "R",
+            value: bad,
+            expected: "finite and > 0",
+        });
+    }
+    let rm = Mat::from_fn(na, na, |i, j| if i == j { weights[i] } else { 0.0 });
+    let q = energy_weighting(plant);
+    lqr(plant.a().as_ref(), plant.b().as_ref(), q.as_ref(), rm.as_ref(), None).map_err(DesignError::from)
+}
+
+/// A steady-state Kalman observer on every mode of `plant` (the observer
+/// plant): process noise enters through the disturbance inputs (if the
+/// plant has none, through the actuators) with covariance `process_noise`
+/// (one value per input, or one for all, N^2 s), sensor noise covariance
+/// `sensor_noise` (one per sensor or one for all).
+pub fn kalman_observer(
+    plant: &ModalPlant,
+    process_noise: &[f64],
+    sensor_noise: &[f64],
+) -> Result<GainSolution, DesignError> {
+    let g = if plant.disturbance_names().is_empty() {
+        plant.b()
+    } else {
+        plant.b_w()
+    };
+    let ns = plant.sensor_names().len();
+    if ns == 0 {
+        return Err(DesignError::NoSensors);
+    }
+    let diag = |v: &[f64], n: usize, name: &'static str| -> Result<Mat<f64>, DesignError> {
+        let v = match v.len() {
+            1 => vec![v[0]; n],
+            k if k == n => v.to_vec(),
+            k => {
+                return Err(DesignError::Shape {
+                    arg: name,
+                    expected: format!("1 or {n} values"),
+                    got: k.to_string(),
+                })
+            }
+        };
+        if let Some(&bad) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+            return Err(DesignError::InvalidParameter {
+                name,
+                value: bad,
+                expected: "finite and > 0",
+            });
+        }
+        Ok(Mat::from_fn(n, n, |i, j| if i == j { v[i] } else { 0.0 }))
+    };
+    let qn = diag(process_noise, g.ncols(), "process noise")?;
+    let rn = diag(sensor_noise, ns, "sensor noise")?;
+    lqe(
+        plant.a().as_ref(),
+        g.as_ref(),
+        plant.c().as_ref(),
+        qn.as_ref(),
+        rn.as_ref(),
+        None,
+    )
+    .map_err(DesignError::from)
+}
