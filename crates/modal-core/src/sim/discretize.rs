@@ -1,0 +1,212 @@
+//! Exact discretisation: zero- and first-order hold through the matrix
+//! exponential, and the closed form of one modal 2x2 block.
+//!
+//! The matrix exponential here is a small private scaling-and-squaring
+//! [6/6] Pade approximant (the classic Moler-Van Loan / MATLAB 5 scheme:
+//! scale to ||A||_1 <= 1/2, where the approximant's relative error is below
+//! 1e-16, then square). It stays private to `sim` until the shared
+//! `crate::linalg::expm` of the linear-algebra branch is merged.
+
+use faer::linalg::solvers::Solve;
+use faer::{Mat, MatRef};
+
+/// Max column sum ||A||_1.
+fn norm_1(a: MatRef<'_, f64>) -> f64 {
+    (0..a.ncols())
+        .map(|j| (0..a.nrows()).map(|i| a[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// e^A by scaling and squaring with the [6/6] Pade approximant.
+pub(crate) fn expm(a: MatRef<'_, f64>) -> Mat<f64> {
+    let n = a.nrows();
+    assert_eq!(n, a.ncols(), "expm of a non-square matrix");
+    let norm = norm_1(a);
+    let s = if norm > 0.5 {
+        (norm / 0.5).log2().ceil() as i32
+    } else {
+        0
+    };
+    let scale = 0.5f64.powi(s);
+    let x = Mat::from_fn(n, n, |i, j| a[(i, j)] * scale);
+    // Pade coefficients c_k = c_(k-1) (q - k + 1) / (k (2q - k + 1)), q = 6.
+    const Q: usize = 6;
+    let mut c = [1.0f64; Q + 1];
+    for k in 1..=Q {
+        c[k] = c[k - 1] * (Q - k + 1) as f64 / (k * (2 * Q - k + 1)) as f64;
+    }
+    let eye = Mat::<f64>::identity(n, n);
+    let mut num = &eye * c[0];
+    let mut den = &eye * c[0];
+    let mut p = eye.clone();
+    for (k, &ck) in c.iter().enumerate().skip(1) {
+        p = &p * &x;
+        num += &p * ck;
+        if k % 2 == 0 {
+            den += &p * ck;
+        } else {
+            den -= &p * ck;
+        }
+    }
+    let mut e = den.partial_piv_lu().solve(&num);
+    for _ in 0..s {
+        e = &e * &e;
+    }
+    e
+}
+
+/// Zero-order-hold discretisation over `dt` (s) of x' = A x + B u:
+/// x_(k+1) = Ad x_k + Bd u_k, from exp([[A, B], [0, 0]] dt).
+pub fn zoh(a: MatRef<'_, f64>, b: MatRef<'_, f64>, dt: f64) -> (Mat<f64>, Mat<f64>) {
+    let (n, m) = (a.nrows(), b.ncols());
+    let big = Mat::from_fn(n + m, n + m, |i, j| match (i < n, j < n) {
+        (true, true) => a[(i, j)] * dt,
+        (true, false) => b[(i, j - n)] * dt,
+        _ => 0.0,
+    });
+    let e = expm(big.as_ref());
+    (
+        e.as_ref().get(0..n, 0..n).to_owned(),
+        e.as_ref().get(0..n, n..n + m).to_owned(),
+    )
+}
+
+/// First-order-hold (triangle hold) discretisation of x' = A x + B u for
+/// inputs linear between samples:
+/// x_(k+1) = phi x_k + gamma_k u_k + gamma_k1 u_(k+1).
+#[derive(Clone, Debug)]
+pub struct Foh {
+    /// (n, n) exp(A dt).
+    pub phi: Mat<f64>,
+    /// (n, m) weight of u_k: Gamma - Gamma2.
+    pub gamma_k: Mat<f64>,
+    /// (n, m) weight of u_(k+1): Gamma2 = int_0^dt e^(A (dt - s)) B s / dt ds.
+    pub gamma_k1: Mat<f64>,
+}
+
+/// First-order-hold discretisation over `dt` (s), from
+/// exp([[A dt, B dt, 0], [0, 0, I], [0, 0, 0]]) = [[phi, Gamma, Gamma2], ..].
+pub fn foh(a: MatRef<'_, f64>, b: MatRef<'_, f64>, dt: f64) -> Foh {
+    let (n, m) = (a.nrows(), b.ncols());
+    let big = Mat::from_fn(n + 2 * m, n + 2 * m, |i, j| {
+        if i < n && j < n {
+            a[(i, j)] * dt
+        } else if i < n && j < n + m {
+            b[(i, j - n)] * dt
+        } else if i >= n && i < n + m && j == i + m {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let e = expm(big.as_ref());
+    let g1 = e.as_ref().get(0..n, n..n + m).to_owned();
+    let g2 = e.as_ref().get(0..n, n + m..n + 2 * m).to_owned();
+    Foh {
+        phi: e.as_ref().get(0..n, 0..n).to_owned(),
+        gamma_k: &g1 - &g2,
+        gamma_k1: g2,
+    }
+}
+
+/// The exact discrete transition of one mode eta'' + 2 zeta omega eta' +
+/// omega^2 eta = f over `dt`, state [eta, eta']:
+/// x_(k+1) = phi x_k + gamma f_k + gamma2 (f_(k+1) - f_k)
+/// (zero-order hold of f with `gamma`, first-order hold adds `gamma2`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModeTransition {
+    /// Row-major 2x2 exp(A_r dt).
+    pub phi: [f64; 4],
+    /// int_0^dt e^(A_r s) ds [0; 1] (per unit modal force).
+    pub gamma: [f64; 2],
+    /// int_0^dt e^(A_r (dt - s)) [0; 1] s / dt ds.
+    pub gamma2: [f64; 2],
+}
+
+impl ModeTransition {
+    /// Closed form for natural frequency `omega` (rad/s, >= 0) and damping
+    /// `zeta` (>= 0), any of under-, critically or over-damped.
+    pub fn new(omega: f64, zeta: f64, dt: f64) -> Self {
+        let sigma = zeta * omega;
+        let w2 = omega * omega;
+        // s(t) = e^(-sigma t) sinh-or-sin(wd t) / wd, the impulse response;
+        // s'(t) follows from the same pair of functions.
+        let wd2 = w2 * (1.0 - zeta * zeta);
+        let (sn, cs) = if wd2 > 0.0 {
+            let wd = wd2.sqrt();
+            ((wd * dt).sin() / wd, (wd * dt).cos())
+        } else if wd2 < 0.0 {
+            let wd = (-wd2).sqrt();
+            ((wd * dt).sinh() / wd, (wd * dt).cosh())
+        } else {
+            (dt, 1.0)
+        };
+        let e = (-sigma * dt).exp();
+        let s = e * sn; // s(dt)
+        let sd = e * (cs - sigma * sn); // s'(dt)
+        let phi11 = sd + 2.0 * sigma * s;
+        let phi = [phi11, s, -w2 * s, sd];
+        let gamma = if w2 > 0.0 {
+            [(1.0 - phi11) / w2, s]
+        } else {
+            // Rigid-body mode (omega = 0, so sigma = 0).
+            [0.5 * dt * dt, dt]
+        };
+        // Gamma2 = A^-1 (Gamma - dt B) / dt, A^-1 = [[-2 sigma, -1], [w2, 0]] / w2.
+        let gamma2 = if w2 > 0.0 {
+            let (g0, g1) = (gamma[0], gamma[1] - dt);
+            [(-2.0 * sigma * g0 - g1) / (w2 * dt), g0 / dt]
+        } else {
+            [dt * dt / 6.0, 0.5 * dt]
+        };
+        Self { phi, gamma, gamma2 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mode_closed_form_equals_block_exponential() {
+        for &(w, z, dt) in &[
+            (145.07, 0.01, 1e-4),
+            (3626.0, 0.05, 1e-4),
+            (10.0, 0.0, 0.3),
+            (10.0, 1.0, 0.1),
+            (10.0, 2.5, 0.1),
+            (0.0, 0.0, 0.1),
+            (500.0, 0.3, 0.01),
+        ] {
+            let a = Mat::from_fn(2, 2, |i, j| match (i, j) {
+                (0, 1) => 1.0,
+                (1, 0) => -w * w,
+                (1, 1) => -2.0 * z * w,
+                _ => 0.0,
+            });
+            let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 1.0 } else { 0.0 });
+            let f = foh(a.as_ref(), b.as_ref(), dt);
+            let (ad, bd) = zoh(a.as_ref(), b.as_ref(), dt);
+            let m = ModeTransition::new(w, z, dt);
+            let scale = |i: usize| if i == 0 { 1.0 } else { 1.0 + w };
+            for i in 0..2 {
+                for j in 0..2 {
+                    assert!(
+                        (m.phi[2 * i + j] - ad[(i, j)]).abs() < 1e-12 * scale(i) * (1.0 + w * (j == 0) as u8 as f64),
+                        "phi {w} {z} {i}{j}"
+                    );
+                    assert!((f.phi[(i, j)] - ad[(i, j)]).abs() < 1e-12 * (1.0 + w * w));
+                }
+                let tol = 1e-11 * dt * scale(i);
+                assert!((m.gamma[i] - bd[(i, 0)]).abs() < tol, "gamma {w} {z} {i}");
+                assert!(
+                    (m.gamma2[i] - f.gamma_k1[(i, 0)]).abs() < tol,
+                    "gamma2 {w} {z} {i}: {} vs {}",
+                    m.gamma2[i],
+                    f.gamma_k1[(i, 0)]
+                );
+                assert!((m.gamma[i] - m.gamma2[i] - f.gamma_k[(i, 0)]).abs() < tol);
+            }
+        }
+    }
+}

@@ -1,0 +1,41 @@
+//! Time simulation: fixed-step Runge-Kutta solvers, exact discretisation,
+//! input signals and the closed loop with spillover, driving the same
+//! [`runtime`](crate::runtime) controller object that runs on the rig.
+
+pub mod closed_loop_sim;
+pub mod controller;
+pub mod discretize;
+pub mod integrators;
+pub mod modal;
+pub mod signals;
+
+pub use closed_loop_sim::{
+    simulate, Control, Integrator, NullSink, OutputRow, Recorder, Sample, Scenario, SimOptions, Sink,
+};
+pub use controller::{DiscreteDesign, DiscreteObserverGain, DynController};
+pub use integrators::{Method, OdeSystem, RungeKutta, Tableau};
+pub use signals::{ChirpKind, Noise, Signal};
+
+/// What is wrong with a simulation request.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A matrix or list of the wrong size.
+    #[error("{what}: expected {expected}, got {got}")]
+    Shape {
+        /// What was given.
+        what: &'static str,
+        /// What was expected.
+        expected: String,
+        /// What came.
+        got: String,
+    },
+    /// An invalid parameter.
+    #[error("{0}")]
+    Invalid(String),
+    /// A mode list that does not fit the plant.
+    #[error(transparent)]
+    Plant(#[from] crate::plant::PlantError),
+    /// A (node, dof) the model lacks.
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
+}
