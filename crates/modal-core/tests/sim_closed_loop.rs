@@ -66,7 +66,15 @@ fn prony(s: &[f64], dt: f64, order: usize) -> Vec<c64> {
         })
         .collect();
     // Companion matrix of z^p - c1 z^(p-1) - ... - cp.
-    let comp = Mat::from_fn(order, order, |i, j| if i == 0 { coef[j] } else if i == j + 1 { 1.0 } else { 0.0 });
+    let comp = Mat::from_fn(order, order, |i, j| {
+        if i == 0 {
+            coef[j]
+        } else if i == j + 1 {
+            1.0
+        } else {
+            0.0
+        }
+    });
     eigenvalues(comp.as_ref())
         .unwrap()
         .into_iter()
@@ -112,7 +120,11 @@ fn identified_mode_1_damping_equals_the_design_with_a_continuous_observer() {
                 ..Default::default()
             },
             &opts,
-            Control::Observer { modes, k: &k, l: &obs.l },
+            Control::Observer {
+                modes,
+                k: &k,
+                l: &obs.l,
+            },
             &mut rec,
         )
         .unwrap();

@@ -71,7 +71,10 @@ fn sine_error(method: Method, f_hz: f64) -> f64 {
         &mut rec,
     )
     .unwrap();
-    let (phi_f, phi_s) = (model.mode_shape(7, Dof::Y).unwrap(), model.mode_shape(11, Dof::Y).unwrap());
+    let (phi_f, phi_s) = (
+        model.mode_shape(7, Dof::Y).unwrap(),
+        model.mode_shape(11, Dof::Y).unwrap(),
+    );
     let big_w = 2.0 * PI * f_hz;
     let (mut peak, mut err) = (0.0f64, 0.0f64);
     for (k, (&t, &y)) in rec.t.iter().zip(&rec.y).enumerate() {
@@ -102,7 +105,10 @@ fn step_settles_to_the_static_deflection() {
     let p = plant(&model);
     let dt = 1e-4;
     let mut rec = Recorder::default();
-    let signals = [Signal::Step { amplitude: 1.0, t0: 0.0 }];
+    let signals = [Signal::Step {
+        amplitude: 1.0,
+        t0: 0.0,
+    }];
     let mut opts = SimOptions::new(dt, 30_000, Integrator::Exact);
     opts.decimation = 100;
     simulate(
@@ -118,7 +124,10 @@ fn step_settles_to_the_static_deflection() {
     )
     .unwrap();
     let last = *rec.y.last().unwrap();
-    let (phi_f, phi_s) = (model.mode_shape(7, Dof::Y).unwrap(), model.mode_shape(11, Dof::Y).unwrap());
+    let (phi_f, phi_s) = (
+        model.mode_shape(7, Dof::Y).unwrap(),
+        model.mode_shape(11, Dof::Y).unwrap(),
+    );
     let modal_static: f64 = (0..5).map(|r| phi_f[r] * phi_s[r] / model.omega()[r].powi(2)).sum();
     println!("settled {last:.6e}, modal static {modal_static:.6e}");
     assert!((last.abs() - 2.82849e-5).abs() < 5e-11, "{last:e}");
