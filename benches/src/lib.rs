@@ -1,1 +1,2 @@
 //! Benchmarks live in `benches/*.rs`; this crate only carries them.
+pub mod thesis_loop;

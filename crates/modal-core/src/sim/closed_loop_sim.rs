@@ -295,6 +295,8 @@ struct Loop<'s> {
     y_noise: Vec<f64>,
     // Scratch.
     w: Vec<f64>,
+    /// The time `w` was evaluated at (NaN: never).
+    w_time: f64,
     u_cmd: Vec<f64>,
     u_app: Vec<f64>,
     y: Vec<f64>,
@@ -303,6 +305,11 @@ struct Loop<'s> {
 
 impl Loop<'_> {
     fn eval_w(&mut self, t: f64) {
+        // Stages at the same time (RK4's two midpoints) share one evaluation.
+        if t.to_bits() == self.w_time.to_bits() {
+            return;
+        }
+        self.w_time = t;
         for (w, s) in self.w.iter_mut().zip(self.signals) {
             *w = s.value(t);
         }
@@ -522,6 +529,7 @@ pub fn simulate(
         u_noise: vec![0.0; nu],
         y_noise: vec![0.0; ny],
         w: vec![0.0; nw],
+        w_time: f64::NAN,
         u_cmd: vec![0.0; nu],
         u_app: vec![0.0; nu],
         y: vec![0.0; ny],

@@ -135,7 +135,15 @@ impl DiscreteDesign {
     /// Sets the force limits (N), one per actuator.
     pub fn with_limits(mut self, u_min: &[f64], u_max: &[f64]) -> Result<Self, SimError> {
         let nu = self.k.nrows();
-        if u_min.len() != nu || u_max.len() != nu || u_min.iter().zip(u_max).any(|(a, b)| !(a <= b)) {
+        if u_min.len() != nu
+            || u_max.len() != nu
+            || u_min.iter().zip(u_max).any(|(a, b)| {
+                !matches!(
+                    a.partial_cmp(b),
+                    Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal)
+                )
+            })
+        {
             return Err(SimError::Invalid(format!(
                 "force limits: need {nu} pairs with u_min <= u_max"
             )));
