@@ -22,11 +22,17 @@ cargo fmt --all -- --check
 echo "== cargo clippy -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
 
+echo "== cargo build --no-default-features (modal-core as no_std, no alloc)"
+cargo build -p modal-core --no-default-features
+
 echo "== cargo test"
 cargo test --workspace
 
 echo "== pip install . (the Python package and the modalspace command)"
 python3 -m pip install -q .
+
+echo "== release-only tests (CARE on modal systems at n = 100 and 400, too slow unoptimised)"
+cargo test --release -p modal-core --test carex -- --ignored
 
 echo "== pytest"
 
