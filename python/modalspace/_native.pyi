@@ -251,4 +251,8 @@ def kalman(
     process_noise: Union[float, Sequence[float], None] = None,
     sensor_noise: Union[float, Sequence[float], None] = None,
 ) -> Observer: ...
+def lsim(
+    A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, U: ArrayLike, T: ArrayLike, *, X0: Optional[ArrayLike] = None, method: str = "rk4"
+) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """(y (n_t, p), x (n_t, n)); U linear between samples except for "zoh"."""
 def cli_main(argv: Sequence[str]) -> int: ...

@@ -8,6 +8,7 @@
 mod convert;
 mod design;
 mod model;
+mod sim;
 
 use pyo3::prelude::*;
 
@@ -48,6 +49,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(design::coupled_pole_placement, m)?,
         wrap_pyfunction!(design::coupled_lqr, m)?,
         wrap_pyfunction!(design::kalman, m)?,
+        wrap_pyfunction!(sim::lsim, m)?,
     ] {
         m.add_function(f)?;
     }

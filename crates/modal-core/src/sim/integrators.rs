@@ -70,6 +70,20 @@ impl Method {
     pub fn order(self) -> u32 {
         self.tableau().order
     }
+
+    /// The method of a Simulink name ("ode1" .. "ode5", "ode8") or a common
+    /// alias ("euler", "heun", "bs3", "rk4", "dp5", "dp8"); `None` otherwise.
+    pub fn from_name(name: &str) -> Option<Method> {
+        match name.to_ascii_lowercase().as_str() {
+            "ode1" | "euler" => Some(Method::Euler),
+            "ode2" | "heun" => Some(Method::Heun),
+            "ode3" | "bs3" | "bogacki-shampine" => Some(Method::BogackiShampine),
+            "ode4" | "rk4" => Some(Method::Rk4),
+            "ode5" | "dp5" | "dormand-prince" => Some(Method::DormandPrince5),
+            "ode8" | "dp8" => Some(Method::DormandPrince8),
+            _ => None,
+        }
+    }
 }
 
 static EULER: Tableau = Tableau {

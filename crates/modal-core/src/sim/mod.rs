@@ -6,6 +6,7 @@ pub mod closed_loop_sim;
 pub mod controller;
 pub mod discretize;
 pub mod integrators;
+pub mod lsim;
 pub mod modal;
 pub mod signals;
 
