@@ -1,2 +1,5 @@
 pub mod closed_loop;
+pub mod frf;
 pub mod kalman;
+pub mod metrics;
+pub mod spectral;

@@ -1,0 +1,1226 @@
+//! Exact frequency response functions (FRF) of the modal plant and of the
+//! closed loop, at any frequencies (Hz).
+//!
+//! # Open loop: the modal pole-residue sum
+//!
+//! For sensor i and input j (actuator or disturbance),
+//!
+//! H_ij(jw) = D_ij + sum_r phi_s[i, r] b[r, j] q_i(w) / (omega_r^2 - w^2 + 2 i zeta_r omega_r w)
+//!
+//! with q = 1 for a displacement sensor, jw for velocity and (jw)^2 for
+//! acceleration. The acceleration form needs no separate D: since
+//! s^2 / (s^2 + 2 zeta omega s + omega^2) = 1 - (omega^2 + 2 zeta omega s) / (...),
+//! it equals C (jwI - A)^-1 B + D of [`ModalPlant::matrices`] exactly.
+//! Cost O(m n_out n_in) per frequency, no factorisation.
+//!
+//! # Closed loop: the resolvent C (jwI - A)^-1 B + D
+//!
+//! [`StateSpaceFrf`] prepares a general real (A, B, C, D) once and evaluates
+//! it at many frequencies, after an exact power-of-two balancing of A
+//! ([`balance`]). Two kernels:
+//!
+//! - [`ResolventMethod::Eigen`]: A = V diag(lambda) V^-1, H = D + sum_k
+//!   (C v_k)(w_k^T B) / (jw - lambda_k), summed per conjugate pair as one
+//!   real-coefficient second-order term. O(n n_out n_in) per frequency and
+//!   vectorised over frequencies. Its error grows with the eigenvalue
+//!   condition numbers kappa_k = |v_k| |w_k| (non-normal A: fast observers,
+//!   near-defective poles): relative error about eps * max kappa_k.
+//! - [`ResolventMethod::Hessenberg`]: an orthogonal Hessenberg reduction
+//!   H = Q^T A Q once, then per frequency one O(n^2) Hessenberg LU solve of
+//!   (jwI - H) X = Q^T B with partial pivoting. Backward stable whatever the
+//!   conditioning of the eigenvectors (Laub 1981, the method of SLICOT
+//!   TB05AD, which python-control uses); about 20 times slower than the
+//!   eigen sum at n = 24.
+//! - [`ResolventMethod::Auto`] (default) takes the eigen kernel when the
+//!   largest eigenvalue condition number is at most [`AUTO_MAX_CONDITION`]
+//!   *and* the eigen sum agrees with the Hessenberg solve to
+//!   [`AUTO_CHECK_TOL`] (relative) at three check frequencies (both ends and
+//!   the middle of the request, plus the damped frequency of every pole in
+//!   the request's range); otherwise the Hessenberg kernel. Which one ran is
+//!   reported by [`StateSpaceFrf::method`].
+//!
+//! # Stability guard
+//!
+//! A frequency response is the steady-state response only for a stable
+//! system: [`StateSpaceFrf::new`] (hence [`closed_loop_frf`]) refuses a
+//! system with an eigenvalue of real part >= 0 with
+//! [`FrfError::Unstable`], and [`plant_frf`] refuses negative damping. So no
+//! dB figure of an unstable loop leaves this module.
+
+use crate::analysis::closed_loop::ClosedLoop;
+use crate::linalg::eig::balance;
+use crate::plant::{ModalPlant, Quantity};
+use faer::linalg::solvers::DenseSolveCore;
+use faer::{c64, Mat, MatRef};
+use std::f64::consts::PI;
+
+/// Largest eigenvalue condition number |v_k| |w_k| (w_k^T v_k = 1) for which
+/// [`ResolventMethod::Auto`] considers the eigen kernel.
+pub const AUTO_MAX_CONDITION: f64 = 1e6;
+
+/// Relative agreement between the eigen and Hessenberg kernels that
+/// [`ResolventMethod::Auto`] requires at its check frequencies.
+pub const AUTO_CHECK_TOL: f64 = 1e-6;
+
+/// What is wrong with an FRF request.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FrfError {
+    /// A matrix of the wrong size.
+    #[error("{arg} is {rows}x{cols}, expected {expected}")]
+    Shape {
+        /// "A", "B", "C" or "D".
+        arg: &'static str,
+        /// Rows given.
+        rows: usize,
+        /// Columns given.
+        cols: usize,
+        /// The expected size.
+        expected: String,
+    },
+    /// NaN or inf in a matrix.
+    #[error("{0} has non-finite entries")]
+    NonFinite(&'static str),
+    /// A frequency that is NaN or infinite.
+    #[error("frequency {index} is not finite ({value})")]
+    BadFrequency {
+        /// Position in the request.
+        index: usize,
+        /// The value (Hz).
+        value: f64,
+    },
+    /// The system is not asymptotically stable: its frequency response is
+    /// not a steady-state response, and no figure is produced.
+    #[error("the system is unstable (largest eigenvalue real part {max_real_part:.6e} 1/s): no frequency response")]
+    Unstable {
+        /// Largest real part of the eigenvalues (1/s), >= 0; for a plant,
+        /// the most negative -zeta_r omega_r.
+        max_real_part: f64,
+    },
+    /// The eigenvalue solver failed.
+    #[error("the eigendecomposition failed")]
+    NoConvergence,
+}
+
+/// A sampled frequency response: one complex (n_outputs, n_inputs) matrix per
+/// frequency.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frf {
+    frequencies_hz: Vec<f64>,
+    n_outputs: usize,
+    n_inputs: usize,
+    /// Row-major per frequency: index (k * n_outputs + i) * n_inputs + j.
+    data: Vec<c64>,
+}
+
+impl Frf {
+    /// The frequencies (Hz).
+    pub fn frequencies_hz(&self) -> &[f64] {
+        &self.frequencies_hz
+    }
+
+    /// Number of outputs (rows of each response matrix).
+    pub fn n_outputs(&self) -> usize {
+        self.n_outputs
+    }
+
+    /// Number of inputs (columns of each response matrix).
+    pub fn n_inputs(&self) -> usize {
+        self.n_inputs
+    }
+
+    /// The (n_outputs, n_inputs) response at frequency index `k`, in output
+    /// units per input unit (e.g. m/N).
+    pub fn at(&self, k: usize) -> MatRef<'_, c64> {
+        let size = self.n_outputs * self.n_inputs;
+        MatRef::from_row_major_slice(&self.data[k * size..(k + 1) * size], self.n_outputs, self.n_inputs)
+    }
+
+    /// The complex response of `output` to `input` at every frequency.
+    pub fn response(&self, output: usize, input: usize) -> Vec<c64> {
+        assert!(output < self.n_outputs && input < self.n_inputs, "channel out of range");
+        let size = self.n_outputs * self.n_inputs;
+        let off = output * self.n_inputs + input;
+        self.data.iter().skip(off).step_by(size).copied().collect()
+    }
+
+    /// 20 log10 |H| (dB re 1 output unit per input unit) of one channel.
+    pub fn magnitude_db(&self, output: usize, input: usize) -> Vec<f64> {
+        self.response(output, input).into_iter().map(magnitude_db).collect()
+    }
+
+    /// Phase (degrees) of one channel, in (-180, 180], or unwrapped along the
+    /// frequencies (jumps over 180 degrees removed) when `unwrap` is set.
+    pub fn phase_deg(&self, output: usize, input: usize, unwrap: bool) -> Vec<f64> {
+        let mut p: Vec<f64> = self
+            .response(output, input)
+            .into_iter()
+            .map(|h| h.im.atan2(h.re).to_degrees())
+            .collect();
+        if unwrap {
+            unwrap_deg(&mut p);
+        }
+        p
+    }
+}
+
+/// 20 log10 |h| (dB).
+pub fn magnitude_db(h: c64) -> f64 {
+    20.0 * h.norm().log10()
+}
+
+/// Removes jumps of more than 180 degrees between successive entries by
+/// adding multiples of 360 degrees.
+pub fn unwrap_deg(phase: &mut [f64]) {
+    let mut offset = 0.0;
+    for k in 1..phase.len() {
+        let prev = phase[k - 1];
+        let mut cur = phase[k] + offset;
+        while cur - prev > 180.0 {
+            cur -= 360.0;
+            offset -= 360.0;
+        }
+        while cur - prev < -180.0 {
+            cur += 360.0;
+            offset += 360.0;
+        }
+        phase[k] = cur;
+    }
+}
+
+fn check_frequencies(freqs_hz: &[f64]) -> Result<(), FrfError> {
+    match freqs_hz.iter().position(|f| !f.is_finite()) {
+        Some(index) => Err(FrfError::BadFrequency {
+            index,
+            value: freqs_hz[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Which plant input an open-loop FRF starts from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantInput {
+    /// The actuators u (B = [0; Phi_a^T], D).
+    Control,
+    /// The disturbances w (B_w = [0; Phi_w^T], D_w).
+    Disturbance,
+}
+
+/// Exact open-loop FRF (n_sensors, n_inputs) of `plant` from `input` to its
+/// sensors at `freqs_hz` (Hz) by the modal sum (module docs). Sensor
+/// quantities give m/N, m/s/N or m/s^2/N (per unit modal participation).
+/// Undamped modes (zeta = 0) are allowed and give inf at their exact
+/// resonance; negative damping is refused as unstable.
+pub fn plant_frf(plant: &ModalPlant, input: PlantInput, freqs_hz: &[f64]) -> Result<Frf, FrfError> {
+    check_frequencies(freqs_hz)?;
+    let (omega, zeta) = (plant.omega(), plant.damping());
+    if let Some(r) = zeta.iter().position(|&z| z < 0.0) {
+        return Err(FrfError::Unstable {
+            max_real_part: -zeta[r] * omega[r],
+        });
+    }
+    let b = match input {
+        PlantInput::Control => plant.modal_input(),
+        PlantInput::Disturbance => plant.modal_disturbance(),
+    };
+    let phi_s = plant.modal_output();
+    let (ns, ni, m) = (phi_s.nrows(), b.ncols(), plant.n_modes());
+    // Residue products phi_s[i, r] b[r, j], (i, j, r) contiguous in r.
+    let res: Vec<f64> = (0..ns)
+        .flat_map(|i| (0..ni).flat_map(move |j| (0..m).map(move |r| phi_s[(i, r)] * b[(r, j)])))
+        .collect();
+    let mut data = Vec::with_capacity(freqs_hz.len() * ns * ni);
+    let mut g = vec![c64::new(0.0, 0.0); m];
+    for &f in freqs_hz {
+        let w = 2.0 * PI * f;
+        for r in 0..m {
+            g[r] = c64::new(omega[r] * omega[r] - w * w, 2.0 * zeta[r] * omega[r] * w).inv();
+        }
+        for i in 0..ns {
+            let q = match plant.quantities()[i] {
+                Quantity::Displacement => c64::new(1.0, 0.0),
+                Quantity::Velocity => c64::new(0.0, w),
+                Quantity::Acceleration => c64::new(-w * w, 0.0),
+            };
+            for j in 0..ni {
+                let row = &res[(i * ni + j) * m..(i * ni + j + 1) * m];
+                let h: c64 = row.iter().zip(&g).map(|(&p, &gr)| gr * p).sum();
+                data.push(h * q);
+            }
+        }
+    }
+    Ok(Frf {
+        frequencies_hz: freqs_hz.to_vec(),
+        n_outputs: ns,
+        n_inputs: ni,
+        data,
+    })
+}
+
+/// How [`StateSpaceFrf`] evaluates the resolvent (module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ResolventMethod {
+    /// The fastest kernel that passes the accuracy check against `DenseLu`.
+    #[default]
+    Auto,
+    /// Pole-residue sum of the eigendecomposition.
+    Eigen,
+    /// Hessenberg reduction once, Hessenberg solve per frequency.
+    Hessenberg,
+    /// Dense LU of (jwI - A) per frequency.
+    DenseLu,
+}
+
+/// Pole-residue data of the eigen kernel: conjugate pairs folded into
+/// second-order terms (b + a s) / (s^2 + p1 s + p0), real poles as
+/// r / (s - lambda).
+#[derive(Clone, Debug)]
+struct EigenKernel {
+    /// Per pair: (p0, p1) = (|lambda|^2, -2 Re lambda).
+    pair_den: Vec<(f64, f64)>,
+    /// Per pair and channel (pair-major): (a, b) = (2 Re R, -2 Re(R conj(lambda))).
+    pair_num: Vec<(f64, f64)>,
+    /// Real poles lambda.
+    real_poles: Vec<f64>,
+    /// Per real pole and channel: the real residue.
+    real_res: Vec<f64>,
+    /// Largest eigenvalue condition number.
+    max_condition: f64,
+}
+
+/// The Hessenberg kernel: H = Q^T A_bal Q, Q^T B_bal, C_bal Q, row-major.
+#[derive(Clone, Debug)]
+struct HessenbergKernel {
+    /// n x n upper Hessenberg matrix.
+    h: Vec<f64>,
+    /// (n, n_in) Q^T B.
+    qb: Vec<f64>,
+    /// (n_out, n) C Q.
+    cq: Vec<f64>,
+}
+
+/// A real state-space system (A, B, C, D) prepared for FRF evaluation at
+/// many frequencies.
+#[derive(Clone, Debug)]
+pub struct StateSpaceFrf {
+    n: usize,
+    n_out: usize,
+    n_in: usize,
+    /// The balanced system, row-major: A (n, n), B (n, n_in), C (n_out, n).
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    /// (n_out, n_in) D, row-major.
+    d: Vec<f64>,
+    eigenvalues: Vec<c64>,
+    max_real_part: f64,
+    eigen: Option<EigenKernel>,
+    hessenberg: Option<HessenbergKernel>,
+    requested: ResolventMethod,
+    method: ResolventMethod,
+    check_error: Option<f64>,
+}
+
+fn check_mat(arg: &'static str, m: MatRef<'_, f64>, rows: usize, cols: usize) -> Result<(), FrfError> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(FrfError::Shape {
+            arg,
+            rows: m.nrows(),
+            cols: m.ncols(),
+            expected: format!("{rows}x{cols}"),
+        });
+    }
+    if (0..cols).any(|j| (0..rows).any(|i| !m[(i, j)].is_finite())) {
+        return Err(FrfError::NonFinite(arg));
+    }
+    Ok(())
+}
+
+fn row_major(m: MatRef<'_, f64>) -> Vec<f64> {
+    (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+        .collect()
+}
+
+impl StateSpaceFrf {
+    /// Prepares A (n, n), B (n, n_in), C (n_out, n), D (n_out, n_in) for
+    /// frequency evaluation with `method`. Refuses an unstable A
+    /// ([`FrfError::Unstable`]: some eigenvalue has real part >= 0).
+    pub fn new(
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+        c: MatRef<'_, f64>,
+        d: MatRef<'_, f64>,
+        method: ResolventMethod,
+    ) -> Result<Self, FrfError> {
+        let n = a.nrows();
+        check_mat("A", a, n, n)?;
+        let n_in = b.ncols();
+        check_mat("B", b, n, n_in)?;
+        let n_out = c.nrows();
+        check_mat("C", c, n_out, n)?;
+        check_mat("D", d, n_out, n_in)?;
+        let (ab, scale) = balance(a);
+        let bb = Mat::from_fn(n, n_in, |i, j| b[(i, j)] / scale[i]);
+        let cb = Mat::from_fn(n_out, n, |i, j| c[(i, j)] * scale[j]);
+        let (eigen, eigenvalues) = match method {
+            ResolventMethod::Auto | ResolventMethod::Eigen => eigen_kernel(ab.as_ref(), bb.as_ref(), cb.as_ref())?,
+            _ => (None, ab.eigenvalues().map_err(|_| FrfError::NoConvergence)?),
+        };
+        let max_real_part = eigenvalues.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        if max_real_part >= 0.0 {
+            return Err(FrfError::Unstable { max_real_part });
+        }
+        if method == ResolventMethod::Eigen && eigen.is_none() {
+            // No conjugate structure to fold (defective or degenerate
+            // spectrum): only the solve kernels are sound.
+            return Err(FrfError::NoConvergence);
+        }
+        let hessenberg = matches!(method, ResolventMethod::Auto | ResolventMethod::Hessenberg)
+            .then(|| hessenberg_kernel(ab.clone(), bb.clone(), cb.clone()));
+        Ok(Self {
+            n,
+            n_out,
+            n_in,
+            a: row_major(ab.as_ref()),
+            b: row_major(bb.as_ref()),
+            c: row_major(cb.as_ref()),
+            d: row_major(d),
+            eigenvalues,
+            max_real_part,
+            eigen,
+            hessenberg,
+            requested: method,
+            method,
+            check_error: None,
+        })
+    }
+
+    /// The kernel that [`eval`](Self::eval) uses; an `Auto` request stays
+    /// `Auto` until the first `eval` resolves it.
+    pub fn method(&self) -> ResolventMethod {
+        self.method
+    }
+
+    /// Every eigenvalue of A (1/s).
+    pub fn eigenvalues(&self) -> &[c64] {
+        &self.eigenvalues
+    }
+
+    /// Largest real part of the eigenvalues (1/s), < 0.
+    pub fn max_real_part(&self) -> f64 {
+        self.max_real_part
+    }
+
+    /// Largest eigenvalue condition number |v_k| |w_k| of the balanced A,
+    /// when the eigendecomposition was computed.
+    pub fn max_condition(&self) -> Option<f64> {
+        self.eigen.as_ref().map(|e| e.max_condition)
+    }
+
+    /// For an `Auto` request, after the first `eval`: the relative
+    /// discrepancy against `DenseLu` of the kernel chosen, at the check
+    /// frequencies (0 when `DenseLu` itself was chosen).
+    pub fn check_error(&self) -> Option<f64> {
+        self.check_error
+    }
+
+    /// The (n_out, n_in) frequency response at `freqs_hz` (Hz). With `Auto`,
+    /// the first call picks the kernel (module docs).
+    pub fn eval(&mut self, freqs_hz: &[f64]) -> Result<Frf, FrfError> {
+        check_frequencies(freqs_hz)?;
+        if self.method == ResolventMethod::Auto {
+            self.resolve_auto(freqs_hz);
+        }
+        Ok(Frf {
+            frequencies_hz: freqs_hz.to_vec(),
+            n_outputs: self.n_out,
+            n_inputs: self.n_in,
+            data: self.eval_with(self.method, freqs_hz),
+        })
+    }
+
+    fn eval_with(&self, method: ResolventMethod, freqs_hz: &[f64]) -> Vec<c64> {
+        match (method, &self.eigen, &self.hessenberg) {
+            (ResolventMethod::Eigen, Some(e), _) => self.eval_eigen(e, freqs_hz),
+            (ResolventMethod::Hessenberg, _, Some(h)) => self.eval_hessenberg(h, freqs_hz),
+            _ => self.eval_dense(freqs_hz),
+        }
+    }
+
+    /// Check frequencies: both ends and the middle of the request, and the
+    /// damped frequency of each pole within its range. Picks the first of
+    /// Eigen (when its condition number allows), Hessenberg that agrees with
+    /// DenseLu to [`AUTO_CHECK_TOL`] there; else DenseLu.
+    fn resolve_auto(&mut self, freqs_hz: &[f64]) {
+        let mut check: Vec<f64> = Vec::new();
+        if let (Some(&first), Some(&last)) = (freqs_hz.first(), freqs_hz.last()) {
+            check.extend([first, freqs_hz[freqs_hz.len() / 2], last]);
+            let (lo, hi) = (first.abs().min(last.abs()), first.abs().max(last.abs()));
+            check.extend(
+                self.eigenvalues
+                    .iter()
+                    .filter(|z| z.im > 0.0)
+                    .map(|z| z.im / (2.0 * PI))
+                    .filter(|f| *f >= lo && *f <= hi),
+            );
+        }
+        let reference = self.eval_dense(&check);
+        let size = self.n_out * self.n_in;
+        let discrepancy = |data: &[c64]| {
+            (0..check.len())
+                .map(|k| {
+                    let span = k * size..(k + 1) * size;
+                    let num: f64 = data[span.clone()]
+                        .iter()
+                        .zip(&reference[span.clone()])
+                        .map(|(x, y)| (x - y).norm_sqr())
+                        .sum();
+                    let den: f64 = reference[span].iter().map(|y| y.norm_sqr()).sum();
+                    if den > 0.0 {
+                        (num / den).sqrt()
+                    } else {
+                        num.sqrt()
+                    }
+                })
+                .fold(0.0, f64::max)
+        };
+        self.method = ResolventMethod::DenseLu;
+        self.check_error = Some(0.0);
+        let eigen_ok = self
+            .eigen
+            .as_ref()
+            .is_some_and(|e| e.max_condition <= AUTO_MAX_CONDITION);
+        for (candidate, usable) in [
+            (ResolventMethod::Eigen, eigen_ok),
+            (ResolventMethod::Hessenberg, self.hessenberg.is_some()),
+        ] {
+            if usable {
+                let err = discrepancy(&self.eval_with(candidate, &check));
+                if err <= AUTO_CHECK_TOL {
+                    self.method = candidate;
+                    self.check_error = Some(err);
+                    return;
+                }
+            }
+        }
+    }
+
+    /// The method asked for at construction.
+    pub fn requested_method(&self) -> ResolventMethod {
+        self.requested
+    }
+
+    fn eval_dense(&self, freqs_hz: &[f64]) -> Vec<c64> {
+        let (n, ni, no) = (self.n, self.n_in, self.n_out);
+        let mut m = vec![c64::new(0.0, 0.0); n * n];
+        let mut x = vec![c64::new(0.0, 0.0); n * ni];
+        let mut data = Vec::with_capacity(freqs_hz.len() * no * ni);
+        for &f in freqs_hz {
+            let w = 2.0 * PI * f;
+            for i in 0..n {
+                for j in 0..n {
+                    m[i * n + j] = c64::new(-self.a[i * n + j], if i == j { w } else { 0.0 });
+                }
+            }
+            for (xv, &bv) in x.iter_mut().zip(&self.b) {
+                *xv = c64::new(bv, 0.0);
+            }
+            lu_solve(&mut m, &mut x, n, ni);
+            for i in 0..no {
+                for j in 0..ni {
+                    let s: c64 = (0..n).map(|l| x[l * ni + j] * self.c[i * n + l]).sum();
+                    data.push(s + self.d[i * ni + j]);
+                }
+            }
+        }
+        data
+    }
+
+    fn eval_eigen(&self, e: &EigenKernel, freqs_hz: &[f64]) -> Vec<c64> {
+        let nf = freqs_hz.len();
+        let size = self.n_out * self.n_in;
+        let w: Vec<f64> = freqs_hz.iter().map(|f| 2.0 * PI * f).collect();
+        let w2: Vec<f64> = w.iter().map(|x| x * x).collect();
+        // Channel-major accumulators, contiguous in frequency (vectorises).
+        let mut re = vec![0.0; size * nf];
+        let mut im = vec![0.0; size * nf];
+        let mut t_re = vec![0.0; nf];
+        let mut t_im = vec![0.0; nf];
+        for (p, &(p0, p1)) in e.pair_den.iter().enumerate() {
+            // 1 / (p0 - w^2 + i p1 w)
+            for k in 0..nf {
+                let (x, y) = (p0 - w2[k], p1 * w[k]);
+                let inv = 1.0 / (x * x + y * y);
+                t_re[k] = x * inv;
+                t_im[k] = -y * inv;
+            }
+            for ch in 0..size {
+                let (a, b) = e.pair_num[p * size + ch];
+                let (r, i) = (&mut re[ch * nf..(ch + 1) * nf], &mut im[ch * nf..(ch + 1) * nf]);
+                // (b + i a w) (t_re + i t_im)
+                for k in 0..nf {
+                    let nim = a * w[k];
+                    r[k] += b * t_re[k] - nim * t_im[k];
+                    i[k] += b * t_im[k] + nim * t_re[k];
+                }
+            }
+        }
+        for (p, &lambda) in e.real_poles.iter().enumerate() {
+            // 1 / (i w - lambda)
+            for k in 0..nf {
+                let inv = 1.0 / (lambda * lambda + w2[k]);
+                t_re[k] = -lambda * inv;
+                t_im[k] = -w[k] * inv;
+            }
+            for ch in 0..size {
+                let res = e.real_res[p * size + ch];
+                let (r, i) = (&mut re[ch * nf..(ch + 1) * nf], &mut im[ch * nf..(ch + 1) * nf]);
+                for k in 0..nf {
+                    r[k] += res * t_re[k];
+                    i[k] += res * t_im[k];
+                }
+            }
+        }
+        let mut data = Vec::with_capacity(nf * size);
+        for k in 0..nf {
+            for ch in 0..size {
+                data.push(c64::new(re[ch * nf + k] + self.d[ch], im[ch * nf + k]));
+            }
+        }
+        data
+    }
+
+    fn eval_hessenberg(&self, hk: &HessenbergKernel, freqs_hz: &[f64]) -> Vec<c64> {
+        let (n, ni, no) = (self.n, self.n_in, self.n_out);
+        let mut m = vec![c64::new(0.0, 0.0); n * n];
+        let mut x = vec![c64::new(0.0, 0.0); n * ni];
+        let mut data = Vec::with_capacity(freqs_hz.len() * no * ni);
+        for &f in freqs_hz {
+            let w = 2.0 * PI * f;
+            // M = jw I - H (upper Hessenberg, row-major), X = Q^T B.
+            for i in 0..n {
+                for j in i.saturating_sub(1)..n {
+                    m[i * n + j] = c64::new(-hk.h[i * n + j], if i == j { w } else { 0.0 });
+                }
+            }
+            for (xv, &bv) in x.iter_mut().zip(&hk.qb) {
+                *xv = c64::new(bv, 0.0);
+            }
+            hessenberg_solve(&mut m, &mut x, n, ni);
+            for i in 0..no {
+                for j in 0..ni {
+                    let s: c64 = (0..n).map(|l| x[l * ni + j] * hk.cq[i * n + l]).sum();
+                    data.push(s + self.d[i * ni + j]);
+                }
+            }
+        }
+        data
+    }
+}
+
+/// Solves M X = X0 in place for upper Hessenberg row-major M (n x n) and X
+/// (n x ni, row-major) by Gaussian elimination with partial pivoting between
+/// adjacent rows.
+fn hessenberg_solve(m: &mut [c64], x: &mut [c64], n: usize, ni: usize) {
+    for k in 0..n.saturating_sub(1) {
+        if m[(k + 1) * n + k].norm_sqr() > m[k * n + k].norm_sqr() {
+            for j in k..n {
+                m.swap(k * n + j, (k + 1) * n + j);
+            }
+            for j in 0..ni {
+                x.swap(k * ni + j, (k + 1) * ni + j);
+            }
+        }
+        let l = m[(k + 1) * n + k] / m[k * n + k];
+        for j in k + 1..n {
+            let v = m[k * n + j];
+            m[(k + 1) * n + j] -= l * v;
+        }
+        for j in 0..ni {
+            let v = x[k * ni + j];
+            x[(k + 1) * ni + j] -= l * v;
+        }
+    }
+    for k in (0..n).rev() {
+        let inv = m[k * n + k].inv();
+        for j in 0..ni {
+            let mut s = x[k * ni + j];
+            for l in k + 1..n {
+                s -= m[k * n + l] * x[l * ni + j];
+            }
+            x[k * ni + j] = s * inv;
+        }
+    }
+}
+
+/// Eigendecomposition of the balanced system folded into pole-residue form;
+/// the kernel is `None` when the spectrum lacks the conjugate structure of
+/// a real matrix.
+fn eigen_kernel(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> Result<(Option<EigenKernel>, Vec<c64>), FrfError> {
+    let n = a.nrows();
+    let evd = a.eigen().map_err(|_| FrfError::NoConvergence)?;
+    let lambda: Vec<c64> = (0..n).map(|k| evd.S()[k]).collect();
+    let v = evd.U();
+    let lu = v.partial_piv_lu();
+    let w = lu.inverse();
+    if (0..n).any(|j| (0..n).any(|i| !w[(i, j)].is_finite())) {
+        return Ok((None, lambda));
+    }
+    let (no, ni) = (c.nrows(), b.ncols());
+    let size = no * ni;
+    let cv = Mat::from_fn(no, n, |i, k| (0..n).map(|l| v[(l, k)] * c[(i, l)]).sum::<c64>());
+    let wb = Mat::from_fn(n, ni, |k, j| (0..n).map(|l| w[(k, l)] * b[(l, j)]).sum::<c64>());
+    let mut max_condition: f64 = 0.0;
+    let mut kernel = EigenKernel {
+        pair_den: Vec::new(),
+        pair_num: Vec::new(),
+        real_poles: Vec::new(),
+        real_res: Vec::new(),
+        max_condition: 0.0,
+    };
+    let (mut n_up, mut n_down) = (0usize, 0usize);
+    for k in 0..n {
+        let vk: f64 = (0..n).map(|l| v[(l, k)].norm_sqr()).sum::<f64>().sqrt();
+        let wk: f64 = (0..n).map(|l| w[(k, l)].norm_sqr()).sum::<f64>().sqrt();
+        max_condition = max_condition.max(vk * wk);
+        let z = lambda[k];
+        if z.im < 0.0 {
+            n_down += 1;
+            continue;
+        }
+        let residue = |i: usize, j: usize| cv[(i, k)] * wb[(k, j)];
+        if z.im > 0.0 {
+            n_up += 1;
+            kernel.pair_den.push((z.norm_sqr(), -2.0 * z.re));
+            for i in 0..no {
+                for j in 0..ni {
+                    let r = residue(i, j);
+                    kernel.pair_num.push((2.0 * r.re, -2.0 * (r * z.conj()).re));
+                }
+            }
+        } else {
+            kernel.real_poles.push(z.re);
+            kernel.real_res.extend(
+                (0..no)
+                    .flat_map(|i| (0..ni).map(move |j| (i, j)))
+                    .map(|(i, j)| residue(i, j).re),
+            );
+        }
+    }
+    debug_assert_eq!(kernel.pair_num.len(), kernel.pair_den.len() * size);
+    kernel.max_condition = max_condition;
+    let ok = n_up == n_down && max_condition.is_finite();
+    Ok((ok.then_some(kernel), lambda))
+}
+
+/// Householder reduction of the balanced system to Hessenberg form.
+fn hessenberg_kernel(a: Mat<f64>, b: Mat<f64>, c: Mat<f64>) -> HessenbergKernel {
+    let n = a.nrows();
+    let (mut h, mut qb, mut cq) = (a, b, c);
+    let mut v = vec![0.0; n];
+    for k in 0..n.saturating_sub(2) {
+        let alpha_norm = (k + 1..n).map(|i| h[(i, k)] * h[(i, k)]).sum::<f64>().sqrt();
+        if alpha_norm == 0.0 {
+            continue;
+        }
+        let x0 = h[(k + 1, k)];
+        let alpha = if x0 >= 0.0 { -alpha_norm } else { alpha_norm };
+        for i in k + 1..n {
+            v[i] = h[(i, k)];
+        }
+        v[k + 1] -= alpha;
+        let vnorm2: f64 = (k + 1..n).map(|i| v[i] * v[i]).sum();
+        if vnorm2 == 0.0 {
+            continue;
+        }
+        let beta = 2.0 / vnorm2;
+        // H <- P H, Q^T B <- P Q^T B (rows k+1..)
+        for j in 0..n {
+            let s: f64 = beta * (k + 1..n).map(|i| v[i] * h[(i, j)]).sum::<f64>();
+            for i in k + 1..n {
+                h[(i, j)] -= s * v[i];
+            }
+        }
+        for j in 0..qb.ncols() {
+            let s: f64 = beta * (k + 1..n).map(|i| v[i] * qb[(i, j)]).sum::<f64>();
+            for i in k + 1..n {
+                qb[(i, j)] -= s * v[i];
+            }
+        }
+        // H <- H P, C Q <- C Q P (columns k+1..)
+        for i in 0..n {
+            let s: f64 = beta * (k + 1..n).map(|j| h[(i, j)] * v[j]).sum::<f64>();
+            for j in k + 1..n {
+                h[(i, j)] -= s * v[j];
+            }
+        }
+        for i in 0..cq.nrows() {
+            let s: f64 = beta * (k + 1..n).map(|j| cq[(i, j)] * v[j]).sum::<f64>();
+            for j in k + 1..n {
+                cq[(i, j)] -= s * v[j];
+            }
+        }
+        h[(k + 1, k)] = alpha;
+        for i in k + 2..n {
+            h[(i, k)] = 0.0;
+        }
+    }
+    HessenbergKernel {
+        h: row_major(h.as_ref()),
+        qb: row_major(qb.as_ref()),
+        cq: row_major(cq.as_ref()),
+    }
+}
+
+/// Where a closed-loop FRF ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClosedLoopOutput {
+    /// The sensors: y = c_y z + d_y w (n_sensors rows).
+    Sensors,
+    /// The actuator commands (forces): u = c_u z (n_actuators rows).
+    Actuators,
+}
+
+/// Prepares the closed-loop response from the disturbances w (b_w) to
+/// `output`; refuses an unstable loop ([`FrfError::Unstable`]).
+pub fn closed_loop_resolvent(
+    cl: &ClosedLoop,
+    output: ClosedLoopOutput,
+    method: ResolventMethod,
+) -> Result<StateSpaceFrf, FrfError> {
+    if !cl.is_stable(0.0) {
+        return Err(FrfError::Unstable {
+            max_real_part: cl.max_real_part,
+        });
+    }
+    match output {
+        ClosedLoopOutput::Sensors => {
+            StateSpaceFrf::new(cl.a.as_ref(), cl.b_w.as_ref(), cl.c_y.as_ref(), cl.d_y.as_ref(), method)
+        }
+        ClosedLoopOutput::Actuators => {
+            let d = Mat::zeros(cl.c_u.nrows(), cl.b_w.ncols());
+            StateSpaceFrf::new(cl.a.as_ref(), cl.b_w.as_ref(), cl.c_u.as_ref(), d.as_ref(), method)
+        }
+    }
+}
+
+/// Exact closed-loop FRF from the disturbances to `output` at `freqs_hz`
+/// (Hz): sensor units or N per disturbance N. Refuses an unstable loop.
+pub fn closed_loop_frf(
+    cl: &ClosedLoop,
+    output: ClosedLoopOutput,
+    freqs_hz: &[f64],
+    method: ResolventMethod,
+) -> Result<Frf, FrfError> {
+    closed_loop_resolvent(cl, output, method)?.eval(freqs_hz)
+}
+
+/// `n` frequencies (Hz) spaced linearly from `f0` to `f1` inclusive.
+pub fn linspace(f0: f64, f1: f64, n: usize) -> Vec<f64> {
+    match n {
+        0 => Vec::new(),
+        1 => vec![f0],
+        _ => (0..n).map(|k| f0 + (f1 - f0) * k as f64 / (n - 1) as f64).collect(),
+    }
+}
+
+/// `n` frequencies (Hz) spaced logarithmically from `f0` to `f1` inclusive
+/// (both > 0).
+pub fn logspace(f0: f64, f1: f64, n: usize) -> Vec<f64> {
+    linspace(f0.ln(), f1.ln(), n).into_iter().map(f64::exp).collect()
+}
+
+/// Solves M X = X0 in place for a square row-major M (n x n) and X (n x ni,
+/// row-major) by Gaussian elimination with partial pivoting. A zero pivot
+/// (singular M) gives non-finite entries.
+pub(crate) fn lu_solve(m: &mut [c64], x: &mut [c64], n: usize, ni: usize) {
+    for k in 0..n {
+        let p = (k..n)
+            .max_by(|&i, &j| m[i * n + k].norm_sqr().total_cmp(&m[j * n + k].norm_sqr()))
+            .unwrap_or(k);
+        if p != k {
+            for j in 0..n {
+                m.swap(k * n + j, p * n + j);
+            }
+            for j in 0..ni {
+                x.swap(k * ni + j, p * ni + j);
+            }
+        }
+        let inv = m[k * n + k].inv();
+        for i in k + 1..n {
+            let l = m[i * n + k] * inv;
+            if l == c64::new(0.0, 0.0) {
+                continue;
+            }
+            for j in k + 1..n {
+                let v = m[k * n + j];
+                m[i * n + j] -= l * v;
+            }
+            for j in 0..ni {
+                let v = x[k * ni + j];
+                x[i * ni + j] -= l * v;
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let inv = m[k * n + k].inv();
+        for j in 0..ni {
+            let mut s = x[k * ni + j];
+            for l in k + 1..n {
+                s -= m[k * n + l] * x[l * ni + j];
+            }
+            x[k * ni + j] = s * inv;
+        }
+    }
+}
+
+/// Row-major dense complex helpers for the small per-frequency systems.
+fn cmul(a: &[c64], b: &[c64], n: usize, k: usize, m: usize, out: &mut [c64]) {
+    for i in 0..n {
+        for j in 0..m {
+            out[i * m + j] = (0..k).map(|l| a[i * k + l] * b[l * m + j]).sum();
+        }
+    }
+}
+
+/// The closed-loop responses of [`LoopFrf::eval`], all at the same
+/// frequencies. The external control input v adds to the actuator command:
+/// u = -K x_hat + v (or -K x_o + v without an observer).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopResponse {
+    /// Sensors from the disturbances, (n_sensors, n_disturbances).
+    pub y_w: Frf,
+    /// Sensors from the control input v, (n_sensors, n_actuators).
+    pub y_v: Frf,
+    /// Actuator commands (forces) from the disturbances, (n_actuators, n_disturbances).
+    pub u_w: Frf,
+    /// Actuator commands from v, (n_actuators, n_actuators).
+    pub u_v: Frf,
+}
+
+/// Exact closed-loop FRF of the loop [`closed_loop`](crate::analysis::closed_loop::closed_loop)
+/// assembles from the same arguments, evaluated through the transfer
+/// functions of its modal parts instead of the resolvent of the 2N + 2 m_o
+/// closed-loop matrix.
+///
+/// Per frequency s = jw, with R(s) = (sI - A)^-1 of the plant and R_o(s) of
+/// the observer's modes (2x2 blocks, closed form):
+/// - plant: y = G_yu u + G_yw w, G_yu = C R B + D, G_yw = C R B_w + D_w;
+/// - observer and gain: (I + P C_o + Q K) x_hat = P y + Q v with
+///   P = R_o L, Q = R_o (B_o - L D_o); by the Woodbury identity
+///   x_hat = U (I + V U)^-1 [y; v], U = [P, Q], V = [C_o; K], so
+///   u = F_y y + F_v v with an (n_s + n_a)-square solve;
+/// - loop: y = (I - G_yu F_y)^-1 (G_yw w + G_yu F_v v), u = F_y y + F_v v.
+///
+/// Without an observer: u = (I + K S R B)^-1 (v - K S R B_w w). Every solve
+/// is n_s or n_a + n_s square, so the cost is O(N (n_s + n_a)^2) per
+/// frequency and the accuracy that of the modal sums: no eigenvectors of the
+/// non-normal closed-loop matrix, no orthogonal reduction mixing its
+/// entries of 1 to 1e13.
+#[derive(Clone, Debug)]
+pub struct LoopFrf {
+    n_modes: usize,
+    ns: usize,
+    na: usize,
+    nw: usize,
+    /// Plant per mode (omega^2, 2 zeta omega).
+    plant_modes: Vec<(f64, f64)>,
+    /// (ns, 2N) C, row-major.
+    c: Vec<f64>,
+    /// (N, na) and (N, nw): lower halves of B and B_w, row-major.
+    b_low: Vec<f64>,
+    bw_low: Vec<f64>,
+    /// (ns, na) D and (ns, nw) D_w.
+    d: Vec<f64>,
+    d_w: Vec<f64>,
+    /// Plant mode index of each observer (controller) mode.
+    pos: Vec<usize>,
+    /// (na, 2 m_o) K.
+    k: Vec<f64>,
+    observer: Option<ObserverParts>,
+    max_real_part: f64,
+}
+
+#[derive(Clone, Debug)]
+struct ObserverParts {
+    /// (2 m_o, ns) L.
+    l: Vec<f64>,
+    /// (2 m_o, na) B_o - L D_o.
+    e: Vec<f64>,
+    /// (ns, 2 m_o) C_o.
+    c_o: Vec<f64>,
+}
+
+impl LoopFrf {
+    /// Prepares the loop of `plant` with the gain `k` (n_actuators, 2 m_o) on
+    /// the modes `modes` and the optional observer gain `l` (2 m_o,
+    /// n_sensors), exactly as `closed_loop(plant, modes, k, l)`; refuses an
+    /// unstable loop ([`FrfError::Unstable`]).
+    pub fn new(plant: &ModalPlant, modes: &[u32], k: &Mat<f64>, l: Option<&Mat<f64>>) -> Result<Self, FrfError> {
+        let cl = crate::analysis::closed_loop::closed_loop(plant, modes, k, l).map_err(|e| match e {
+            crate::analysis::closed_loop::ClosedLoopError::Shape {
+                arg,
+                rows,
+                cols,
+                expected,
+            } => FrfError::Shape {
+                arg,
+                rows,
+                cols,
+                expected,
+            },
+            crate::analysis::closed_loop::ClosedLoopError::NonFinite(arg) => FrfError::NonFinite(arg),
+            _ => FrfError::NoConvergence,
+        })?;
+        if !cl.is_stable(0.0) {
+            return Err(FrfError::Unstable {
+                max_real_part: cl.max_real_part,
+            });
+        }
+        let n = plant.n_modes();
+        let ss = plant.matrices();
+        let lower = |m: &Mat<f64>| Mat::from_fn(n, m.ncols(), |i, j| m[(n + i, j)]);
+        let pos: Vec<usize> = modes
+            .iter()
+            .map(|m| plant.mode_numbers().iter().position(|x| x == m).unwrap_or(0))
+            .collect();
+        let observer = match l {
+            None => None,
+            Some(l) => {
+                let (obs, _) = plant.split(modes).map_err(|_| FrfError::NoConvergence)?;
+                let o = obs.matrices();
+                let e = &o.b - l * &o.d;
+                Some(ObserverParts {
+                    l: row_major(l.as_ref()),
+                    e: row_major(e.as_ref()),
+                    c_o: row_major(o.c.as_ref()),
+                })
+            }
+        };
+        Ok(Self {
+            n_modes: n,
+            ns: ss.c.nrows(),
+            na: ss.b.ncols(),
+            nw: ss.b_w.ncols(),
+            plant_modes: plant
+                .omega()
+                .iter()
+                .zip(plant.damping())
+                .map(|(&w, &z)| (w * w, 2.0 * z * w))
+                .collect(),
+            c: row_major(ss.c.as_ref()),
+            b_low: row_major(lower(&ss.b).as_ref()),
+            bw_low: row_major(lower(&ss.b_w).as_ref()),
+            d: row_major(ss.d.as_ref()),
+            d_w: row_major(ss.d_w.as_ref()),
+            pos,
+            k: row_major(k.as_ref()),
+            observer,
+            max_real_part: cl.max_real_part,
+        })
+    }
+
+    /// Largest real part of the closed-loop eigenvalues (1/s), < 0.
+    pub fn max_real_part(&self) -> f64 {
+        self.max_real_part
+    }
+
+    /// Plant transfer matrix C R [0; B_low] + D at s = jw into `out` (ns, p).
+    fn plant_tf(&self, g: &[c64], s: c64, b_low: &[f64], d: &[f64], p: usize, out: &mut [c64]) {
+        let (n, ns) = (self.n_modes, self.ns);
+        for i in 0..ns {
+            for j in 0..p {
+                let mut acc = c64::new(d[i * p + j], 0.0);
+                for r in 0..n {
+                    let crow = s * self.c[i * 2 * n + n + r] + self.c[i * 2 * n + r];
+                    acc += g[r] * crow * b_low[r * p + j];
+                }
+                out[i * p + j] = acc;
+            }
+        }
+    }
+
+    /// The closed-loop responses at `freqs_hz` (Hz).
+    pub fn eval(&self, freqs_hz: &[f64]) -> Result<LoopResponse, FrfError> {
+        check_frequencies(freqs_hz)?;
+        let (n, ns, na, nw, mo) = (self.n_modes, self.ns, self.na, self.nw, self.pos.len());
+        let z = c64::new(0.0, 0.0);
+        let mut g = vec![z; n];
+        let mut gyu = vec![z; ns * na];
+        let mut gyw = vec![z; ns * nw];
+        let mut fy = vec![z; na * ns];
+        let mut fv = vec![z; na * na];
+        let r = ns + na;
+        let mut u = vec![z; 2 * mo * r];
+        let mut vu = vec![z; r * r];
+        let mut zm = vec![z; r * r];
+        let mut t = vec![z; ns * ns];
+        let mut tmp = vec![z; ns * na.max(nw)];
+        let mut tmp2 = vec![z; na * na.max(nw)];
+        let mut ksrb = vec![z; na * na];
+        let mut ksrbw = vec![z; na * nw];
+        let nf = freqs_hz.len();
+        let (mut y_w, mut y_v, mut u_w, mut u_v) = (
+            Vec::with_capacity(nf * ns * nw),
+            Vec::with_capacity(nf * ns * na),
+            Vec::with_capacity(nf * na * nw),
+            Vec::with_capacity(nf * na * na),
+        );
+        let one = c64::new(1.0, 0.0);
+        for &f in freqs_hz {
+            let w = 2.0 * PI * f;
+            let s = c64::new(0.0, w);
+            for (gr, &(w2, tzw)) in g.iter_mut().zip(&self.plant_modes) {
+                *gr = c64::new(w2 - w * w, tzw * w).inv();
+            }
+            self.plant_tf(&g, s, &self.b_low, &self.d, na, &mut gyu);
+            self.plant_tf(&g, s, &self.bw_low, &self.d_w, nw, &mut gyw);
+            match &self.observer {
+                Some(obs) => {
+                    // U = [R_o L, R_o E], (2 m_o, r); mode q of the observer
+                    // is plant mode pos[q]: R_q = g [[s + 2zw, 1], [-w^2, s]].
+                    for (q, &p) in self.pos.iter().enumerate() {
+                        let (w2, tzw) = self.plant_modes[p];
+                        for j in 0..r {
+                            let (top, bot) = if j < ns {
+                                (obs.l[q * ns + j], obs.l[(mo + q) * ns + j])
+                            } else {
+                                (obs.e[q * na + j - ns], obs.e[(mo + q) * na + j - ns])
+                            };
+                            u[q * r + j] = g[p] * ((s + tzw) * top + bot);
+                            u[(mo + q) * r + j] = g[p] * (s * bot - w2 * top);
+                        }
+                    }
+                    // I + V U, V = [C_o; K].
+                    for i in 0..r {
+                        for j in 0..r {
+                            let mut acc = if i == j { one } else { z };
+                            for l in 0..2 * mo {
+                                let v = if i < ns {
+                                    obs.c_o[i * 2 * mo + l]
+                                } else {
+                                    self.k[(i - ns) * 2 * mo + l]
+                                };
+                                acc += u[l * r + j] * v;
+                            }
+                            vu[i * r + j] = acc;
+                        }
+                    }
+                    // Z = (I + VU)^-1; [F_y, F_v - I] = -(VU)_low Z, (VU)_low = (I + VU)_low - [0, I].
+                    for (i, zi) in zm.iter_mut().enumerate() {
+                        *zi = if i / r == i % r { one } else { z };
+                    }
+                    let mut mfac = vu.clone();
+                    lu_solve(&mut mfac, &mut zm, r, r);
+                    for i in 0..na {
+                        for j in 0..r {
+                            let mut acc = z;
+                            for l in 0..r {
+                                let low = vu[(ns + i) * r + l] - if l == ns + i { one } else { z };
+                                acc -= low * zm[l * r + j];
+                            }
+                            if j < ns {
+                                fy[i * ns + j] = acc;
+                            } else {
+                                fv[i * na + j - ns] = acc + if j - ns == i { one } else { z };
+                            }
+                        }
+                    }
+                    // T = (I - G_yu F_y)^-1 applied to [G_yw, G_yu F_v].
+                    cmul(&gyu, &fy, ns, na, ns, &mut t);
+                    for (i, ti) in t.iter_mut().enumerate() {
+                        *ti = if i / ns == i % ns { one } else { z } - *ti;
+                    }
+                    let mut rhs = vec![z; ns * (nw + na)];
+                    cmul(&gyu, &fv, ns, na, na, &mut tmp[..ns * na]);
+                    for i in 0..ns {
+                        for j in 0..nw {
+                            rhs[i * (nw + na) + j] = gyw[i * nw + j];
+                        }
+                        for j in 0..na {
+                            rhs[i * (nw + na) + nw + j] = tmp[i * na + j];
+                        }
+                    }
+                    let mut tfac = t.clone();
+                    lu_solve(&mut tfac, &mut rhs, ns, nw + na);
+                    // rhs = [y_w, y_v]; u = F_y y (+ F_v for v).
+                    let mut uy = vec![z; na * (nw + na)];
+                    cmul(&fy, &rhs, na, ns, nw + na, &mut uy);
+                    for i in 0..ns {
+                        y_w.extend_from_slice(&rhs[i * (nw + na)..i * (nw + na) + nw]);
+                    }
+                    for i in 0..ns {
+                        y_v.extend_from_slice(&rhs[i * (nw + na) + nw..(i + 1) * (nw + na)]);
+                    }
+                    for i in 0..na {
+                        u_w.extend_from_slice(&uy[i * (nw + na)..i * (nw + na) + nw]);
+                    }
+                    for i in 0..na {
+                        for j in 0..na {
+                            u_v.push(uy[i * (nw + na) + nw + j] + fv[i * na + j]);
+                        }
+                    }
+                }
+                None => {
+                    // I + K S R [0; B] and K S R [0; B_w].
+                    let ksr = |i: usize, src: &[f64], p_cols: usize, j: usize| -> c64 {
+                        self.pos
+                            .iter()
+                            .enumerate()
+                            .map(|(q, &p)| {
+                                g[p] * (s * self.k[i * 2 * mo + mo + q] + self.k[i * 2 * mo + q]) * src[p * p_cols + j]
+                            })
+                            .sum()
+                    };
+                    for i in 0..na {
+                        for j in 0..na {
+                            ksrb[i * na + j] = ksr(i, &self.b_low, na, j) + if i == j { one } else { z };
+                        }
+                        for j in 0..nw {
+                            ksrbw[i * nw + j] = ksr(i, &self.bw_low, nw, j);
+                        }
+                    }
+                    // U_v = (I + KSRB)^-1, U_w = -U_v KSRB_w.
+                    let mut rhs = vec![z; na * (na + nw)];
+                    for i in 0..na {
+                        rhs[i * (na + nw) + i] = one;
+                        for j in 0..nw {
+                            rhs[i * (na + nw) + na + j] = -ksrbw[i * nw + j];
+                        }
+                    }
+                    lu_solve(&mut ksrb, &mut rhs, na, na + nw);
+                    for i in 0..na {
+                        for j in 0..na {
+                            tmp2[i * na + j] = rhs[i * (na + nw) + j];
+                        }
+                    }
+                    let uv = tmp2[..na * na].to_vec();
+                    let uw: Vec<c64> = (0..na * nw).map(|x| rhs[(x / nw) * (na + nw) + na + x % nw]).collect();
+                    cmul(&gyu, &uw, ns, na, nw, &mut tmp[..ns * nw]);
+                    y_w.extend(tmp[..ns * nw].iter().zip(&gyw).map(|(a, b)| a + b));
+                    cmul(&gyu, &uv, ns, na, na, &mut tmp[..ns * na]);
+                    y_v.extend_from_slice(&tmp[..ns * na]);
+                    u_w.extend_from_slice(&uw);
+                    u_v.extend_from_slice(&uv);
+                }
+            }
+        }
+        let frf = |data, no, ni| Frf {
+            frequencies_hz: freqs_hz.to_vec(),
+            n_outputs: no,
+            n_inputs: ni,
+            data,
+        };
+        Ok(LoopResponse {
+            y_w: frf(y_w, ns, nw),
+            y_v: frf(y_v, ns, na),
+            u_w: frf(u_w, na, nw),
+            u_v: frf(u_v, na, na),
+        })
+    }
+}
