@@ -504,7 +504,7 @@ fn structured_loop_frf_matches_the_dense_resolvent() {
         ("true-state mode 1", &modes6[..1], &design.k, None),
     ] {
         let cl = closed_loop(&plant, modes, k, l).unwrap();
-        let lf = LoopFrf::new(&plant, modes, k, l).unwrap();
+        let lf = LoopFrf::new(&plant, modes, k, l, &cl).unwrap();
         let resp = lf.eval(&freqs).unwrap();
         // Control input v: B on the plant, B_o + L (D - D_o) = B_o on the observer (D = 0).
         let n = cl.a.nrows();

@@ -924,59 +924,60 @@ pub struct LoopResponse {
 /// entries of 1 to 1e13.
 #[derive(Clone, Debug)]
 pub struct LoopFrf {
-    n_modes: usize,
     ns: usize,
     na: usize,
     nw: usize,
     /// Plant per mode (omega^2, 2 zeta omega).
     plant_modes: Vec<(f64, f64)>,
-    /// (ns, 2N) C, row-major.
-    c: Vec<f64>,
-    /// (N, na) and (N, nw): lower halves of B and B_w, row-major.
-    b_low: Vec<f64>,
-    bw_low: Vec<f64>,
-    /// (ns, na) D and (ns, nw) D_w.
-    d: Vec<f64>,
-    d_w: Vec<f64>,
-    /// Plant mode index of each observer (controller) mode.
-    pos: Vec<usize>,
-    /// (na, 2 m_o) K.
-    k: Vec<f64>,
-    observer: Option<ObserverParts>,
+    /// Every scalar transfer function needed, in the order G_yu (ns x na),
+    /// G_yw (ns x nw), then I + V U (r x r) with an observer, or I + K S R B
+    /// (na x na) and K S R B_w (na x nw) without.
+    table: Vec<ModalSum>,
+    observer: bool,
     max_real_part: f64,
 }
 
+/// constant + sum_r g_r(s) (alpha_r + s beta_r) over the plant modes, with
+/// g_r = 1 / (omega_r^2 + 2 zeta_r omega_r s + s^2).
 #[derive(Clone, Debug)]
-struct ObserverParts {
-    /// (2 m_o, ns) L.
-    l: Vec<f64>,
-    /// (2 m_o, na) B_o - L D_o.
-    e: Vec<f64>,
-    /// (ns, 2 m_o) C_o.
-    c_o: Vec<f64>,
+struct ModalSum {
+    constant: f64,
+    alpha: Vec<f64>,
+    beta: Vec<f64>,
+}
+
+impl ModalSum {
+    fn zero(n: usize, constant: f64) -> Self {
+        Self {
+            constant,
+            alpha: vec![0.0; n],
+            beta: vec![0.0; n],
+        }
+    }
+}
+
+fn eye(n: usize, i: usize, j: usize) -> f64 {
+    if i == j && i < n {
+        1.0
+    } else {
+        0.0
+    }
 }
 
 impl LoopFrf {
     /// Prepares the loop of `plant` with the gain `k` (n_actuators, 2 m_o) on
     /// the modes `modes` and the optional observer gain `l` (2 m_o,
-    /// n_sensors), exactly as `closed_loop(plant, modes, k, l)`; refuses an
-    /// unstable loop ([`FrfError::Unstable`]).
-    pub fn new(plant: &ModalPlant, modes: &[u32], k: &Mat<f64>, l: Option<&Mat<f64>>) -> Result<Self, FrfError> {
-        let cl = crate::analysis::closed_loop::closed_loop(plant, modes, k, l).map_err(|e| match e {
-            crate::analysis::closed_loop::ClosedLoopError::Shape {
-                arg,
-                rows,
-                cols,
-                expected,
-            } => FrfError::Shape {
-                arg,
-                rows,
-                cols,
-                expected,
-            },
-            crate::analysis::closed_loop::ClosedLoopError::NonFinite(arg) => FrfError::NonFinite(arg),
-            _ => FrfError::NoConvergence,
-        })?;
+    /// n_sensors): the loop `cl`, which must be what
+    /// `closed_loop(plant, modes, k, l)` returned (its gain blocks are
+    /// checked against `k` and `l`). Refuses an unstable `cl`
+    /// ([`FrfError::Unstable`]).
+    pub fn new(
+        plant: &ModalPlant,
+        modes: &[u32],
+        k: &Mat<f64>,
+        l: Option<&Mat<f64>>,
+        cl: &ClosedLoop,
+    ) -> Result<Self, FrfError> {
         if !cl.is_stable(0.0) {
             return Err(FrfError::Unstable {
                 max_real_part: cl.max_real_part,
@@ -984,43 +985,111 @@ impl LoopFrf {
         }
         let n = plant.n_modes();
         let ss = plant.matrices();
-        let lower = |m: &Mat<f64>| Mat::from_fn(n, m.ncols(), |i, j| m[(n + i, j)]);
+        let (ns, na, nw) = (ss.c.nrows(), ss.b.ncols(), ss.b_w.ncols());
+        let (obs, _) = plant.split(modes).map_err(|_| FrfError::Shape {
+            arg: "modes",
+            rows: modes.len(),
+            cols: 1,
+            expected: "mode numbers of the plant".into(),
+        })?;
+        let mo = obs.n_modes();
+        check_mat("K", k.as_ref(), na, 2 * mo)?;
+        // The loop must be this one: u = c_u z carries -K on the controller states.
+        let off = cl.a.nrows() - if l.is_some() { 2 * mo } else { 2 * n };
         let pos: Vec<usize> = modes
             .iter()
             .map(|m| plant.mode_numbers().iter().position(|x| x == m).unwrap_or(0))
             .collect();
-        let observer = match l {
-            None => None,
-            Some(l) => {
-                let (obs, _) = plant.split(modes).map_err(|_| FrfError::NoConvergence)?;
-                let o = obs.matrices();
-                let e = &o.b - l * &o.d;
-                Some(ObserverParts {
-                    l: row_major(l.as_ref()),
-                    e: row_major(e.as_ref()),
-                    c_o: row_major(o.c.as_ref()),
-                })
+        let k_col = |q: usize| {
+            if l.is_some() {
+                off + q
+            } else {
+                pos[q % mo] + (q / mo) * n
             }
         };
+        let same = cl.c_u.nrows() == na
+            && cl.b_w.ncols() == nw
+            && cl.c_y.nrows() == ns
+            && (0..na).all(|i| (0..2 * mo).all(|q| cl.c_u[(i, k_col(q))] == -k[(i, q)]));
+        if !same {
+            return Err(FrfError::Shape {
+                arg: "closed loop",
+                rows: cl.a.nrows(),
+                cols: cl.a.ncols(),
+                expected: "the loop closed_loop(plant, modes, k, l) returns".into(),
+            });
+        }
+        let plant_modes: Vec<(f64, f64)> = plant
+            .omega()
+            .iter()
+            .zip(plant.damping())
+            .map(|(&w, &z)| (w * w, 2.0 * z * w))
+            .collect();
+        // Plant: C R [0; b] = sum_r g_r (C[i, r] + s C[i, N + r]) b_r.
+        let plant_sum = |bm: &Mat<f64>, d: &Mat<f64>, i: usize, j: usize| {
+            let mut m = ModalSum::zero(n, d[(i, j)]);
+            for r in 0..n {
+                m.alpha[r] = ss.c[(i, r)] * bm[(n + r, j)];
+                m.beta[r] = ss.c[(i, n + r)] * bm[(n + r, j)];
+            }
+            m
+        };
+        let mut table = Vec::new();
+        for (bm, d, p) in [(&ss.b, &ss.d, na), (&ss.b_w, &ss.d_w, nw)] {
+            for i in 0..ns {
+                for j in 0..p {
+                    table.push(plant_sum(bm, d, i, j));
+                }
+            }
+        }
+        match l {
+            Some(l) => {
+                check_mat("L", l.as_ref(), 2 * mo, ns)?;
+                let o = obs.matrices();
+                let e = &o.b - l * &o.d;
+                let r = ns + na;
+                // I + V U, V = [C_o; K], U = R_o [L, E]; with
+                // R_q = g [[s + 2 zeta omega, 1], [-omega^2, s]] on mode q:
+                // V_i R_q U_j = g (alpha + s beta).
+                let v = |i: usize, c: usize| if i < ns { o.c[(i, c)] } else { k[(i - ns, c)] };
+                let u = |c: usize, j: usize| if j < ns { l[(c, j)] } else { e[(c, j - ns)] };
+                for i in 0..r {
+                    for j in 0..r {
+                        let mut m = ModalSum::zero(n, eye(r, i, j));
+                        for (q, &p) in pos.iter().enumerate() {
+                            let (w2, tzw) = plant_modes[p];
+                            let (vi_e, vi_r) = (v(i, q), v(i, mo + q));
+                            let (uj_e, uj_r) = (u(q, j), u(mo + q, j));
+                            m.alpha[p] += vi_e * (tzw * uj_e + uj_r) - w2 * vi_r * uj_e;
+                            m.beta[p] += vi_e * uj_e + vi_r * uj_r;
+                        }
+                        table.push(m);
+                    }
+                }
+            }
+            None => {
+                // K S R [0; b] = sum_q g_p (K[i, q] + s K[i, m_o + q]) b_p.
+                for (bm, p_cols, unit) in [(&ss.b, na, true), (&ss.b_w, nw, false)] {
+                    for i in 0..na {
+                        for j in 0..p_cols {
+                            let mut m = ModalSum::zero(n, if unit { eye(na, i, j) } else { 0.0 });
+                            for (q, &p) in pos.iter().enumerate() {
+                                m.alpha[p] += k[(i, q)] * bm[(n + p, j)];
+                                m.beta[p] += k[(i, mo + q)] * bm[(n + p, j)];
+                            }
+                            table.push(m);
+                        }
+                    }
+                }
+            }
+        }
         Ok(Self {
-            n_modes: n,
-            ns: ss.c.nrows(),
-            na: ss.b.ncols(),
-            nw: ss.b_w.ncols(),
-            plant_modes: plant
-                .omega()
-                .iter()
-                .zip(plant.damping())
-                .map(|(&w, &z)| (w * w, 2.0 * z * w))
-                .collect(),
-            c: row_major(ss.c.as_ref()),
-            b_low: row_major(lower(&ss.b).as_ref()),
-            bw_low: row_major(lower(&ss.b_w).as_ref()),
-            d: row_major(ss.d.as_ref()),
-            d_w: row_major(ss.d_w.as_ref()),
-            pos,
-            k: row_major(k.as_ref()),
-            observer,
+            ns,
+            na,
+            nw,
+            plant_modes,
+            table,
+            observer: l.is_some(),
             max_real_part: cl.max_real_part,
         })
     }
@@ -1030,183 +1099,158 @@ impl LoopFrf {
         self.max_real_part
     }
 
-    /// Plant transfer matrix C R [0; B_low] + D at s = jw into `out` (ns, p).
-    fn plant_tf(&self, g: &[c64], s: c64, b_low: &[f64], d: &[f64], p: usize, out: &mut [c64]) {
-        let (n, ns) = (self.n_modes, self.ns);
-        for i in 0..ns {
-            for j in 0..p {
-                let mut acc = c64::new(d[i * p + j], 0.0);
-                for r in 0..n {
-                    let crow = s * self.c[i * 2 * n + n + r] + self.c[i * 2 * n + r];
-                    acc += g[r] * crow * b_low[r * p + j];
-                }
-                out[i * p + j] = acc;
+    /// Every modal sum of the table at every frequency: (re, im), each
+    /// (table entry, frequency) row-major. Contiguous in frequency, so the
+    /// loops vectorise.
+    fn sums(&self, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let nf = w.len();
+        let n = self.plant_modes.len();
+        let mut g_re = vec![0.0; n * nf];
+        let mut g_im = vec![0.0; n * nf];
+        for (r, &(w2, tzw)) in self.plant_modes.iter().enumerate() {
+            let (gr, gi) = (&mut g_re[r * nf..(r + 1) * nf], &mut g_im[r * nf..(r + 1) * nf]);
+            for k in 0..nf {
+                let (x, y) = (w2 - w[k] * w[k], tzw * w[k]);
+                let inv = 1.0 / (x * x + y * y);
+                gr[k] = x * inv;
+                gi[k] = -y * inv;
             }
         }
+        let nq = self.table.len();
+        let mut re = vec![0.0; nq * nf];
+        let mut im = vec![0.0; nq * nf];
+        for (q, m) in self.table.iter().enumerate() {
+            let (qr, qi) = (&mut re[q * nf..(q + 1) * nf], &mut im[q * nf..(q + 1) * nf]);
+            qr.fill(m.constant);
+            for r in 0..n {
+                let (a, b) = (m.alpha[r], m.beta[r]);
+                if a == 0.0 && b == 0.0 {
+                    continue;
+                }
+                let (gr, gi) = (&g_re[r * nf..(r + 1) * nf], &g_im[r * nf..(r + 1) * nf]);
+                // g (a + i w b)
+                for k in 0..nf {
+                    let wb = w[k] * b;
+                    qr[k] += gr[k] * a - gi[k] * wb;
+                    qi[k] += gi[k] * a + gr[k] * wb;
+                }
+            }
+        }
+        (re, im)
     }
 
     /// The closed-loop responses at `freqs_hz` (Hz).
     pub fn eval(&self, freqs_hz: &[f64]) -> Result<LoopResponse, FrfError> {
         check_frequencies(freqs_hz)?;
-        let (n, ns, na, nw, mo) = (self.n_modes, self.ns, self.na, self.nw, self.pos.len());
+        let (ns, na, nw) = (self.ns, self.na, self.nw);
+        let nf = freqs_hz.len();
+        let w: Vec<f64> = freqs_hz.iter().map(|f| 2.0 * PI * f).collect();
+        let (re, im) = self.sums(&w);
+        let at = |q: usize, k: usize| c64::new(re[q * nf + k], im[q * nf + k]);
         let z = c64::new(0.0, 0.0);
-        let mut g = vec![z; n];
+        let one = c64::new(1.0, 0.0);
+        let (o_yu, o_yw, o_fb) = (0, ns * na, ns * na + ns * nw);
+        let r = ns + na;
+        let c = nw + na;
         let mut gyu = vec![z; ns * na];
-        let mut gyw = vec![z; ns * nw];
+        let mut m = vec![z; r * r];
+        let mut zm = vec![z; r * r];
         let mut fy = vec![z; na * ns];
         let mut fv = vec![z; na * na];
-        let r = ns + na;
-        let mut u = vec![z; 2 * mo * r];
-        let mut vu = vec![z; r * r];
-        let mut zm = vec![z; r * r];
         let mut t = vec![z; ns * ns];
-        let mut tmp = vec![z; ns * na.max(nw)];
-        let mut tmp2 = vec![z; na * na.max(nw)];
-        let mut ksrb = vec![z; na * na];
-        let mut ksrbw = vec![z; na * nw];
-        let nf = freqs_hz.len();
+        let mut rhs = vec![z; ns.max(na) * c];
+        let mut uy = vec![z; ns.max(na) * c];
+        let mut low = vec![z; na * r];
         let (mut y_w, mut y_v, mut u_w, mut u_v) = (
             Vec::with_capacity(nf * ns * nw),
             Vec::with_capacity(nf * ns * na),
             Vec::with_capacity(nf * na * nw),
             Vec::with_capacity(nf * na * na),
         );
-        let one = c64::new(1.0, 0.0);
-        for &f in freqs_hz {
-            let w = 2.0 * PI * f;
-            let s = c64::new(0.0, w);
-            for (gr, &(w2, tzw)) in g.iter_mut().zip(&self.plant_modes) {
-                *gr = c64::new(w2 - w * w, tzw * w).inv();
+        for k in 0..nf {
+            for (q, g) in gyu.iter_mut().enumerate() {
+                *g = at(o_yu + q, k);
             }
-            self.plant_tf(&g, s, &self.b_low, &self.d, na, &mut gyu);
-            self.plant_tf(&g, s, &self.bw_low, &self.d_w, nw, &mut gyw);
-            match &self.observer {
-                Some(obs) => {
-                    // U = [R_o L, R_o E], (2 m_o, r); mode q of the observer
-                    // is plant mode pos[q]: R_q = g [[s + 2zw, 1], [-w^2, s]].
-                    for (q, &p) in self.pos.iter().enumerate() {
-                        let (w2, tzw) = self.plant_modes[p];
-                        for j in 0..r {
-                            let (top, bot) = if j < ns {
-                                (obs.l[q * ns + j], obs.l[(mo + q) * ns + j])
-                            } else {
-                                (obs.e[q * na + j - ns], obs.e[(mo + q) * na + j - ns])
-                            };
-                            u[q * r + j] = g[p] * ((s + tzw) * top + bot);
-                            u[(mo + q) * r + j] = g[p] * (s * bot - w2 * top);
-                        }
-                    }
-                    // I + V U, V = [C_o; K].
-                    for i in 0..r {
-                        for j in 0..r {
-                            let mut acc = if i == j { one } else { z };
-                            for l in 0..2 * mo {
-                                let v = if i < ns {
-                                    obs.c_o[i * 2 * mo + l]
-                                } else {
-                                    self.k[(i - ns) * 2 * mo + l]
-                                };
-                                acc += u[l * r + j] * v;
-                            }
-                            vu[i * r + j] = acc;
-                        }
-                    }
-                    // Z = (I + VU)^-1; [F_y, F_v - I] = -(VU)_low Z, (VU)_low = (I + VU)_low - [0, I].
-                    for (i, zi) in zm.iter_mut().enumerate() {
-                        *zi = if i / r == i % r { one } else { z };
-                    }
-                    let mut mfac = vu.clone();
-                    lu_solve(&mut mfac, &mut zm, r, r);
-                    for i in 0..na {
-                        for j in 0..r {
-                            let mut acc = z;
-                            for l in 0..r {
-                                let low = vu[(ns + i) * r + l] - if l == ns + i { one } else { z };
-                                acc -= low * zm[l * r + j];
-                            }
-                            if j < ns {
-                                fy[i * ns + j] = acc;
-                            } else {
-                                fv[i * na + j - ns] = acc + if j - ns == i { one } else { z };
-                            }
-                        }
-                    }
-                    // T = (I - G_yu F_y)^-1 applied to [G_yw, G_yu F_v].
-                    cmul(&gyu, &fy, ns, na, ns, &mut t);
-                    for (i, ti) in t.iter_mut().enumerate() {
-                        *ti = if i / ns == i % ns { one } else { z } - *ti;
-                    }
-                    let mut rhs = vec![z; ns * (nw + na)];
-                    cmul(&gyu, &fv, ns, na, na, &mut tmp[..ns * na]);
-                    for i in 0..ns {
-                        for j in 0..nw {
-                            rhs[i * (nw + na) + j] = gyw[i * nw + j];
-                        }
-                        for j in 0..na {
-                            rhs[i * (nw + na) + nw + j] = tmp[i * na + j];
-                        }
-                    }
-                    let mut tfac = t.clone();
-                    lu_solve(&mut tfac, &mut rhs, ns, nw + na);
-                    // rhs = [y_w, y_v]; u = F_y y (+ F_v for v).
-                    let mut uy = vec![z; na * (nw + na)];
-                    cmul(&fy, &rhs, na, ns, nw + na, &mut uy);
-                    for i in 0..ns {
-                        y_w.extend_from_slice(&rhs[i * (nw + na)..i * (nw + na) + nw]);
-                    }
-                    for i in 0..ns {
-                        y_v.extend_from_slice(&rhs[i * (nw + na) + nw..(i + 1) * (nw + na)]);
-                    }
-                    for i in 0..na {
-                        u_w.extend_from_slice(&uy[i * (nw + na)..i * (nw + na) + nw]);
-                    }
-                    for i in 0..na {
-                        for j in 0..na {
-                            u_v.push(uy[i * (nw + na) + nw + j] + fv[i * na + j]);
+            if self.observer {
+                // Z = (I + V U)^-1; F = [F_y, F_v - I] = -(VU)_low Z.
+                for (q, mq) in m.iter_mut().enumerate() {
+                    *mq = at(o_fb + q, k);
+                }
+                for (q, zq) in zm.iter_mut().enumerate() {
+                    *zq = if q / r == q % r { one } else { z };
+                }
+                for (q, lq) in low.iter_mut().enumerate() {
+                    *lq = m[(ns + q / r) * r + q % r] - eye(r, ns + q / r, q % r);
+                }
+                lu_solve(&mut m, &mut zm, r, r);
+                for i in 0..na {
+                    for j in 0..r {
+                        let acc: c64 = -(0..r).map(|l| low[i * r + l] * zm[l * r + j]).sum::<c64>();
+                        if j < ns {
+                            fy[i * ns + j] = acc;
+                        } else {
+                            fv[i * na + j - ns] = acc + eye(na, i, j - ns);
                         }
                     }
                 }
-                None => {
-                    // I + K S R [0; B] and K S R [0; B_w].
-                    let ksr = |i: usize, src: &[f64], p_cols: usize, j: usize| -> c64 {
-                        self.pos
-                            .iter()
-                            .enumerate()
-                            .map(|(q, &p)| {
-                                g[p] * (s * self.k[i * 2 * mo + mo + q] + self.k[i * 2 * mo + q]) * src[p * p_cols + j]
-                            })
-                            .sum()
-                    };
-                    for i in 0..na {
-                        for j in 0..na {
-                            ksrb[i * na + j] = ksr(i, &self.b_low, na, j) + if i == j { one } else { z };
-                        }
-                        for j in 0..nw {
-                            ksrbw[i * nw + j] = ksr(i, &self.bw_low, nw, j);
-                        }
+                // (I - G_yu F_y) [y_w, y_v] = [G_yw, G_yu F_v].
+                for i in 0..ns {
+                    for j in 0..ns {
+                        t[i * ns + j] = eye(ns, i, j) - (0..na).map(|l| gyu[i * na + l] * fy[l * ns + j]).sum::<c64>();
                     }
-                    // U_v = (I + KSRB)^-1, U_w = -U_v KSRB_w.
-                    let mut rhs = vec![z; na * (na + nw)];
-                    for i in 0..na {
-                        rhs[i * (na + nw) + i] = one;
-                        for j in 0..nw {
-                            rhs[i * (na + nw) + na + j] = -ksrbw[i * nw + j];
-                        }
+                    for j in 0..nw {
+                        rhs[i * c + j] = at(o_yw + i * nw + j, k);
                     }
-                    lu_solve(&mut ksrb, &mut rhs, na, na + nw);
-                    for i in 0..na {
-                        for j in 0..na {
-                            tmp2[i * na + j] = rhs[i * (na + nw) + j];
-                        }
+                    for j in 0..na {
+                        rhs[i * c + nw + j] = (0..na).map(|l| gyu[i * na + l] * fv[l * na + j]).sum();
                     }
-                    let uv = tmp2[..na * na].to_vec();
-                    let uw: Vec<c64> = (0..na * nw).map(|x| rhs[(x / nw) * (na + nw) + na + x % nw]).collect();
-                    cmul(&gyu, &uw, ns, na, nw, &mut tmp[..ns * nw]);
-                    y_w.extend(tmp[..ns * nw].iter().zip(&gyw).map(|(a, b)| a + b));
-                    cmul(&gyu, &uv, ns, na, na, &mut tmp[..ns * na]);
-                    y_v.extend_from_slice(&tmp[..ns * na]);
-                    u_w.extend_from_slice(&uw);
-                    u_v.extend_from_slice(&uv);
+                }
+                lu_solve(&mut t, &mut rhs[..ns * c], ns, c);
+                cmul(&fy, &rhs[..ns * c], na, ns, c, &mut uy);
+                for i in 0..ns {
+                    y_w.extend_from_slice(&rhs[i * c..i * c + nw]);
+                }
+                for i in 0..ns {
+                    y_v.extend_from_slice(&rhs[i * c + nw..(i + 1) * c]);
+                }
+                for i in 0..na {
+                    u_w.extend_from_slice(&uy[i * c..i * c + nw]);
+                }
+                for i in 0..na {
+                    for j in 0..na {
+                        u_v.push(uy[i * c + nw + j] + fv[i * na + j]);
+                    }
+                }
+            } else {
+                // (I + K S R B) [U_v, U_w] = [I, -K S R B_w].
+                let mm = &mut m[..na * na];
+                for (q, mq) in mm.iter_mut().enumerate() {
+                    *mq = at(o_fb + q, k);
+                }
+                for i in 0..na {
+                    for j in 0..na {
+                        rhs[i * c + j] = if i == j { one } else { z };
+                    }
+                    for j in 0..nw {
+                        rhs[i * c + na + j] = -at(o_fb + na * na + i * nw + j, k);
+                    }
+                }
+                lu_solve(mm, &mut rhs[..na * c], na, c);
+                // y = G_yu [U_v, U_w] + [0, G_yw].
+                cmul(&gyu, &rhs[..na * c], ns, na, c, &mut uy[..ns * c]);
+                for i in 0..ns {
+                    y_v.extend_from_slice(&uy[i * c..i * c + na]);
+                }
+                for i in 0..ns {
+                    for j in 0..nw {
+                        y_w.push(uy[i * c + na + j] + at(o_yw + i * nw + j, k));
+                    }
+                }
+                for i in 0..na {
+                    u_w.extend_from_slice(&rhs[i * c + na..(i + 1) * c]);
+                }
+                for i in 0..na {
+                    u_v.extend_from_slice(&rhs[i * c..i * c + na]);
                 }
             }
         }

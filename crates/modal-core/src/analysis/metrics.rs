@@ -415,21 +415,26 @@ pub fn prony_damping(s: &[f64], dt: f64, floor: f64) -> Result<DampingEstimate, 
             needed: 4,
         });
     }
-    let (mut a11, mut a12, mut a22, mut r1, mut r2) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for k in 0..s.len() - 2 {
-        let (u, v, t) = (s[k + 1], s[k], s[k + 2]);
-        a11 += u * u;
-        a12 += u * v;
-        a22 += v * v;
-        r1 += u * t;
-        r2 += v * t;
+    // Least squares [u v] [c1; c2] = t, u = s_(k+1), v = s_k, t = s_(k+2), by
+    // modified Gram-Schmidt (no squaring of the condition number, which is
+    // large when omega dt is small).
+    let m = s.len() - 2;
+    let (u, v, t) = (&s[1..m + 1], &s[..m], &s[2..]);
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let r11 = dot(u, u).sqrt();
+    if r11 == 0.0 {
+        return Err(MetricsError::NotOscillatory("the record is zero"));
     }
-    let det = a11 * a22 - a12 * a12;
-    if det.abs() <= 1e-14 * a11 * a22 {
+    let q1: Vec<f64> = u.iter().map(|x| x / r11).collect();
+    let r12 = dot(&q1, v);
+    let v2: Vec<f64> = v.iter().zip(&q1).map(|(x, q)| x - r12 * q).collect();
+    let r22 = dot(&v2, &v2).sqrt();
+    if r22 <= 1e-14 * r11 {
         return Err(MetricsError::NotOscillatory("the recurrence fit is singular"));
     }
-    let c1 = (r1 * a22 - r2 * a12) / det;
-    let c2 = (a11 * r2 - a12 * r1) / det;
+    let q2: Vec<f64> = v2.iter().map(|x| x / r22).collect();
+    let c2 = dot(&q2, t) / r22;
+    let c1 = (dot(&q1, t) - r12 * c2) / r11;
     let disc = c1 * c1 + 4.0 * c2;
     if disc >= 0.0 || c2 >= 0.0 {
         return Err(MetricsError::NotOscillatory("the fitted recurrence has real roots"));
