@@ -53,6 +53,10 @@ fn frf(c: &mut Criterion) {
             lf.eval(black_box(&freqs)).unwrap()
         })
     });
+    let lf = LoopFrf::new(&plant, &modes, &k, Some(&obs.l), &cl).unwrap();
+    c.bench_function("frf_5221_loop_structured_eval_only_1000", |b| {
+        b.iter(|| lf.eval(black_box(&freqs)).unwrap())
+    });
     // Including the closed-loop assembly and its stability check (the
     // eigenvalues of the 24 x 24 matrix).
     c.bench_function("frf_5221_loop_structured_with_stability_1000", |b| {

@@ -220,18 +220,14 @@ fn closed_loop_kernels_agree_with_independent_oracles() {
             println!("{name} {output:?}: eigen {e_dense:.1e}, hessenberg {h_dense:.1e}, oracle {e_oracle:.1e}");
             let dense = closed_loop_frf(cl, output, &freqs, ResolventMethod::DenseLu).unwrap();
             let auto = closed_loop_frf(cl, output, &freqs, ResolventMethod::Auto).unwrap();
-            for k in 0..freqs.len() {
-                let exact = dense_resolvent(cl.a.as_ref(), cl.b_w.as_ref(), c.as_ref(), d.as_ref(), freqs[k])[(0, 0)];
+            for (k, &f) in freqs.iter().enumerate() {
+                let exact = dense_resolvent(cl.a.as_ref(), cl.b_w.as_ref(), c.as_ref(), d.as_ref(), f)[(0, 0)];
                 assert!(
                     rel(dense.at(k)[(0, 0)], exact) < 1e-7,
                     "{name} {output:?} dense at {}",
-                    freqs[k]
+                    f
                 );
-                assert!(
-                    rel(auto.at(k)[(0, 0)], exact) < 1e-6,
-                    "{name} {output:?} auto at {}",
-                    freqs[k]
-                );
+                assert!(rel(auto.at(k)[(0, 0)], exact) < 1e-6, "{name} {output:?} auto at {}", f);
             }
             if name.starts_with("2-mode") {
                 // Small, well-conditioned case: every kernel and the oracle agree.
@@ -536,5 +532,94 @@ fn structured_loop_frf_matches_the_dense_resolvent() {
             worst[0], worst[1], worst[2], worst[3]
         );
         assert!(worst.iter().all(|&e| e < 1e-7), "{name}: {worst:?}");
+    }
+}
+
+#[test]
+fn structured_loop_frf_matches_the_dense_resolvent_mimo() {
+    // Two sensors (a displacement and an accelerometer, so D != 0), two
+    // actuators, two disturbances; IMSC optimal on modes 1 and 2.
+    let model = beam();
+    let plant = ModalPlant::new(
+        &model,
+        &PlantSpec {
+            modes: None,
+            actuators: &[
+                LoadPattern::point("a14", 14, Dof::Y),
+                LoadPattern::point("a5", 5, Dof::Y),
+            ],
+            disturbances: &[
+                LoadPattern::point("w6", 6, Dof::Y),
+                LoadPattern::point("w17", 17, Dof::Y),
+            ],
+            sensors: &[
+                Sensor::point("d7", 7, Dof::Y, Quantity::Displacement),
+                Sensor::point("acc14", 14, Dof::Y, Quantity::Acceleration),
+            ],
+        },
+    )
+    .unwrap();
+    let (ctrl, _) = plant.split(&[1, 2]).unwrap();
+    let design = ImscDesign::optimal(&ctrl, &[1e-3], Allocation::RequireExact).unwrap();
+    let obs = luenberger(&plant, 3.0, &PlaceOptions::default()).unwrap();
+    // The gain on the observer's modes 1 and 2 of 6.
+    let mut k6 = Mat::zeros(2, 12);
+    for i in 0..2 {
+        for q in 0..2 {
+            k6[(i, q)] = design.k[(i, q)];
+            k6[(i, 6 + q)] = design.k[(i, 2 + q)];
+        }
+    }
+    let all = [1, 2, 3, 4, 5, 6];
+    let freqs = logspace(2.0, 500.0, 23);
+    for (name, modes, k, l) in [
+        ("observer", &all[..], &k6, Some(&obs.l)),
+        ("true state", &all[..2], &design.k, None),
+    ] {
+        let cl = closed_loop(&plant, modes, k, l).unwrap();
+        assert!(cl.is_stable(0.0), "{name}");
+        let resp = LoopFrf::new(&plant, modes, k, l, &cl).unwrap().eval(&freqs).unwrap();
+        // Control input v: plant B; observer B_o + L (D - D_o).
+        let n = cl.a.nrows();
+        let ss = plant.matrices();
+        let b_v = match l {
+            None => ss.b.clone(),
+            Some(l) => {
+                let mut b_v = Mat::zeros(n, 2);
+                let lower = ss.b.clone() + l * (&ss.d - plant.subset(modes).unwrap().d());
+                for i in 0..12 {
+                    for j in 0..2 {
+                        b_v[(i, j)] = ss.b[(i, j)];
+                        b_v[(12 + i, j)] = lower[(i, j)];
+                    }
+                }
+                b_v
+            }
+        };
+        let eye2 = Mat::from_fn(2, 2, |i, j| if i == j { 1.0 } else { 0.0 });
+        let zero = Mat::zeros(2, 2);
+        let d_yv = &ss.d * &eye2;
+        let mut worst: f64 = 0.0;
+        for (kf, &f) in freqs.iter().enumerate() {
+            for (frf, b, c, d) in [
+                (&resp.y_w, &cl.b_w, &cl.c_y, &cl.d_y),
+                (&resp.y_v, &b_v, &cl.c_y, &d_yv),
+                (&resp.u_w, &cl.b_w, &cl.c_u, &zero),
+                (&resp.u_v, &b_v, &cl.c_u, &eye2),
+            ] {
+                let dense = dense_resolvent(cl.a.as_ref(), b.as_ref(), c.as_ref(), d.as_ref(), f);
+                let scale = (0..2)
+                    .flat_map(|i| (0..2).map(move |j| (i, j)))
+                    .map(|(i, j)| dense[(i, j)].norm())
+                    .fold(0.0, f64::max);
+                for i in 0..2 {
+                    for j in 0..2 {
+                        worst = worst.max((frf.at(kf)[(i, j)] - dense[(i, j)]).norm() / scale);
+                    }
+                }
+            }
+        }
+        println!("MIMO {name}: worst {worst:.1e}");
+        assert!(worst < 1e-7, "MIMO {name}: {worst:e}");
     }
 }

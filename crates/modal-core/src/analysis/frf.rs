@@ -13,39 +13,53 @@
 //! it equals C (jwI - A)^-1 B + D of [`ModalPlant::matrices`] exactly.
 //! Cost O(m n_out n_in) per frequency, no factorisation.
 //!
-//! # Closed loop: the resolvent C (jwI - A)^-1 B + D
+//! # Closed loop
 //!
-//! [`StateSpaceFrf`] prepares a general real (A, B, C, D) once and evaluates
-//! it at many frequencies, after an exact power-of-two balancing of A
-//! ([`balance`]). Two kernels:
+//! Two routes, chosen by accuracy (figures: tests/frf.rs and
+//! docs/benchmarks-frf.md, on the thesis 5.2.2.1 loop with an observer on all
+//! 6 modes at 5x, 24 states, matrix entries from 1e-2 to 8e12):
+//!
+//! **[`LoopFrf`], the structured route (recommended for loops built by
+//! `closed_loop`)**: the loop's transfer functions from the plant's and the
+//! observer's modal 2x2 resolvents (closed form), closed by the Woodbury
+//! identity with solves of size n_sensors + n_actuators only. Relative error
+//! about 6e-9 against a 50-digit reference of the assembled matrix (the
+//! rounding of the assembled entries themselves is of that order), and the
+//! fastest: about 50 us for 1000 frequencies. It also gives the responses
+//! from the control input (u = -K x_hat + v) and to the actuator forces.
+//!
+//! **[`StateSpaceFrf`], the general route**: any real (A, B, C, D), after an
+//! exact power-of-two balancing of A ([`balance`]). Kernels:
 //!
 //! - [`ResolventMethod::Eigen`]: A = V diag(lambda) V^-1, H = D + sum_k
 //!   (C v_k)(w_k^T B) / (jw - lambda_k), summed per conjugate pair as one
-//!   real-coefficient second-order term. O(n n_out n_in) per frequency and
-//!   vectorised over frequencies. Its error grows with the eigenvalue
-//!   condition numbers kappa_k = |v_k| |w_k| (non-normal A: fast observers,
-//!   near-defective poles): relative error about eps * max kappa_k.
-//! - [`ResolventMethod::Hessenberg`]: an orthogonal Hessenberg reduction
-//!   H = Q^T A Q once, then per frequency one O(n^2) Hessenberg LU solve of
-//!   (jwI - H) X = Q^T B with partial pivoting. Backward stable whatever the
-//!   conditioning of the eigenvectors (Laub 1981, the method of SLICOT
-//!   TB05AD, which python-control uses); about 20 times slower than the
-//!   eigen sum at n = 24.
-//! - [`ResolventMethod::Auto`] (default) takes the eigen kernel when the
-//!   largest eigenvalue condition number is at most [`AUTO_MAX_CONDITION`]
-//!   *and* the eigen sum agrees with the Hessenberg solve to
-//!   [`AUTO_CHECK_TOL`] (relative) at three check frequencies (both ends and
-//!   the middle of the request, plus the damped frequency of every pole in
-//!   the request's range); otherwise the Hessenberg kernel. Which one ran is
-//!   reported by [`StateSpaceFrf::method`].
+//!   real-coefficient second-order term, vectorised over frequencies.
+//!   Accurate to about eps * kappa * |A| / |jw - lambda| with kappa the
+//!   eigenvalue condition numbers: 1e-13 on true-state loops, but 2e-3 on
+//!   the observer loop above (kappa = 7.6e7).
+//! - [`ResolventMethod::Hessenberg`]: orthogonal reduction H = Q^T A Q once,
+//!   one O(n^2) Hessenberg LU per frequency (Laub 1981, SLICOT TB05AD).
+//!   Normwise backward stable, but the orthogonal mixing of entries of very
+//!   different size costs 5e-4 relative on the observer loop (LAPACK's
+//!   `gehrd` does no better: 3.5e-5).
+//! - [`ResolventMethod::DenseLu`]: Gaussian elimination with partial
+//!   pivoting of (jwI - A) per frequency, O(n^3): 2e-8 on the observer loop,
+//!   as accurate as python-control's per-frequency solve, and as slow.
+//! - [`ResolventMethod::Auto`] (default): at the first evaluation, compares
+//!   the Eigen kernel (if max kappa <= [`AUTO_MAX_CONDITION`]) and then the
+//!   Hessenberg kernel with DenseLu at check frequencies (both ends and the
+//!   middle of the request, and every pole's damped frequency in its range),
+//!   and keeps the first within [`AUTO_CHECK_TOL`]; else DenseLu. Which one
+//!   ran is reported by [`StateSpaceFrf::method`].
 //!
 //! # Stability guard
 //!
 //! A frequency response is the steady-state response only for a stable
 //! system: [`StateSpaceFrf::new`] (hence [`closed_loop_frf`]) refuses a
-//! system with an eigenvalue of real part >= 0 with
-//! [`FrfError::Unstable`], and [`plant_frf`] refuses negative damping. So no
-//! dB figure of an unstable loop leaves this module.
+//! system with an eigenvalue of real part >= 0, [`LoopFrf::new`] a
+//! [`ClosedLoop`] that is not stable, both with [`FrfError::Unstable`], and
+//! [`plant_frf`] refuses negative damping. So no dB figure of an unstable
+//! loop leaves this module.
 
 use crate::analysis::closed_loop::ClosedLoop;
 use crate::linalg::eig::balance;
@@ -58,8 +72,8 @@ use std::f64::consts::PI;
 /// [`ResolventMethod::Auto`] considers the eigen kernel.
 pub const AUTO_MAX_CONDITION: f64 = 1e6;
 
-/// Relative agreement between the eigen and Hessenberg kernels that
-/// [`ResolventMethod::Auto`] requires at its check frequencies.
+/// Relative agreement with the dense LU kernel that a faster kernel needs at
+/// the check frequencies of [`ResolventMethod::Auto`].
 pub const AUTO_CHECK_TOL: f64 = 1e-6;
 
 /// What is wrong with an FRF request.
@@ -1139,6 +1153,49 @@ impl LoopFrf {
         (re, im)
     }
 
+    /// One sensor, one actuator: the small solves in closed form.
+    /// Observer: with M = I + V U = [[m11, m12], [m21, m22]] and
+    /// det = det M, F_y = -m21 / det and F_v = m11 / det. True state:
+    /// u = (v - K S R B_w w) / (1 + K S R B).
+    fn eval_siso(
+        &self,
+        at: &dyn Fn(usize, usize) -> c64,
+        nf: usize,
+        y_w: &mut Vec<c64>,
+        y_v: &mut Vec<c64>,
+        u_w: &mut Vec<c64>,
+        u_v: &mut Vec<c64>,
+    ) {
+        let nw = self.nw;
+        let o_fb = 1 + nw;
+        for k in 0..nf {
+            let gyu = at(0, k);
+            if self.observer {
+                let (m11, m12, m21, m22) = (at(o_fb, k), at(o_fb + 1, k), at(o_fb + 2, k), at(o_fb + 3, k));
+                let inv_det = (m11 * m22 - m12 * m21).inv();
+                let (fy, fv) = (-m21 * inv_det, m11 * inv_det);
+                let inv_t = (c64::new(1.0, 0.0) - gyu * fy).inv();
+                let yv = gyu * fv * inv_t;
+                for j in 0..nw {
+                    let yw = at(1 + j, k) * inv_t;
+                    y_w.push(yw);
+                    u_w.push(fy * yw);
+                }
+                y_v.push(yv);
+                u_v.push(fy * yv + fv);
+            } else {
+                let inv_m = at(o_fb, k).inv();
+                for j in 0..nw {
+                    let uw = -at(o_fb + 1 + j, k) * inv_m;
+                    y_w.push(gyu * uw + at(1 + j, k));
+                    u_w.push(uw);
+                }
+                y_v.push(gyu * inv_m);
+                u_v.push(inv_m);
+            }
+        }
+    }
+
     /// The closed-loop responses at `freqs_hz` (Hz).
     pub fn eval(&self, freqs_hz: &[f64]) -> Result<LoopResponse, FrfError> {
         check_frequencies(freqs_hz)?;
@@ -1167,7 +1224,10 @@ impl LoopFrf {
             Vec::with_capacity(nf * na * nw),
             Vec::with_capacity(nf * na * na),
         );
-        for k in 0..nf {
+        if ns == 1 && na == 1 {
+            self.eval_siso(&at, nf, &mut y_w, &mut y_v, &mut u_w, &mut u_v);
+        }
+        for k in (0..nf).filter(|_| ns != 1 || na != 1) {
             for (q, g) in gyu.iter_mut().enumerate() {
                 *g = at(o_yu + q, k);
             }
