@@ -1,3 +1,6 @@
 pub mod closed_loop;
+pub mod frf;
 pub mod gramian;
 pub mod kalman;
+pub mod metrics;
+pub mod spectral;
