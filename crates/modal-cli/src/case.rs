@@ -36,9 +36,37 @@ pub struct Case {
     /// Controlled modes, controllers and observer.
     #[serde(default)]
     pub control: Option<ControlSection>,
+    /// Step-response simulation settings.
+    #[serde(default)]
+    pub simulation: Option<SimulationSection>,
     /// Free-text notes carried into the summary.
     #[serde(default)]
     pub notes: Vec<String>,
+}
+
+/// Step-response simulation: a 1 N step on the first disturbance.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSection {
+    /// Fixed step (s).
+    #[serde(default = "default_dt")]
+    pub dt_s: f64,
+    /// Duration (s).
+    #[serde(default = "default_duration")]
+    pub duration_s: f64,
+    /// Integrator: "ode1" .. "ode5", "ode8".
+    #[serde(default = "default_solver")]
+    pub solver: String,
+}
+
+fn default_dt() -> f64 {
+    1e-4
+}
+fn default_duration() -> f64 {
+    0.5
+}
+fn default_solver() -> String {
+    "ode4".into()
 }
 
 /// The model source.

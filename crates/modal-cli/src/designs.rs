@@ -15,6 +15,10 @@ use modal_core::plant::ModalPlant;
 pub struct Loop {
     /// Label, e.g. "imsc-optimal R=0.001".
     pub label: String,
+    /// Gain over the controller-state modes: u = -K x_hat.
+    pub k: Mat<f64>,
+    /// Modes of the controller state (the observer's, or the controlled ones).
+    pub state_modes: Vec<u32>,
     /// The full closed loop.
     pub closed: ClosedLoop,
 }
@@ -110,7 +114,12 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
             let k = widen(&k, &controlled, &state_modes);
             let closed = closed_loop(plant, &state_modes, &k, obs.as_ref().map(|o| &o.l))
                 .map_err(|e| CliError::Computation(format!("{label}: closed loop: {e}")))?;
-            loops.push(Loop { label, closed });
+            loops.push(Loop {
+                label,
+                k,
+                state_modes: state_modes.clone(),
+                closed,
+            });
         }
     }
     Ok((loops, obs))

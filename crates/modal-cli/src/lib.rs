@@ -9,6 +9,7 @@ mod check;
 mod designs;
 mod error;
 mod examples;
+mod performance;
 mod report;
 
 use case::Case;

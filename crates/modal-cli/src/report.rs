@@ -4,6 +4,7 @@ use crate::case::Case;
 use crate::check::check_report;
 use crate::designs::design_all;
 use crate::error::CliError;
+use crate::performance::{reductions, step_response, StepFigures};
 use std::path::Path;
 
 /// Builds `case`, prints its modes and state space, designs every
@@ -65,7 +66,7 @@ pub fn run(case: &Case, base: &Path) -> Result<(), CliError> {
     println!();
     let (text, warnings) = check_report(case, plant)?;
     print!("{text}");
-    let (loops, _) = design_all(case, plant)?;
+    let (loops, obs) = design_all(case, plant)?;
     if !loops.is_empty() {
         println!();
         println!("Achieved closed-loop poles (natural frequency Hz, damping):");
@@ -78,6 +79,44 @@ pub fn run(case: &Case, base: &Path) -> Result<(), CliError> {
                 .map(|p| format!("{:.2} Hz / {:.4}", p.natural_frequency_hz, p.damping))
                 .collect();
             println!("  {:<40} {}", l.label, poles.join(", "));
+        }
+    }
+    if !loops.is_empty() {
+        println!();
+        let sensor = plant.sensor_names().first().cloned().unwrap_or_default();
+        let dist = plant.disturbance_names().first().cloned().unwrap_or_default();
+        println!("Performance ({dist} -> {sensor}; step: 1 N at t = 0):");
+        println!(
+            "  {:<40} {:>12} {:>12} {:>14}  resonance peak reduction (dB) per mode",
+            "controller", "peak (m)", "settle (s)", "peak force (N)"
+        );
+        let fmt_step = |f: &Option<StepFigures>| match f {
+            Some(f) => (
+                format!("{:.4e}", f.peak),
+                f.settling_s.map_or("> run".to_string(), |s| format!("{s:.4}")),
+                format!("{:.4}", f.peak_force_n),
+            ),
+            None => ("-".into(), "-".into(), "-".into()),
+        };
+        let open = step_response(case, plant, None, None)?;
+        let (p, s, _) = fmt_step(&open);
+        println!("  {:<40} {p:>12} {s:>12} {:>14}", "open loop", "0");
+        for l in &loops {
+            let red = match reductions(plant, l)? {
+                Ok(peaks) => peaks
+                    .iter()
+                    .map(|m| format!("{}: {:+.1}", m.mode, m.reduction_db))
+                    .collect::<Vec<_>>()
+                    .join("  "),
+                Err(re) => format!("UNSTABLE (real part {re:+.3} 1/s): no dB figure"),
+            };
+            let step = if l.closed.is_stable(1e-9) {
+                step_response(case, plant, Some(l), obs.as_ref())?
+            } else {
+                None
+            };
+            let (p, s, f) = fmt_step(&step);
+            println!("  {:<40} {p:>12} {s:>12} {f:>14}  {red}", l.label);
         }
     }
     for n in &case.notes {
