@@ -19,8 +19,7 @@ fn modalspace(args: &[&str]) -> (i32, String, String) {
 fn reduction(stdout: &str, controller: &str, mode: u32) -> f64 {
     let line = stdout
         .lines()
-        .filter(|l| l.trim_start().starts_with(controller) && l.contains("1: "))
-        .last()
+        .rfind(|l| l.trim_start().starts_with(controller) && l.contains("1: "))
         .unwrap_or_else(|| panic!("no performance line for {controller}:\n{stdout}"));
     let key = format!("{mode}: ");
     let at = line.find(&key).unwrap() + key.len();

@@ -263,3 +263,18 @@ fn coupled_lqr_and_kalman_observer_close_a_stable_loop() {
         Err(DesignError::Shape { .. })
     ));
 }
+
+#[test]
+fn a_lone_mode_on_an_actuator_node_is_still_uncontrollable() {
+    // Regression: with mode 2 alone in the controlled plant, its tiny
+    // participation at node 11 (round-off of sin(pi)) must not pass as
+    // "the best this actuator can do".
+    let model = beam();
+    let plant = plant_5221(&model, 11);
+    let (ctrl, _) = plant.split(&[2]).unwrap();
+    let e = ImscDesign::pole_placement(&ctrl, &[ImscTarget::Damping(ZETA_D)], Allocation::RequireExact).unwrap_err();
+    assert!(matches!(e, DesignError::Uncontrollable { mode: 2, .. }), "{e:?}");
+    assert!(!ctrl.actuator_reaches(0, 0));
+    let (ctrl1, _) = plant.split(&[1]).unwrap();
+    assert!(ctrl1.actuator_reaches(0, 0));
+}

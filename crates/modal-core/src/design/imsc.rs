@@ -180,12 +180,9 @@ impl ImscDesign {
             return Err(DesignError::NoActuators);
         }
         // A mode no actuator reaches cannot be controlled at all.
-        let scale = (0..m)
-            .flat_map(|r| (0..b_l.ncols()).map(move |j| (r, j)))
-            .fold(0.0f64, |a, (r, j)| a.max(b_l[(r, j)].abs()));
         for (r, g) in gains.iter().enumerate() {
-            let reach = (0..b_l.ncols()).fold(0.0f64, |a, j| a.max(b_l[(r, j)].abs()));
-            if reach <= 1e-9 * scale {
+            if !(0..b_l.ncols()).any(|j| plant.actuator_reaches(r, j)) {
+                let reach = (0..b_l.ncols()).fold(0.0f64, |a, j| a.max(b_l[(r, j)].abs()));
                 return Err(DesignError::Uncontrollable {
                     mode: g.mode,
                     detail: format!(

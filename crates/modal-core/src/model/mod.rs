@@ -64,6 +64,8 @@ pub struct ModalModel {
     coordinates: Option<Vec<[f64; 3]>>,
     dofs: Vec<Dof>,
     shapes: Vec<f64>,
+    /// max |phi_r| over every node and DOF, per mode.
+    amplitude: Vec<f64>,
 }
 
 fn check_finite(what: &'static str, v: f64, location: impl FnOnce() -> String) -> Result<(), ModelError> {
@@ -192,6 +194,12 @@ impl ModalModel {
                 value: shapes[pos],
             });
         }
+        let mut amplitude = vec![0.0f64; m];
+        for row in shapes.chunks_exact(m) {
+            for (a, v) in amplitude.iter_mut().zip(row) {
+                *a = a.max(v.abs());
+            }
+        }
         if let Some(c) = &coordinates {
             if c.len() != n_nodes {
                 return Err(ModelError::ShapeMismatch {
@@ -215,7 +223,14 @@ impl ModalModel {
             coordinates,
             dofs,
             shapes,
+            amplitude,
         })
+    }
+
+    /// max |phi_r| over every node and DOF, per mode in model order: the
+    /// scale against which "this point does not move in mode r" is judged.
+    pub fn mode_amplitudes(&self) -> &[f64] {
+        &self.amplitude
     }
 
     /// Number of modes m.
@@ -342,6 +357,7 @@ impl ModalModel {
             coordinates: self.coordinates.clone(),
             dofs: self.dofs.clone(),
             shapes,
+            amplitude: idx.iter().map(|&j| self.amplitude[j]).collect(),
         })
     }
 

@@ -104,6 +104,10 @@ pub struct ModalPlant {
     phi_w: Mat<f64>,
     /// (n_sensors, m): gain times the weighted shape rows at each sensor.
     phi_s: Mat<f64>,
+    /// max |phi_r| over the whole model, per mode.
+    amplitude: Vec<f64>,
+    /// Sum of |weight| of each actuator's entries.
+    actuator_weight: Vec<f64>,
 }
 
 /// Weighted sum of shape rows over a pattern's entries, restricted to the
@@ -198,7 +202,21 @@ impl ModalPlant {
             phi_a,
             phi_w,
             phi_s,
+            amplitude: cols.iter().map(|&j| model.mode_amplitudes()[j]).collect(),
+            actuator_weight: spec
+                .actuators
+                .iter()
+                .map(|p| p.entries.iter().map(|e| e.weight.abs()).sum())
+                .collect(),
         })
+    }
+
+    /// Whether actuator `j` can act on the mode at state position `r`: its
+    /// modal participation |B_L[r, j]| is more than 1e-9 of what the same
+    /// pattern would give at the mode's largest amplitude. False when the
+    /// actuator sits on a node of the mode.
+    pub fn actuator_reaches(&self, r: usize, j: usize) -> bool {
+        self.phi_a[(r, j)].abs() > 1e-9 * self.amplitude[r] * self.actuator_weight[j]
     }
 
     /// Number of modes m (the state has 2m entries).
@@ -376,6 +394,8 @@ impl ModalPlant {
             phi_a: rows(&self.phi_a),
             phi_w: rows(&self.phi_w),
             phi_s: Mat::from_fn(self.phi_s.nrows(), idx.len(), |i, j| self.phi_s[(i, idx[j])]),
+            amplitude: idx.iter().map(|&j| self.amplitude[j]).collect(),
+            actuator_weight: self.actuator_weight.clone(),
         })
     }
 
