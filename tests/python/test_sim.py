@@ -36,11 +36,14 @@ def test_lsim_sine_against_the_analytic_modal_solution():
         a, b = np.linalg.solve([[w * w - W * W, -2 * z * w * W], [2 * z * w * W, w * w - W * W]], [pa, 0.0])
         wd = w * np.sqrt(1 - z * z)
         c1 = -b
-        c2 = -(a * W + z * w * c1) / wd
+        c2 = (z * w * c1 - a * W) / wd  # eta'(0) = a W - z w c1 + wd c2 = 0
         eta = a * np.sin(W * t) + b * np.cos(W * t) + np.exp(-z * w * t) * (c1 * np.cos(wd * t) + c2 * np.sin(wd * t))
         y_exact += ps * eta
-    y, _ = ms.lsim(p.A, p.B, p.C, p.D, u, t, method="ode8")
-    assert np.abs(y[:, 0] - y_exact).max() < 1e-9 * np.abs(y_exact).max()
+    # lsim interpolates the sampled input linearly (scipy semantics): that
+    # alone differs from the true sine by up to (W dt)^2 / 8 = 5e-6 relative.
+    for method in ("ode8", "foh"):
+        y, _ = ms.lsim(p.A, p.B, p.C, p.D, u, t, method=method)
+        assert np.abs(y[:, 0] - y_exact).max() < 1e-5 * np.abs(y_exact).max()
 
 
 def test_zoh_holds_each_sample():
