@@ -72,6 +72,38 @@ fn noise_weight(g: MatRef<'_, f64>, qn: MatRef<'_, f64>) -> Mat<f64> {
     g * qn * g.transpose()
 }
 
+type Solver = fn(
+    MatRef<'_, f64>,
+    MatRef<'_, f64>,
+    MatRef<'_, f64>,
+    MatRef<'_, f64>,
+    Option<MatRef<'_, f64>>,
+) -> Result<RiccatiSolution, RiccatiError>;
+
+/// The estimator as the dual regulator: solve(A', C', G QN G', RN, G NN),
+/// gain transposed.
+fn estimator(
+    solve: Solver,
+    a: MatRef<'_, f64>,
+    g: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+    qn: MatRef<'_, f64>,
+    rn: MatRef<'_, f64>,
+    nn: Option<MatRef<'_, f64>>,
+) -> Result<GainSolution, RiccatiError> {
+    check_g(g, qn)?;
+    let q = noise_weight(g, qn);
+    let s = nn.map(|nn| g * nn);
+    solve(
+        a.transpose(),
+        c.transpose(),
+        q.as_ref(),
+        rn,
+        s.as_ref().map(|s| s.as_ref()),
+    )
+    .map(from_dual)
+}
+
 /// `lqe(A, G, C, QN, RN, NN)`: the steady-state Kalman gain of
 /// x' = A x + G w, y = C x + v with E[ww'] = QN, E[vv'] = RN, E[wv'] = NN:
 /// L = (P C' + G NN) RN^-1, P the stabilising solution of the dual CARE.
@@ -83,17 +115,7 @@ pub fn lqe(
     rn: MatRef<'_, f64>,
     nn: Option<MatRef<'_, f64>>,
 ) -> Result<GainSolution, RiccatiError> {
-    check_g(g, qn)?;
-    let q = noise_weight(g, qn);
-    let s = nn.map(|nn| g * nn);
-    care(
-        a.transpose(),
-        c.transpose(),
-        q.as_ref(),
-        rn,
-        s.as_ref().map(|s| s.as_ref()),
-    )
-    .map(from_dual)
+    estimator(care, a, g, c, qn, rn, nn)
 }
 
 /// `dlqe(A, G, C, QN, RN, NN)`: the discrete steady-state Kalman gain in
@@ -107,17 +129,7 @@ pub fn dlqe(
     rn: MatRef<'_, f64>,
     nn: Option<MatRef<'_, f64>>,
 ) -> Result<GainSolution, RiccatiError> {
-    check_g(g, qn)?;
-    let q = noise_weight(g, qn);
-    let s = nn.map(|nn| g * nn);
-    dare(
-        a.transpose(),
-        c.transpose(),
-        q.as_ref(),
-        rn,
-        s.as_ref().map(|s| s.as_ref()),
-    )
-    .map(from_dual)
+    estimator(dare, a, g, c, qn, rn, nn)
 }
 
 fn check_g(g: MatRef<'_, f64>, qn: MatRef<'_, f64>) -> Result<(), RiccatiError> {
