@@ -39,6 +39,7 @@ from ._native import (
     pbh,
     place,
     place_observer,
+    read_model,
 )
 from .errors import ComputationError, InputError, ModalSpaceError
 
@@ -73,6 +74,7 @@ __all__ = [
     "coupled_lqr",
     "kalman",
     "lsim",
+    "read_model",
     "ModalSpaceError",
     "InputError",
     "ComputationError",

@@ -1,5 +1,6 @@
 """Type stubs of the Rust extension (shapes and units in the docstrings)."""
 
+import os
 from typing import Any, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -53,6 +54,9 @@ class ModalModel:
         n_modes: int = 6,
         damping: float = 0.01,
     ) -> "ModalModel": ...
+    @staticmethod
+    def from_file(path: Union[str, "os.PathLike[str]"]) -> "ModalModel":
+        """A model from UFF, Nastran f06/pch, CalculiX frd, NPZ, JSON or CSV (detected from content)."""
     @property
     def frequencies_hz(self) -> npt.NDArray[np.float64]:
         """(m,) natural frequencies in Hz."""
@@ -255,4 +259,6 @@ def lsim(
     A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, U: ArrayLike, T: ArrayLike, *, X0: Optional[ArrayLike] = None, method: str = "rk4"
 ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """(y (n_t, p), x (n_t, n)); U linear between samples except for "zoh"."""
+def read_model(path: Union[str, "os.PathLike[str]"]) -> Tuple[ModalModel, dict[str, Any]]:
+    """(model, report): format, mass normalisation, coordinate systems, notes."""
 def cli_main(argv: Sequence[str]) -> int: ...

@@ -50,6 +50,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(design::coupled_lqr, m)?,
         wrap_pyfunction!(design::kalman, m)?,
         wrap_pyfunction!(sim::lsim, m)?,
+        wrap_pyfunction!(model::read_model, m)?,
     ] {
         m.add_function(f)?;
     }

@@ -218,6 +218,13 @@ impl PyModalModel {
             .map_err(|e| structure_error(py, e))
     }
 
+    /// from_file(path) -> ModalModel from any supported file (see
+    /// `modalspace.read_model` for the formats and the read report).
+    #[staticmethod]
+    fn from_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
+        read_model(py, path).map(|(m, _)| m)
+    }
+
     /// Natural frequencies (Hz), shape (m,).
     #[getter]
     fn frequencies_hz<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -612,4 +619,38 @@ impl PyStateSpace {
             self.plant.sensor_names().len()
         )
     }
+}
+
+/// read_model(path) -> (ModalModel, report): a modal model from any
+/// supported file (UFF/UNV, Nastran f06/pch, CalculiX frd (+dat), NPZ, JSON,
+/// CSV; the format is detected from the content). `report` is a dict:
+/// "format", "mass_normalisation" ("stated", "rescaled" or "unknown"),
+/// "modal_masses" (when rescaled), "coordinate_systems" ("global",
+/// "transformed-to-global" or "local") with "local_nodes", and "notes".
+#[pyfunction]
+pub fn read_model<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<(PyModalModel, Bound<'py, PyDict>)> {
+    use modal_core::io::{CoordinateSystems, IoError, MassNormalisation};
+    let (inner, report) = py.detach(|| modal_core::io::read_model(&path)).map_err(|e| match e {
+        IoError::Io(_) => pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())),
+        _ => input_error(py, format!("{}: {e}", path.display())),
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("format", format!("{:?}", report.format))?;
+    match &report.mass_normalisation {
+        MassNormalisation::Stated => d.set_item("mass_normalisation", "stated")?,
+        MassNormalisation::Rescaled { modal_masses } => {
+            d.set_item("mass_normalisation", "rescaled")?;
+            d.set_item("modal_masses", modal_masses.clone())?;
+        }
+        MassNormalisation::Unknown => d.set_item("mass_normalisation", "unknown")?,
+    }
+    let (kind, nodes) = match &report.coordinate_systems {
+        CoordinateSystems::Global => ("global", vec![]),
+        CoordinateSystems::TransformedToGlobal { nodes } => ("transformed-to-global", nodes.clone()),
+        CoordinateSystems::Local { nodes } => ("local", nodes.clone()),
+    };
+    d.set_item("coordinate_systems", kind)?;
+    d.set_item("local_nodes", nodes)?;
+    d.set_item("notes", report.notes.clone())?;
+    Ok((PyModalModel { inner }, d))
 }
