@@ -8,7 +8,7 @@ import pytest
 
 import modalspace as ms
 
-FIX = Path(__file__).resolve().parents[2] / "crates" / "modal-core" / "tests" / "fixtures"
+FIX = Path(__file__).resolve().parents[1] / "fixtures"
 
 
 def test_uff_written_by_pyuff_and_the_real_files():

@@ -18,7 +18,7 @@ use std::io::Cursor;
 const ZETA: f64 = 0.02;
 
 fn fixture(name: &str) -> Vec<u8> {
-    let p = format!("{}/tests/fixtures/bracket/{name}", env!("CARGO_MANIFEST_DIR"));
+    let p = format!("{}/../../tests/fixtures/bracket/{name}", env!("CARGO_MANIFEST_DIR"));
     std::fs::read(&p).unwrap_or_else(|e| panic!("{p}: {e}"))
 }
 

@@ -6,7 +6,7 @@ use modal_core::model::Dof;
 use std::io::Cursor;
 
 fn fixture(path: &str) -> Vec<u8> {
-    let p = format!("{}/tests/fixtures/{path}", env!("CARGO_MANIFEST_DIR"));
+    let p = format!("{}/../../tests/fixtures/{path}", env!("CARGO_MANIFEST_DIR"));
     std::fs::read(&p).unwrap_or_else(|e| panic!("{p}: {e}"))
 }
 

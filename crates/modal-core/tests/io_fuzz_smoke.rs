@@ -103,7 +103,7 @@ fn sample() -> ModalModel {
 }
 
 fn seeds() -> Vec<Vec<u8>> {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/");
     let mut out = Vec::new();
     for (name, keep) in [
         ("uff55_translation.uff", usize::MAX),

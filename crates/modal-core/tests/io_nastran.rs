@@ -7,7 +7,7 @@ use modal_core::model::{Dof, ModalModel};
 use std::io::Cursor;
 
 fn fixture(name: &str) -> Vec<u8> {
-    let p = format!("{}/tests/fixtures/nastran/{name}", env!("CARGO_MANIFEST_DIR"));
+    let p = format!("{}/../../tests/fixtures/nastran/{name}", env!("CARGO_MANIFEST_DIR"));
     std::fs::read(&p).unwrap_or_else(|e| panic!("{p}: {e}"))
 }
 

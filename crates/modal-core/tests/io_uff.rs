@@ -6,7 +6,7 @@ use modal_core::io::{read_model, CoordinateSystems, Format, IoError, MassNormali
 use modal_core::model::{Dof, ModalModel};
 
 fn fixture(name: &str) -> String {
-    format!("{}/tests/fixtures/{name}", env!("CARGO_MANIFEST_DIR"))
+    format!("{}/../../tests/fixtures/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
 fn read(name: &str) -> (ModalModel, ReadReport) {
