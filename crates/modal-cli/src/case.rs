@@ -1,14 +1,17 @@
 //! The case file (TOML): what to model, where the actuators, disturbances
-//! and sensors are, which controllers to compare, and how to simulate.
+//! and sensors are, which controllers to compare, how to simulate and what
+//! to write.
 //!
 //! Unknown keys are errors. Every error names the file, the line and the
-//! key, and says what was expected. The schema is documented in
-//! `docs/case-files.md`; the built-in examples (`modalspace examples`) are
-//! complete case files.
+//! key, and says what was expected: syntax and type errors through the TOML
+//! spans, errors found while building (unknown node, uncontrollable mode)
+//! through [`Case::locate`]. The schema is documented in `docs/cli.md`; the
+//! built-in examples (`modalspace examples`) are complete case files.
 
 use crate::error::CliError;
 use modal_core::model::{Dof, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PatternEntry, PlantSpec, Quantity, Sensor};
+use modal_core::sim::{ChirpKind, Signal};
 use modal_core::structures::{
     simply_supported_beam, AnalyticBeamOptions, Beam, BeamTheory, EndCondition, FeBeam, Material, RectangularSection,
 };
@@ -36,15 +39,24 @@ pub struct Case {
     /// Controlled modes, controllers and observer.
     #[serde(default)]
     pub control: Option<ControlSection>,
-    /// Step-response simulation settings.
+    /// Time simulation settings and runs.
     #[serde(default)]
     pub simulation: Option<SimulationSection>,
+    /// Frequency response settings.
+    #[serde(default)]
+    pub frf: Option<FrfSection>,
+    /// What `--out` writes.
+    #[serde(default)]
+    pub output: Option<OutputSection>,
     /// Free-text notes carried into the summary.
     #[serde(default)]
     pub notes: Vec<String>,
+    /// The file's text and name, for [`Case::locate`].
+    #[serde(skip)]
+    source: (String, String),
 }
 
-/// Step-response simulation: a 1 N step on the first disturbance.
+/// Time simulation: every run drives the open loop and each controller.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSection {
@@ -57,91 +69,252 @@ pub struct SimulationSection {
     /// Integrator: "ode1" .. "ode5", "ode8".
     #[serde(default = "default_solver")]
     pub solver: String,
+    /// The runs; none means one 1 N step on the first disturbance.
+    #[serde(default)]
+    pub runs: Vec<RunSpec>,
 }
 
-fn default_dt() -> f64 {
-    1e-4
-}
-fn default_duration() -> f64 {
-    0.5
-}
-fn default_solver() -> String {
-    "ode4".into()
-}
-
-/// The model source.
+/// One simulated scenario: a signal on one disturbance input.
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields, tag = "source", rename_all = "kebab-case")]
-pub enum ModelSection {
-    /// The analytic simply supported Euler-Bernoulli beam.
-    Beam {
-        #[serde(flatten)]
-        beam: BeamParams,
-        /// Number of equally spaced nodes (ids 1..n).
-        #[serde(default = "default_nodes")]
-        n_nodes: usize,
-        /// Carry slopes (rz) beside deflections (y).
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Name (file names, reports).
+    pub name: String,
+    /// Disturbance name (default: the first).
+    #[serde(default)]
+    pub disturbance: Option<String>,
+    /// The signal.
+    pub signal: SignalSpec,
+}
+
+/// A disturbance signal (forces in N, times in s, frequencies in Hz).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields, tag = "type", rename_all = "kebab-case")]
+pub enum SignalSpec {
+    /// `amplitude_n` from `t0_s` on.
+    Step {
+        /// Height (N).
+        #[serde(default = "one")]
+        amplitude_n: f64,
+        /// Start (s).
         #[serde(default)]
-        rotations: bool,
-        #[serde(flatten)]
-        modes: ModeParams,
+        t0_s: f64,
     },
-    /// The FE beam in bending.
-    FeBeam {
-        #[serde(flatten)]
-        beam: BeamParams,
-        /// Number of elements (nodes 1..n+1).
-        #[serde(default = "default_elements")]
-        n_elements: usize,
-        /// "timoshenko" or "euler-bernoulli".
-        #[serde(default = "default_theory")]
-        theory: String,
-        /// Shear correction factor (Timoshenko).
-        #[serde(default = "default_shear")]
-        shear_factor: f64,
-        /// Support at node 1: "pinned", "clamped", "free".
-        #[serde(default = "default_end")]
-        left: String,
-        /// Support at the last node.
-        #[serde(default = "default_end")]
-        right: String,
-        #[serde(flatten)]
-        modes: ModeParams,
+    /// A Dirac impulse of `area_ns` (N s) at `t0_s`.
+    Impulse {
+        /// Area (N s).
+        #[serde(default = "one")]
+        area_ns: f64,
+        /// Time (s).
+        #[serde(default)]
+        t0_s: f64,
+    },
+    /// A sine.
+    Sine {
+        /// Amplitude (N).
+        #[serde(default = "one")]
+        amplitude_n: f64,
+        /// Frequency (Hz).
+        frequency_hz: f64,
+        /// Phase (rad).
+        #[serde(default)]
+        phase_rad: f64,
+    },
+    /// A swept sine from f0_hz to f1_hz over `sweep_s` (default: the run).
+    Chirp {
+        /// Amplitude (N).
+        #[serde(default = "one")]
+        amplitude_n: f64,
+        /// Start frequency (Hz).
+        f0_hz: f64,
+        /// End frequency (Hz).
+        f1_hz: f64,
+        /// Sweep duration (s); default the simulation duration.
+        #[serde(default)]
+        sweep_s: Option<f64>,
+        /// "linear" or "log".
+        #[serde(default = "default_law")]
+        law: String,
+    },
+    /// Band-limited white noise (seeded, reproducible).
+    Noise {
+        /// Two-sided power spectral density (N^2 s).
+        psd_n2s: f64,
+        /// Hold time (s); default the simulation step.
+        #[serde(default)]
+        sample_time_s: Option<f64>,
+        /// Seed.
+        #[serde(default)]
+        seed: u64,
     },
 }
 
-/// Beam geometry and material (SI units).
+/// Frequency-response grid.
 #[derive(Debug, Deserialize)]
-pub struct BeamParams {
+#[serde(deny_unknown_fields)]
+pub struct FrfSection {
+    /// Lowest frequency (Hz); default half the first mode's.
+    #[serde(default)]
+    pub f0_hz: Option<f64>,
+    /// Highest frequency (Hz); default 1.5 times the last mode's.
+    #[serde(default)]
+    pub f1_hz: Option<f64>,
+    /// Number of log-spaced points.
+    #[serde(default = "default_points")]
+    pub points: usize,
+}
+
+/// What `--out DIR` writes besides summary.json.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSection {
+    /// Time series as CSV (one file per run).
+    #[serde(default = "yes")]
+    pub csv: bool,
+    /// Time series as NPZ (one file per run).
+    #[serde(default = "yes")]
+    pub npz: bool,
+    /// Plots as SVG and PNG.
+    #[serde(default = "yes")]
+    pub plots: bool,
+    /// Keep every `decimation`-th sample in the written time series.
+    #[serde(default = "one_usize")]
+    pub decimation: usize,
+}
+
+impl Default for OutputSection {
+    fn default() -> Self {
+        Self {
+            csv: true,
+            npz: true,
+            plots: true,
+            decimation: 1,
+        }
+    }
+}
+
+/// The model source and its parameters: one flat table so every key keeps
+/// its line in error messages. Keys that do not apply to `source` are
+/// errors too (checked in [`Case::build`]).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    /// "beam" (analytic simply supported), "fe-beam", "bracket" (the built-in
+    /// CalculiX bracket) or "file".
+    pub source: String,
+    /// Model file (UFF, Nastran .pch/.f06, CalculiX .frd, NPZ, JSON, CSV),
+    /// relative to the case file (`source = "file"`).
+    #[serde(default)]
+    pub path: Option<String>,
     /// Length (m).
-    #[serde(default = "default_length")]
-    pub length_m: f64,
+    #[serde(default)]
+    pub length_m: Option<f64>,
     /// Width (m).
-    #[serde(default = "default_width")]
-    pub width_m: f64,
+    #[serde(default)]
+    pub width_m: Option<f64>,
     /// Height (m).
-    #[serde(default = "default_height")]
-    pub height_m: f64,
+    #[serde(default)]
+    pub height_m: Option<f64>,
     /// Young's modulus (Pa).
-    #[serde(default = "default_e")]
-    pub youngs_modulus_pa: f64,
+    #[serde(default)]
+    pub youngs_modulus_pa: Option<f64>,
     /// Density (kg/m^3).
-    #[serde(default = "default_rho")]
-    pub density_kg_m3: f64,
+    #[serde(default)]
+    pub density_kg_m3: Option<f64>,
     /// Poisson's ratio.
-    #[serde(default = "default_nu")]
-    pub poisson_ratio: f64,
+    #[serde(default)]
+    pub poisson_ratio: Option<f64>,
+    /// Analytic beam: number of equally spaced nodes (ids 1..n).
+    #[serde(default)]
+    pub n_nodes: Option<usize>,
+    /// Analytic beam: carry slopes (rz) beside deflections (y).
+    #[serde(default)]
+    pub rotations: Option<bool>,
+    /// FE beam: number of elements (nodes 1..n+1).
+    #[serde(default)]
+    pub n_elements: Option<usize>,
+    /// FE beam: "timoshenko" or "euler-bernoulli".
+    #[serde(default)]
+    pub theory: Option<String>,
+    /// FE beam: shear correction factor (Timoshenko).
+    #[serde(default)]
+    pub shear_factor: Option<f64>,
+    /// FE beam: support at node 1: "pinned", "clamped", "free".
+    #[serde(default)]
+    pub left: Option<String>,
+    /// FE beam: support at the last node.
+    #[serde(default)]
+    pub right: Option<String>,
+    /// Number of modes computed (beams) or kept (files, lowest first).
+    #[serde(default)]
+    pub n_modes: Option<usize>,
+    /// Damping ratio of every mode, or one per mode (default 0.01).
+    #[serde(default)]
+    pub damping: Option<OneOrMany>,
 }
 
-/// Modes to keep and their damping.
-#[derive(Debug, Deserialize)]
-pub struct ModeParams {
-    /// Number of modes computed / kept.
-    #[serde(default = "default_modes")]
-    pub n_modes: usize,
-    /// Damping ratio of every mode, or one per mode.
-    #[serde(default = "default_damping")]
-    pub damping: OneOrMany,
+/// The keys of [model] each source accepts (besides `source`).
+const MODEL_KEYS: &[(&str, &[&str])] = &[
+    (
+        "beam",
+        &[
+            "length_m",
+            "width_m",
+            "height_m",
+            "youngs_modulus_pa",
+            "density_kg_m3",
+            "poisson_ratio",
+            "n_nodes",
+            "rotations",
+            "n_modes",
+            "damping",
+        ],
+    ),
+    (
+        "fe-beam",
+        &[
+            "length_m",
+            "width_m",
+            "height_m",
+            "youngs_modulus_pa",
+            "density_kg_m3",
+            "poisson_ratio",
+            "n_elements",
+            "theory",
+            "shear_factor",
+            "left",
+            "right",
+            "n_modes",
+            "damping",
+        ],
+    ),
+    ("bracket", &["n_modes", "damping"]),
+    ("file", &["path", "n_modes", "damping"]),
+];
+
+impl ModelSection {
+    /// The keys given (besides `source`).
+    fn given(&self) -> Vec<&'static str> {
+        let present = [
+            ("path", self.path.is_some()),
+            ("length_m", self.length_m.is_some()),
+            ("width_m", self.width_m.is_some()),
+            ("height_m", self.height_m.is_some()),
+            ("youngs_modulus_pa", self.youngs_modulus_pa.is_some()),
+            ("density_kg_m3", self.density_kg_m3.is_some()),
+            ("poisson_ratio", self.poisson_ratio.is_some()),
+            ("n_nodes", self.n_nodes.is_some()),
+            ("rotations", self.rotations.is_some()),
+            ("n_elements", self.n_elements.is_some()),
+            ("theory", self.theory.is_some()),
+            ("shear_factor", self.shear_factor.is_some()),
+            ("left", self.left.is_some()),
+            ("right", self.right.is_some()),
+            ("n_modes", self.n_modes.is_some()),
+            ("damping", self.damping.is_some()),
+        ];
+        present.iter().filter(|(_, p)| *p).map(|(k, _)| *k).collect()
+    }
 }
 
 /// A scalar or a list.
@@ -180,7 +353,8 @@ pub struct PatternSpec {
     /// Weighted entries [[node, "dof", weight], ...] instead of node/dof.
     #[serde(default)]
     pub entries: Option<Vec<(u64, String, f64)>>,
-    /// Force limit |F| <= limit (N), actuators only.
+    /// Force limit |F| <= limit (N), actuators only: the simulated force
+    /// saturates there.
     #[serde(default)]
     pub limit_n: Option<f64>,
 }
@@ -201,7 +375,7 @@ pub struct SensorSpec {
     /// "displacement", "velocity" or "acceleration".
     pub quantity: String,
     /// Gain (output per SI unit).
-    #[serde(default = "default_gain")]
+    #[serde(default = "one")]
     pub gain: f64,
     /// Weighted entries instead of node/dof.
     #[serde(default)]
@@ -247,6 +421,13 @@ pub enum ControllerSpec {
         #[serde(default = "default_target")]
         damping: OneOrMany,
     },
+    /// Coupled LQR on the controlled modal state with the energy weighting
+    /// Q = 1/2 blockdiag(Omega^2, I) (J).
+    CoupledLqr {
+        /// R: one value for every actuator, or one per actuator (1/N^2 J).
+        #[serde(default = "default_r")]
+        r: OneOrMany,
+    },
 }
 
 /// The observer.
@@ -263,49 +444,46 @@ pub enum ObserverSpec {
         #[serde(default)]
         modes: Option<Vec<u32>>,
     },
+    /// Steady-state Kalman filter on `modes`: process noise through the
+    /// disturbance inputs (N^2 s), sensor noise (sensor unit^2 s).
+    Kalman {
+        /// Process noise intensity, one or one per disturbance.
+        #[serde(default = "one_many")]
+        process_noise: OneOrMany,
+        /// Sensor noise intensity, one or one per sensor.
+        sensor_noise: OneOrMany,
+        /// Observed modes (must include the controlled ones).
+        #[serde(default)]
+        modes: Option<Vec<u32>>,
+    },
 }
 
-fn default_nodes() -> usize {
-    21
+fn default_dt() -> f64 {
+    1e-4
 }
-fn default_elements() -> usize {
-    20
+fn default_duration() -> f64 {
+    0.5
 }
-fn default_theory() -> String {
-    "timoshenko".into()
+fn default_solver() -> String {
+    "ode4".into()
 }
-fn default_shear() -> f64 {
-    5.0 / 6.0
+fn default_law() -> String {
+    "linear".into()
 }
-fn default_end() -> String {
-    "pinned".into()
+fn default_points() -> usize {
+    2000
 }
-fn default_length() -> f64 {
+fn yes() -> bool {
+    true
+}
+fn one() -> f64 {
     1.0
 }
-fn default_width() -> f64 {
-    0.1
+fn one_usize() -> usize {
+    1
 }
-fn default_height() -> f64 {
-    0.01
-}
-fn default_e() -> f64 {
-    70e9
-}
-fn default_rho() -> f64 {
-    2700.0
-}
-fn default_nu() -> f64 {
-    0.33
-}
-fn default_modes() -> usize {
-    6
-}
-fn default_damping() -> OneOrMany {
-    OneOrMany::One(0.01)
-}
-fn default_gain() -> f64 {
-    1.0
+fn one_many() -> OneOrMany {
+    OneOrMany::One(1.0)
 }
 fn default_target() -> OneOrMany {
     OneOrMany::One(std::f64::consts::FRAC_1_SQRT_2)
@@ -325,17 +503,33 @@ fn line_of(text: &str, pos: usize) -> usize {
     text[..pos.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
 }
 
+/// Splits "a[1].b.c" into the table path ("a", Some(1)) and the key "b"
+/// (nested inline keys such as "c" are searched on the key's line).
+fn split_key(key: &str) -> (String, Option<usize>, Option<String>) {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = if parts.len() > 1 { parts.pop().map(str::to_string) } else { None };
+    let mut table = parts.join(".");
+    let mut index = None;
+    if let Some(open) = table.rfind('[') {
+        index = table[open + 1..table.len() - 1].parse().ok();
+        table.truncate(open);
+    }
+    (table, index, last)
+}
+
 impl Case {
     /// Parses a case file's text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Self, CliError> {
-        toml::from_str(text).map_err(|e| {
+        let mut case: Case = toml::from_str(text).map_err(|e| {
             let line = e.span().map(|s| line_of(text, s.start));
             let msg = e.message().trim().to_string();
             match line {
                 Some(l) => CliError::Input(format!("{origin}:{l}: {msg}")),
                 None => CliError::Input(format!("{origin}: {msg}")),
             }
-        })
+        })?;
+        case.source = (text.to_string(), origin.to_string());
+        Ok(case)
     }
 
     /// Reads and parses a case file.
@@ -344,22 +538,147 @@ impl Case {
             .map_err(|e| CliError::Input(format!("{}: cannot read the case file: {e}", path.display())))?;
         Self::parse(&text, &path.display().to_string())
     }
+
+    /// The line of `key` (e.g. "actuators[0].node", "model.n_modes",
+    /// "control.controllers[1]") in the case text: the key's own line when
+    /// found, else its table's header line.
+    pub fn line_of_key(&self, key: &str) -> Option<usize> {
+        let (table, index, leaf) = split_key(key);
+        let text = &self.source.0;
+        let mut count = 0usize;
+        let mut in_table = false;
+        let mut header = None;
+        for (i, raw) in text.lines().enumerate() {
+            let line = raw.trim();
+            if line.starts_with('[') {
+                let name = line.trim_start_matches('[');
+                let name = name[..name.find(']').unwrap_or(name.len())].trim();
+                in_table = false;
+                if name == table {
+                    let want = index.unwrap_or(0);
+                    if line.starts_with("[[") {
+                        in_table = count == want;
+                        count += 1;
+                    } else {
+                        in_table = true;
+                    }
+                    if in_table {
+                        header = Some(i + 1);
+                    }
+                }
+                continue;
+            }
+            if in_table {
+                if let Some(leaf) = &leaf {
+                    let k = line.split('=').next().unwrap_or("").trim();
+                    if k == leaf {
+                        return Some(i + 1);
+                    }
+                }
+            }
+            // A key of the root table naming a sub-table inline:
+            // `observer = { ... }` under [control].
+        }
+        header
+    }
+
+    /// `msg` prefixed by the file, the line of `key` and the key.
+    pub fn err(&self, key: &str, msg: impl std::fmt::Display) -> CliError {
+        CliError::Input(self.message(key, msg))
+    }
+
+    /// The located message of [`Case::err`].
+    pub fn message(&self, key: &str, msg: impl std::fmt::Display) -> String {
+        match self.line_of_key(key) {
+            Some(l) => format!("{}:{l}: {key}: {msg}", self.source.1),
+            None => format!("{}: {key}: {msg}", self.source.1),
+        }
+    }
+
+    /// The output options (defaults when the section is absent).
+    pub fn output(&self) -> OutputSection {
+        self.output.as_ref().map_or_else(OutputSection::default, |o| OutputSection {
+            csv: o.csv,
+            npz: o.npz,
+            plots: o.plots,
+            decimation: o.decimation.max(1),
+        })
+    }
 }
 
-fn parse_dof(s: &str, what: &str) -> Result<Dof, CliError> {
-    s.parse::<Dof>().map_err(|e| CliError::Input(format!("{what}: {e}")))
+impl SignalSpec {
+    /// The simulator's signal; `duration_s` and `dt_s` are the run's.
+    pub fn signal(&self, duration_s: f64, dt_s: f64) -> Result<Signal, String> {
+        let pos = |v: f64, what: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(format!("{what}: expected a finite value > 0, got {v}"))
+            }
+        };
+        Ok(match self {
+            SignalSpec::Step { amplitude_n, t0_s } => Signal::Step {
+                amplitude: *amplitude_n,
+                t0: *t0_s,
+            },
+            SignalSpec::Impulse { area_ns, t0_s } => Signal::Impulse {
+                area: *area_ns,
+                t0: *t0_s,
+            },
+            SignalSpec::Sine {
+                amplitude_n,
+                frequency_hz,
+                phase_rad,
+            } => Signal::Sine {
+                amplitude: *amplitude_n,
+                frequency_hz: pos(*frequency_hz, "frequency_hz")?,
+                phase_rad: *phase_rad,
+                t0: 0.0,
+            },
+            SignalSpec::Chirp {
+                amplitude_n,
+                f0_hz,
+                f1_hz,
+                sweep_s,
+                law,
+            } => Signal::Chirp {
+                amplitude: *amplitude_n,
+                f0_hz: pos(*f0_hz, "f0_hz")?,
+                f1_hz: pos(*f1_hz, "f1_hz")?,
+                t1: pos(sweep_s.unwrap_or(duration_s), "sweep_s")?,
+                kind: match law.as_str() {
+                    "linear" => ChirpKind::Linear,
+                    "log" => ChirpKind::Logarithmic,
+                    l => return Err(format!("law: expected \"linear\" or \"log\", got {l:?}")),
+                },
+                t0: 0.0,
+            },
+            SignalSpec::Noise {
+                psd_n2s,
+                sample_time_s,
+                seed,
+            } => Signal::WhiteNoise {
+                psd: pos(*psd_n2s, "psd_n2s")?,
+                sample_time: pos(sample_time_s.unwrap_or(dt_s), "sample_time_s")?,
+                seed: *seed,
+            },
+        })
+    }
+}
+
+fn parse_dof(s: &str) -> Result<Dof, String> {
+    s.parse::<Dof>().map_err(|e| e.to_string())
 }
 
 fn entries(
     node: Option<u64>,
     dof: &Option<String>,
     list: &Option<Vec<(u64, String, f64)>>,
-    what: &str,
-) -> Result<Vec<PatternEntry>, CliError> {
+) -> Result<Vec<PatternEntry>, (&'static str, String)> {
     match (node, dof, list) {
         (Some(node), Some(d), None) => Ok(vec![PatternEntry {
             node,
-            dof: parse_dof(d, what)?,
+            dof: parse_dof(d).map_err(|e| ("dof", e))?,
             weight: 1.0,
         }]),
         (None, None, Some(list)) => list
@@ -367,14 +686,15 @@ fn entries(
             .map(|(node, d, weight)| {
                 Ok(PatternEntry {
                     node: *node,
-                    dof: parse_dof(d, what)?,
+                    dof: parse_dof(d).map_err(|e| ("entries", e))?,
                     weight: *weight,
                 })
             })
             .collect(),
-        _ => Err(CliError::Input(format!(
-            "{what}: give either `node` and `dof`, or `entries = [[node, \"dof\", weight], ...]`"
-        ))),
+        _ => Err((
+            "node",
+            "give either `node` and `dof`, or `entries = [[node, \"dof\", weight], ...]`".into(),
+        )),
     }
 }
 
@@ -388,109 +708,155 @@ pub struct Built {
     pub limits_n: Vec<f64>,
     /// Where the model came from, for reports.
     pub model_description: String,
+    /// Notes of the model reader (normalisation, conversions).
+    pub model_notes: Vec<String>,
 }
 
-fn beam_of(p: &BeamParams) -> Beam {
-    Beam {
-        length_m: p.length_m,
-        section: RectangularSection {
-            width_m: p.width_m,
-            height_m: p.height_m,
-        },
-        material: Material {
-            youngs_modulus_pa: p.youngs_modulus_pa,
-            density_kg_m3: p.density_kg_m3,
-            poisson_ratio: p.poisson_ratio,
-        },
-    }
-}
-
-fn end(s: &str, key: &str) -> Result<EndCondition, CliError> {
+fn end(s: &str) -> Result<EndCondition, String> {
     match s {
         "pinned" => Ok(EndCondition::Pinned),
         "clamped" => Ok(EndCondition::Clamped),
         "free" => Ok(EndCondition::Free),
-        _ => Err(CliError::Input(format!(
-            "model.{key}: expected \"pinned\", \"clamped\" or \"free\", got {s:?}"
-        ))),
+        _ => Err(format!("expected \"pinned\", \"clamped\" or \"free\", got {s:?}")),
     }
 }
 
-fn damped(mut model: ModalModel, damping: &OneOrMany) -> Result<ModalModel, CliError> {
+fn damped(mut model: ModalModel, damping: &OneOrMany) -> Result<ModalModel, String> {
     let z = damping.values();
     let modes = model.mode_numbers().to_vec();
     match z.len() {
         1 => model.set_damping_all(z[0]),
         n if n == modes.len() => modes.iter().zip(&z).try_for_each(|(&m, &v)| model.set_damping(m, v)),
-        n => {
-            return Err(CliError::Input(format!(
-                "model.damping: expected 1 or {} values, got {n}",
-                modes.len()
-            )))
-        }
+        n => return Err(format!("expected 1 or {} values, got {n}", modes.len())),
     }
-    .map_err(|e| CliError::Input(format!("model.damping: {e}")))?;
+    .map_err(|e| e.to_string())?;
     Ok(model)
 }
 
+/// The built-in CalculiX bracket (tests/fixtures/bracket): 1430 nodes,
+/// U1-U3, 10 mass-normalised modes.
+pub fn bracket_model() -> Result<(ModalModel, Vec<String>), String> {
+    const FRD: &[u8] = include_bytes!("../../../tests/fixtures/bracket/bracket.frd");
+    const DAT: &[u8] = include_bytes!("../../../tests/fixtures/bracket/bracket.dat");
+    modal_core::io::calculix::read_frd_with_dat(FRD, DAT)
+        .map(|r| (r.0, vec![]))
+        .map_err(|e| e.to_string())
+}
+
+/// Reads a model file of any supported format.
+pub fn file_model(path: &Path) -> Result<(ModalModel, Vec<String>), String> {
+    let (model, report) = modal_core::io::read_model(path).map_err(|e| e.to_string())?;
+    let mut notes = vec![format!(
+        "{}: {:?}, mass normalisation {:?}",
+        path.display(),
+        report.format,
+        report.mass_normalisation
+    )];
+    notes.extend(report.notes);
+    Ok((model, notes))
+}
+
 impl Case {
-    /// Builds the model and the plant (every modelled mode). `_base` is the
-    /// case file's folder, for relative model paths.
-    pub fn build(&self, _base: &Path) -> Result<Built, CliError> {
-        let (model, description) = match &self.model {
-            ModelSection::Beam {
-                beam,
-                n_nodes,
-                rotations,
-                modes,
-            } => {
+    /// The model of the case and a description and reader notes.
+    pub fn build_model(&self, base: &Path) -> Result<(ModalModel, String, Vec<String>), CliError> {
+        let m = &self.model;
+        let Some((_, keys)) = MODEL_KEYS.iter().find(|(s, _)| *s == m.source) else {
+            return Err(self.err(
+                "model.source",
+                format!(
+                    "expected \"beam\", \"fe-beam\", \"bracket\" or \"file\", got {:?}",
+                    m.source
+                ),
+            ));
+        };
+        if let Some(k) = m.given().into_iter().find(|k| !keys.contains(k)) {
+            return Err(self.err(
+                &format!("model.{k}"),
+                format!("not a key of source = {:?} (its keys: {})", m.source, keys.join(", ")),
+            ));
+        }
+        let beam = || Beam {
+            length_m: m.length_m.unwrap_or(1.0),
+            section: RectangularSection {
+                width_m: m.width_m.unwrap_or(0.1),
+                height_m: m.height_m.unwrap_or(0.01),
+            },
+            material: Material {
+                youngs_modulus_pa: m.youngs_modulus_pa.unwrap_or(70e9),
+                density_kg_m3: m.density_kg_m3.unwrap_or(2700.0),
+                poisson_ratio: m.poisson_ratio.unwrap_or(0.33),
+            },
+        };
+        let n_modes = m.n_modes.unwrap_or(6);
+        let bad = |key: &str, e: String| self.err(&format!("model.{key}"), e);
+        let (model, description, notes) = match m.source.as_str() {
+            "beam" => {
+                let n_nodes = m.n_nodes.unwrap_or(21);
                 let opts = AnalyticBeamOptions {
-                    n_modes: modes.n_modes,
-                    n_nodes: *n_nodes,
+                    n_modes,
+                    n_nodes,
                     damping: 0.0,
-                    rotations: *rotations,
+                    rotations: m.rotations.unwrap_or(false),
                 };
-                let m =
-                    simply_supported_beam(&beam_of(beam), &opts).map_err(|e| CliError::Input(format!("model: {e}")))?;
+                let model = simply_supported_beam(&beam(), &opts).map_err(|e| bad("source", e.to_string()))?;
                 (
-                    damped(m, &modes.damping)?,
+                    model,
                     format!("analytic simply supported beam, {n_nodes} nodes"),
+                    vec![],
                 )
             }
-            ModelSection::FeBeam {
-                beam,
-                n_elements,
-                theory,
-                shear_factor,
-                left,
-                right,
-                modes,
-            } => {
-                let theory = match theory.as_str() {
+            "fe-beam" => {
+                let theory = match m.theory.as_deref().unwrap_or("timoshenko") {
                     "timoshenko" => BeamTheory::Timoshenko {
-                        shear_factor: *shear_factor,
+                        shear_factor: m.shear_factor.unwrap_or(5.0 / 6.0),
                     },
                     "euler-bernoulli" => BeamTheory::EulerBernoulli,
                     t => {
-                        return Err(CliError::Input(format!(
-                            "model.theory: expected \"timoshenko\" or \"euler-bernoulli\", got {t:?}"
-                        )))
+                        return Err(bad(
+                            "theory",
+                            format!("expected \"timoshenko\" or \"euler-bernoulli\", got {t:?}"),
+                        ))
                     }
                 };
+                let n_elements = m.n_elements.unwrap_or(20);
                 let fe = FeBeam {
-                    beam: beam_of(beam),
-                    n_elements: *n_elements,
+                    beam: beam(),
+                    n_elements,
                     theory,
-                    left: end(left, "left")?,
-                    right: end(right, "right")?,
+                    left: end(m.left.as_deref().unwrap_or("pinned")).map_err(|e| bad("left", e))?,
+                    right: end(m.right.as_deref().unwrap_or("pinned")).map_err(|e| bad("right", e))?,
                 };
-                let m = fe
-                    .solve(modes.n_modes, 0.0)
-                    .map_err(|e| CliError::Input(format!("model: {e}")))?
-                    .model;
-                (damped(m, &modes.damping)?, format!("FE beam, {n_elements} elements"))
+                let model = fe.solve(n_modes, 0.0).map_err(|e| bad("source", e.to_string()))?.model;
+                (model, format!("FE beam, {n_elements} elements"), vec![])
+            }
+            "bracket" => {
+                let (model, notes) = bracket_model().map_err(|e| bad("source", e))?;
+                let model = match m.n_modes {
+                    Some(n) => model.truncate(n).map_err(|e| bad("n_modes", e.to_string()))?,
+                    None => model,
+                };
+                (model, "CalculiX bracket (built in), C3D20R".to_string(), notes)
+            }
+            _ => {
+                let Some(path) = &m.path else {
+                    return Err(bad("source", "source = \"file\" needs `path`".into()));
+                };
+                let (model, notes) = file_model(&base.join(path)).map_err(|e| bad("path", e))?;
+                let model = match m.n_modes {
+                    Some(n) => model.truncate(n).map_err(|e| bad("n_modes", e.to_string()))?,
+                    None => model,
+                };
+                (model, format!("file {path}"), notes)
             }
         };
+        let model = damped(model, m.damping.as_ref().unwrap_or(&OneOrMany::One(0.01))).map_err(|e| bad("damping", e))?;
+        Ok((model, description, notes))
+    }
+
+    /// Builds the model and the plant (every modelled mode). `base` is the
+    /// case file's folder, for relative model paths.
+    pub fn build(&self, base: &Path) -> Result<Built, CliError> {
+        let (model, description, model_notes) = self.build_model(base)?;
         let point_name = |name: &Option<String>, e: &[PatternEntry], prefix: &str| {
             name.clone()
                 .unwrap_or_else(|| format!("{prefix}{}@{}", e[0].dof, e[0].node))
@@ -498,40 +864,60 @@ impl Case {
         let mut actuators = Vec::new();
         let mut limits_n = Vec::new();
         for (k, a) in self.actuators.iter().enumerate() {
-            let e = entries(a.node, &a.dof, &a.entries, &format!("actuators[{k}]"))?;
+            let e =
+                entries(a.node, &a.dof, &a.entries).map_err(|(key, m)| self.err(&format!("actuators[{k}].{key}"), m))?;
             actuators.push(LoadPattern::new(point_name(&a.name, &e, ""), e));
             let limit = a.limit_n.unwrap_or(f64::INFINITY);
             if limit.is_nan() || limit <= 0.0 {
-                return Err(CliError::Input(format!(
-                    "actuators[{k}].limit_n: expected > 0, got {limit}"
-                )));
+                return Err(self.err(&format!("actuators[{k}].limit_n"), format!("expected > 0, got {limit}")));
             }
             limits_n.push(limit);
         }
         let mut disturbances = Vec::new();
         for (k, a) in self.disturbances.iter().enumerate() {
             if a.limit_n.is_some() {
-                return Err(CliError::Input(format!(
-                    "disturbances[{k}].limit_n: force limits belong to actuators"
-                )));
+                return Err(self.err(
+                    &format!("disturbances[{k}].limit_n"),
+                    "force limits belong to actuators",
+                ));
             }
-            let e = entries(a.node, &a.dof, &a.entries, &format!("disturbances[{k}]"))?;
+            let e = entries(a.node, &a.dof, &a.entries)
+                .map_err(|(key, m)| self.err(&format!("disturbances[{k}].{key}"), m))?;
             disturbances.push(LoadPattern::new(point_name(&a.name, &e, ""), e));
         }
         let mut sensors = Vec::new();
         for (k, s) in self.sensors.iter().enumerate() {
-            let what = format!("sensors[{k}]");
-            let e = entries(s.node, &s.dof, &s.entries, &what)?;
+            let e =
+                entries(s.node, &s.dof, &s.entries).map_err(|(key, m)| self.err(&format!("sensors[{k}].{key}"), m))?;
             let quantity: Quantity = s
                 .quantity
                 .parse()
-                .map_err(|m| CliError::Input(format!("{what}.quantity: {m}")))?;
+                .map_err(|m| self.err(&format!("sensors[{k}].quantity"), m))?;
             sensors.push(Sensor {
                 name: point_name(&s.name, &e, &format!("{}:", quantity.as_str())),
                 quantity,
                 gain: s.gain,
                 entries: e,
             });
+        }
+        // Unknown nodes and DOFs, named by their key.
+        let check = |list: &[PatternEntry], key: String, single: bool| -> Result<(), CliError> {
+            for e in list {
+                if let Err(err) = model.mode_shape(e.node, e.dof) {
+                    let k = if single { format!("{key}.node") } else { format!("{key}.entries") };
+                    return Err(self.err(&k, err));
+                }
+            }
+            Ok(())
+        };
+        for (k, a) in self.actuators.iter().enumerate() {
+            check(&actuators[k].entries, format!("actuators[{k}]"), a.node.is_some())?;
+        }
+        for (k, a) in self.disturbances.iter().enumerate() {
+            check(&disturbances[k].entries, format!("disturbances[{k}]"), a.node.is_some())?;
+        }
+        for (k, s) in self.sensors.iter().enumerate() {
+            check(&sensors[k].entries, format!("sensors[{k}]"), s.node.is_some())?;
         }
         let plant = ModalPlant::new(
             &model,
@@ -542,12 +928,29 @@ impl Case {
                 sensors: &sensors,
             },
         )
-        .map_err(|e| CliError::Input(e.to_string()))?;
+        .map_err(|e| self.err("model", e))?;
         Ok(Built {
             model,
             plant,
             limits_n,
             model_description: description,
+            model_notes,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_are_located_in_array_tables_and_sections() {
+        let text = "[model]\nsource = \"beam\"\nn_modes = 6\n\n[[actuators]]\nnode = 1\ndof = \"y\"\n\n[[actuators]]\nnode = 2\ndof = \"y\"\n";
+        let case = Case::parse(text, "t.toml").unwrap();
+        assert_eq!(case.line_of_key("model.n_modes"), Some(3));
+        assert_eq!(case.line_of_key("actuators[1].node"), Some(10));
+        assert_eq!(case.line_of_key("actuators[0].dof"), Some(7));
+        assert_eq!(case.line_of_key("actuators[1].limit_n"), Some(9));
+        assert_eq!(case.line_of_key("control.modes"), None);
     }
 }

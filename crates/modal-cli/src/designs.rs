@@ -7,6 +7,7 @@ use faer::Mat;
 use modal_core::analysis::closed_loop::{closed_loop, ClosedLoop};
 use modal_core::design::coupled::coupled_pole_placement;
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+use modal_core::design::lqr::{coupled_lqr, kalman_observer};
 use modal_core::design::observer::{luenberger, ObserverDesign};
 use modal_core::design::place::PlaceOptions;
 use modal_core::plant::ModalPlant;
@@ -23,37 +24,64 @@ pub struct Loop {
     pub closed: ClosedLoop,
 }
 
-/// The observer of a case, if any.
+/// The observer of a case, if any, and its description.
 pub fn observer(case: &Case, plant: &ModalPlant, controlled: &[u32]) -> Result<Option<ObserverDesign>, CliError> {
     let Some(ctrl) = &case.control else { return Ok(None) };
-    match &ctrl.observer {
-        None => Ok(None),
-        Some(ObserverSpec::Luenberger { factor, modes }) => {
-            let modes = modes.clone().unwrap_or_else(|| controlled.to_vec());
-            if let Some(m) = controlled.iter().find(|m| !modes.contains(m)) {
-                return Err(CliError::Input(format!(
-                    "control.observer.modes: must include every controlled mode; mode {m} is missing"
-                )));
-            }
-            let (obs_plant, _) = plant
-                .split(&modes)
-                .map_err(|e| CliError::Input(format!("control.observer.modes: {e}")))?;
-            luenberger(&obs_plant, *factor, &PlaceOptions::default())
-                .map(Some)
-                .map_err(|e| CliError::Computation(format!("observer (Luenberger, factor {factor}): {e}")))
+    let Some(spec) = &ctrl.observer else { return Ok(None) };
+    let (ObserverSpec::Luenberger { modes, .. } | ObserverSpec::Kalman { modes, .. }) = spec;
+    let modes = modes.clone().unwrap_or_else(|| controlled.to_vec());
+    if let Some(m) = controlled.iter().find(|m| !modes.contains(m)) {
+        return Err(case.err(
+            "control.observer",
+            format!("modes must include every controlled mode; mode {m} is missing"),
+        ));
+    }
+    let (obs_plant, _) = plant.split(&modes).map_err(|e| case.err("control.observer", e))?;
+    match spec {
+        ObserverSpec::Luenberger { factor, .. } => luenberger(&obs_plant, *factor, &PlaceOptions::default())
+            .map(Some)
+            .map_err(|e| CliError::Computation(format!("observer (Luenberger, factor {factor}): {e}"))),
+        ObserverSpec::Kalman {
+            process_noise,
+            sensor_noise,
+            ..
+        } => {
+            let sol = kalman_observer(&obs_plant, &process_noise.values(), &sensor_noise.values())
+                .map_err(|e| case.err("control.observer", e))?;
+            Ok(Some(ObserverDesign {
+                modes,
+                l: sol.gain,
+                poles: sol.eigenvalues.clone(),
+                achieved_poles: sol.eigenvalues,
+            }))
         }
     }
 }
 
-fn targets(d: &OneOrMany, keep: &str) -> Result<Vec<ImscTarget>, CliError> {
+/// A one-line description of the case's observer.
+pub fn observer_label(case: &Case) -> String {
+    match case.control.as_ref().and_then(|c| c.observer.as_ref()) {
+        None => "none (true-state feedback, a reference run)".into(),
+        Some(ObserverSpec::Luenberger { factor, .. }) => format!("Luenberger, poles {factor} x the plant's"),
+        Some(ObserverSpec::Kalman {
+            process_noise,
+            sensor_noise,
+            ..
+        }) => format!(
+            "Kalman, process noise {} N^2 s, sensor noise {}",
+            fmt_plain(&process_noise.values()),
+            fmt_plain(&sensor_noise.values())
+        ),
+    }
+}
+
+fn targets(d: &OneOrMany, keep: &str) -> Result<Vec<ImscTarget>, String> {
     d.values()
         .into_iter()
         .map(|z| match keep {
             "natural" => Ok(ImscTarget::Damping(z)),
             "damped" => Ok(ImscTarget::DampingKeepDampedFrequency(z)),
-            k => Err(CliError::Input(format!(
-                "control.controllers.keep: expected \"natural\" or \"damped\", got {k:?}"
-            ))),
+            k => Err(format!("expected \"natural\" or \"damped\", got {k:?}")),
         })
         .collect()
 }
@@ -78,17 +106,16 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
         return Ok((vec![], None));
     };
     let controlled = ctrl.modes.clone();
-    let (cplant, _) = plant
-        .split(&controlled)
-        .map_err(|e| CliError::Input(format!("control.modes: {e}")))?;
+    let (cplant, _) = plant.split(&controlled).map_err(|e| case.err("control.modes", e))?;
     let obs = observer(case, plant, &controlled)?;
     let state_modes = obs.as_ref().map_or_else(|| controlled.clone(), |o| o.modes.clone());
     let mut loops = Vec::new();
     for (i, spec) in ctrl.controllers.iter().enumerate() {
-        let what = |e: &dyn std::fmt::Display| CliError::Input(format!("control.controllers[{i}]: {e}"));
+        let what = |e: &dyn std::fmt::Display| case.err(&format!("control.controllers[{i}]"), e);
         let designs: Vec<(String, Mat<f64>)> = match spec {
             ControllerSpec::ImscPolePlacement { damping, keep } => {
-                let d = ImscDesign::pole_placement(&cplant, &targets(damping, keep)?, Allocation::RequireExact)
+                let t = targets(damping, keep).map_err(|e| case.err(&format!("control.controllers[{i}].keep"), e))?;
+                let d = ImscDesign::pole_placement(&cplant, &t, Allocation::RequireExact)
                     .map_err(|e| what(&e))?;
                 vec![(format!("imsc-pole-placement zeta={}", fmt_list(&damping.values())), d.k)]
             }
@@ -102,12 +129,17 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                 })
                 .collect::<Result<_, _>>()?,
             ControllerSpec::CoupledPolePlacement { damping } => {
-                let d = coupled_pole_placement(&cplant, &targets(damping, "natural")?, &PlaceOptions::default())
+                let t = targets(damping, "natural").map_err(|e| what(&e))?;
+                let d = coupled_pole_placement(&cplant, &t, &PlaceOptions::default())
                     .map_err(|e| what(&e))?;
                 vec![(
                     format!("coupled-pole-placement zeta={}", fmt_list(&damping.values())),
                     d.k,
                 )]
+            }
+            ControllerSpec::CoupledLqr { r } => {
+                let d = coupled_lqr(&cplant, &r.values()).map_err(|e| what(&e))?;
+                vec![(format!("coupled-lqr R={}", fmt_plain(&r.values())), d.gain)]
             }
         };
         for (label, k) in designs {
@@ -127,4 +159,8 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
 
 fn fmt_list(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(",")
+}
+
+fn fmt_plain(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(",")
 }

@@ -2,21 +2,29 @@
 //! same CLI (`modalspace._native.cli_main`).
 //!
 //! Exit codes: 0 success, 2 bad input (arguments, files), 1 a failure of the
-//! computation.
+//! computation. The commands and the case-file schema are documented in
+//! `docs/cli.md`.
 
 mod case;
 mod check;
 mod designs;
 mod error;
 mod examples;
+mod export;
+mod modes;
+mod outdir;
 mod performance;
+mod plots;
 mod report;
+mod ui;
 
 use case::Case;
 use clap::{Args, Parser, Subcommand};
 pub use error::CliError;
+use report::Work;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
+use ui::Ui;
 
 /// Active vibration control of flexible structures in modal space.
 #[derive(Parser, Debug)]
@@ -31,24 +39,80 @@ struct Cli {
 struct CaseArg {
     /// Case file (TOML); see `modalspace examples` for complete ones.
     case: Option<PathBuf>,
-    /// A built-in example instead of a file.
+    /// A built-in example instead of a file (default: ssb-mode1).
     #[arg(long, conflicts_with = "case")]
     example: Option<String>,
 }
 
+/// Output conventions shared by the commands.
+#[derive(Args, Debug, Default)]
+struct OutputArgs {
+    /// Write summary.json, time series (CSV, NPZ), FRFs (CSV) and plots
+    /// (SVG, PNG) to this folder (written aside and renamed at the end).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print the machine-readable summary (JSON) on stdout, nothing else.
+    #[arg(long, conflicts_with = "quiet")]
+    json: bool,
+    /// Print nothing on stdout (errors still go to stderr).
+    #[arg(long, short)]
+    quiet: bool,
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Build the case, design its controllers and print the modes, the state
-    /// space and every closed loop's verdict.
-    ///
-    /// Examples:
-    ///   modalspace run                      (the default example, ssb-mode1)
-    ///   modalspace run --example ssb-modes12
-    ///   modalspace run my_case.toml
-    Run(CaseArg),
+    /// Build the case, design every controller, simulate each against the
+    /// open loop, compute the FRFs and metrics, print the summary table and
+    /// optionally write an output folder.
+    #[command(after_help = "Examples:\n  \
+        modalspace run                                (the default example, ssb-mode1)\n  \
+        modalspace run --example ssb-modes12 --out results\n  \
+        modalspace run my_case.toml --json > summary.json\n  \
+        modalspace run --example bracket-mode1 --quiet --out bracket")]
+    Run {
+        #[command(flatten)]
+        case: CaseArg,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
+    /// Time simulations only (open loop and each controller, every run of
+    /// the case); no FRFs.
+    #[command(after_help = "Examples:\n  \
+        modalspace simulate --example ssb-mode1 --out sim\n  \
+        modalspace simulate my_case.toml --json")]
+    Simulate {
+        #[command(flatten)]
+        case: CaseArg,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
+    /// Exact frequency responses only (open loop and each stable closed
+    /// loop, first disturbance to every sensor); no time simulation.
+    #[command(after_help = "Examples:\n  \
+        modalspace frf --example ssb-modes12 --out frf\n  \
+        modalspace frf my_case.toml --json")]
+    Frf {
+        #[command(flatten)]
+        case: CaseArg,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
+    /// Frequencies, damping, DOF layout and the mass-normalisation check of
+    /// a model: a file (UFF, Nastran .pch/.f06, CalculiX .frd, NPZ, JSON,
+    /// CSV), a built-in model (beam, fe-beam, bracket) or an example's model.
+    #[command(after_help = "Examples:\n  \
+        modalspace modes bracket\n  \
+        modalspace modes fe-beam --out beam-modes     (with a mode-shape plot)\n  \
+        modalspace modes ssb-modes12\n  \
+        modalspace modes tests/fixtures/pyuff_6dof.uff --json")]
+    Modes {
+        /// A model file, `beam`, `fe-beam`, `bracket`, or an example name.
+        model: String,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
     /// List the built-in example cases.
-    ///
-    /// Example: modalspace examples
+    #[command(after_help = "Examples:\n  modalspace examples\n  modalspace examples --show bracket-mode1 > my_case.toml")]
     Examples {
         /// Print the case file of this example.
         #[arg(long)]
@@ -56,11 +120,29 @@ enum Command {
     },
     /// Per-mode controllability and observability from each actuator and
     /// sensor, and the spillover stability of every designed loop.
-    ///
-    /// Examples:
-    ///   modalspace check --example ssb-mode1
-    ///   modalspace check my_case.toml
+    #[command(after_help = "Examples:\n  modalspace check --example ssb-mode1\n  modalspace check my_case.toml")]
     Check(CaseArg),
+    /// Export a designed controller (discrete observer controller, zero-order
+    /// hold at the sample time) as Rust source or a C header.
+    #[command(after_help = "Examples:\n  \
+        modalspace export-controller --example ssb-mode1 --lang rust > controller.rs\n  \
+        modalspace export-controller my_case.toml --lang c --controller 1 --sample-time-s 2e-4 > ctrl.h")]
+    ExportController {
+        #[command(flatten)]
+        case: CaseArg,
+        /// "rust" or "c".
+        #[arg(long, value_parser = ["rust", "c"])]
+        lang: String,
+        /// Which controller of the case (0-based, in design order).
+        #[arg(long, default_value_t = 0)]
+        controller: usize,
+        /// Controller sample time (s).
+        #[arg(long, default_value_t = 1e-4)]
+        sample_time_s: f64,
+        /// C scalar type: double or float.
+        #[arg(long, default_value = "double", value_parser = ["double", "float"])]
+        c_scalar: String,
+    },
 }
 
 fn load(arg: &CaseArg) -> Result<(Case, PathBuf), CliError> {
@@ -80,11 +162,41 @@ fn load(arg: &CaseArg) -> Result<(Case, PathBuf), CliError> {
     }
 }
 
+fn run_case(arg: &CaseArg, output: &OutputArgs, work: Work) -> Result<(), CliError> {
+    let (case, base) = load(arg)?;
+    let ui = Ui::new(output.json, output.quiet);
+    report::run(&case, &base, &ui, output.out.as_deref(), work)
+}
+
 fn execute(command: Command) -> Result<(), CliError> {
     match command {
-        Command::Run(arg) => {
-            let (case, base) = load(&arg)?;
-            report::run(&case, &base)
+        Command::Run { case, output } => run_case(
+            &case,
+            &output,
+            Work {
+                simulate: true,
+                frf: true,
+            },
+        ),
+        Command::Simulate { case, output } => run_case(
+            &case,
+            &output,
+            Work {
+                simulate: true,
+                frf: false,
+            },
+        ),
+        Command::Frf { case, output } => run_case(
+            &case,
+            &output,
+            Work {
+                simulate: false,
+                frf: true,
+            },
+        ),
+        Command::Modes { model, output } => {
+            let ui = Ui::new(output.json, output.quiet);
+            modes::run(&model, &ui, output.out.as_deref())
         }
         Command::Examples { show } => {
             match show {
@@ -95,7 +207,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                 }
                 None => {
                     for (name, line, _) in examples::EXAMPLES {
-                        println!("{name:<14} {line}");
+                        println!("{name:<16} {line}");
                     }
                 }
             }
@@ -109,6 +221,21 @@ fn execute(command: Command) -> Result<(), CliError> {
             for w in &warnings {
                 println!("warning: {w}");
             }
+            Ok(())
+        }
+        Command::ExportController {
+            case,
+            lang,
+            controller,
+            sample_time_s,
+            c_scalar,
+        } => {
+            let (case, base) = load(&case)?;
+            let built = case.build(&base)?;
+            print!(
+                "{}",
+                export::export(&case, &built, controller, sample_time_s, &lang, &c_scalar)?
+            );
             Ok(())
         }
     }
@@ -129,7 +256,11 @@ where
             return code;
         }
     };
-    match execute(cli.command.unwrap_or(Command::Run(CaseArg::default()))) {
+    let command = cli.command.unwrap_or(Command::Run {
+        case: CaseArg::default(),
+        output: OutputArgs::default(),
+    });
+    match execute(command) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("modalspace: error: {e}");

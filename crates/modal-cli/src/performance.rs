@@ -1,7 +1,7 @@
 //! Per-loop performance: resonance peak reduction from the exact FRF, and
-//! the response to a 1 N step disturbance (peak, 2 % settling, peak force).
+//! the response to each simulated run (peak, 2 % settling, peak force).
 
-use crate::case::Case;
+use crate::case::{Case, RunSpec, SignalSpec};
 use crate::designs::Loop;
 use crate::error::CliError;
 use faer::linalg::solvers::Solve;
@@ -12,46 +12,117 @@ use modal_core::analysis::metrics::{
 use modal_core::design::observer::ObserverDesign;
 use modal_core::plant::ModalPlant;
 use modal_core::sim::{simulate, Control, Integrator, Method, Recorder, Scenario, Signal, SimOptions};
+use serde::Serialize;
 
-/// Step-response figures of one run (first sensor, all actuators).
-pub struct StepFigures {
-    /// max |y| (sensor units).
+/// Response figures of one run (first sensor, all actuators).
+#[derive(Clone, Debug, Serialize)]
+pub struct RunFigures {
+    /// max |y| of the first sensor (sensor units: m, m/s or m/s^2).
     pub peak: f64,
-    /// 2 % settling time (s), `None` when it does not settle in the run.
+    /// RMS of the first sensor over the run.
+    pub rms: f64,
+    /// 2 % settling time (s) for steps and impulses; `None` when it does not
+    /// settle in the run or the signal does not settle (chirp, sine, noise).
     pub settling_s: Option<f64>,
     /// max |u| over all actuators (N).
     pub peak_force_n: f64,
 }
 
-/// The step response of `plant` with `lp` (open loop when `None`).
-pub fn step_response(
+/// A run of the case with its resolved signal and disturbance index.
+pub struct Run {
+    /// Name.
+    pub name: String,
+    /// The signal spec.
+    pub spec: SignalSpec,
+    /// Index of the driven disturbance.
+    pub disturbance: usize,
+}
+
+/// The runs of a case (the default: a 1 N step on the first disturbance).
+pub fn runs(case: &Case, plant: &ModalPlant) -> Result<Vec<Run>, CliError> {
+    let Some(sim) = &case.simulation else { return Ok(vec![]) };
+    if plant.disturbance_names().is_empty() || plant.sensor_names().is_empty() {
+        return Ok(vec![]);
+    }
+    if sim.runs.is_empty() {
+        return Ok(vec![Run {
+            name: "step".into(),
+            spec: SignalSpec::Step {
+                amplitude_n: 1.0,
+                t0_s: 0.0,
+            },
+            disturbance: 0,
+        }]);
+    }
+    let mut out = Vec::new();
+    for (k, RunSpec {
+        name,
+        disturbance,
+        signal,
+    }) in sim.runs.iter().enumerate()
+    {
+        let d = match disturbance {
+            None => 0,
+            Some(d) => plant.disturbance_names().iter().position(|n| n == d).ok_or_else(|| {
+                case.err(
+                    &format!("simulation.runs[{k}].disturbance"),
+                    format!(
+                        "unknown disturbance {d:?}; the disturbances are {}",
+                        plant.disturbance_names().join(", ")
+                    ),
+                )
+            })?,
+        };
+        signal
+            .signal(sim.duration_s, sim.dt_s)
+            .map_err(|e| case.err(&format!("simulation.runs[{k}].signal"), e))?;
+        if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') || name.is_empty() {
+            return Err(case.err(
+                &format!("simulation.runs[{k}].name"),
+                format!("expected letters, digits, '-' or '_' (it names files), got {name:?}"),
+            ));
+        }
+        out.push(Run {
+            name: name.clone(),
+            spec: signal.clone(),
+            disturbance: d,
+        });
+    }
+    Ok(out)
+}
+
+/// Simulates `run` on `plant` with `lp` (open loop when `None`), actuator
+/// forces saturated at `limits_n`.
+pub fn simulate_run(
     case: &Case,
     plant: &ModalPlant,
+    limits_n: &[f64],
     lp: Option<&Loop>,
     obs: Option<&ObserverDesign>,
-) -> Result<Option<StepFigures>, CliError> {
-    let Some(sim) = &case.simulation else { return Ok(None) };
-    if plant.disturbance_names().is_empty() || plant.sensor_names().is_empty() {
-        return Ok(None);
-    }
+    run: &Run,
+) -> Result<(Recorder, RunFigures), CliError> {
+    let sim = case.simulation.as_ref().expect("runs exist only with [simulation]");
     let method = Method::from_name(&sim.solver).ok_or_else(|| {
-        CliError::Input(format!(
-            "simulation.solver: expected ode1, ode2, ode3, ode4, ode5 or ode8, got {:?}",
-            sim.solver
-        ))
+        case.err(
+            "simulation.solver",
+            format!("expected ode1, ode2, ode3, ode4, ode5 or ode8, got {:?}", sim.solver),
+        )
     })?;
     if !(sim.dt_s > 0.0 && sim.duration_s > sim.dt_s) {
-        return Err(CliError::Input(format!(
-            "simulation: need 0 < dt_s < duration_s, got dt_s = {}, duration_s = {}",
-            sim.dt_s, sim.duration_s
-        )));
+        return Err(case.err(
+            "simulation.dt_s",
+            format!(
+                "need 0 < dt_s < duration_s, got dt_s = {}, duration_s = {}",
+                sim.dt_s, sim.duration_s
+            ),
+        ));
     }
     let n_steps = (sim.duration_s / sim.dt_s).round() as usize;
     let mut signals = vec![Signal::Zero; plant.disturbance_names().len()];
-    signals[0] = Signal::Step {
-        amplitude: 1.0,
-        t0: 0.0,
-    };
+    signals[run.disturbance] = run
+        .spec
+        .signal(sim.duration_s, sim.dt_s)
+        .map_err(|e| CliError::Input(e.to_string()))?;
     let scenario = Scenario {
         disturbances: &signals,
         x0: None,
@@ -69,42 +140,49 @@ pub fn step_response(
             k: &l.k,
         },
     };
+    let mut options = SimOptions::new(sim.dt_s, n_steps, Integrator::RungeKutta(method));
+    if limits_n.iter().any(|l| l.is_finite()) {
+        options.limits = Some((limits_n.iter().map(|l| -l).collect(), limits_n.to_vec()));
+    }
     let mut rec = Recorder::default();
-    simulate(
-        plant,
-        &[],
-        &scenario,
-        &SimOptions::new(sim.dt_s, n_steps, Integrator::RungeKutta(method)),
-        control,
-        &mut rec,
-    )
-    .map_err(|e| CliError::Computation(format!("simulation: {e}")))?;
-    let ny = plant.sensor_names().len();
-    let y: Vec<f64> = rec.y.iter().step_by(ny).copied().collect();
+    simulate(plant, &[], &scenario, &options, control, &mut rec)
+        .map_err(|e| CliError::Computation(format!("simulation {}: {e}", run.name)))?;
+    let y = rec.sensor(0);
     let stats = signal_stats(&y, sim.dt_s).map_err(|e| CliError::Computation(e.to_string()))?;
-    // The exact static response -C A^-1 B_w + D_w is the final value: a
-    // record that has not settled is reported as such.
-    let final_value = match lp {
-        None => {
-            let m = plant.matrices();
-            dc_gain(&m.a, &m.b_w, &m.c, &m.d_w)
+    let settling_s = match run.spec {
+        SignalSpec::Step { amplitude_n, .. } => {
+            // The exact static response -C A^-1 B_w + D_w is the final value
+            // (saturation aside): a record that has not settled says so.
+            let gain = match lp {
+                None => {
+                    let m = plant.matrices();
+                    dc_gain(&m.a, &m.b_w, &m.c, &m.d_w, run.disturbance)
+                }
+                Some(l) => dc_gain(&l.closed.a, &l.closed.b_w, &l.closed.c_y, &l.closed.d_y, run.disturbance),
+            };
+            settling_time(&y, sim.dt_s, 0.02, SettlingReference::Final(Some(gain * amplitude_n)))
+                .map_err(|e| CliError::Computation(e.to_string()))?
         }
-        Some(l) => dc_gain(&l.closed.a, &l.closed.b_w, &l.closed.c_y, &l.closed.d_y),
+        SignalSpec::Impulse { .. } => settling_time(&y, sim.dt_s, 0.02, SettlingReference::Peak)
+            .map_err(|e| CliError::Computation(e.to_string()))?,
+        _ => None,
     };
-    let settling = settling_time(&y, sim.dt_s, 0.02, SettlingReference::Final(Some(final_value)))
-        .map_err(|e| CliError::Computation(e.to_string()))?;
     let peak_force_n = rec.u.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    Ok(Some(StepFigures {
-        peak: stats.peak,
-        settling_s: settling,
-        peak_force_n,
-    }))
+    Ok((
+        rec,
+        RunFigures {
+            peak: stats.peak,
+            rms: stats.rms,
+            settling_s,
+            peak_force_n,
+        },
+    ))
 }
 
-/// Static gain from the first disturbance to the first sensor.
-fn dc_gain(a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, d: &Mat<f64>) -> f64 {
-    let x = a.partial_piv_lu().solve(b.as_ref().get(.., 0..1));
-    d[(0, 0)] - (c.as_ref().get(0..1, ..) * &x)[(0, 0)]
+/// Static gain from disturbance `j` to the first sensor.
+fn dc_gain(a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, d: &Mat<f64>, j: usize) -> f64 {
+    let x = a.partial_piv_lu().solve(b.as_ref().get(.., j..j + 1));
+    d[(0, j)] - (c.as_ref().get(0..1, ..) * &x)[(0, 0)]
 }
 
 /// Resonance peak reductions (dB) at the first sensor from the first

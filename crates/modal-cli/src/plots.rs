@@ -1,0 +1,325 @@
+//! Plots as SVG and PNG (plotters; PNG through the bitmap backend with the
+//! embedded DejaVu Sans font, so no system fontconfig is needed): time
+//! histories open loop vs each controller (sensor response and actuator
+//! force), FRF magnitude (dB vs Hz), pole map open vs closed loop, and the
+//! mode shapes of line models (beams).
+
+use crate::case::Built;
+use crate::error::CliError;
+use crate::report::Outcome;
+use modal_core::model::{Dof, ModalModel};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
+use std::path::Path;
+use std::sync::Once;
+
+/// DejaVu Sans 2.37 (fonts-dejavu-core), licence in assets/DejaVuSans-LICENSE.txt.
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const SIZE: (u32, u32) = (1200, 800);
+
+fn font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let _ = register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// Series colours: the open loop black, controllers distinct.
+fn colour(i: usize) -> RGBColor {
+    const C: [RGBColor; 6] = [
+        RGBColor(0, 0, 0),
+        RGBColor(214, 39, 40),
+        RGBColor(31, 119, 180),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+    ];
+    C[i % C.len()]
+}
+
+fn perr(e: impl std::fmt::Display) -> CliError {
+    CliError::Computation(format!("plot: {e}"))
+}
+
+/// Draws `$body` (with the drawing area bound to `$root`, returning
+/// `Result<(), String>`) into `<stem>.svg` and `<stem>.png`.
+macro_rules! both {
+    ($dir:expr, $stem:expr, |$root:ident| $body:block) => {{
+        font();
+        let svg = $dir.join(format!("{}.svg", $stem));
+        let png = $dir.join(format!("{}.png", $stem));
+        {
+            let $root = SVGBackend::new(&svg, SIZE).into_drawing_area();
+            $root.fill(&WHITE).map_err(perr)?;
+            let r: Result<(), String> = (|| $body)();
+            r.map_err(perr)?;
+            $root.present().map_err(perr)?;
+        }
+        {
+            let $root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+            $root.fill(&WHITE).map_err(perr)?;
+            let r: Result<(), String> = (|| $body)();
+            r.map_err(perr)?;
+            $root.present().map_err(perr)?;
+        }
+        Ok::<(), CliError>(())
+    }};
+}
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = if hi > lo { 0.05 * (hi - lo) } else { lo.abs().max(1e-12) };
+    (lo - pad, hi + pad)
+}
+
+/// One line chart: `curves` of (label, x, y).
+#[allow(clippy::too_many_arguments)]
+fn line_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    curves: &[(String, &[f64], Vec<f64>)],
+    log_x: bool,
+) -> Result<(), String> {
+    let (x0, x1) = range(curves.iter().flat_map(|c| c.1.iter().copied()));
+    let (y0, y1) = range(curves.iter().flat_map(|c| c.2.iter().copied()));
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .caption(title, ("sans-serif", 26))
+        .margin(12)
+        .x_label_area_size(55)
+        .y_label_area_size(95);
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(x_label)
+                .y_desc(y_label)
+                .label_style(("sans-serif", 18))
+                .axis_desc_style(("sans-serif", 20))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            for (i, (label, x, y)) in curves.iter().enumerate() {
+                let c = colour(i);
+                chart
+                    .draw_series(LineSeries::new(
+                        x.iter().zip(y).filter(|(a, b)| a.is_finite() && b.is_finite()).map(|(a, b)| (*a, *b)),
+                        c.stroke_width(2),
+                    ))
+                    .map_err(|e| e.to_string())?
+                    .label(label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .label_font(("sans-serif", 18))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }};
+    }
+    if log_x {
+        draw!(builder
+            .build_cartesian_2d((x0.max(1e-9)..x1).log_scale(), y0..y1)
+            .map_err(|e| e.to_string())?);
+    } else {
+        draw!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?);
+    }
+    Ok(())
+}
+
+fn sensor_unit(name: &str) -> &'static str {
+    if name.starts_with("velocity") {
+        "m/s"
+    } else if name.starts_with("acceleration") {
+        "m/s^2"
+    } else {
+        "m"
+    }
+}
+
+/// Every plot of a run.
+pub fn write_all(dir: &Path, built: &Built, out: &Outcome) -> Result<(), CliError> {
+    let plant = &built.plant;
+    let sensor = plant.sensor_names().first().cloned().unwrap_or_default();
+    let actuator = plant.actuator_names().first().cloned().unwrap_or_default();
+    for s in &out.series {
+        let t = &s.records[0].1.t;
+        let y: Vec<(String, &[f64], Vec<f64>)> =
+            s.records.iter().map(|(l, r)| (l.clone(), t.as_slice(), r.sensor(0))).collect();
+        let u: Vec<(String, &[f64], Vec<f64>)> = s
+            .records
+            .iter()
+            .skip(1)
+            .enumerate()
+            .map(|(_, (l, r))| (l.clone(), t.as_slice(), r.force(0)))
+            .collect();
+        // Keep the controllers' colours: the open loop has no force curve,
+        // so its slot is an empty series.
+        let mut u_all = vec![("open loop (no force)".to_string(), t.as_slice(), vec![0.0; t.len()])];
+        u_all.extend(u);
+        let title_y = format!("run {}: response at {sensor}", s.name);
+        let title_u = format!("run {}: force of {actuator}", s.name);
+        let unit = sensor_unit(&sensor);
+        both!(dir, format!("time_{}", s.name), |root| {
+            let (top, bottom) = root.split_vertically(SIZE.1 / 2);
+            line_chart(&top, &title_y, "time (s)", &format!("response ({unit})"), &y, false)?;
+            line_chart(&bottom, &title_u, "time (s)", "force (N)", &u_all, false)
+        })?;
+    }
+    if let Some(frf) = &out.frf {
+        let curves: Vec<(String, &[f64], Vec<f64>)> = frf
+            .curves
+            .iter()
+            .map(|(l, per)| (l.clone(), frf.freqs_hz.as_slice(), per[0].clone()))
+            .collect();
+        let dist = plant.disturbance_names().first().cloned().unwrap_or_default();
+        let title = format!("FRF {dist} -> {}", frf.sensors[0]);
+        let unit = sensor_unit(&frf.sensors[0]);
+        both!(dir, "frf", |root| {
+            line_chart(
+                &root,
+                &title,
+                "frequency (Hz)",
+                &format!("magnitude (dB re 1 {unit}/N)"),
+                &curves,
+                true,
+            )
+        })?;
+    }
+    if !out.loops.is_empty() {
+        pole_map(dir, built, out)?;
+    }
+    if is_line_model(&built.model) {
+        mode_shapes(dir, &built.model)?;
+    }
+    Ok(())
+}
+
+/// The pole map: open-loop and each closed loop's poles (Im >= 0), natural
+/// frequency up to twice the highest controlled mode.
+fn pole_map(dir: &Path, built: &Built, out: &Outcome) -> Result<(), CliError> {
+    let plant = &built.plant;
+    let open: Vec<(f64, f64)> = plant
+        .omega()
+        .iter()
+        .zip(plant.damping())
+        .map(|(&w, &z)| (-z * w, w * (1.0 - z * z).sqrt()))
+        .collect();
+    let controlled = &out.summary.controlled_modes;
+    let w_max = controlled
+        .iter()
+        .filter_map(|m| plant.mode_numbers().iter().position(|x| x == m))
+        .map(|j| plant.omega()[j])
+        .fold(0.0f64, f64::max)
+        .max(plant.omega()[0])
+        * 2.5;
+    let sets: Vec<(String, Vec<(f64, f64)>)> = std::iter::once(("open loop".to_string(), open))
+        .chain(out.loops.iter().map(|l| {
+            (
+                l.label.clone(),
+                l.closed.poles.iter().map(|p| (p.pole.re, p.pole.im)).collect(),
+            )
+        }))
+        .map(|(l, p)| (l, p.into_iter().filter(|(_, im)| *im <= w_max).collect()))
+        .collect();
+    both!(dir, "poles", |root| {
+        let (x0, x1) = range(sets.iter().flat_map(|s| s.1.iter().map(|p| p.0)).chain([0.0]));
+        let x1 = x1.max(0.05 * (x1 - x0));
+        let mut chart = ChartBuilder::on(&root)
+            .caption("Poles (Im >= 0): open loop vs closed loops", ("sans-serif", 26))
+            .margin(12)
+            .x_label_area_size(55)
+            .y_label_area_size(95)
+            .build_cartesian_2d(x0..x1, 0.0..w_max * 1.05)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("real part (1/s)")
+            .y_desc("imaginary part (rad/s)")
+            .label_style(("sans-serif", 18))
+            .axis_desc_style(("sans-serif", 20))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, (label, pts)) in sets.iter().enumerate() {
+            let c = colour(i);
+            let size = if i == 0 { 9 } else { 6 };
+            if i == 0 {
+                chart
+                    .draw_series(pts.iter().map(|&p| Cross::new(p, size, c.stroke_width(2))))
+                    .map_err(|e| e.to_string())?
+                    .label(label.as_str())
+                    .legend(move |(x, y)| Cross::new((x + 10, y), 6, c.stroke_width(2)));
+            } else {
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, size, c.stroke_width(2))))
+                    .map_err(|e| e.to_string())?
+                    .label(label.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 6, c.stroke_width(2)));
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .label_font(("sans-serif", 18))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        Ok(())
+    })
+}
+
+/// A model whose nodes lie on the x axis with a y DOF (a beam).
+fn is_line_model(model: &ModalModel) -> bool {
+    model.dofs().contains(&Dof::Y)
+        && model
+            .coordinates()
+            .is_some_and(|c| c.iter().all(|p| p[1] == 0.0 && p[2] == 0.0))
+}
+
+/// The y mode shapes of a beam vs x (m), one curve per mode, each scaled to
+/// a largest |value| of 1. Not a beam: nothing is drawn.
+pub fn mode_shapes(dir: &Path, model: &ModalModel) -> Result<(), CliError> {
+    if !is_line_model(model) {
+        return Ok(());
+    }
+    let Some(coords) = model.coordinates() else { return Ok(()) };
+    let x: Vec<f64> = coords.iter().map(|p| p[0]).collect();
+    let mut curves = Vec::new();
+    for j in 0..model.n_modes() {
+        let y: Vec<f64> = model
+            .node_ids()
+            .iter()
+            .map(|&id| model.mode_shape(id, Dof::Y).map(|r| r[j]).unwrap_or(0.0))
+            .collect();
+        let max = y.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
+        curves.push((
+            format!("mode {} ({:.2} Hz)", model.mode_numbers()[j], model.frequencies_hz()[j]),
+            x.as_slice(),
+            y.iter().map(|v| v / max).collect::<Vec<_>>(),
+        ));
+    }
+    both!(dir, "mode_shapes", |root| {
+        line_chart(
+            &root,
+            "Mode shapes (y, normalised to max |phi| = 1)",
+            "x (m)",
+            "phi_y / max |phi_y|",
+            &curves,
+            false,
+        )
+    })
+}
