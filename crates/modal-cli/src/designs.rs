@@ -22,6 +22,9 @@ pub struct Loop {
     pub state_modes: Vec<u32>,
     /// The full closed loop.
     pub closed: ClosedLoop,
+    /// The regulator alone: true-state feedback on the controlled modes
+    /// (the designed poles, no observer, no spillover).
+    pub regulator: ClosedLoop,
 }
 
 /// The observer of a case, if any, and its description.
@@ -142,8 +145,10 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                 vec![(format!("coupled-lqr R={}", fmt_plain(&r.values())), d.gain)]
             }
         };
-        for (label, k) in designs {
-            let k = widen(&k, &controlled, &state_modes);
+        for (label, k_c) in designs {
+            let regulator = closed_loop(&cplant, &controlled, &k_c, None)
+                .map_err(|e| CliError::Computation(format!("{label}: regulator: {e}")))?;
+            let k = widen(&k_c, &controlled, &state_modes);
             let closed = closed_loop(plant, &state_modes, &k, obs.as_ref().map(|o| &o.l))
                 .map_err(|e| CliError::Computation(format!("{label}: closed loop: {e}")))?;
             loops.push(Loop {
@@ -151,6 +156,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                 k,
                 state_modes: state_modes.clone(),
                 closed,
+                regulator,
             });
         }
     }

@@ -12,6 +12,21 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         "thesis 5.2.2.2: simply supported beam, modes 1-2 by coupled pole placement with one actuator at node 14",
         include_str!("examples/ssb-modes12.toml"),
     ),
+    (
+        "bracket-mode1",
+        "thesis 5.3.2.1 analogue: CalculiX bracket, mode 1 by IMSC, co-located / cross-axis / non-co-located sensors",
+        include_str!("examples/bracket-mode1.toml"),
+    ),
+    (
+        "bracket-modes12",
+        "thesis 5.3.2.2 analogue: CalculiX bracket, modes 1-2 with two actuators and two sensors in X and Y",
+        include_str!("examples/bracket-modes12.toml"),
+    ),
+    (
+        "bracket-local",
+        "thesis 5.3.2.3 analogue: CalculiX bracket, local flange mode 5 controlled, which other modes drop too",
+        include_str!("examples/bracket-local.toml"),
+    ),
 ];
 
 /// The default example of `modalspace run`.

@@ -67,6 +67,19 @@ macro_rules! both {
     }};
 }
 
+/// A short tick label: 4 significant digits, scientific outside 0.01..1e4.
+fn tick(v: &f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-2..1e4).contains(&a) {
+        format!("{v:.1e}")
+    } else {
+        let s = format!("{v:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
@@ -88,7 +101,13 @@ fn line_chart<DB: DrawingBackend>(
     curves: &[(String, &[f64], Vec<f64>)],
     log_x: bool,
 ) -> Result<(), String> {
-    let (x0, x1) = range(curves.iter().flat_map(|c| c.1.iter().copied()));
+    let (x0, x1) = if log_x {
+        let xs = curves.iter().flat_map(|c| c.1.iter().copied()).filter(|v| *v > 0.0);
+        xs.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)))
+    } else {
+        let (lo, hi) = range(curves.iter().flat_map(|c| c.1.iter().copied()));
+        (lo.max(curves.iter().flat_map(|c| c.1.first().copied()).fold(f64::INFINITY, f64::min)), hi)
+    };
     let (y0, y1) = range(curves.iter().flat_map(|c| c.2.iter().copied()));
     let mut builder = ChartBuilder::on(area);
     builder
@@ -103,6 +122,8 @@ fn line_chart<DB: DrawingBackend>(
                 .configure_mesh()
                 .x_desc(x_label)
                 .y_desc(y_label)
+                .x_label_formatter(&tick)
+                .y_label_formatter(&tick)
                 .label_style(("sans-serif", 18))
                 .axis_desc_style(("sans-serif", 20))
                 .light_line_style(RGBColor(235, 235, 235))
@@ -131,7 +152,7 @@ fn line_chart<DB: DrawingBackend>(
     }
     if log_x {
         draw!(builder
-            .build_cartesian_2d((x0.max(1e-9)..x1).log_scale(), y0..y1)
+            .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
             .map_err(|e| e.to_string())?);
     } else {
         draw!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?);
@@ -218,13 +239,13 @@ fn pole_map(dir: &Path, built: &Built, out: &Outcome) -> Result<(), CliError> {
         .map(|(&w, &z)| (-z * w, w * (1.0 - z * z).sqrt()))
         .collect();
     let controlled = &out.summary.controlled_modes;
-    let w_max = controlled
+    // Up to the mode above the highest controlled one.
+    let last = controlled
         .iter()
         .filter_map(|m| plant.mode_numbers().iter().position(|x| x == m))
-        .map(|j| plant.omega()[j])
-        .fold(0.0f64, f64::max)
-        .max(plant.omega()[0])
-        * 2.5;
+        .max()
+        .unwrap_or(0);
+    let w_max = plant.omega()[(last + 1).min(plant.n_modes() - 1)] * 1.15;
     let sets: Vec<(String, Vec<(f64, f64)>)> = std::iter::once(("open loop".to_string(), open))
         .chain(out.loops.iter().map(|l| {
             (
@@ -248,6 +269,8 @@ fn pole_map(dir: &Path, built: &Built, out: &Outcome) -> Result<(), CliError> {
             .configure_mesh()
             .x_desc("real part (1/s)")
             .y_desc("imaginary part (rad/s)")
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
             .label_style(("sans-serif", 18))
             .axis_desc_style(("sans-serif", 20))
             .light_line_style(RGBColor(235, 235, 235))

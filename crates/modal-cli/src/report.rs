@@ -67,9 +67,13 @@ pub struct Design {
     pub state_modes: Vec<u32>,
     /// Closed-loop poles with Im >= 0, by natural frequency.
     pub poles: Vec<PoleRow>,
-    /// Damping achieved on each controlled mode (the pole nearest its
-    /// open-loop pole).
-    pub controlled_damping: Vec<(u32, f64)>,
+    /// The regulator's poles (true-state feedback on the controlled modes,
+    /// by natural frequency): the damping the design achieves.
+    pub regulator_poles: Vec<PoleRow>,
+    /// Open-loop maximum minus closed-loop maximum of |H| over the whole FRF
+    /// band (dB), first disturbance to first sensor: a new resonance (an
+    /// observer pole, a shifted mode) shows here and not in `reductions`.
+    pub band_peak_reduction_db: Option<f64>,
     /// Resonance reductions at the first sensor (empty when unstable).
     pub reductions: Vec<Reduction>,
     /// Per run name: response figures (absent when unstable).
@@ -153,9 +157,8 @@ pub struct Outcome {
     pub check_text: String,
 }
 
-fn pole_rows(l: &Loop) -> Vec<PoleRow> {
-    l.closed
-        .poles
+fn pole_rows(cl: &modal_core::analysis::closed_loop::ClosedLoop) -> Vec<PoleRow> {
+    cl.poles
         .iter()
         .map(|p| PoleRow {
             re: p.pole.re,
@@ -243,15 +246,11 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
                 .collect(),
             Err(_) => vec![],
         };
-        let controlled_damping = controlled
-            .iter()
-            .filter_map(|&m| {
-                let j = plant.mode_numbers().iter().position(|&x| x == m)?;
-                let (w, z) = (plant.omega()[j], plant.damping()[j]);
-                let target = faer::c64::new(-z * w, w * (1.0 - z * z).sqrt());
-                l.closed.nearest_pole(target).map(|p| (m, p.damping))
-            })
-            .collect();
+        let band_peak_reduction_db = frf.as_ref().and_then(|t| {
+            let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let open = max(&t.curves[0].1[0]);
+            t.curves.iter().find(|c| c.0 == l.label).map(|c| open - max(&c.1[0]))
+        });
         let stable = l.closed.is_stable(1e-9);
         if !stable {
             warnings.push(format!(
@@ -267,8 +266,9 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
                 .map(|r| (0..l.k.ncols()).map(|c| l.k[(r, c)]).collect())
                 .collect(),
             state_modes: l.state_modes.clone(),
-            poles: pole_rows(l),
-            controlled_damping,
+            poles: pole_rows(&l.closed),
+            regulator_poles: pole_rows(&l.regulator),
+            band_peak_reduction_db,
             reductions: red,
             runs: std::mem::take(&mut loop_runs[i]),
         });
@@ -419,7 +419,7 @@ fn print_table(case: &Case, out: &Outcome, ui: &Ui) {
         println!();
         println!("Performance, run {run} ({dist} -> {sensor}; response in {unit}):");
         println!(
-            "  {:<40} {:>11} {:>10} {:>14} {:>11} {:>9}  resonance peak reduction (dB) per mode",
+            "  {:<40} {:>11} {:>10} {:>14} {:>11} {:>9}  resonance peak reduction (dB) per mode | over the band",
             "controller", "peak", "settle (s)", "peak force (N)", "margin(1/s)", "damping"
         );
         let fig = |f: Option<&RunFigures>| match f {
@@ -443,9 +443,9 @@ fn print_table(case: &Case, out: &Outcome, ui: &Ui) {
 
 fn reduction_text(d: &Design, ui: &Ui) -> String {
     let damping = d
-        .controlled_damping
+        .regulator_poles
         .iter()
-        .map(|(_, z)| format!("{z:.3}"))
+        .map(|p| format!("{:.3}", p.damping))
         .collect::<Vec<_>>()
         .join(",");
     if !d.stable {
@@ -460,7 +460,10 @@ fn reduction_text(d: &Design, ui: &Ui) -> String {
         .map(|m| format!("{}: {:+.1}", m.mode, m.reduction_db))
         .collect::<Vec<_>>()
         .join("  ");
-    format!("{:>11.3} {damping:>9}  {red}", d.max_real_part)
+    let band = d
+        .band_peak_reduction_db
+        .map_or(String::new(), |b| format!("  | band max {b:+.1}"));
+    format!("{:>11.3} {damping:>9}  {red}{band}", d.max_real_part)
 }
 
 /// `modalspace run`.
