@@ -507,7 +507,11 @@ fn line_of(text: &str, pos: usize) -> usize {
 /// (nested inline keys such as "c" are searched on the key's line).
 fn split_key(key: &str) -> (String, Option<usize>, Option<String>) {
     let mut parts: Vec<&str> = key.split('.').collect();
-    let last = if parts.len() > 1 { parts.pop().map(str::to_string) } else { None };
+    let last = if parts.len() > 1 && !parts[parts.len() - 1].ends_with(']') {
+        parts.pop().map(str::to_string)
+    } else {
+        None
+    };
     let mut table = parts.join(".");
     let mut index = None;
     if let Some(open) = table.rfind('[') {
@@ -597,12 +601,14 @@ impl Case {
 
     /// The output options (defaults when the section is absent).
     pub fn output(&self) -> OutputSection {
-        self.output.as_ref().map_or_else(OutputSection::default, |o| OutputSection {
-            csv: o.csv,
-            npz: o.npz,
-            plots: o.plots,
-            decimation: o.decimation.max(1),
-        })
+        self.output
+            .as_ref()
+            .map_or_else(OutputSection::default, |o| OutputSection {
+                csv: o.csv,
+                npz: o.npz,
+                plots: o.plots,
+                decimation: o.decimation.max(1),
+            })
     }
 }
 
@@ -849,7 +855,8 @@ impl Case {
                 (model, format!("file {path}"), notes)
             }
         };
-        let model = damped(model, m.damping.as_ref().unwrap_or(&OneOrMany::One(0.01))).map_err(|e| bad("damping", e))?;
+        let model =
+            damped(model, m.damping.as_ref().unwrap_or(&OneOrMany::One(0.01))).map_err(|e| bad("damping", e))?;
         Ok((model, description, notes))
     }
 
@@ -864,8 +871,8 @@ impl Case {
         let mut actuators = Vec::new();
         let mut limits_n = Vec::new();
         for (k, a) in self.actuators.iter().enumerate() {
-            let e =
-                entries(a.node, &a.dof, &a.entries).map_err(|(key, m)| self.err(&format!("actuators[{k}].{key}"), m))?;
+            let e = entries(a.node, &a.dof, &a.entries)
+                .map_err(|(key, m)| self.err(&format!("actuators[{k}].{key}"), m))?;
             actuators.push(LoadPattern::new(point_name(&a.name, &e, ""), e));
             let limit = a.limit_n.unwrap_or(f64::INFINITY);
             if limit.is_nan() || limit <= 0.0 {
@@ -904,7 +911,11 @@ impl Case {
         let check = |list: &[PatternEntry], key: String, single: bool| -> Result<(), CliError> {
             for e in list {
                 if let Err(err) = model.mode_shape(e.node, e.dof) {
-                    let k = if single { format!("{key}.node") } else { format!("{key}.entries") };
+                    let k = if single {
+                        format!("{key}.node")
+                    } else {
+                        format!("{key}.entries")
+                    };
                     return Err(self.err(&k, err));
                 }
             }
@@ -951,6 +962,7 @@ mod tests {
         assert_eq!(case.line_of_key("actuators[1].node"), Some(10));
         assert_eq!(case.line_of_key("actuators[0].dof"), Some(7));
         assert_eq!(case.line_of_key("actuators[1].limit_n"), Some(9));
+        assert_eq!(case.line_of_key("actuators[1]"), Some(9));
         assert_eq!(case.line_of_key("control.modes"), None);
     }
 }

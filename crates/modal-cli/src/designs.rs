@@ -118,8 +118,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
         let designs: Vec<(String, Mat<f64>)> = match spec {
             ControllerSpec::ImscPolePlacement { damping, keep } => {
                 let t = targets(damping, keep).map_err(|e| case.err(&format!("control.controllers[{i}].keep"), e))?;
-                let d = ImscDesign::pole_placement(&cplant, &t, Allocation::RequireExact)
-                    .map_err(|e| what(&e))?;
+                let d = ImscDesign::pole_placement(&cplant, &t, Allocation::RequireExact).map_err(|e| what(&e))?;
                 vec![(format!("imsc-pole-placement zeta={}", fmt_list(&damping.values())), d.k)]
             }
             ControllerSpec::ImscOptimal { r } => r
@@ -133,8 +132,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                 .collect::<Result<_, _>>()?,
             ControllerSpec::CoupledPolePlacement { damping } => {
                 let t = targets(damping, "natural").map_err(|e| what(&e))?;
-                let d = coupled_pole_placement(&cplant, &t, &PlaceOptions::default())
-                    .map_err(|e| what(&e))?;
+                let d = coupled_pole_placement(&cplant, &t, &PlaceOptions::default()).map_err(|e| what(&e))?;
                 vec![(
                     format!("coupled-pole-placement zeta={}", fmt_list(&damping.values())),
                     d.k,

@@ -49,12 +49,20 @@ pub fn export(case: &Case, built: &Built, index: usize, ts: f64, lang: &str, sca
         "// controller {index}: {} (observer modes {:?}, Ts = {ts} s, closed loop {} with margin {:+.4} 1/s)",
         lp.label,
         obs.modes,
-        if lp.closed.is_stable(1e-9) { "stable" } else { "UNSTABLE" },
+        if lp.closed.is_stable(1e-9) {
+            "stable"
+        } else {
+            "UNSTABLE"
+        },
         lp.closed.max_real_part
     );
     Ok(match lang {
         "c" => {
-            let scalar = if scalar == "float" { CScalar::Float } else { CScalar::Double };
+            let scalar = if scalar == "float" {
+                CScalar::Float
+            } else {
+                CScalar::Double
+            };
             format!("{header}\n{}", c_header(&design, "modal", scalar))
         }
         _ => format!("{header}\n{}", rust_source(&design)),

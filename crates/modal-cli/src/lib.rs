@@ -112,7 +112,9 @@ enum Command {
         output: OutputArgs,
     },
     /// List the built-in example cases.
-    #[command(after_help = "Examples:\n  modalspace examples\n  modalspace examples --show bracket-mode1 > my_case.toml")]
+    #[command(
+        after_help = "Examples:\n  modalspace examples\n  modalspace examples --show bracket-mode1 > my_case.toml"
+    )]
     Examples {
         /// Print the case file of this example.
         #[arg(long)]

@@ -71,7 +71,12 @@ pub fn report(name: &str) -> Result<(ModalModel, ModesReport), CliError> {
                 "max |Phi^T M Phi - I| = {:.1e} with the assembled consistent mass matrix",
                 solved.mass_normalisation_error()
             );
-            (solved.model, "FE beam (thesis: 20 Timoshenko elements, pinned-pinned)".into(), check, vec![])
+            (
+                solved.model,
+                "FE beam (thesis: 20 Timoshenko elements, pinned-pinned)".into(),
+                check,
+                vec![],
+            )
         }
         "bracket" => {
             let (m, notes) = bracket_model().map_err(CliError::Input)?;
@@ -85,7 +90,12 @@ pub fn report(name: &str) -> Result<(ModalModel, ModesReport), CliError> {
         n if examples::lookup(n).is_some() => {
             let case = Case::parse(examples::lookup(n).unwrap_or_default(), &format!("example {n}"))?;
             let (m, d, notes) = case.build_model(Path::new("."))?;
-            (m, format!("example {n}: {d}"), "as its source (see `modalspace modes <source>`)".into(), notes)
+            (
+                m,
+                format!("example {n}: {d}"),
+                "as its source (see `modalspace modes <source>`)".into(),
+                notes,
+            )
         }
         path => {
             let (m, mut notes) = file_model(Path::new(path)).map_err(CliError::Input)?;

@@ -262,7 +262,11 @@ mod tests {
         });
         assert!(r.is_err());
         assert!(!dir.exists());
-        assert_eq!(std::fs::read_dir(&base).unwrap().count(), 0, "staging folder left behind");
+        assert_eq!(
+            std::fs::read_dir(&base).unwrap().count(),
+            0,
+            "staging folder left behind"
+        );
         // A successful fill lands, and a second one replaces it.
         stage(&dir, |tmp| write_file(&tmp.join("summary.json"), b"1")).unwrap();
         stage(&dir, |tmp| write_file(&tmp.join("summary.json"), b"2")).unwrap();

@@ -55,11 +55,14 @@ pub fn runs(case: &Case, plant: &ModalPlant) -> Result<Vec<Run>, CliError> {
         }]);
     }
     let mut out = Vec::new();
-    for (k, RunSpec {
-        name,
-        disturbance,
-        signal,
-    }) in sim.runs.iter().enumerate()
+    for (
+        k,
+        RunSpec {
+            name,
+            disturbance,
+            signal,
+        },
+    ) in sim.runs.iter().enumerate()
     {
         let d = match disturbance {
             None => 0,
@@ -158,7 +161,13 @@ pub fn simulate_run(
                     let m = plant.matrices();
                     dc_gain(&m.a, &m.b_w, &m.c, &m.d_w, run.disturbance)
                 }
-                Some(l) => dc_gain(&l.closed.a, &l.closed.b_w, &l.closed.c_y, &l.closed.d_y, run.disturbance),
+                Some(l) => dc_gain(
+                    &l.closed.a,
+                    &l.closed.b_w,
+                    &l.closed.c_y,
+                    &l.closed.d_y,
+                    run.disturbance,
+                ),
             };
             settling_time(&y, sim.dt_s, 0.02, SettlingReference::Final(Some(gain * amplitude_n)))
                 .map_err(|e| CliError::Computation(e.to_string()))?

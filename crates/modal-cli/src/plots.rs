@@ -106,7 +106,15 @@ fn line_chart<DB: DrawingBackend>(
         xs.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)))
     } else {
         let (lo, hi) = range(curves.iter().flat_map(|c| c.1.iter().copied()));
-        (lo.max(curves.iter().flat_map(|c| c.1.first().copied()).fold(f64::INFINITY, f64::min)), hi)
+        (
+            lo.max(
+                curves
+                    .iter()
+                    .flat_map(|c| c.1.first().copied())
+                    .fold(f64::INFINITY, f64::min),
+            ),
+            hi,
+        )
     };
     let (y0, y1) = range(curves.iter().flat_map(|c| c.2.iter().copied()));
     let mut builder = ChartBuilder::on(area);
@@ -133,7 +141,10 @@ fn line_chart<DB: DrawingBackend>(
                 let c = colour(i);
                 chart
                     .draw_series(LineSeries::new(
-                        x.iter().zip(y).filter(|(a, b)| a.is_finite() && b.is_finite()).map(|(a, b)| (*a, *b)),
+                        x.iter()
+                            .zip(y)
+                            .filter(|(a, b)| a.is_finite() && b.is_finite())
+                            .map(|(a, b)| (*a, *b)),
                         c.stroke_width(2),
                     ))
                     .map_err(|e| e.to_string())?
@@ -177,8 +188,11 @@ pub fn write_all(dir: &Path, built: &Built, out: &Outcome) -> Result<(), CliErro
     let actuator = plant.actuator_names().first().cloned().unwrap_or_default();
     for s in &out.series {
         let t = &s.records[0].1.t;
-        let y: Vec<(String, &[f64], Vec<f64>)> =
-            s.records.iter().map(|(l, r)| (l.clone(), t.as_slice(), r.sensor(0))).collect();
+        let y: Vec<(String, &[f64], Vec<f64>)> = s
+            .records
+            .iter()
+            .map(|(l, r)| (l.clone(), t.as_slice(), r.sensor(0)))
+            .collect();
         let u: Vec<(String, &[f64], Vec<f64>)> = s
             .records
             .iter()
@@ -319,7 +333,9 @@ pub fn mode_shapes(dir: &Path, model: &ModalModel) -> Result<(), CliError> {
     if !is_line_model(model) {
         return Ok(());
     }
-    let Some(coords) = model.coordinates() else { return Ok(()) };
+    let Some(coords) = model.coordinates() else {
+        return Ok(());
+    };
     let x: Vec<f64> = coords.iter().map(|p| p[0]).collect();
     let mut curves = Vec::new();
     for j in 0..model.n_modes() {

@@ -214,8 +214,12 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
         }
         let freqs = logspace(f0, f1, points);
         let ns = plant.sensor_names().len();
-        let open = plant_frf(plant, PlantInput::Disturbance, &freqs).map_err(|e| CliError::Computation(e.to_string()))?;
-        let mut curves = vec![("open loop".to_string(), (0..ns).map(|s| open.magnitude_db(s, 0)).collect())];
+        let open =
+            plant_frf(plant, PlantInput::Disturbance, &freqs).map_err(|e| CliError::Computation(e.to_string()))?;
+        let mut curves = vec![(
+            "open loop".to_string(),
+            (0..ns).map(|s| open.magnitude_db(s, 0)).collect(),
+        )];
         for l in loops.iter().filter(|l| l.closed.is_stable(1e-9)) {
             let h = closed_loop_frf(&l.closed, ClosedLoopOutput::Sensors, &freqs, ResolventMethod::Auto)
                 .map_err(|e| CliError::Computation(format!("{}: FRF: {e}", l.label)))?;
@@ -436,7 +440,11 @@ fn print_table(case: &Case, out: &Outcome, ui: &Ui) {
         for d in &s.designs {
             let f = d.runs.iter().find(|(n, _)| n == run).map(|(_, f)| f);
             let (p, t, force) = fig(f);
-            println!("  {:<40} {p:>11} {t:>10} {force:>14} {}", d.label, reduction_text(d, ui));
+            println!(
+                "  {:<40} {p:>11} {t:>10} {force:>14} {}",
+                d.label,
+                reduction_text(d, ui)
+            );
         }
     }
 }

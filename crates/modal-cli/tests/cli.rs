@@ -101,7 +101,26 @@ fn examples_and_check() {
 
 #[test]
 fn broken_case_files_exit_2_with_file_line_and_key() {
-    let cases: [(&str, String, &[&str]); 7] = [
+    let cases: [(&str, String, &[&str]); 10] = [
+        (
+            "model_key.toml",
+            GOOD.replace("damping = 0.01", "damping = 0.01\nn_elements = 20"),
+            &[":6:", "model.n_elements", "not a key of source = \"beam\""],
+        ),
+        (
+            "signal.toml",
+            format!(
+                "{GOOD}\n[simulation]\nduration_s = 0.1\n\n[[simulation.runs]]\nname = \"c\"\nsignal = {{ type = \"chirp\", f0_hz = 2.0 }}\n"
+            ),
+            &[":31:", "missing field `f1_hz`"],
+        ),
+        (
+            "law.toml",
+            format!(
+                "{GOOD}\n[simulation]\nduration_s = 0.1\n\n[[simulation.runs]]\nname = \"c\"\nsignal = {{ type = \"chirp\", f0_hz = 2.0, f1_hz = 9.0, law = \"cubic\" }}\n"
+            ),
+            &[":31:", "simulation.runs[0].signal", "law"],
+        ),
         (
             "sensor_key.toml",
             GOOD.replace("quantity = \"displacement\"", "quantity = \"displacement\"\ngian = 2.0"),
@@ -114,30 +133,28 @@ fn broken_case_files_exit_2_with_file_line_and_key() {
         ),
         (
             "type.toml",
-            // Inside the flattened [model] table the toml span is the table's
-            // header line (2), not the key's line.
             GOOD.replace("n_modes = 6", "n_modes = \"six\""),
-            &[":2:", "invalid type", "expected usize"],
+            &[":4:", "invalid type", "expected usize"],
         ),
         (
             "unknown.toml",
             GOOD.replace("damping = 0.01", "damping = 0.01\ndampening = 0.02"),
-            &[":2:", "unknown field `dampening`"],
+            &[":6:", "unknown field `dampening`"],
         ),
         (
             "node.toml",
             GOOD.replace("node = 11", "node = 99"),
-            &["unknown node 99"],
+            &[":8:", "actuators[0].node", "99"],
         ),
         (
             "uncontrollable.toml",
             GOOD.replace("modes = [1]", "modes = [2]"),
-            &["mode 2 is uncontrollable"],
+            &[":23:", "control.controllers[0]", "mode 2 is uncontrollable"],
         ),
         (
             "quantity.toml",
             GOOD.replace("\"displacement\"", "\"jerk\""),
-            &["sensors[0].quantity", "unknown sensor quantity"],
+            &[":18:", "sensors[0].quantity", "unknown sensor quantity"],
         ),
     ];
     for (name, text, needles) in cases {
@@ -147,9 +164,19 @@ fn broken_case_files_exit_2_with_file_line_and_key() {
         for n in needles {
             assert!(err.contains(n), "{name}: {n:?} not in {err:?}");
         }
-        if !name.starts_with("node") && !name.starts_with("uncontrollable") && !name.starts_with("quantity") {
-            assert!(err.contains(name), "{name}: the message must name the file: {err}");
-        }
+        assert!(err.contains(name), "{name}: the message must name the file: {err}");
+        // With --out, a failed run leaves no folder (and no staging folder).
+        let out = p.with_extension("out");
+        let (code, _, _) = modalspace(&["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert_eq!(code, 2, "{name}");
+        assert!(!out.exists(), "{name}: output folder left behind");
+        let parent = std::fs::read_dir(p.parent().unwrap()).unwrap();
+        assert!(
+            parent
+                .flatten()
+                .all(|e| !e.file_name().to_string_lossy().contains(".tmp-")),
+            "{name}: staging folder left behind"
+        );
     }
     let (code, _, err) = modalspace(&["run", "/nonexistent/case.toml"]);
     assert_eq!(code, 2);
@@ -159,4 +186,184 @@ fn broken_case_files_exit_2_with_file_line_and_key() {
     assert!(err.contains("ssb-mode1"));
     let (code, _, _) = modalspace(&["frobnicate"]);
     assert_eq!(code, 2);
+}
+
+/// A number after `key` in a JSON text (first occurrence after `after`).
+fn json(out: &str) -> serde_json::Value {
+    serde_json::from_str(out).unwrap_or_else(|e| panic!("stdout is not JSON ({e}):\n{out}"))
+}
+
+fn reduction_db(design: &serde_json::Value, mode: u64) -> f64 {
+    design["reductions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["mode"].as_u64() == Some(mode))
+        .unwrap()["reduction_db"]
+        .as_f64()
+        .unwrap()
+}
+
+#[test]
+fn run_out_writes_the_folder_and_json_is_alone_on_stdout() {
+    let dir = std::env::temp_dir().join(format!("modalspace-out-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (code, out, err) = modalspace(&["run", "--json", "--out", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let s = json(&out);
+    let designs = s["designs"].as_array().unwrap();
+    assert_eq!(designs.len(), 2);
+    assert!(reduction_db(&designs[0], 1) >= 30.0);
+    assert!(reduction_db(&designs[1], 1) >= 20.0);
+    assert!(reduction_db(&designs[0], 2).abs() <= 1.0 && reduction_db(&designs[1], 2).abs() <= 1.0);
+    assert!(s["all_stable"].as_bool().unwrap());
+    assert!(designs[0]["max_real_part"].as_f64().unwrap() < 0.0);
+    // The regulator of pole placement achieves the requested damping.
+    let z = designs[0]["regulator_poles"][0]["damping"].as_f64().unwrap();
+    assert!((z - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-6, "{z}");
+    assert_eq!(s["open_loop"].as_array().unwrap().len(), 2, "step and chirp runs");
+    // The folder has every file, and summary.json is the --json text.
+    for f in [
+        "summary.json",
+        "frf.csv",
+        "time_step.csv",
+        "time_step.npz",
+        "time_chirp.csv",
+        "time_chirp.npz",
+        "time_step.png",
+        "time_step.svg",
+        "frf.png",
+        "frf.svg",
+        "poles.png",
+        "poles.svg",
+        "mode_shapes.png",
+        "mode_shapes.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    assert_eq!(json(&std::fs::read_to_string(dir.join("summary.json")).unwrap()), s);
+    // The step CSV: header t_s + (open loop + 2 designs) x (1 sensor + 1 force),
+    // 1.0 s at 1e-4 s = 10000 rows; the open-loop step response tends to its
+    // static value with 1 % damping, and starts at 0.
+    let csv = std::fs::read_to_string(dir.join("time_step.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap().split(',').count(), 7);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 10000);
+    assert_eq!(rows[0][1], 0.0);
+    let peak = rows.iter().map(|r| r[1].abs()).fold(0.0, f64::max);
+    let reported = s["open_loop"][0][1]["peak"].as_f64().unwrap();
+    assert!((peak - reported).abs() <= 1e-12 * reported, "{peak} vs {reported}");
+    // FRF CSV: open-loop peak near mode 1 (23.085 Hz) within the grid spacing.
+    let frf = std::fs::read_to_string(dir.join("frf.csv")).unwrap();
+    let pts: Vec<(f64, f64)> = frf
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[0], v[1])
+        })
+        .collect();
+    let (f_peak, _) = pts
+        .iter()
+        .copied()
+        .fold((0.0, f64::NEG_INFINITY), |a, p| if p.1 > a.1 { p } else { a });
+    assert!((f_peak - 23.085).abs() < 0.1, "{f_peak}");
+    // NPZ: a zip whose t.npy holds 10000 float64 values.
+    let bytes = std::fs::read(dir.join("time_step.npz")).unwrap();
+    assert_eq!(&bytes[..2], b"PK");
+    // Repeated runs give identical summaries, and --out replaces the folder.
+    let (code, out2, _) = modalspace(&["run", "--json", "--out", dir.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert_eq!(out2, out);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn quiet_prints_nothing_and_no_colour_off_a_terminal() {
+    let (code, out, _) = modalspace(&["run", "--quiet"]);
+    assert_eq!(code, 0);
+    assert!(out.is_empty(), "{out}");
+    let (_, out, _) = modalspace(&["run"]);
+    assert!(!out.contains('\x1b'), "ANSI codes on a pipe");
+}
+
+#[test]
+fn simulate_frf_modes_and_export() {
+    let (code, out, err) = modalspace(&["simulate", "--example", "ssb-mode1", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let s = json(&out);
+    assert!(s["designs"][0]["reductions"].as_array().unwrap().len() == 6);
+    assert!(
+        s["designs"][0]["band_peak_reduction_db"].is_null(),
+        "no FRF in simulate"
+    );
+    let (code, out, _) = modalspace(&["frf", "--example", "ssb-modes12", "--json"]);
+    assert_eq!(code, 0);
+    let s = json(&out);
+    assert!(s["open_loop"].as_array().unwrap().is_empty(), "no simulation in frf");
+    assert!(s["designs"][0]["band_peak_reduction_db"].as_f64().unwrap() >= 20.0);
+    // modes: the FE beam's first frequency (thesis 23.085 Hz) and its
+    // mass-normalisation check.
+    let (code, out, _) = modalspace(&["modes", "fe-beam", "--json"]);
+    assert_eq!(code, 0);
+    let s = json(&out);
+    assert!((s["modes"][0][1].as_f64().unwrap() - 23.085).abs() < 1e-3);
+    assert!(s["mass_normalisation"].as_str().unwrap().contains("Phi^T M Phi"));
+    let (code, out, _) = modalspace(&["modes", "beam"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("<= ") && out.contains("trapezoid"));
+    let (code, out, _) = modalspace(&["modes", "bracket"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("1430 nodes") && out.contains("37.037") && out.contains("776.96"));
+    let (code, _, err) = modalspace(&["modes", "/nonexistent.uff"]);
+    assert_eq!(code, 2, "{err}");
+    // export-controller: Rust source and a C header with the sizes of the
+    // ssb-mode1 controller (6 observer modes: NX = 12, one sensor, one actuator).
+    let (code, out, err) = modalspace(&["export-controller", "--lang", "rust"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("pub const NX: usize = 12;") && out.contains("stable"));
+    let (code, out, _) = modalspace(&["export-controller", "--lang", "c", "--controller", "1"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("imsc-optimal") && out.contains("modal_step"));
+    let (code, _, err) = modalspace(&["export-controller", "--lang", "c", "--controller", "9"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--controller 9"));
+    for cmd in [
+        "run",
+        "simulate",
+        "frf",
+        "modes",
+        "check",
+        "export-controller",
+        "examples",
+    ] {
+        let (code, out, _) = modalspace(&[cmd, "--help"]);
+        assert_eq!(code, 0);
+        assert!(out.contains("Examples:"), "{cmd} --help has no examples");
+    }
+}
+
+#[test]
+fn bracket_examples_are_stable_and_reduce_their_modes() {
+    let get = |name: &str| {
+        let (code, out, err) = modalspace(&["run", "--example", name, "--json"]);
+        assert_eq!(code, 0, "{name}: {err}");
+        json(&out)
+    };
+    let s = get("bracket-mode1");
+    assert!(s["all_stable"].as_bool().unwrap());
+    assert!(reduction_db(&s["designs"][0], 1) >= 20.0);
+    let s = get("bracket-modes12");
+    assert!(s["all_stable"].as_bool().unwrap());
+    for d in s["designs"].as_array().unwrap() {
+        assert!(reduction_db(d, 1) >= 20.0 && reduction_db(d, 2) >= 15.0, "{d}");
+    }
+    let s = get("bracket-local");
+    assert!(s["all_stable"].as_bool().unwrap());
+    let d = &s["designs"][0];
+    assert!(reduction_db(d, 5) >= 15.0);
+    assert!(reduction_db(d, 4) >= 10.0, "mode 4 drops with the local mode");
 }
