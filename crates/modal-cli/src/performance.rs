@@ -194,14 +194,14 @@ fn dc_gain(a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, d: &Mat<f64>, j: usize) -> 
     d[(0, j)] - (c.as_ref().get(0..1, ..) * &x)[(0, 0)]
 }
 
-/// Resonance peak reductions (dB) at the first sensor from the first
-/// disturbance; `Err(max real part)` for an unstable loop (no dB figure).
-pub fn reductions(plant: &ModalPlant, lp: &Loop) -> Result<Result<Vec<ModePeak>, f64>, CliError> {
+/// Resonance peak reductions (dB) at `sensor` from the first disturbance;
+/// `Err(max real part)` for an unstable loop (no dB figure).
+pub fn reductions(plant: &ModalPlant, lp: &Loop, sensor: usize) -> Result<Result<Vec<ModePeak>, f64>, CliError> {
     if plant.disturbance_names().is_empty() || plant.sensor_names().is_empty() {
         return Ok(Ok(vec![]));
     }
     let search = PeakSearch { band: 0.1, points: 401 };
-    match peak_reductions(plant, &lp.closed, 0, 0, &search).map_err(|e| CliError::Computation(e.to_string()))? {
+    match peak_reductions(plant, &lp.closed, sensor, 0, &search).map_err(|e| CliError::Computation(e.to_string()))? {
         Verdict::Stable(p) => Ok(Ok(p)),
         Verdict::Unstable { max_real_part } => Ok(Err(max_real_part)),
     }

@@ -52,6 +52,7 @@ macro_rules! both {
         {
             let $root = SVGBackend::new(&svg, SIZE).into_drawing_area();
             $root.fill(&WHITE).map_err(perr)?;
+            #[allow(clippy::redundant_closure_call)]
             let r: Result<(), String> = (|| $body)();
             r.map_err(perr)?;
             $root.present().map_err(perr)?;
@@ -59,6 +60,7 @@ macro_rules! both {
         {
             let $root = BitMapBackend::new(&png, SIZE).into_drawing_area();
             $root.fill(&WHITE).map_err(perr)?;
+            #[allow(clippy::redundant_closure_call)]
             let r: Result<(), String> = (|| $body)();
             r.map_err(perr)?;
             $root.present().map_err(perr)?;
@@ -70,7 +72,8 @@ macro_rules! both {
 /// A short tick label: 4 significant digits, scientific outside 0.01..1e4.
 fn tick(v: &f64) -> String {
     let a = v.abs();
-    if a == 0.0 {
+    // Ticks at zero come out as round-off (1e-16); no plotted signal is that small.
+    if a < 1e-13 {
         "0".into()
     } else if !(1e-2..1e4).contains(&a) {
         format!("{v:.1e}")
@@ -197,8 +200,7 @@ pub fn write_all(dir: &Path, built: &Built, out: &Outcome) -> Result<(), CliErro
             .records
             .iter()
             .skip(1)
-            .enumerate()
-            .map(|(_, (l, r))| (l.clone(), t.as_slice(), r.force(0)))
+            .map(|(l, r)| (l.clone(), t.as_slice(), r.force(0)))
             .collect();
         // Keep the controllers' colours: the open loop has no force curve,
         // so its slot is an empty series.

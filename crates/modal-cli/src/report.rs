@@ -38,7 +38,7 @@ pub struct PoleRow {
 }
 
 /// One resonance's reduction.
-#[derive(Debug, Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct Reduction {
     /// Mode number.
     pub mode: u32,
@@ -76,6 +76,9 @@ pub struct Design {
     pub band_peak_reduction_db: Option<f64>,
     /// Resonance reductions at the first sensor (empty when unstable).
     pub reductions: Vec<Reduction>,
+    /// The same at every sensor, by sensor name (compares placements:
+    /// co-located, cross-axis, non-co-located).
+    pub reductions_by_sensor: Vec<(String, Vec<Reduction>)>,
     /// Per run name: response figures (absent when unstable).
     pub runs: Vec<(String, RunFigures)>,
 }
@@ -237,19 +240,24 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
     bar.finish_and_clear();
     let mut designs = Vec::new();
     for (i, l) in loops.iter().enumerate() {
-        let red = match reductions(plant, l)? {
-            Ok(peaks) => peaks
-                .iter()
-                .map(|m| Reduction {
-                    mode: m.mode,
-                    open_hz: m.open_hz,
-                    open_db: m.open_db,
-                    closed_db: m.closed_db,
-                    reduction_db: m.reduction_db,
-                })
-                .collect(),
-            Err(_) => vec![],
-        };
+        let mut by_sensor = Vec::new();
+        for (j, name) in plant.sensor_names().iter().enumerate() {
+            let red: Vec<Reduction> = match reductions(plant, l, j)? {
+                Ok(peaks) => peaks
+                    .iter()
+                    .map(|m| Reduction {
+                        mode: m.mode,
+                        open_hz: m.open_hz,
+                        open_db: m.open_db,
+                        closed_db: m.closed_db,
+                        reduction_db: m.reduction_db,
+                    })
+                    .collect(),
+                Err(_) => vec![],
+            };
+            by_sensor.push((name.clone(), red));
+        }
+        let red = by_sensor.first().map(|r| r.1.clone()).unwrap_or_default();
         let band_peak_reduction_db = frf.as_ref().and_then(|t| {
             let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let open = max(&t.curves[0].1[0]);
@@ -274,6 +282,7 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
             regulator_poles: pole_rows(&l.regulator),
             band_peak_reduction_db,
             reductions: red,
+            reductions_by_sensor: by_sensor,
             runs: std::mem::take(&mut loop_runs[i]),
         });
     }
@@ -389,6 +398,17 @@ pub fn print_run(case: &Case, built: &Built, out: &Outcome, ui: &Ui) {
             println!("  {:<40} {}", d.label, poles.join(", "));
         }
         print_table(case, out, ui);
+        if s.sensors.len() > 1 {
+            println!();
+            println!("Resonance peak reduction (dB) at every sensor:");
+            for d in s.designs.iter().filter(|d| d.stable) {
+                println!("  {}", d.label);
+                for (name, red) in &d.reductions_by_sensor {
+                    let r: Vec<String> = red.iter().map(|m| format!("{}: {:+.1}", m.mode, m.reduction_db)).collect();
+                    println!("    {name:<28} {}", r.join("  "));
+                }
+            }
+        }
     }
     for n in &s.notes {
         println!("note: {n}");
