@@ -41,3 +41,34 @@ def test_unknown_command_is_exit_code_2():
 def test_python_module_runs_the_same_cli():
     p = subprocess.run([sys.executable, "-m", "modalspace", "--version"], capture_output=True, text=True)
     assert p.returncode == 0 and "modalspace" in p.stdout
+
+
+def test_json_summary_and_output_folder(tmp_path):
+    import json
+
+    out = tmp_path / "res"
+    p = run("run", "--example", "ssb-modes12", "--json", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+    assert s["all_stable"]
+    red = {r["mode"]: r["reduction_db"] for r in s["designs"][0]["reductions"]}
+    assert red[1] >= 20.0 and red[2] >= 20.0
+    assert json.loads((out / "summary.json").read_text()) == s
+    import numpy as np
+
+    with np.load(out / "time_step.npz") as z:
+        assert z["y"].shape == (2, 5000, 2)
+        assert list(z["labels"]) == ["open loop", s["designs"][0]["label"]]
+        # The recorded peak of the first sensor is the summary's open-loop peak.
+        assert abs(np.abs(z["y"][0, :, 0]).max() - s["open_loop"][0][1]["peak"]) <= 1e-12 * s["open_loop"][0][1]["peak"]
+
+
+def test_broken_case_leaves_no_folder(tmp_path):
+    case = tmp_path / "bad.toml"
+    case.write_text('[model]\nsource = "beam"\nn_modes = "six"\n')
+    out = tmp_path / "res"
+    p = run("run", str(case), "--out", str(out))
+    assert p.returncode == 2
+    assert "bad.toml:3" in p.stderr and "invalid type" in p.stderr
+    assert not out.exists()
+    assert [f.name for f in tmp_path.iterdir()] == ["bad.toml"]

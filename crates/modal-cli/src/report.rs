@@ -404,7 +404,10 @@ pub fn print_run(case: &Case, built: &Built, out: &Outcome, ui: &Ui) {
             for d in s.designs.iter().filter(|d| d.stable) {
                 println!("  {}", d.label);
                 for (name, red) in &d.reductions_by_sensor {
-                    let r: Vec<String> = red.iter().map(|m| format!("{}: {:+.1}", m.mode, m.reduction_db)).collect();
+                    let r: Vec<String> = red
+                        .iter()
+                        .map(|m| format!("{}: {:+.1}", m.mode, m.reduction_db))
+                        .collect();
                     println!("    {name:<28} {}", r.join("  "));
                 }
             }

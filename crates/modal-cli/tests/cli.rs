@@ -367,3 +367,31 @@ fn bracket_examples_are_stable_and_reduce_their_modes() {
     assert!(reduction_db(d, 5) >= 15.0);
     assert!(reduction_db(d, 4) >= 10.0, "mode 4 drops with the local mode");
 }
+
+/// The bracket-mode1 notes' single-sensor figures: each sensor alone as
+/// the feedback.
+#[test]
+fn bracket_mode1_single_sensor_comparison_holds() {
+    let (_, text, _) = modalspace(&["examples", "--show", "bracket-mode1"]);
+    let blocks: Vec<&str> = text.split("[[sensors]]").collect();
+    let tail_at = blocks[3].find("[control]").unwrap();
+    let sensors = [blocks[1], blocks[2], &blocks[3][..tail_at]];
+    let rest = &blocks[3][tail_at..];
+    let mut margins = Vec::new();
+    for (i, s) in sensors.iter().enumerate() {
+        let p = write_case(
+            &format!("b1_sensor{i}.toml"),
+            &format!("{}[[sensors]]{s}{rest}", blocks[0]),
+        );
+        let (code, out, err) = modalspace(&["run", p.to_str().unwrap(), "--json"]);
+        assert_eq!(code, 0, "{err}");
+        let s = json(&out);
+        margins.push(s["designs"][0]["max_real_part"].as_f64().unwrap());
+        if i != 1 {
+            assert!(reduction_db(&s["designs"][0], 1) >= 25.0);
+        }
+    }
+    assert!(margins[0] < -10.0, "co-located: {margins:?}");
+    assert!(margins[1] > 0.0, "cross-axis alone is unstable: {margins:?}");
+    assert!(margins[2] < -5.0, "non-co-located: {margins:?}");
+}
