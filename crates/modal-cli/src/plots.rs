@@ -69,6 +69,37 @@ macro_rules! both {
     }};
 }
 
+/// The axes of `$chart` with labels, tick format and a light grid.
+macro_rules! mesh {
+    ($chart:expr, $x:expr, $y:expr) => {
+        $chart
+            .configure_mesh()
+            .x_desc($x)
+            .y_desc($y)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .label_style(("sans-serif", 18))
+            .axis_desc_style(("sans-serif", 20))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| e.to_string())?
+    };
+}
+
+/// The legend of `$chart` at `$pos`.
+macro_rules! legend {
+    ($chart:expr, $pos:expr) => {
+        $chart
+            .configure_series_labels()
+            .position($pos)
+            .label_font(("sans-serif", 18))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?
+    };
+}
+
 /// A short tick label: 4 significant digits, scientific outside 0.01..1e4.
 fn tick(v: &f64) -> String {
     let a = v.abs();
@@ -129,17 +160,7 @@ fn line_chart<DB: DrawingBackend>(
     macro_rules! draw {
         ($chart:expr) => {{
             let mut chart = $chart;
-            chart
-                .configure_mesh()
-                .x_desc(x_label)
-                .y_desc(y_label)
-                .x_label_formatter(&tick)
-                .y_label_formatter(&tick)
-                .label_style(("sans-serif", 18))
-                .axis_desc_style(("sans-serif", 20))
-                .light_line_style(RGBColor(235, 235, 235))
-                .draw()
-                .map_err(|e| e.to_string())?;
+            mesh!(chart, x_label, y_label);
             for (i, (label, x, y)) in curves.iter().enumerate() {
                 let c = colour(i);
                 chart
@@ -154,14 +175,7 @@ fn line_chart<DB: DrawingBackend>(
                     .label(label.as_str())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font(("sans-serif", 18))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| e.to_string())?;
+            legend!(chart, SeriesLabelPosition::UpperRight);
         }};
     }
     if log_x {
@@ -281,17 +295,7 @@ fn pole_map(dir: &Path, built: &Built, out: &Outcome) -> Result<(), CliError> {
             .y_label_area_size(95)
             .build_cartesian_2d(x0..x1, 0.0..w_max * 1.05)
             .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("real part (1/s)")
-            .y_desc("imaginary part (rad/s)")
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .label_style(("sans-serif", 18))
-            .axis_desc_style(("sans-serif", 20))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        mesh!(chart, "real part (1/s)", "imaginary part (rad/s)");
         for (i, (label, pts)) in sets.iter().enumerate() {
             let c = colour(i);
             let size = if i == 0 { 9 } else { 6 };
@@ -309,14 +313,7 @@ fn pole_map(dir: &Path, built: &Built, out: &Outcome) -> Result<(), CliError> {
                     .legend(move |(x, y)| Circle::new((x + 10, y), 6, c.stroke_width(2)));
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font(("sans-serif", 18))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        legend!(chart, SeriesLabelPosition::UpperLeft);
         Ok(())
     })
 }
