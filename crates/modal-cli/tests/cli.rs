@@ -395,3 +395,43 @@ fn bracket_mode1_single_sensor_comparison_holds() {
     assert!(margins[1] > 0.0, "cross-axis alone is unstable: {margins:?}");
     assert!(margins[2] < -5.0, "non-co-located: {margins:?}");
 }
+
+/// Force limits saturate the simulated force; seeded noise repeats; an
+/// impulse response settles; coupled LQR with a Kalman observer designs.
+#[test]
+fn limits_noise_impulse_and_lqr_kalman() {
+    let case = GOOD
+        .replace("node = 11\ndof = \"y\"", "node = 11\ndof = \"y\"\nlimit_n = 0.1")
+        .replace(
+            "type = \"imsc-pole-placement\"",
+            "type = \"imsc-pole-placement\"\n\n[[control.controllers]]\ntype = \"coupled-lqr\"\nr = [1e-3]",
+        )
+        .replace(
+            "modes = [1]\n",
+            "modes = [1]\nobserver = { type = \"kalman\", process_noise = 1.0, sensor_noise = 1e-12, modes = [1, 2, 3, 4, 5, 6] }\n",
+        )
+        + "\n[simulation]\ndt_s = 1e-4\nduration_s = 0.5\n\n[[simulation.runs]]\nname = \"step\"\nsignal = { type = \"step\" }\n\n[[simulation.runs]]\nname = \"impulse\"\nsignal = { type = \"impulse\", area_ns = 0.01 }\n\n[[simulation.runs]]\nname = \"noise\"\nsignal = { type = \"noise\", psd_n2s = 1e-4, seed = 7 }\n";
+    let p = write_case("limits.toml", &case);
+    let (code, out, err) = modalspace(&["run", p.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let s = json(&out);
+    assert_eq!(s["designs"].as_array().unwrap().len(), 2);
+    for d in s["designs"].as_array().unwrap() {
+        assert!(d["stable"].as_bool().unwrap(), "{}", d["label"]);
+        for (name, fig) in d["runs"].as_array().unwrap().iter().map(|r| (&r[0], &r[1])) {
+            let f = fig["peak_force_n"].as_f64().unwrap();
+            assert!(f <= 0.1 + 1e-15, "{name}: {f} N over the 0.1 N limit");
+        }
+    }
+    // The step saturates pole placement (its unlimited peak force is 0.34 N).
+    let step = &s["designs"][0]["runs"][0][1];
+    assert_eq!(step["peak_force_n"].as_f64().unwrap(), 0.1);
+    // The open-loop impulse response decays into its 2 % band only after
+    // about ln(50) / (zeta omega_1) = 2.7 s: not within 0.5 s.
+    assert!(s["open_loop"][1][1]["settling_s"].is_null());
+    assert!(s["designs"][0]["runs"][1][1]["settling_s"].as_f64().unwrap() < 0.5);
+    // Seeded noise: identical on a second run.
+    let (_, out2, _) = modalspace(&["run", p.to_str().unwrap(), "--json"]);
+    assert_eq!(out, out2);
+    assert!(s["open_loop"][2][1]["rms"].as_f64().unwrap() > 0.0);
+}
