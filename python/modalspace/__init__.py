@@ -41,7 +41,9 @@ from ._native import (
     place_observer,
     read_model,
 )
+from ._native import RuntimeController, Signal
 from .errors import ComputationError, InputError, ModalSpaceError
+from .results import FrequencyResponse, SimulationResult, frf, simulate
 
 simply_supported_beam = ModalModel.simply_supported_beam
 fe_beam = ModalModel.fe_beam
@@ -81,4 +83,10 @@ __all__ = [
     "simply_supported_beam",
     "fe_beam",
     "__version__",
+    "Signal",
+    "RuntimeController",
+    "simulate",
+    "SimulationResult",
+    "frf",
+    "FrequencyResponse",
 ]

@@ -148,6 +148,8 @@ class ImscDesign:
     def allocation_error(self) -> float: ...
     @property
     def exact(self) -> bool: ...
+    def to_dict(self) -> dict[str, Any]:
+        """modes, g, h, K (nested lists), allocation_error, exact."""
 
 class Observer:
     """Observer gain L (2 m_o, n_sensors) on `modes`."""
@@ -160,6 +162,8 @@ class Observer:
     def poles(self) -> npt.NDArray[np.complex128]: ...
     @property
     def achieved_poles(self) -> npt.NDArray[np.complex128]: ...
+    def to_dict(self) -> dict[str, Any]:
+        """modes, L (nested lists), poles, achieved_poles (complex, 1/s)."""
 
 class ClosedLoop:
     """The full closed loop with spillover: z' = A z + B_w w, y = C_y z + D_y w, u = C_u z."""
@@ -228,6 +232,8 @@ class StateFeedback:
     def modes(self) -> list[int]: ...
     @property
     def poles(self) -> npt.NDArray[np.complex128]: ...
+    def to_dict(self) -> dict[str, Any]:
+        """modes, K (nested lists), poles (complex, 1/s)."""
 
 Gain = Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.complex128]]
 
@@ -262,3 +268,126 @@ def lsim(
 def read_model(path: Union[str, "os.PathLike[str]"]) -> Tuple[ModalModel, dict[str, Any]]:
     """(model, report): format, mass normalisation, coordinate systems, notes."""
 def cli_main(argv: Sequence[str]) -> int: ...
+
+# --- simulation, FRF and the runtime controller (issue 6) -------------------
+
+class Signal:
+    """A scalar input signal w(t) (N or N m), zero before its start time t0_s (s)."""
+
+    @staticmethod
+    def step(amplitude_n: float = 1.0, *, t0_s: float = 0.0) -> "Signal":
+        """amplitude_n (N) from t0_s (s) on."""
+    @staticmethod
+    def impulse(area_ns: float = 1.0, *, t0_s: float = 0.0) -> "Signal":
+        """Dirac impulse of area_ns (N s) at t0_s, applied exactly as a jump of the modal velocities."""
+    @staticmethod
+    def sine(frequency_hz: float, amplitude_n: float = 1.0, *, phase_rad: float = 0.0, t0_s: float = 0.0) -> "Signal":
+        """amplitude_n sin(2 pi frequency_hz (t - t0_s) + phase_rad)."""
+    @staticmethod
+    def chirp(
+        f0_hz: float, f1_hz: float, duration_s: float, amplitude_n: float = 1.0, *, kind: str = "linear", t0_s: float = 0.0
+    ) -> "Signal":
+        """Swept sine f0_hz -> f1_hz over duration_s; kind "linear" or "log"."""
+    @staticmethod
+    def sampled(values: ArrayLike, dt_s: float, *, t0_s: float = 0.0) -> "Signal":
+        """(n,) samples (N) at t0_s + i dt_s, linear between samples, last value held."""
+    @staticmethod
+    def white_noise(psd_n2s: float, sample_time_s: float, *, seed: int = 0) -> "Signal":
+        """Band-limited white noise, PSD psd_n2s (N^2 s), held over sample_time_s; seeded."""
+    def __call__(self, t: ArrayLike) -> npt.NDArray[np.float64]:
+        """(n,) values (N) at times t (s)."""
+
+class RuntimeController:
+    """The firmware's discrete modal observer controller (predictor form), one step per sample.
+
+    u = clip(-K x_hat, u_min_n, u_max_n); e = y - Cd x_hat - Dd u; x_hat <- Ad x_hat + Bd u + Ld e.
+    """
+
+    def __init__(
+        self,
+        plant: StateSpace,
+        design: Union[ImscDesign, StateFeedback],
+        *,
+        sample_time_s: float,
+        observer: Optional[Observer] = None,
+        observer_factor: Optional[float] = None,
+        Ld: Optional[ArrayLike] = None,
+        u_min_n: Union[float, ArrayLike, None] = None,
+        u_max_n: Union[float, ArrayLike, None] = None,
+        pole_tol: Optional[float] = None,
+    ) -> None: ...
+    def step(self, y: ArrayLike) -> npt.NDArray[np.float64]:
+        """(n_sensors,) measurements -> (n_actuators,) forces (N)."""
+    def run(self, Y: ArrayLike) -> npt.NDArray[np.float64]:
+        """(n_samples, n_sensors) -> (n_samples, n_actuators) forces (N)."""
+    def reset(self) -> None: ...
+    @property
+    def estimate(self) -> npt.NDArray[np.float64]:
+        """(2 m,) x_hat used by the next step."""
+    def set_estimate(self, x_hat: ArrayLike) -> None: ...
+    @property
+    def sample_time_s(self) -> float: ...
+    @property
+    def modes(self) -> list[int]: ...
+    @property
+    def Ad(self) -> npt.NDArray[np.float64]:
+        """(2 m, 2 m) exp(A_o Ts)."""
+    @property
+    def Bd(self) -> npt.NDArray[np.float64]:
+        """(2 m, n_actuators) zero-order hold."""
+    @property
+    def Ld(self) -> npt.NDArray[np.float64]:
+        """(2 m, n_sensors) predictor-form gain."""
+    @property
+    def Cd(self) -> npt.NDArray[np.float64]:
+        """(n_sensors, 2 m)."""
+    @property
+    def Dd(self) -> npt.NDArray[np.float64]:
+        """(n_sensors, n_actuators)."""
+    @property
+    def K(self) -> npt.NDArray[np.float64]:
+        """(n_actuators, 2 m)."""
+    @property
+    def u_min_n(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def u_max_n(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def n_inputs(self) -> int: ...
+    @property
+    def n_outputs(self) -> int: ...
+    @property
+    def n_states(self) -> int: ...
+    def to_dict(self) -> dict[str, Any]: ...
+
+def simulate(
+    plant: StateSpace,
+    *,
+    dt_s: float,
+    duration_s: Optional[float] = None,
+    n_steps: Optional[int] = None,
+    disturbances: Any = None,
+    controller: Union[None, ImscDesign, StateFeedback, RuntimeController] = None,
+    observer: Optional[Observer] = None,
+    solver: str = "rk4",
+    x0: Optional[ArrayLike] = None,
+    x_hat0: Optional[ArrayLike] = None,
+    decimation: int = 1,
+    sensor_noise: Union[float, ArrayLike, None] = None,
+    actuator_noise_n: Union[float, ArrayLike, None] = None,
+    seed: int = 0,
+    u_min_n: Union[float, ArrayLike, None] = None,
+    u_max_n: Union[float, ArrayLike, None] = None,
+    keep_states: bool = True,
+) -> dict[str, Any]:
+    """Native part of modalspace.simulate: a dict of t (n,), y, u, w, x, x_hat (n, .) arrays and names."""
+def frf(
+    system: Any,
+    frequencies_hz: ArrayLike,
+    *,
+    controller: Union[None, ImscDesign, StateFeedback] = None,
+    observer: Optional[Observer] = None,
+    input: str = "disturbance",
+    output: str = "sensors",
+    method: str = "auto",
+) -> dict[str, Any]:
+    """Native part of modalspace.frf: re, im (n_f, n_out, n_in), output_names, input_names, route."""

@@ -3,7 +3,7 @@
 
 use crate::convert::{computation_error, f64_matrix, f64_vector, input_error, matrix_to_numpy};
 use crate::model::PyStateSpace;
-use faer::c64;
+use faer::{c64, MatRef};
 use modal_core::analysis::closed_loop::{closed_loop as core_closed_loop, ClosedLoop, ClosedLoopError};
 use modal_core::analysis::gramian::{gram as core_gram, GramKind};
 use modal_core::analysis::kalman as kalman_matrices;
@@ -53,13 +53,22 @@ fn complex_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<c64>> {
     Ok(re.into_iter().zip(im).map(|(r, i)| c64::new(r, i)).collect())
 }
 
+/// A matrix as nested lists (rows), for `to_dict`.
+fn matrix_rows(m: &faer::Mat<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
+}
+
+/// c64 values as Python complex numbers, for `to_dict`.
+fn complex_list<'py>(py: Python<'py>, v: &[c64]) -> Vec<Bound<'py, pyo3::types::PyComplex>> {
+    v.iter()
+        .map(|z| pyo3::types::PyComplex::from_doubles(py, z.re, z.im))
+        .collect()
+}
+
 /// c64 values as a (n,) complex128 numpy array.
 fn complex_to_numpy<'py>(py: Python<'py>, v: &[c64]) -> PyResult<Bound<'py, PyAny>> {
-    let list: Vec<pyo3::Bound<'py, pyo3::types::PyComplex>> = v
-        .iter()
-        .map(|z| pyo3::types::PyComplex::from_doubles(py, z.re, z.im))
-        .collect();
-    py.import("numpy")?.call_method1("asarray", (list, "complex128"))
+    py.import("numpy")?
+        .call_method1("asarray", (complex_list(py, v), "complex128"))
 }
 
 fn options(pole_tol: Option<f64>) -> PlaceOptions {
@@ -202,6 +211,18 @@ impl PyImscDesign {
     fn exact(&self) -> bool {
         self.inner.is_exact()
     }
+    /// A plain dict: "modes", "g" (1/s^2), "h" (1/s), "K" (nested lists,
+    /// N per unit modal state), "allocation_error", "exact".
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("modes", self.modes.clone())?;
+        d.set_item("g", self.g())?;
+        d.set_item("h", self.h())?;
+        d.set_item("K", matrix_rows(&self.inner.k))?;
+        d.set_item("allocation_error", self.inner.allocation_error)?;
+        d.set_item("exact", self.exact())?;
+        Ok(d)
+    }
     fn __repr__(&self) -> String {
         format!(
             "ImscDesign(modes={:?}, g={:?}, h={:?}, exact={})",
@@ -304,7 +325,7 @@ pub fn imsc_optimal(
 /// An observer on a set of modes: gain L (2 m_o, n_sensors).
 #[pyclass(name = "Observer", module = "modalspace")]
 pub struct PyObserver {
-    inner: ObserverDesign,
+    pub(crate) inner: ObserverDesign,
 }
 
 #[pymethods]
@@ -328,6 +349,16 @@ impl PyObserver {
     #[getter]
     fn achieved_poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         complex_to_numpy(py, &self.inner.achieved_poles)
+    }
+    /// A plain dict: "modes", "L" (nested lists), "poles" and
+    /// "achieved_poles" (lists of complex, 1/s).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("modes", self.inner.modes.clone())?;
+        d.set_item("L", matrix_rows(&self.inner.l))?;
+        d.set_item("poles", complex_list(py, &self.inner.poles))?;
+        d.set_item("achieved_poles", complex_list(py, &self.inner.achieved_poles))?;
+        Ok(d)
     }
     fn __repr__(&self) -> String {
         format!(
@@ -371,7 +402,7 @@ pub fn luenberger(
 /// optional observer on some modes, with its eigenvalues and spillover.
 #[pyclass(name = "ClosedLoop", module = "modalspace")]
 pub struct PyClosedLoop {
-    inner: ClosedLoop,
+    pub(crate) inner: ClosedLoop,
 }
 
 #[pymethods]
@@ -505,6 +536,29 @@ fn opt_matrix(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<fae
     obj.map(|o| f64_matrix(o, name)).transpose()
 }
 
+/// The shared body of the Riccati-based wrappers: converts the named matrix
+/// arguments and the optional last one (S, N or NN), runs `solve` with the
+/// GIL released and maps its error.
+fn riccati_call<'py, const N: usize, T: Send>(
+    py: Python<'py>,
+    args: [(&Bound<'py, PyAny>, &str); N],
+    optional: (Option<&Bound<'py, PyAny>>, &str),
+    solve: impl FnOnce([MatRef<'_, f64>; N], Option<MatRef<'_, f64>>) -> Result<T, RiccatiError> + Send,
+) -> PyResult<T> {
+    let mats = args
+        .iter()
+        .map(|(obj, name)| f64_matrix(obj, name))
+        .collect::<PyResult<Vec<_>>>()?;
+    let extra = opt_matrix(optional.0, optional.1)?;
+    py.detach(|| {
+        solve(
+            core::array::from_fn(|i| mats[i].as_ref()),
+            extra.as_ref().map(|m| m.as_ref()),
+        )
+    })
+    .map_err(|e| riccati_error(py, e))
+}
+
 /// care(A, B, Q, R, S=None) -> X
 ///
 /// Stabilising solution of A'X + XA - (XB + S) R^-1 (B'X + S') + Q = 0
@@ -522,24 +576,8 @@ pub fn care<'py>(
     R: &Bound<'py, PyAny>,
     S: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let (a, b, q, r, s) = (
-        f64_matrix(A, "A")?,
-        f64_matrix(B, "B")?,
-        f64_matrix(Q, "Q")?,
-        f64_matrix(R, "R")?,
-        opt_matrix(S, "S")?,
-    );
-    let sol = py
-        .detach(|| {
-            riccati::care(
-                a.as_ref(),
-                b.as_ref(),
-                q.as_ref(),
-                r.as_ref(),
-                s.as_ref().map(|s| s.as_ref()),
-            )
-        })
-        .map_err(|e| riccati_error(py, e))?;
+    let args = [(A, "A"), (B, "B"), (Q, "Q"), (R, "R")];
+    let sol = riccati_call(py, args, (S, "S"), |[a, b, q, r], s| riccati::care(a, b, q, r, s))?;
     Ok(matrix_to_numpy(py, &sol.x))
 }
 
@@ -559,24 +597,8 @@ pub fn dare<'py>(
     R: &Bound<'py, PyAny>,
     S: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let (a, b, q, r, s) = (
-        f64_matrix(A, "A")?,
-        f64_matrix(B, "B")?,
-        f64_matrix(Q, "Q")?,
-        f64_matrix(R, "R")?,
-        opt_matrix(S, "S")?,
-    );
-    let sol = py
-        .detach(|| {
-            riccati::dare(
-                a.as_ref(),
-                b.as_ref(),
-                q.as_ref(),
-                r.as_ref(),
-                s.as_ref().map(|s| s.as_ref()),
-            )
-        })
-        .map_err(|e| riccati_error(py, e))?;
+    let args = [(A, "A"), (B, "B"), (Q, "Q"), (R, "R")];
+    let sol = riccati_call(py, args, (S, "S"), |[a, b, q, r], s| riccati::dare(a, b, q, r, s))?;
     Ok(matrix_to_numpy(py, &sol.x))
 }
 
@@ -594,24 +616,8 @@ pub fn lqr<'py>(
     R: &Bound<'py, PyAny>,
     N: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Gain<'py>> {
-    let (a, b, q, r, n) = (
-        f64_matrix(A, "A")?,
-        f64_matrix(B, "B")?,
-        f64_matrix(Q, "Q")?,
-        f64_matrix(R, "R")?,
-        opt_matrix(N, "N")?,
-    );
-    let sol = py
-        .detach(|| {
-            core_lqr::lqr(
-                a.as_ref(),
-                b.as_ref(),
-                q.as_ref(),
-                r.as_ref(),
-                n.as_ref().map(|s| s.as_ref()),
-            )
-        })
-        .map_err(|e| riccati_error(py, e))?;
+    let args = [(A, "A"), (B, "B"), (Q, "Q"), (R, "R")];
+    let sol = riccati_call(py, args, (N, "N"), |[a, b, q, r], n| core_lqr::lqr(a, b, q, r, n))?;
     gain_tuple(py, &sol)
 }
 
@@ -627,24 +633,8 @@ pub fn dlqr<'py>(
     R: &Bound<'py, PyAny>,
     N: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Gain<'py>> {
-    let (a, b, q, r, n) = (
-        f64_matrix(A, "A")?,
-        f64_matrix(B, "B")?,
-        f64_matrix(Q, "Q")?,
-        f64_matrix(R, "R")?,
-        opt_matrix(N, "N")?,
-    );
-    let sol = py
-        .detach(|| {
-            core_lqr::dlqr(
-                a.as_ref(),
-                b.as_ref(),
-                q.as_ref(),
-                r.as_ref(),
-                n.as_ref().map(|s| s.as_ref()),
-            )
-        })
-        .map_err(|e| riccati_error(py, e))?;
+    let args = [(A, "A"), (B, "B"), (Q, "Q"), (R, "R")];
+    let sol = riccati_call(py, args, (N, "N"), |[a, b, q, r], n| core_lqr::dlqr(a, b, q, r, n))?;
     gain_tuple(py, &sol)
 }
 
@@ -664,20 +654,10 @@ pub fn lqe<'py>(
     RN: &Bound<'py, PyAny>,
     NN: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Gain<'py>> {
-    let (a, g, c) = (f64_matrix(A, "A")?, f64_matrix(G, "G")?, f64_matrix(C, "C")?);
-    let (qn, rn, nn) = (f64_matrix(QN, "QN")?, f64_matrix(RN, "RN")?, opt_matrix(NN, "NN")?);
-    let sol = py
-        .detach(|| {
-            core_lqr::lqe(
-                a.as_ref(),
-                g.as_ref(),
-                c.as_ref(),
-                qn.as_ref(),
-                rn.as_ref(),
-                nn.as_ref().map(|s| s.as_ref()),
-            )
-        })
-        .map_err(|e| riccati_error(py, e))?;
+    let args = [(A, "A"), (G, "G"), (C, "C"), (QN, "QN"), (RN, "RN")];
+    let sol = riccati_call(py, args, (NN, "NN"), |[a, g, c, qn, rn], nn| {
+        core_lqr::lqe(a, g, c, qn, rn, nn)
+    })?;
     gain_tuple(py, &sol)
 }
 
@@ -695,20 +675,10 @@ pub fn dlqe<'py>(
     RN: &Bound<'py, PyAny>,
     NN: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Gain<'py>> {
-    let (a, g, c) = (f64_matrix(A, "A")?, f64_matrix(G, "G")?, f64_matrix(C, "C")?);
-    let (qn, rn, nn) = (f64_matrix(QN, "QN")?, f64_matrix(RN, "RN")?, opt_matrix(NN, "NN")?);
-    let sol = py
-        .detach(|| {
-            core_lqr::dlqe(
-                a.as_ref(),
-                g.as_ref(),
-                c.as_ref(),
-                qn.as_ref(),
-                rn.as_ref(),
-                nn.as_ref().map(|s| s.as_ref()),
-            )
-        })
-        .map_err(|e| riccati_error(py, e))?;
+    let args = [(A, "A"), (G, "G"), (C, "C"), (QN, "QN"), (RN, "RN")];
+    let sol = riccati_call(py, args, (NN, "NN"), |[a, g, c, qn, rn], nn| {
+        core_lqr::dlqe(a, g, c, qn, rn, nn)
+    })?;
     gain_tuple(py, &sol)
 }
 
@@ -770,6 +740,14 @@ impl PyStateFeedback {
     #[getter]
     fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         complex_to_numpy(py, &self.poles)
+    }
+    /// A plain dict: "modes", "K" (nested lists), "poles" (list of complex, 1/s).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("modes", self.modes.clone())?;
+        d.set_item("K", matrix_rows(&self.k))?;
+        d.set_item("poles", complex_list(py, &self.poles))?;
+        Ok(d)
     }
     fn __repr__(&self) -> String {
         format!(
@@ -872,4 +850,19 @@ pub fn kalman(
             achieved_poles: sol.eigenvalues,
         },
     })
+}
+
+/// The state-feedback gain of a design object (`ImscDesign` or
+/// `StateFeedback`): K (n_actuators, 2 m) and its mode numbers; `None` for
+/// any other object.
+pub(crate) fn gain_of(obj: &Bound<'_, PyAny>) -> Option<(faer::Mat<f64>, Vec<u32>)> {
+    if let Ok(d) = obj.cast::<PyImscDesign>() {
+        let d = d.borrow();
+        return Some((d.inner.k.clone(), d.modes.clone()));
+    }
+    if let Ok(d) = obj.cast::<PyStateFeedback>() {
+        let d = d.borrow();
+        return Some((d.k.clone(), d.modes.clone()));
+    }
+    None
 }

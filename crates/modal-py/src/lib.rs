@@ -7,7 +7,10 @@
 
 mod convert;
 mod design;
+mod frf;
 mod model;
+mod runtime;
+mod signal;
 mod sim;
 
 use pyo3::prelude::*;
@@ -54,6 +57,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ] {
         m.add_function(f)?;
     }
+    m.add_class::<signal::PySignal>()?;
+    m.add_class::<runtime::PyRuntimeController>()?;
+    m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(frf::frf, m)?)?;
     m.add_function(wrap_pyfunction!(cli_main, m)?)?;
     Ok(())
 }
