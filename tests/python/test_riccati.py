@@ -151,5 +151,9 @@ def test_modal_coupled_designs_and_kalman():
     zeta = -np.linalg.eigvals(c.A - c.B @ pp.K).real / np.abs(np.linalg.eigvals(c.A - c.B @ pp.K))
     np.testing.assert_allclose(zeta, 1 / np.sqrt(2), rtol=1e-8)
     kf = ms.kalman(plant, [1, 2], process_noise=1.0, sensor_noise=1e-12)
-    l_ref, _, _ = control.lqe(c.A, c.B_w, c.C, np.eye(1), np.eye(1) * 1e-12)
+    # Oracle: SciPy's CARE of the dual problem (relative residual 5e-13 here);
+    # control.lqe (0.10.2) returns a P with relative residual 1.5e-3 on this
+    # RN = 1e-12 problem, so it is not used.
+    p_ref = scipy.linalg.solve_continuous_are(c.A.T, c.C.T, c.B_w @ c.B_w.T, np.eye(1) * 1e-12)
+    l_ref = p_ref @ c.C.T / 1e-12
     np.testing.assert_allclose(kf.L, l_ref, rtol=1e-6)

@@ -119,7 +119,9 @@ def test_force_limits_and_reset():
     np.testing.assert_array_equal(ctrl.u_min_n, [-0.05])
     r = ms.simulate(plant, dt_s=TS, n_steps=5000, disturbances=[ms.Signal.sine(23.09, 5.0)], controller=ctrl, solver="exact")
     assert np.abs(r.u).max() == 0.05
-    np.testing.assert_array_equal(numpy_predictor(ctrl, r.y), r.u)
+    # numpy sums in another order: the observer state drifts by rounding only.
+    assert np.abs(numpy_predictor(ctrl, r.y) - r.u).max() <= 1e-11 * 0.05
+    np.testing.assert_array_equal(ctrl.run(r.y), r.u)
     ctrl.set_estimate([1e-4, 0.0])
     assert ctrl.step([0.0])[0] != 0.0
     ctrl.reset()
