@@ -55,7 +55,9 @@ fn complex_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<c64>> {
 
 /// A matrix as nested lists (rows), for `to_dict`.
 fn matrix_rows(m: &faer::Mat<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
 }
 
 /// c64 values as Python complex numbers, for `to_dict`.

@@ -161,7 +161,10 @@ pub fn frf<'py>(
         }
         if let Ok(cl) = system.cast::<PyClosedLoop>() {
             if !from_w {
-                return Err(input_error(py, "input: a ClosedLoop's FRF starts from its disturbances"));
+                return Err(input_error(
+                    py,
+                    "input: a ClosedLoop's FRF starts from its disturbances",
+                ));
             }
             let which = if to_sensors {
                 ClosedLoopOutput::Sensors
@@ -193,8 +196,7 @@ pub fn frf<'py>(
                 .collect::<PyResult<_>>()?;
             let (h, used) = py
                 .detach(|| {
-                    let mut ss =
-                        StateSpaceFrf::new(m[0].as_ref(), m[1].as_ref(), m[2].as_ref(), m[3].as_ref(), meth)?;
+                    let mut ss = StateSpaceFrf::new(m[0].as_ref(), m[1].as_ref(), m[2].as_ref(), m[3].as_ref(), meth)?;
                     ss.eval(&f).map(|h| (h, ss.method()))
                 })
                 .map_err(|e| frf_error(py, e))?;

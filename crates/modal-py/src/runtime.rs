@@ -91,7 +91,10 @@ impl PyRuntimeController {
         }
         if let Some(f) = observer_factor {
             if !(f.is_finite() && f > 0.0) {
-                return Err(input_error(py, format!("observer_factor: must be finite and > 0, got {f}")));
+                return Err(input_error(
+                    py,
+                    format!("observer_factor: must be finite and > 0, got {f}"),
+                ));
             }
         }
         if let Some(o) = &observer {
@@ -273,7 +276,9 @@ impl PyRuntimeController {
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         let rows = |m: &Mat<f64>| -> Vec<Vec<f64>> {
-            (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
+            (0..m.nrows())
+                .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+                .collect()
         };
         d.set_item("sample_time_s", self.design.ts)?;
         d.set_item("modes", self.design.modes.clone())?;

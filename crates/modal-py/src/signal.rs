@@ -126,7 +126,10 @@ impl PySignal {
     #[pyo3(signature = (psd_n2s, sample_time_s, *, seed=0))]
     fn white_noise(py: Python<'_>, psd_n2s: f64, sample_time_s: f64, seed: u64) -> PyResult<Self> {
         if !(psd_n2s.is_finite() && psd_n2s >= 0.0) {
-            return Err(input_error(py, format!("psd_n2s: must be finite and >= 0, got {psd_n2s}")));
+            return Err(input_error(
+                py,
+                format!("psd_n2s: must be finite and >= 0, got {psd_n2s}"),
+            ));
         }
         Ok(Self {
             inner: Signal::WhiteNoise {

@@ -123,17 +123,25 @@ fn noise(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>, name: &str, n: usize, s
     let std = match v.len() {
         1 => vec![v[0]; n],
         m if m == n => v,
-        m => return Err(input_error(py, format!("{name}: expected a scalar or {n} values, got {m}"))),
+        m => {
+            return Err(input_error(
+                py,
+                format!("{name}: expected a scalar or {n} values, got {m}"),
+            ))
+        }
     };
     if std.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
-        return Err(input_error(py, format!("{name}: standard deviations must be finite and >= 0")));
+        return Err(input_error(
+            py,
+            format!("{name}: standard deviations must be finite and >= 0"),
+        ));
     }
     Ok(Some(Noise { std, seed }))
 }
 
 /// A (rows, width) float64 array from row-major samples.
 fn rows<'py>(py: Python<'py>, v: Vec<f64>, n: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let width = if n == 0 { 0 } else { v.len() / n };
+    let width = v.len().checked_div(n).unwrap_or(0);
     Ok(Array2::from_shape_vec((n, width), v)
         .map_err(|e| input_error(py, e.to_string()))?
         .into_pyarray(py))
@@ -197,7 +205,10 @@ pub fn simulate<'py>(
     for (name, v, len) in [("x0", &x0, Some(n)), ("x_hat0", &x_hat0, None)] {
         if let Some(v) = v {
             if len.is_some_and(|l| l != v.len()) {
-                return Err(input_error(py, format!("{name}: expected {n} values ([eta; eta_dot]), got {}", v.len())));
+                return Err(input_error(
+                    py,
+                    format!("{name}: expected {n} values ([eta; eta_dot]), got {}", v.len()),
+                ));
             }
             if v.iter().any(|x| !x.is_finite()) {
                 return Err(input_error(py, format!("{name}: NaN or infinite entries")));
@@ -210,7 +221,10 @@ pub fn simulate<'py>(
         (Some(c), _) => {
             if let Ok(rt) = c.cast::<PyRuntimeController>() {
                 if observer.is_some() {
-                    return Err(input_error(py, "observer: a RuntimeController carries its own observer"));
+                    return Err(input_error(
+                        py,
+                        "observer: a RuntimeController carries its own observer",
+                    ));
                 }
                 let rt = rt.borrow();
                 let ratio = rt.design.ts / dt_s;
@@ -266,7 +280,10 @@ pub fn simulate<'py>(
         (None, None) => None,
         (lo, hi) => {
             if matches!(lp, Loop::Discrete { .. }) {
-                return Err(input_error(py, "u_min_n, u_max_n: a RuntimeController applies its own limits"));
+                return Err(input_error(
+                    py,
+                    "u_min_n, u_max_n: a RuntimeController applies its own limits",
+                ));
             }
             let side = |obj: Option<&Bound<'py, PyAny>>, name: &str| -> PyResult<Option<Vec<f64>>> {
                 let Some(obj) = obj else { return Ok(None) };
@@ -275,7 +292,10 @@ pub fn simulate<'py>(
                     _ if v.iter().any(|x| x.is_nan()) => Err(input_error(py, format!("{name}: NaN"))),
                     1 => Ok(Some(vec![v[0]; nu])),
                     m if m == nu => Ok(Some(v)),
-                    m => Err(input_error(py, format!("{name}: expected a scalar or {nu} values, got {m}"))),
+                    m => Err(input_error(
+                        py,
+                        format!("{name}: expected a scalar or {nu} values, got {m}"),
+                    )),
                 }
             };
             let hi = side(hi, "u_max_n")?.unwrap_or(vec![f64::INFINITY; nu]);
@@ -289,7 +309,13 @@ pub fn simulate<'py>(
     let mut opts = SimOptions::new(dt_s, steps, integ);
     opts.decimation = decimation;
     opts.sensor_noise = noise(py, sensor_noise, "sensor_noise", ny, seed)?;
-    opts.actuator_noise = noise(py, actuator_noise_n, "actuator_noise_n", nu, seed ^ 0x5eed_0f_ac7u64)?;
+    opts.actuator_noise = noise(
+        py,
+        actuator_noise_n,
+        "actuator_noise_n",
+        nu,
+        seed ^ 0x0005_eed0_fac7_u64,
+    )?;
     opts.limits = limits;
     let n_rec = steps.div_ceil(decimation);
     let mut sink = Keep {
@@ -382,7 +408,10 @@ fn disturbance_signals(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>, nw: usize
     if signals.len() != nw {
         return Err(input_error(
             py,
-            format!("disturbances: the plant has {nw} disturbance inputs, got {} signals", signals.len()),
+            format!(
+                "disturbances: the plant has {nw} disturbance inputs, got {} signals",
+                signals.len()
+            ),
         ));
     }
     Ok(signals)
