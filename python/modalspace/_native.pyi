@@ -378,6 +378,8 @@ def simulate(
     u_min_n: Union[float, ArrayLike, None] = None,
     u_max_n: Union[float, ArrayLike, None] = None,
     keep_states: bool = True,
+    outputs: Optional[Sequence[Tuple[int, str, str]]] = None,
+    model: Optional[ModalModel] = None,
 ) -> dict[str, Any]:
     """Native part of modalspace.simulate: a dict of t (n,), y, u, w, x, x_hat (n, .) arrays and names."""
 def frf(

@@ -38,7 +38,8 @@ class SimulationResult:
     values (N). x: (n, 2N) modal plant state [eta; eta_dot] over every
     modelled mode (eta in sqrt(kg) m). x_hat: (n, 2 m_o) observer estimate
     used for u (empty columns without an observer). x and x_hat are None
-    when simulate ran with keep_states=False.
+    when simulate ran with keep_states=False. outputs: (n, n_outputs) the
+    extra physical outputs asked for (m, m/s or m/s^2), output_names theirs.
     """
 
     t: np.ndarray
@@ -51,10 +52,14 @@ class SimulationResult:
     actuator_names: list = field(default_factory=list)
     disturbance_names: list = field(default_factory=list)
     mode_numbers: list = field(default_factory=list)
+    outputs: Optional[np.ndarray] = None
+    output_names: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """Every field; arrays stay numpy arrays."""
         return {
+            "outputs": self.outputs,
+            "output_names": list(self.output_names),
             "t": self.t,
             "y": self.y,
             "u": self.u,
@@ -156,6 +161,8 @@ def simulate(
     u_min_n: Any = None,
     u_max_n: Any = None,
     keep_states: bool = True,
+    outputs: Optional[Sequence[tuple]] = None,
+    model: Optional["_native.ModalModel"] = None,
 ) -> SimulationResult:
     """Simulates `plant` (every modelled mode, so spillover acts) in open or closed loop.
 
@@ -186,7 +193,11 @@ def simulate(
     sample from the counter-based generator seeded by `seed`
     (reproducible). u_min_n / u_max_n: force limits (N) for continuous
     controllers (u_max_n alone: symmetric). keep_states=False drops x and
-    x_hat (memory for long runs). The GIL is released during the run.
+    x_hat (memory for long runs). outputs: extra physical responses
+    [(node, dof, quantity), ...] at the user's node ids of `model` (the
+    ModalModel the plant was built from), quantity "displacement",
+    "velocity" or "acceleration", over every plant mode. The GIL is
+    released during the run.
 
     Raises InputError (a ValueError) naming the argument on bad input,
     TypeError for wrong argument types.
@@ -209,6 +220,8 @@ def simulate(
         u_min_n=u_min_n,
         u_max_n=u_max_n,
         keep_states=keep_states,
+        outputs=outputs,
+        model=model,
     )
     return SimulationResult(
         t=d["t"],
@@ -221,6 +234,8 @@ def simulate(
         actuator_names=d["actuator_names"],
         disturbance_names=d["disturbance_names"],
         mode_numbers=d["mode_numbers"],
+        outputs=d["outputs"],
+        output_names=d["output_names"],
     )
 
 

@@ -251,3 +251,28 @@ def test_simulate_bad_input():
         ms.Signal.sampled([1.0], 0.0)
     with pytest.raises(ValueError, match="values"):
         ms.Signal.sampled(np.zeros((2, 2)), 0.1)
+
+
+def test_extra_outputs_at_user_nodes():
+    beam, plant, design, obs = thesis_case()
+    r = ms.simulate(
+        plant, dt_s=1e-4, n_steps=2000, disturbances=[ms.Signal.step()], controller=design, observer=obs,
+        outputs=[(10, "y", "displacement"), (7, "y", "velocity")], model=beam,
+    )
+    assert r.outputs.shape == (2000, 2) and len(r.output_names) == 2
+    # The output at the sensor's point is the sensor reading.
+    np.testing.assert_allclose(r.outputs[:, 0], r.y[:, 0], rtol=0, atol=1e-15 * np.abs(r.y).max())
+    # Velocity at node 7 from the modal velocities.
+    m = plant.mode_numbers
+    phi7 = beam.mode_shape(7, "y")[np.array(m) - 1]
+    np.testing.assert_allclose(r.outputs[:, 1], r.x[:, 6:] @ phi7, rtol=1e-12, atol=1e-18)
+    with pytest.raises(ms.InputError, match=r"outputs\[0\].*99"):
+        ms.simulate(plant, dt_s=1e-4, n_steps=3, outputs=[(99, "y", "displacement")], model=beam)
+    with pytest.raises(ms.InputError, match="model"):
+        ms.simulate(plant, dt_s=1e-4, n_steps=3, outputs=[(10, "y", "displacement")])
+    with pytest.raises(ValueError, match="outputs"):
+        ms.simulate(plant, dt_s=1e-4, n_steps=3, outputs=[(10, "q", "displacement")], model=beam)
+    with pytest.raises(ValueError, match="outputs"):
+        ms.simulate(plant, dt_s=1e-4, n_steps=3, outputs=[(10, "y", "strain")], model=beam)
+    with pytest.raises(TypeError, match="outputs"):
+        ms.simulate(plant, dt_s=1e-4, n_steps=3, outputs=[("ten", "y", "displacement")], model=beam)

@@ -12,7 +12,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict, PyList, PyTuple};
 
-fn parse_dof(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Dof> {
+pub(crate) fn parse_dof(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Dof> {
     let s: String = obj
         .extract()
         .map_err(|_| PyTypeError::new_err(format!("{what}: a DOF label must be a string (x, y, z, rx, ry, rz)")))?;
@@ -20,7 +20,7 @@ fn parse_dof(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Dof> {
         .map_err(|e| PyValueError::new_err(format!("{what}: {e}")))
 }
 
-fn parse_node(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
+pub(crate) fn parse_node(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
     let v: i128 = obj.extract().map_err(|_| {
         PyTypeError::new_err(format!(
             "{what}: a node id must be an integer, got {}",
@@ -424,7 +424,7 @@ fn dict_entries(d: &Bound<'_, PyDict>, what: &str) -> PyResult<(Option<String>, 
     Ok((name, entries))
 }
 
-fn tuple_items<'py>(obj: &Bound<'py, PyAny>, what: &str, shape: &str) -> PyResult<Vec<Bound<'py, PyAny>>> {
+pub(crate) fn tuple_items<'py>(obj: &Bound<'py, PyAny>, what: &str, shape: &str) -> PyResult<Vec<Bound<'py, PyAny>>> {
     let t: Vec<Bound<'py, PyAny>> = obj
         .try_iter()
         .map_err(|_| PyTypeError::new_err(format!("{what}: each item must be {shape}")))?
@@ -459,7 +459,7 @@ fn load_patterns(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Vec<Loa
     Ok(out)
 }
 
-fn parse_quantity(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Quantity> {
+pub(crate) fn parse_quantity(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Quantity> {
     let s: String = obj
         .extract()
         .map_err(|_| PyTypeError::new_err(format!("{what}: quantity must be a string")))?;

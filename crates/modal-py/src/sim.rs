@@ -2,15 +2,15 @@
 
 use crate::convert::{f64_array, f64_matrix, f64_vector, input_error, matrix_to_numpy};
 use crate::design::PyObserver;
-use crate::model::PyStateSpace;
+use crate::model::{parse_dof, parse_node, parse_quantity, tuple_items, PyModalModel, PyStateSpace};
 use crate::runtime::{design_gain, sim_error, PyRuntimeController};
 use crate::signal::{sampled_signal, PySignal};
 use faer::Mat;
 use modal_core::runtime::ControllerStep;
 use modal_core::sim::lsim::{lsim as core_lsim, LsimMethod, Lti};
 use modal_core::sim::{
-    simulate as core_simulate, Control, DynController, Integrator, Method, Noise, Recorder, Sample, Scenario, Signal,
-    SimOptions, Sink,
+    simulate as core_simulate, Control, DynController, Integrator, Method, Noise, OutputRow, Recorder, Sample,
+    Scenario, Signal, SimOptions, Sink,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -96,6 +96,7 @@ impl Sink for Keep {
         r.w.extend_from_slice(s.w);
         r.y.extend_from_slice(s.y);
         r.u.extend_from_slice(s.u);
+        r.extra.extend_from_slice(s.extra);
         if self.states {
             r.x.extend_from_slice(s.x);
             r.x_hat.extend_from_slice(s.x_hat);
@@ -154,7 +155,7 @@ fn rows<'py>(py: Python<'py>, v: Vec<f64>, n: usize) -> PyResult<Bound<'py, PyAr
 /// SimulationResult. Steps t_k = k dt_s, k = 0 .. n_steps - 1 (n_steps, or
 /// duration_s / dt_s + 1). See modalspace.simulate for every argument.
 #[pyfunction]
-#[pyo3(signature = (plant, *, dt_s, duration_s=None, n_steps=None, disturbances=None, controller=None, observer=None, solver="rk4", x0=None, x_hat0=None, decimation=1, sensor_noise=None, actuator_noise_n=None, seed=0, u_min_n=None, u_max_n=None, keep_states=true))]
+#[pyo3(signature = (plant, *, dt_s, duration_s=None, n_steps=None, disturbances=None, controller=None, observer=None, solver="rk4", x0=None, x_hat0=None, decimation=1, sensor_noise=None, actuator_noise_n=None, seed=0, u_min_n=None, u_max_n=None, keep_states=true, outputs=None, model=None))]
 pub fn simulate<'py>(
     py: Python<'py>,
     plant: &PyStateSpace,
@@ -174,6 +175,8 @@ pub fn simulate<'py>(
     u_min_n: Option<&Bound<'py, PyAny>>,
     u_max_n: Option<&Bound<'py, PyAny>>,
     keep_states: bool,
+    outputs: Option<&Bound<'py, PyAny>>,
+    model: Option<PyRef<'py, PyModalModel>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = &plant.plant;
     let (nu, ny, nw, n) = (
@@ -199,6 +202,7 @@ pub fn simulate<'py>(
         return Err(input_error(py, "decimation: must be >= 1"));
     }
     let integ = integrator(py, solver)?;
+    let extra = output_rows(py, outputs, model.as_deref(), plant)?;
     let signals = disturbance_signals(py, disturbances, nw, dt_s)?;
     let x0 = x0.map(|v| f64_vector(v, "x0")).transpose()?;
     let mut x_hat0 = x_hat0.map(|v| f64_vector(v, "x_hat0")).transpose()?;
@@ -341,7 +345,7 @@ pub fn simulate<'py>(
                 substeps: *substeps,
             },
         };
-        core_simulate(p, &[], &scenario, &opts, control, &mut sink)
+        core_simulate(p, &extra, &scenario, &opts, control, &mut sink)
     });
     run.map_err(|e| sim_error(py, e))?;
     let rec = sink.rec;
@@ -355,11 +359,48 @@ pub fn simulate<'py>(
         d.set_item("x", rows(py, rec.x, nr)?)?;
         d.set_item("x_hat", rows(py, rec.x_hat, nr)?)?;
     }
+    d.set_item("outputs", rows(py, rec.extra, nr)?)?;
+    d.set_item("output_names", extra.iter().map(|r| r.name.clone()).collect::<Vec<_>>())?;
     d.set_item("sensor_names", p.sensor_names().to_vec())?;
     d.set_item("actuator_names", p.actuator_names().to_vec())?;
     d.set_item("disturbance_names", p.disturbance_names().to_vec())?;
     d.set_item("mode_numbers", p.mode_numbers().to_vec())?;
     Ok(d)
+}
+
+/// Extra physical outputs: items (node, dof, quantity) at the user's node
+/// ids of `model`, the ModalModel the plant was built from.
+fn output_rows(
+    py: Python<'_>,
+    outputs: Option<&Bound<'_, PyAny>>,
+    model: Option<&PyModalModel>,
+    plant: &PyStateSpace,
+) -> PyResult<Vec<OutputRow>> {
+    let Some(outputs) = outputs else { return Ok(Vec::new()) };
+    let model = model.ok_or_else(|| input_error(py, "model: outputs need the ModalModel the plant was built from"))?;
+    let items = outputs
+        .try_iter()
+        .map_err(|_| PyTypeError::new_err("outputs: expected a list of (node, dof, quantity)"))?;
+    let mut rows = Vec::new();
+    for (k, item) in items.enumerate() {
+        let label = format!("outputs[{k}]");
+        let t = tuple_items(&item?, &label, "(node, dof, quantity)")?;
+        if t.len() != 3 {
+            return Err(input_error(
+                py,
+                format!("{label}: expected (node, dof, quantity), got {} items", t.len()),
+            ));
+        }
+        let (node, dof, q) = (
+            parse_node(&t[0], &label)?,
+            parse_dof(&t[1], &label)?,
+            parse_quantity(&t[2], &label)?,
+        );
+        let row = OutputRow::at(&model.inner, &plant.plant, node, dof, q)
+            .map_err(|e| input_error(py, format!("{label}: {e}")))?;
+        rows.push(row);
+    }
+    Ok(rows)
 }
 
 /// One `Signal` per plant disturbance from None, a list of Signal objects,
