@@ -25,6 +25,7 @@ import os
 import platform
 import sys
 import time
+import warnings
 
 import control
 import numpy as np
@@ -164,9 +165,14 @@ def pole_error(a, b, k, poles):
 def bench_place():
     for n in [12, 40]:
         a, b, poles = lcg_system(n, 2, 42)
+        reps = 15 if n <= 12 else 3
         t_ms, k_ms = timed(lambda: ms.place(a, b, poles), 15)
-        t_sp, r_sp = timed(lambda: scipy.signal.place_poles(a, b, poles), 15)
-        t_ct, k_ct = timed(lambda: control.place(a, b, poles), 15)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            t_sp, r_sp = timed(lambda: scipy.signal.place_poles(a, b, poles), reps)
+            t_ct, k_ct = timed(lambda: control.place(a, b, poles), reps)
+        if any("Convergence was not reached" in str(w.message) for w in caught):
+            print(f"place n={n}: scipy.signal.place_poles warned: convergence (YT iterations) not reached")
         acc = (f"max rel pole error: ms {pole_error(a, b, k_ms, poles):.1e}, "
                f"scipy {pole_error(a, b, r_sp.gain_matrix, poles):.1e}, control {pole_error(a, b, k_ct, poles):.1e}")
         row(f"place n={n}, 2 inputs", "ms.place", t_ms,
@@ -180,6 +186,8 @@ def fmt(t):
 
 
 def main():
+    # freqresp converts the state space to a transfer function and says so.
+    warnings.filterwarnings("ignore", category=scipy.signal.BadCoefficients)
     print(f"python {platform.python_version()}, modalspace {ms.__version__}, numpy {np.__version__}, "
           f"scipy {scipy.__version__}, control {control.__version__}, {platform.machine()}, {os.cpu_count()} cpus")
     for part in (bench_care, bench_sim, bench_frf, bench_place):
