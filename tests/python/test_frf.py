@@ -154,3 +154,12 @@ def test_frf_bad_input():
         ms.frf((np.eye(2), np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1))), F)
     with pytest.raises(TypeError, match="A"):
         ms.frf((np.eye(2) * 1j, np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1))), F)
+
+
+def test_fortran_order_and_int_arrays_are_accepted():
+    p = thesis_case()
+    a, b, c, d = p.A, p.B_w, p.C, p.D_w
+    h = ms.frf((a, b, c, d), F[:50]).response
+    hf = ms.frf((np.asfortranarray(a), np.asfortranarray(b), np.asfortranarray(c), d.astype(int)), F[:50]).response
+    np.testing.assert_array_equal(h, hf)
+    np.testing.assert_array_equal(ms.frf(p, list(range(1, 51))).response, ms.frf(p, np.arange(1.0, 51.0)).response)
