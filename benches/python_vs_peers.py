@@ -51,6 +51,16 @@ def timed(f, reps):
 
 
 ROWS = []
+FAILURES = []
+
+
+def peer_timed(name, f, reps):
+    """timed(), or (nan, None) when the peer raises (the failure is listed under the table)."""
+    try:
+        return timed(f, reps)
+    except Exception as e:  # noqa: BLE001
+        FAILURES.append(f"{name}: {type(e).__name__}: {' '.join(str(e).split())[:160]}")
+        return float("nan"), None
 
 
 def row(problem, ours_name, t_ours, peers, accuracy=""):
@@ -65,9 +75,10 @@ def bench_care():
         a, b, q, r = modal_system(n)
         reps = 15 if n <= 20 else (5 if n == 100 else 1)
         t_ms, x_ms = timed(lambda: ms.care(a, b, q, r), max(reps, 3))
-        t_sp, x_sp = timed(lambda: sl.solve_continuous_are(a, b, q, r), reps)
-        t_ct, _ = timed(lambda: control.care(a, b, q, r), reps)
-        acc = f"residual {residual(a, b, q, r, x_ms):.1e} (scipy {residual(a, b, q, r, x_sp):.1e})"
+        t_sp, x_sp = peer_timed(f"scipy CARE n={n}", lambda: sl.solve_continuous_are(a, b, q, r), reps)
+        t_ct, _ = peer_timed(f"control.care n={n}", lambda: control.care(a, b, q, r), reps)
+        sp = "failed" if x_sp is None else f"{residual(a, b, q, r, x_sp):.1e}"
+        acc = f"residual {residual(a, b, q, r, x_ms):.1e} (scipy {sp})"
         row(f"CARE modal n={n}", "ms.care", t_ms,
             [("scipy.linalg.solve_continuous_are", t_sp), ("control.care", t_ct)], acc)
 
@@ -198,7 +209,10 @@ def main():
     print("|---|---|---|---|---|---|---|")
     for problem, ours, t_ours, peer, t_peer, ratio, acc in ROWS:
         r = "-" if ratio != ratio else f"{ratio:.1f}x"
-        print(f"| {problem} | {ours} | {fmt(t_ours)} | {peer} | {fmt(t_peer)} | {r} | {acc} |")
+        tp = "failed" if t_peer != t_peer and peer != "-" else fmt(t_peer)
+        print(f"| {problem} | {ours} | {fmt(t_ours)} | {peer} | {tp} | {r} | {acc} |")
+    for f in FAILURES:
+        print(f"peer failure: {f}")
 
 
 if __name__ == "__main__":
