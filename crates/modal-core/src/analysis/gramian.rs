@@ -3,7 +3,7 @@
 //! damped modal system.
 
 use crate::linalg::{lyap, LinalgError};
-use crate::plant::ModalPlant;
+use crate::plant::{ModalPlant, Quantity};
 use faer::{Mat, MatRef};
 
 /// Which Gramian.
@@ -38,6 +38,31 @@ pub fn modal_controllability(plant: &ModalPlant) -> Mat<f64> {
             0.0
         } else {
             num / (4.0 * z * w * w * w)
+        }
+    })
+}
+
+/// Per-mode observability at each sensor, the dual of
+/// [`modal_controllability`]: the energy of the sensor's reading after a
+/// unit initial modal velocity of the mode alone, c_eff^2 / (4 zeta_r
+/// omega_r^3), with c_eff = phi_s omega_r^p (p = 0, 1, 2 for displacement,
+/// velocity, acceleration sensors): the velocity entry of the mode's own 2x2
+/// observability Gramian, leading term for lightly damped modes. An
+/// (m, n_sensors) matrix; infinite for an undamped mode the sensor sees.
+pub fn modal_observability(plant: &ModalPlant) -> Mat<f64> {
+    let c = plant.modal_output();
+    Mat::from_fn(plant.n_modes(), c.nrows(), |r, i| {
+        let (w, z) = (plant.omega()[r], plant.damping()[r]);
+        let p = match plant.quantities()[i] {
+            Quantity::Displacement => 0,
+            Quantity::Velocity => 1,
+            Quantity::Acceleration => 2,
+        };
+        let ce = c[(i, r)] * w.powi(p);
+        if ce == 0.0 {
+            0.0
+        } else {
+            ce * ce / (4.0 * z * w * w * w)
         }
     })
 }

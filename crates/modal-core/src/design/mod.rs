@@ -3,10 +3,12 @@
 
 pub mod coupled;
 mod error;
+pub mod force_limit;
 pub mod imsc;
 pub mod lqr;
 pub mod observer;
 pub mod place;
+pub mod placement;
 pub mod riccati;
 
 pub use error::DesignError;
