@@ -154,7 +154,7 @@ pub fn optimal_gain(omega: f64, zeta: f64, r: f64) -> Result<(f64, f64), DesignE
 
 /// Moore-Penrose pseudo-inverse by SVD with the usual rank tolerance
 /// max(rows, cols) eps s_max. Returns (pinv, rank).
-fn pseudo_inverse(a: &Mat<f64>) -> Result<(Mat<f64>, usize), DesignError> {
+pub(crate) fn pseudo_inverse(a: &Mat<f64>) -> Result<(Mat<f64>, usize), DesignError> {
     let (m, n) = (a.nrows(), a.ncols());
     let svd = a
         .thin_svd()

@@ -2,6 +2,7 @@
 //! input signals and the closed loop with spillover, driving the same
 //! [`runtime`](crate::runtime) controller object that runs on the rig.
 
+pub mod allocation;
 pub mod closed_loop_sim;
 pub mod controller;
 pub mod discretize;
