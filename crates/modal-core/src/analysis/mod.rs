@@ -1,4 +1,5 @@
 pub mod closed_loop;
+pub mod filters;
 pub mod frf;
 pub mod gramian;
 pub mod kalman;

@@ -21,6 +21,7 @@
 
 mod controller;
 mod float;
+pub mod sos;
 
 pub use controller::{step_slices, ControllerStep, ModalController};
 pub use float::Float;
