@@ -216,3 +216,70 @@ fn low_pass_prefilter_removes_the_observation_spillover_instability() {
     let mode2 = -plant.damping()[1] * plant.omega()[1];
     assert!((after - mode2).abs() < 1e-6 * mode2.abs(), "{after} vs {mode2}");
 }
+
+/// Peak |sensor| over the last 0.1 s of a 1 s run from a 1e-4 modal
+/// displacement of mode 1, with the discrete 5.2.2.1 controller (Ts = 0.1 ms),
+/// with or without the 2nd-order 50 Hz digital prefilter.
+fn late_peak(filtered: bool) -> f64 {
+    use modal_core::runtime::ControllerStep;
+    use modal_core::sim::prefilter::PrefilteredController;
+    use modal_core::sim::{
+        simulate, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Recorder, Scenario, SimOptions,
+    };
+    let (plant, k, _) = case();
+    let (ctrl, _) = plant.split(&[1]).unwrap();
+    let ts = 1e-4;
+    let design = DiscreteDesign::new(
+        &ctrl,
+        &k,
+        DiscreteObserverGain::PoleFactor(5.0),
+        ts,
+        &PlaceOptions::default(),
+    )
+    .unwrap();
+    let mut inner = design.to_dyn();
+    let rows: [[f64; 6]; 1] = butter_lowpass_sos(2, 50.0, 1.0 / ts).unwrap().try_into().unwrap();
+    let mut pre;
+    let controller: &mut dyn ControllerStep<f64> = if filtered {
+        pre = PrefilteredController::new(&mut inner, Sos::<f64, 1>::from_rows(&rows));
+        &mut pre
+    } else {
+        &mut inner
+    };
+    let mut x0 = vec![0.0; 12];
+    x0[0] = 1e-4;
+    let mut rec = Recorder::default();
+    simulate(
+        &plant,
+        &[],
+        &Scenario {
+            x0: Some(&x0),
+            ..Default::default()
+        },
+        &SimOptions::new(ts, 10_000, Integrator::Exact),
+        Control::Discrete {
+            controller,
+            substeps: 1,
+        },
+        &mut rec,
+    )
+    .unwrap();
+    let y = rec.sensor(0);
+    y[9000..].iter().fold(0.0f64, |a, v| a.max(v.abs()))
+}
+
+#[test]
+fn digital_prefilter_stabilises_the_simulated_loop() {
+    let (plant, _, _) = case();
+    // Initial sensor reading: phi_1(node 10) * 1e-4.
+    let y0 = (plant.modal_output()[(0, 0)] * 1e-4).abs();
+    let without = late_peak(false);
+    let with = late_peak(true);
+    eprintln!(
+        "late sensor peak / initial: without prefilter {:.3e}, with {:.3e}",
+        without / y0,
+        with / y0
+    );
+    assert!(without > 1e3 * y0, "unfiltered loop should diverge: {without}");
+    assert!(with < 1e-2 * y0, "filtered loop should decay: {with}");
+}

@@ -9,6 +9,7 @@ pub mod discretize;
 pub mod integrators;
 pub mod lsim;
 pub mod modal;
+pub mod prefilter;
 pub mod signals;
 
 pub use closed_loop_sim::{
