@@ -82,3 +82,8 @@ __all__ = [
     "fe_beam",
     "__version__",
 ]
+
+# Beyond the thesis (issue 8): placement, prefilters, allocation.
+from ._native import allocate, butter_sos, placement  # noqa: E402
+
+__all__ += ["placement", "butter_sos", "allocate"]

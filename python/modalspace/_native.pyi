@@ -262,3 +262,21 @@ def lsim(
 def read_model(path: Union[str, "os.PathLike[str]"]) -> Tuple[ModalModel, dict[str, Any]]:
     """(model, report): format, mass normalisation, coordinate systems, notes."""
 def cli_main(argv: Sequence[str]) -> int: ...
+def placement(
+    model: ModalModel,
+    targets: Sequence[int],
+    *,
+    k: int = 1,
+    residual: Optional[Sequence[int]] = None,
+    candidates: Optional[Sequence[Tuple[int, str]]] = None,
+    role: str = "actuator",
+    quantity: str = "displacement",
+    method: str = "relaxed",
+    criterion: str = "geometric_mean",
+    spillover_weight: float = 0.25,
+) -> dict[str, Any]:
+    """Closed-form Gramian placement: nodes, dofs, score per candidate, chosen_nodes, chosen_dofs, measure, upper_bound."""
+def butter_sos(order: int, cutoff_hz: float, *, fs_hz: float) -> npt.NDArray[np.float64]:
+    """Digital Butterworth low-pass, (order/2, 6) rows [b0, b1, b2, 1, a1, a2] as scipy.signal.butter(output="sos")."""
+def allocate(B_L: ArrayLike, f: ArrayLike, F_max: ArrayLike, *, method: str = "qp") -> npt.NDArray[np.float64]:
+    """Forces (N) argmin ||B_L F - f|| with |F_i| <= F_max ("qp", clarabel) or clamp(pinv(B_L) f) ("saturation")."""

@@ -5,6 +5,7 @@
 // Python functions take many keyword arguments by design.
 #![allow(clippy::too_many_arguments)]
 
+mod beyond;
 mod convert;
 mod design;
 mod model;
@@ -55,5 +56,12 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m.add_function(f)?;
     }
     m.add_function(wrap_pyfunction!(cli_main, m)?)?;
+    for f in [
+        wrap_pyfunction!(beyond::placement, m)?,
+        wrap_pyfunction!(beyond::butter_sos, m)?,
+        wrap_pyfunction!(beyond::allocate, m)?,
+    ] {
+        m.add_function(f)?;
+    }
     Ok(())
 }

@@ -501,8 +501,8 @@ impl PlacementProblem {
             for pos in 0..set.len() {
                 let old = set[pos];
                 let mut best = (current, old);
-                for j in 0..n {
-                    if inside[j] || !self.eligible[j] {
+                for (j, (&is_in, &ok)) in inside.iter().zip(&self.eligible).enumerate() {
+                    if is_in || !ok {
                         continue;
                     }
                     set[pos] = j;
