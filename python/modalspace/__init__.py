@@ -90,3 +90,8 @@ __all__ = [
     "frf",
     "FrequencyResponse",
 ]
+
+# Beyond the thesis (issue 8): placement, prefilters, allocation.
+from ._native import allocate, butter_sos, placement  # noqa: E402
+
+__all__ += ["placement", "butter_sos", "allocate"]

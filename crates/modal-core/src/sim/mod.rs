@@ -2,12 +2,14 @@
 //! input signals and the closed loop with spillover, driving the same
 //! [`runtime`](crate::runtime) controller object that runs on the rig.
 
+pub mod allocation;
 pub mod closed_loop_sim;
 pub mod controller;
 pub mod discretize;
 pub mod integrators;
 pub mod lsim;
 pub mod modal;
+pub mod prefilter;
 pub mod signals;
 
 pub use closed_loop_sim::{
