@@ -14,6 +14,7 @@ mod export;
 mod modes;
 mod outdir;
 mod performance;
+mod place;
 mod plots;
 mod report;
 mod ui;
@@ -111,6 +112,42 @@ enum Command {
         #[command(flatten)]
         output: OutputArgs,
     },
+    /// Where the case's actuators and sensors should go: ranks every (node,
+    /// DOF) by how well it reaches the controlled modes, penalised by what it
+    /// adds to the other modes (spillover), and chooses k of each greedily
+    /// and by a convex relaxation whose bound says how far the choice can be
+    /// from the optimum.
+    #[command(after_help = "Examples:\n  \
+        modalspace place --example ssb-modes12\n  \
+        modalspace place --example bracket-modes12 --actuators 2 --sensors 2 --json\n  \
+        modalspace place my_case.toml --targets 2 --dofs y --out placement   (with a score-vs-x plot for beams)")]
+    Place {
+        #[command(flatten)]
+        case: CaseArg,
+        /// Target modes, e.g. `--targets 1,2` (default: the case's control.modes).
+        #[arg(long, value_delimiter = ',')]
+        targets: Option<Vec<u32>>,
+        /// Number of actuators to choose (default: as many as the case has).
+        #[arg(long)]
+        actuators: Option<usize>,
+        /// Number of sensors to choose (default: as many as the case has).
+        #[arg(long)]
+        sensors: Option<usize>,
+        /// Candidate DOFs at every node, e.g. `--dofs y` (default: all of the model's).
+        #[arg(long, value_delimiter = ',')]
+        dofs: Option<Vec<String>>,
+        /// Weight lambda of the spillover penalty (dimensionless, >= 0).
+        #[arg(long, default_value_t = 0.25)]
+        spillover_weight: f64,
+        /// Set measure: geomean (log-det like) or worst (worst target mode).
+        #[arg(long, default_value = "geomean", value_parser = ["geomean", "worst"])]
+        criterion: String,
+        /// How many of the best single locations to list.
+        #[arg(long, default_value_t = 8)]
+        top: usize,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
     /// List the built-in example cases.
     #[command(
         after_help = "Examples:\n  modalspace examples\n  modalspace examples --show bracket-mode1 > my_case.toml"
@@ -199,6 +236,35 @@ fn execute(command: Command) -> Result<(), CliError> {
         Command::Modes { model, output } => {
             let ui = Ui::new(output.json, output.quiet);
             modes::run(&model, &ui, output.out.as_deref())
+        }
+        Command::Place {
+            case,
+            targets,
+            actuators,
+            sensors,
+            dofs,
+            spillover_weight,
+            criterion,
+            top,
+            output,
+        } => {
+            let origin = case
+                .case
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_else(|| format!("example {}", case.example.as_deref().unwrap_or(examples::DEFAULT)));
+            let (c, base) = load(&case)?;
+            let ui = Ui::new(output.json, output.quiet);
+            let req = place::PlaceRequest {
+                targets,
+                actuators,
+                sensors,
+                dofs,
+                spillover_weight,
+                criterion,
+                top,
+            };
+            place::run(&c, &base, &origin, &req, &ui, output.out.as_deref())
         }
         Command::Examples { show } => {
             match show {

@@ -361,3 +361,36 @@ pub fn mode_shapes(dir: &Path, model: &ModalModel) -> Result<(), CliError> {
         )
     })
 }
+
+/// The single-location placement score vs x (m) along a beam, one curve per
+/// candidate DOF (`curves`: label, score per node in node order). Not a
+/// beam: nothing is drawn.
+pub fn placement_scores(dir: &Path, model: &ModalModel, curves: &[(String, Vec<f64>)]) -> Result<(), CliError> {
+    if !is_line_model(model) {
+        return Ok(());
+    }
+    let Some(coords) = model.coordinates() else {
+        return Ok(());
+    };
+    let x: Vec<f64> = coords.iter().map(|p| p[0]).collect();
+    let curves: Vec<(String, &[f64], Vec<f64>)> = curves
+        .iter()
+        .map(|(label, score)| {
+            (
+                label.clone(),
+                x.as_slice(),
+                score.iter().map(|v| if v.is_finite() { *v } else { 0.0 }).collect(),
+            )
+        })
+        .collect();
+    both!(dir, "placement_score", |root| {
+        line_chart(
+            &root,
+            "Placement score along the beam (target measure - lambda x spillover)",
+            "x (m)",
+            "score (dimensionless)",
+            &curves,
+            false,
+        )
+    })
+}
