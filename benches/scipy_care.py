@@ -1,15 +1,23 @@
 #!/usr/bin/env python3
-"""Time scipy.linalg.solve_continuous_are on the systems of benches/benches/riccati.rs.
+"""Time scipy.linalg.solve_continuous_are and python-control's control.lqr
+(Slycot's SB02MD when Slycot is installed, as the issue's peer) on the systems
+of benches/benches/riccati.rs.
 
 Usage: python3 benches/scipy_care.py
 Prints median wall time and the relative residual (same definition as
-modal_core::design::riccati::RiccatiSolution::residual).
+modal_core::design::riccati::RiccatiSolution::residual), or the error message
+when a solver fails.
 """
 import time
 
 import numpy as np
 import scipy
 import scipy.linalg as sl
+
+try:
+    import control
+except ImportError:  # pragma: no cover - the benchmark then skips control.lqr
+    control = None
 
 
 def modal_system(n):
@@ -55,15 +63,24 @@ def residual(a, b, q, r, x):
     return np.linalg.norm(res) / (np.linalg.norm(q) + 2 * np.linalg.norm(atx) + np.linalg.norm(nk))
 
 
-def bench(name, a, b, q, r, reps):
+def scipy_care(a, b, q, r):
+    return sl.solve_continuous_are(a, b, q, r)
+
+
+def control_lqr(a, b, q, r):
+    _, x, _ = control.lqr(a, b, q, r)
+    return np.asarray(x)
+
+
+def bench(name, a, b, q, r, reps, solver=scipy_care):
     times = []
     x = None
     for _ in range(reps):
         t = time.perf_counter()
         try:
-            x = sl.solve_continuous_are(a, b, q, r)
+            x = solver(a, b, q, r)
         except Exception as e:  # noqa: BLE001
-            print(f"{name}: failed: {e}")
+            print(f"{name}: failed: {type(e).__name__}: {e}")
             return
         times.append(time.perf_counter() - t)
     print(f"{name}: median {np.median(times) * 1e3:.3f} ms over {reps}, residual {residual(a, b, q, r, x):.2e}")
@@ -71,12 +88,24 @@ def bench(name, a, b, q, r, reps):
 
 def main():
     print(f"scipy {scipy.__version__}, numpy {np.__version__}")
+    lqr_ok = control is not None
+    if lqr_ok:
+        try:
+            import slycot
+
+            print(f"control {control.__version__}, slycot {slycot.__version__}")
+        except ImportError:
+            print(f"control {control.__version__} without slycot (control.lqr falls back to SciPy)")
     for n in [10, 20, 100, 400]:
         a, b, q, r = modal_system(n)
         bench(f"care_modal n={n}", a, b, q, r, 20 if n <= 100 else 3)
+        if lqr_ok:
+            bench(f"control.lqr modal n={n}", a, b, q, r, 20 if n <= 100 else 3, control_lqr)
     for n in [20, 100]:
         a, b, q, r = random_system(n)
         bench(f"care_random n={n}", a, b, q, r, 20)
+        if lqr_ok:
+            bench(f"control.lqr random n={n}", a, b, q, r, 20, control_lqr)
 
 
 if __name__ == "__main__":

@@ -477,6 +477,253 @@ fn group4() -> Vec<Example> {
     v
 }
 
+/// The numbers of a SLICOT benchmark data file (`tests/fixtures/carex`, see
+/// its README) in file order: the flat stream that BB01AD's list-directed
+/// `READ`s consume. Fortran reals: `D` exponents, and the exponent letter may
+/// be missing (`0.12317-02` in BB01209x.dat means `0.12317e-2`).
+fn read_dat(name: &str) -> std::vec::IntoIter<f64> {
+    let path = format!("{}/../../tests/fixtures/carex/{name}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let parse = |tok: &str| -> f64 {
+        let mut s = tok.replace(['D', 'd'], "e");
+        if !s.contains('e') {
+            if let Some(k) = s[1..].rfind(['+', '-']) {
+                s.insert(k + 1, 'e');
+            }
+        }
+        s.parse().unwrap_or_else(|e| panic!("{name}: {tok:?}: {e}"))
+    };
+    text.split_whitespace().map(parse).collect::<Vec<_>>().into_iter()
+}
+
+/// Takes `count` numbers from the stream, panicking if the file is short.
+fn take(s: &mut std::vec::IntoIter<f64>, count: usize) -> Vec<f64> {
+    let v: Vec<f64> = s.by_ref().take(count).collect();
+    assert_eq!(v.len(), count, "data file too short");
+    v
+}
+
+/// Example 1.6 (Davison/Gesing 1978, J-100 jet engine; n = 30, m = 3,
+/// p = 5): BB01106.dat holds A (30 rows), B (30 rows of 3), C (5 rows of
+/// 30), each row-major; R = I, Q = C^T C.
+fn example_1_6() -> Example {
+    let mut s = read_dat("BB01106.dat");
+    let (n, m, p) = (30, 3, 5);
+    let av = take(&mut s, n * n);
+    let bv = take(&mut s, n * m);
+    let cv = take(&mut s, p * n);
+    assert_eq!(s.len(), 0, "BB01106.dat: trailing data");
+    let c = Mat::from_fn(p, n, |i, j| cv[i * n + j]);
+    Example {
+        name: "1.6",
+        a: Mat::from_fn(n, n, |i, j| av[i * n + j]),
+        b: Mat::from_fn(n, m, |i, j| bv[i * m + j]),
+        q: ctc(&c, &eye(p)),
+        r: eye(m),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    }
+}
+
+/// The 55 x 55 flutter model A of example 2.9 (IFAC benchmark 90-06,
+/// Boeing B-767; BB012091.dat / BB012092.dat): 2 x 2 blocks on the diagonal
+/// at rows 1, 3, ..., 27 and 30, 32, ..., 44 (1-based, each read row-major),
+/// A(29, 29) = -5.301 (not in the file), then columns 46..55 of every row.
+/// The Kalman-filter file stores the transpose in the same order.
+fn example_2_9_a(s: &mut std::vec::IntoIter<f64>, transposed: bool) -> Mat<f64> {
+    let n = 55;
+    let mut a = Mat::<f64>::zeros(n, n);
+    let mut put = |i: usize, j: usize, v: f64| {
+        // 1-based (row, column) of the LQR matrix.
+        if transposed {
+            a[(j - 1, i - 1)] = v
+        } else {
+            a[(i - 1, j - 1)] = v
+        }
+    };
+    for i in (1..=27).step_by(2).chain((30..=44).step_by(2)) {
+        let blk = take(s, 4);
+        put(i, i, blk[0]);
+        put(i, i + 1, blk[1]);
+        put(i + 1, i, blk[2]);
+        put(i + 1, i + 1, blk[3]);
+    }
+    put(29, 29, -5.301);
+    for i in 1..=n {
+        for (k, v) in take(s, 10).into_iter().enumerate() {
+            put(i, 46 + k, v);
+        }
+    }
+    a
+}
+
+/// Example 2.9, optimal state feedback CARE (BB01AD's default, IPAR(1) = 1):
+/// n = 55, m = 2, p = 10. B(48, 1) = B(51, 2) = 8e5, R = diag(364.7,
+/// 14.59); C rows 1-6 (columns 1-45) from the file, C(7, 47) = C(8, 46) =
+/// C(9, 50) = C(10, 49) = 1; W = diag(0, 3.76e-14, 1.2e-13, 0, 0,
+/// 2.45e-12, 0, 0, 0, 0); Q = C^T W C.
+fn example_2_9_lqr() -> Example {
+    let mut s = read_dat("BB012091.dat");
+    let a = example_2_9_a(&mut s, false);
+    let (n, p) = (55, 10);
+    let mut c = Mat::<f64>::zeros(p, n);
+    for i in 0..6 {
+        for (j, v) in take(&mut s, 45).into_iter().enumerate() {
+            c[(i, j)] = v;
+        }
+    }
+    assert_eq!(s.len(), 0, "BB012091.dat: trailing data");
+    for (i, j) in [(7, 47), (8, 46), (9, 50), (10, 49)] {
+        c[(i - 1, j - 1)] = 1.0;
+    }
+    let mut w = Mat::<f64>::zeros(p, p);
+    w[(1, 1)] = 0.376e-13;
+    w[(2, 2)] = 0.120e-12;
+    w[(5, 5)] = 0.245e-11;
+    let mut b = Mat::<f64>::zeros(n, 2);
+    b[(47, 0)] = 0.8e6;
+    b[(50, 1)] = 0.8e6;
+    Example {
+        name: "2.9",
+        a,
+        b,
+        q: ctc(&c, &w),
+        r: from_rows(&[&[364.7, 0.0], &[0.0, 14.59]]),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    }
+}
+
+/// Example 2.9, Kalman filter CARE (IPAR(1) = 2): A is the transpose of the
+/// LQR model, B (55 x 2) read column by column, R = diag(6.85e-6, 373),
+/// C (3 x 55) with C(1, 52) = 0.3713, C(1, 53) = 1.245, C(2, 48) = C(3, 51)
+/// = 8e5, C(2, 54) = C(3, 55) = 1, W = diag(28224, 2.742e-5, 6.854e-4).
+fn example_2_9_kalman() -> Example {
+    let mut s = read_dat("BB012092.dat");
+    let a = example_2_9_a(&mut s, true);
+    let n = 55;
+    let mut b = Mat::<f64>::zeros(n, 2);
+    for j in 0..2 {
+        for (i, v) in take(&mut s, n).into_iter().enumerate() {
+            b[(i, j)] = v;
+        }
+    }
+    assert_eq!(s.len(), 0, "BB012092.dat: trailing data");
+    let mut c = Mat::<f64>::zeros(3, n);
+    for (i, j, v) in [
+        (1, 52, 0.3713),
+        (1, 53, 1.245),
+        (2, 48, 0.8e6),
+        (2, 54, 1.0),
+        (3, 51, 0.8e6),
+        (3, 55, 1.0),
+    ] {
+        c[(i - 1, j - 1)] = v;
+    }
+    let w = from_rows(&[&[28224.0, 0.0, 0.0], &[0.0, 2.742e-5, 0.0], &[0.0, 0.0, 6.854e-4]]);
+    Example {
+        name: "2.9K",
+        a,
+        b,
+        q: ctc(&c, &w),
+        r: from_rows(&[&[6.85e-6, 0.0], &[0.0, 373.0]]),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    }
+}
+
+/// Example 4.4 (Lang/Penzl 1994, rotating axle) with BB01AD's default
+/// l = 211 (n = 2l - 1 = 421, m = p = l). BB01404.dat holds mu (l values),
+/// delta (l), gamma (l - 1) and kappa (l - 1); A, B, C and W are assembled
+/// from them as BB01AD does; R = I, Q = C^T W C.
+fn example_4_4() -> Example {
+    let l = 211;
+    let n = 2 * l - 1;
+    let mut s = read_dat("BB01404.dat");
+    let dw = take(&mut s, 4 * l - 2);
+    assert_eq!(s.len(), 0, "BB01404.dat: trailing data");
+    let d = |i: usize| dw[i - 1]; // 1-based, as in BB01AD's DWORK
+    let mut a = Mat::<f64>::zeros(n, n);
+    // All indices below are 1-based.
+    let mut add = |i: usize, j: usize, v: f64| a[(i - 1, j - 1)] += v;
+    for i in 1..l {
+        add(l + i, 1 + i, 1.0);
+    }
+    // Coupling through gamma in the first l columns.
+    add(1, 2, -d(2 * l + 1) / d(1));
+    for (k, i) in (2..=l).enumerate() {
+        let g = d(2 * l + 1 + k);
+        if i > 2 {
+            add(i - 1, i, g / d(i - 1));
+        }
+        add(i, i, -(g / d(i - 1) + g / d(i)));
+        if i < l {
+            add(i + 1, i, g / d(i));
+        }
+    }
+    // Damping through delta.
+    let mut t = d(l + 1) / d(1);
+    add(1, 1, -t);
+    for i in 2..=l {
+        let tt = t;
+        t = d(l + i) / d(i);
+        let sum = tt - t;
+        add(i, 1, -sum);
+        add(i, i, -t);
+        for j in 2..i.saturating_sub(1) {
+            add(i, j, sum);
+        }
+        if i > 2 {
+            add(i, i - 1, sum);
+        }
+    }
+    // Stiffness through kappa in columns l + 1 .. 2l - 1.
+    add(1, l + 1, -d(3 * l) / d(1));
+    for (k, i) in (2..=l).enumerate() {
+        let kap = d(3 * l + k);
+        if i > 2 {
+            add(i - 1, l + i - 1, kap / d(i - 1));
+        }
+        add(i, l + i - 1, -(kap / d(i - 1) + kap / d(i)));
+        if i < l {
+            add(i + 1, l + i - 1, kap / d(i));
+        }
+    }
+    let mut b = Mat::<f64>::zeros(n, l);
+    b[(0, 0)] = 1.0 / d(1);
+    for i in 1..=l {
+        if i > 1 {
+            b[(i - 1, i - 1)] = -1.0 / d(i);
+        }
+        if i < l {
+            b[(i, i - 1)] = 1.0 / d(i);
+        }
+    }
+    let mut c = Mat::<f64>::zeros(l, n);
+    let mut w = Mat::<f64>::zeros(l, l);
+    c[(0, 0)] = 1.0;
+    w[(0, 0)] = 1.0;
+    for i in 2..=l {
+        let (g, kap) = (d(2 * l - 1 + i), d(3 * l - 2 + i));
+        c[(i - 1, i - 1)] = g;
+        c[(i - 1, l + i - 2)] = kap;
+        w[(i - 1, i - 1)] = 1.0 / (g * g + kap * kap);
+    }
+    Example {
+        name: "4.4",
+        a,
+        b,
+        q: ctc(&c, &w),
+        r: eye(l),
+        exact: None,
+        err_tol: 0.0,
+        res_tol: 1e-13,
+    }
+}
+
 /// Independent CARE residual `||A^T X + X A - X B R^-1 B^T X + Q||_F`
 /// relative to `||Q|| + 2||A^T X|| + ||X G X||` (computed without the
 /// solver's code).
@@ -690,4 +937,40 @@ fn modal_200_modes_n400() {
     let (sol, _) = solve_modal(200, CareMethod::Auto);
     println!("modal n=400 Auto: {:?}", t.elapsed());
     assert_eq!(sol.method, CareMethod::EigenNewton);
+}
+
+/// Relative difference of two solutions, `||X1 - X2||_F / ||X1||_F`.
+fn rel_diff(x1: MatRef<'_, f64>, x2: MatRef<'_, f64>) -> f64 {
+    (x1 - x2).norm_l2() / x1.norm_l2()
+}
+
+/// 1.6 and both CAREs of 2.9, from SLICOT's data files, through both
+/// paths: residual, stabilising property and agreement of the two X.
+#[test]
+fn carex_file_examples_both_paths() {
+    for ex in [example_1_6(), example_2_9_lqr(), example_2_9_kalman()] {
+        let s = check_example(&ex, CareMethod::Schur);
+        let e = check_example(&ex, CareMethod::EigenNewton);
+        let diff = rel_diff(s.x.as_ref(), e.x.as_ref());
+        println!("CAREX {:>4}: Schur vs EigenNewton relative difference {diff:.2e}", ex.name);
+        assert!(diff < 1e-10, "{}: paths differ by {diff:e}", ex.name);
+    }
+}
+
+/// 4.4 (n = 421) through the default path (EigenNewton at this size) and
+/// the Schur path (a 842 x 842 QZ): minutes unoptimised, so release only.
+#[test]
+#[cfg_attr(debug_assertions, ignore)]
+fn carex_4_4_both_paths() {
+    let ex = example_4_4();
+    let t = std::time::Instant::now();
+    let e = check_example(&ex, CareMethod::Auto);
+    println!("CAREX  4.4 Auto: {:?}", t.elapsed());
+    assert_eq!(e.method, CareMethod::EigenNewton);
+    let t = std::time::Instant::now();
+    let s = check_example(&ex, CareMethod::Schur);
+    println!("CAREX  4.4 Schur: {:?}", t.elapsed());
+    let diff = rel_diff(s.x.as_ref(), e.x.as_ref());
+    println!("CAREX  4.4: Schur vs EigenNewton relative difference {diff:.2e}");
+    assert!(diff < 1e-10, "4.4: paths differ by {diff:e}");
 }
