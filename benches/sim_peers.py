@@ -57,10 +57,12 @@ rows = [("scipy.signal.lsim (FOH)", t_lsim, err(y_lsim)),
 for name in ("rk4", "ode5"):
     y = np.fromfile(out / f"{name}.bin", dtype="<f8")
     rows.append((f"modal-core {name}, continuous observer", rust[name], err(y)))
+y = np.fromfile(out / "eigen.bin", dtype="<f8")
+rows.append(("modal-core exact eigenbasis, continuous obs.", rust["eigen"], err(y)))
 y = np.fromfile(out / "discrete.bin", dtype="<f8")
 rows.append(("modal-core runtime at 10 kHz + exact plant*", rust["discrete"], err(y)))
-print(f"{'method':42s} {'time (s)':>10s} {'max error / peak':>18s} {'vs lsim':>8s} {'vs control':>10s}")
+print(f"{'method':46s} {'time (s)':>10s} {'max error / peak':>18s} {'vs lsim':>8s} {'vs control':>10s}")
 for name, tt, e in rows:
-    print(f"{name:42s} {tt:10.4f} {e:18.3e} {t_lsim / tt:8.1f}x {t_ctrl / tt:9.1f}x")
+    print(f"{name:46s} {tt:10.4f} {e:18.3e} {t_lsim / tt:8.1f}x {t_ctrl / tt:9.1f}x")
 print("* a sampled controller (ZOH, one-sample delay): a different system from the continuous loop, so its")
 print("  'error' is the sampling effect, not integration error.")

@@ -7,7 +7,8 @@ use modal_benches::thesis_loop::{thesis_chirp, thesis_loop};
 use modal_core::design::place::PlaceOptions;
 use modal_core::runtime::ModalController;
 use modal_core::sim::{
-    simulate, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Method, Sample, Scenario, SimOptions, Sink,
+    simulate, simulate_outputs, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Method, Sample, Scenario,
+    SimOptions, Sink,
 };
 
 /// Keeps the sensor signal only (what an FRF needs).
@@ -49,6 +50,25 @@ fn sim(c: &mut Criterion) {
             )
             .unwrap();
             sink.0
+        })
+    });
+    g.bench_function("continuous observer, exact eigenbasis (outputs only)", |b| {
+        let opts = SimOptions::new(DT, N, Integrator::Exact);
+        b.iter(|| {
+            let mut y = Vec::with_capacity(N);
+            simulate_outputs(
+                &plant,
+                &scenario,
+                &opts,
+                Control::Observer {
+                    modes: &[1],
+                    k: &k,
+                    l: &l,
+                },
+                &mut |_, v| y.push(v[0]),
+            )
+            .unwrap();
+            y
         })
     });
     let (obs_plant, _) = plant.split(&[1]).unwrap();

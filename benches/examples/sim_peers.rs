@@ -8,7 +8,8 @@ use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::design::place::PlaceOptions;
 use modal_core::runtime::ModalController;
 use modal_core::sim::{
-    simulate, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Method, Sample, Scenario, SimOptions, Sink,
+    simulate, simulate_outputs, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Method, Sample, Scenario,
+    SimOptions, Sink,
 };
 use std::io::Write;
 use std::time::Instant;
@@ -76,6 +77,29 @@ fn main() {
         write_f64(&out.join(format!("{name}.bin")), &best.0);
         println!("{name} {:.6}", best.1);
     }
+    // The same continuous loop stepped exactly in its eigenbasis (outputs only).
+    let best = (0..3)
+        .map(|_| {
+            let mut y = Vec::with_capacity(n);
+            let t0 = Instant::now();
+            simulate_outputs(
+                &plant,
+                &scenario,
+                &SimOptions::new(dt, n, Integrator::Exact),
+                Control::Observer {
+                    modes: &[1],
+                    k: &k,
+                    l: &l,
+                },
+                &mut |_, v| y.push(v[0]),
+            )
+            .unwrap();
+            (y, t0.elapsed().as_secs_f64())
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap();
+    write_f64(&out.join("eigen.bin"), &best.0);
+    println!("eigen {:.6}", best.1);
     // The rig's loop: runtime controller at 10 kHz (ZOH), exact plant.
     let (obs_plant, _) = plant.split(&[1]).unwrap();
     let design = DiscreteDesign::new(

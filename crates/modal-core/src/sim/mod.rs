@@ -5,6 +5,7 @@
 pub mod closed_loop_sim;
 pub mod controller;
 pub mod discretize;
+pub mod eigen;
 pub mod integrators;
 pub mod lsim;
 pub mod modal;
@@ -14,6 +15,7 @@ pub use closed_loop_sim::{
     simulate, Control, Integrator, NullSink, OutputRow, Recorder, Sample, Scenario, SimOptions, Sink,
 };
 pub use controller::{DiscreteDesign, DiscreteObserverGain, DynController};
+pub use eigen::{simulate_outputs, EigenStepper, SignalGrid};
 pub use integrators::{Method, OdeSystem, RungeKutta, Tableau};
 pub use signals::{ChirpKind, Noise, Signal};
 
