@@ -952,7 +952,10 @@ fn carex_file_examples_both_paths() {
         let s = check_example(&ex, CareMethod::Schur);
         let e = check_example(&ex, CareMethod::EigenNewton);
         let diff = rel_diff(s.x.as_ref(), e.x.as_ref());
-        println!("CAREX {:>4}: Schur vs EigenNewton relative difference {diff:.2e}", ex.name);
+        println!(
+            "CAREX {:>4}: Schur vs EigenNewton relative difference {diff:.2e}",
+            ex.name
+        );
         assert!(diff < 1e-10, "{}: paths differ by {diff:e}", ex.name);
     }
 }

@@ -126,7 +126,10 @@ fn step_impulse_initial_state_and_decimation() {
     let n = 10_000;
     let x0: Vec<f64> = (0..plant.n_states()).map(|i| 1e-4 * ((i % 3) as f64 - 1.0)).collect();
     for sig in [
-        Signal::Step { amplitude: 2.0, t0: 0.0 },
+        Signal::Step {
+            amplitude: 2.0,
+            t0: 0.0,
+        },
         Signal::Impulse { area: 0.01, t0: 0.05 },
     ] {
         let sigs = [sig];

@@ -145,7 +145,9 @@ impl EigenStepper {
             }
         }
         if n_up != n_down {
-            return Err(SimError::Invalid("eigenvalues of the loop are not in conjugate pairs".into()));
+            return Err(SimError::Invalid(
+                "eigenvalues of the loop are not in conjugate pairs".into(),
+            ));
         }
         let mut v = Mat::<c64>::zeros(n, n);
         let mut col = 0;
@@ -167,7 +169,7 @@ impl EigenStepper {
         // Condition of the (balanced) eigenvector basis: a step loses about log10(cond)
         // digits, and a (nearly) defective A has no usable basis.
         let cond = v.norm_l2() * vinv.norm_l2();
-        if !(cond < MAX_BASIS_CONDITION) {
+        if cond.is_nan() || cond >= MAX_BASIS_CONDITION {
             return Err(SimError::Invalid(format!(
                 "the loop matrix is not diagonalisable to working accuracy (eigenvector condition {cond:.1e}); \
                  use a Runge-Kutta integrator"
@@ -344,7 +346,13 @@ impl<'a> SignalGrid<'a> {
                 frequency_hz,
                 phase_rad,
                 t0,
-            } => Some((amplitude, t0, phase_rad, 2.0 * core::f64::consts::PI * frequency_hz, 0.0)),
+            } => Some((
+                amplitude,
+                t0,
+                phase_rad,
+                2.0 * core::f64::consts::PI * frequency_hz,
+                0.0,
+            )),
             Signal::Chirp {
                 amplitude,
                 f0_hz,
@@ -545,7 +553,10 @@ mod tests {
             phase_rad: 0.3,
             t0: 0.0,
         };
-        let step = Signal::Step { amplitude: 1.0, t0: 0.5 };
+        let step = Signal::Step {
+            amplitude: 1.0,
+            t0: 0.5,
+        };
         let dt = 1e-4;
         for sig in [&chirp, &sine, &step] {
             let mut g = SignalGrid::new(sig, dt);
