@@ -25,8 +25,8 @@ use crate::plant::ModalPlant;
 use faer::linalg::solvers::DenseSolveCore;
 use faer::{c64, Mat, MatRef};
 
-/// Largest accepted condition number ||V||_F ||V^-1||_F of the eigenvector
-/// basis (eight digits left of sixteen).
+/// Largest accepted condition number ||V||_F ||V^-1||_F of the (balanced)
+/// eigenvector basis (at least eight of sixteen digits left).
 pub const MAX_BASIS_CONDITION: f64 = 1e8;
 
 /// phi_1, phi_2, phi_3 of z: phi_j(z) = sum_k z^k / (k + j)!, so that
@@ -314,7 +314,7 @@ impl EigenStepper {
 /// by the rotation recurrence z_(j+1) = z_j r_j, r_(j+1) = r_j c on
 /// z_j = e^(i phase_j) (two complex products instead of a `sin`), re-anchored
 /// with `sin_cos` every [`SignalGrid::RESYNC`] samples so rounding cannot
-/// accumulate (difference from [`Signal::value`] below 1e-11 of the
+/// accumulate (difference from [`Signal::value`] below 1e-10 of the
 /// amplitude over 2e6 samples; the exact `sin` of a phase of 3e4 rad is
 /// itself uncertain by 7e-12). Every other signal calls [`Signal::value`].
 #[derive(Clone, Debug)]
