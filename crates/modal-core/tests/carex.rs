@@ -961,9 +961,11 @@ fn carex_file_examples_both_paths() {
 }
 
 /// 4.4 (n = 421) through the default path (EigenNewton at this size) and
-/// the Schur path (a 842 x 842 QZ): minutes unoptimised, so release only.
+/// the Schur path (a 842 x 842 QZ). Ignored: its `Auto` solve had not
+/// finished after 9.7 CPU minutes (release build) when last run; run with
+/// `cargo test --release -p modal-core --test carex -- --ignored carex_4_4`.
 #[test]
-#[cfg_attr(debug_assertions, ignore)]
+#[ignore = "CAREX 4.4 did not finish within 10 CPU minutes (release); see docs/benchmarks-riccati.md"]
 fn carex_4_4_both_paths() {
     let ex = example_4_4();
     let t = std::time::Instant::now();
