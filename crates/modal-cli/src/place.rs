@@ -70,8 +70,8 @@ pub struct PlaceReport {
     pub targets: Vec<u32>,
     /// Residual modes (every other mode of the model).
     pub residual: Vec<u32>,
-    /// Candidate locations considered.
-    pub n_candidates: usize,
+    /// Candidate locations considered (actuators, sensors).
+    pub n_candidates: (usize, usize),
     /// Spillover weight lambda and criterion.
     pub spillover_weight: f64,
     /// "geomean" or "worst".
@@ -142,31 +142,58 @@ fn role_report(
     })
 }
 
-fn candidates(case: &Case, model: &ModalModel, dofs: &Option<Vec<String>>) -> Result<Vec<Candidate>, CliError> {
-    let dofs: Vec<Dof> = match dofs {
-        None => model.dofs().to_vec(),
-        Some(list) => list
-            .iter()
-            .map(|d| {
-                let dof = d
-                    .parse::<Dof>()
-                    .map_err(|e| CliError::Input(format!("--dofs {d:?}: {e}")))?;
-                if model.dofs().contains(&dof) {
-                    Ok(dof)
-                } else {
-                    Err(CliError::Input(case.message(
-                        "model",
-                        format!("--dofs {d}: the model has no {dof} DOF (it has {:?})", model.dofs()),
-                    )))
-                }
-            })
-            .collect::<Result<_, _>>()?,
+/// Every node of the model at the DOFs `dofs` (the --dofs list), or at the
+/// DOFs `case_dofs` the case's own actuators or sensors use (forces and
+/// moments, or translations and rotations, are not compared with each
+/// other unless asked), or at every DOF of the model.
+fn candidates(
+    case: &Case,
+    model: &ModalModel,
+    dofs: &Option<Vec<String>>,
+    case_dofs: Vec<&str>,
+) -> Result<Vec<Candidate>, CliError> {
+    let list: Vec<String> = match dofs {
+        Some(list) => list.clone(),
+        None => {
+            let mut d: Vec<String> = case_dofs.into_iter().map(str::to_string).collect();
+            d.sort();
+            d.dedup();
+            if d.is_empty() {
+                model.dofs().iter().map(|d| d.to_string()).collect()
+            } else {
+                d
+            }
+        }
     };
+    let dofs: Vec<Dof> = list
+        .iter()
+        .map(|d| {
+            let dof = d
+                .parse::<Dof>()
+                .map_err(|e| CliError::Input(format!("--dofs {d:?}: {e}")))?;
+            if model.dofs().contains(&dof) {
+                Ok(dof)
+            } else {
+                Err(CliError::Input(case.message(
+                    "model",
+                    format!("DOF {d}: the model has no {dof} DOF (it has {:?})", model.dofs()),
+                )))
+            }
+        })
+        .collect::<Result<_, _>>()?;
     Ok(model
         .node_ids()
         .iter()
         .flat_map(|&node| dofs.iter().map(move |&dof| Candidate { node, dof }))
         .collect())
+}
+
+/// The DOF labels a case pattern uses (`dof`, or those of its `entries`).
+fn pattern_dofs<'a>(dof: &'a Option<String>, entries: &'a Option<Vec<(u64, String, f64)>>) -> Vec<&'a str> {
+    dof.iter()
+        .map(String::as_str)
+        .chain(entries.iter().flatten().map(|e| e.1.as_str()))
+        .collect()
 }
 
 /// Runs the placement and returns the report plus, for beams, the
@@ -201,7 +228,18 @@ pub fn report(
         criterion,
         ..PlacementSettings::default()
     };
-    let cands = candidates(case, &model, &req.dofs)?;
+    let act_dofs = case
+        .actuators
+        .iter()
+        .flat_map(|a| pattern_dofs(&a.dof, &a.entries))
+        .collect();
+    let sen_dofs = case
+        .sensors
+        .iter()
+        .flat_map(|a| pattern_dofs(&a.dof, &a.entries))
+        .collect();
+    let act_cands = candidates(case, &model, &req.dofs, act_dofs)?;
+    let sen_cands = candidates(case, &model, &req.dofs, sen_dofs)?;
     let quantity = case
         .sensors
         .first()
@@ -212,24 +250,31 @@ pub fn report(
     let k_act = req.actuators.unwrap_or(case.actuators.len().max(1));
     let k_sens = req.sensors.unwrap_or(case.sensors.len().max(1));
 
-    let act = PlacementProblem::new(&model, &targets, None, Some(&cands), Role::Actuator, settings)
+    let act = PlacementProblem::new(&model, &targets, None, Some(&act_cands), Role::Actuator, settings)
         .map_err(|e| placement_err(case, "--targets", e))?;
-    let sen = PlacementProblem::new(&model, &targets, None, Some(&cands), Role::Sensor(quantity), settings)
-        .map_err(|e| placement_err(case, "--targets", e))?;
+    let sen = PlacementProblem::new(
+        &model,
+        &targets,
+        None,
+        Some(&sen_cands),
+        Role::Sensor(quantity),
+        settings,
+    )
+    .map_err(|e| placement_err(case, "--targets", e))?;
     let act_rank = act.rank();
     let sen_rank = sen.rank();
     let rep = PlaceReport {
         case: case.title.clone().unwrap_or_else(|| origin.to_string()),
         targets: act.targets().to_vec(),
         residual: act.residual().to_vec(),
-        n_candidates: cands.len(),
+        n_candidates: (act_cands.len(), sen_cands.len()),
         spillover_weight: req.spillover_weight,
         criterion: req.criterion.clone(),
-        actuators: role_report(&act, &act_rank, "actuator", (k_act, "--actuators"), req.top, case)?,
+        actuators: role_report(&act, &act_rank, "actuators", (k_act, "--actuators"), req.top, case)?,
         sensors: role_report(
             &sen,
             &sen_rank,
-            &format!("sensor ({})", quantity.as_str()),
+            &format!("sensors ({})", quantity.as_str()),
             (k_sens, "--sensors"),
             req.top,
             case,
@@ -238,7 +283,7 @@ pub fn report(
     // Score per node for each candidate DOF (actuators), in node order.
     let mut curves = Vec::new();
     let dofs: Vec<Dof> = {
-        let mut d: Vec<Dof> = cands.iter().map(|c| c.dof).collect();
+        let mut d: Vec<Dof> = act_cands.iter().map(|c| c.dof).collect();
         d.dedup();
         d.sort_by_key(|d| d.to_string());
         d.dedup();
@@ -249,7 +294,7 @@ pub fn report(
             .node_ids()
             .iter()
             .map(|&n| {
-                cands
+                act_cands
                     .iter()
                     .position(|c| c.node == n && c.dof == dof)
                     .map_or(f64::NAN, |i| act_rank.score[i])
@@ -270,7 +315,7 @@ fn print_set(name: &str, s: &SetReport) {
 }
 
 fn print_role(ui: &Ui, r: &RoleReport) {
-    println!("{}", ui.bold(&format!("{}s (k = {})", r.role, r.k)));
+    println!("{}", ui.bold(&format!("{} (k = {})", r.role, r.k)));
     println!("  best single locations (score = target measure - lambda x spillover):");
     for (node, dof, score, spill) in &r.best_single {
         println!("    {dof:>3}@{node:<8} score {score:>8.4}   spillover {spill:>7.4}");
@@ -306,8 +351,8 @@ pub fn run(
     println!(
         "{}",
         ui.bold(&format!(
-            "placement for {}: target modes {:?}, residual modes {:?}, {} candidates, lambda = {}, criterion {}",
-            rep.case, rep.targets, rep.residual, rep.n_candidates, rep.spillover_weight, rep.criterion
+            "placement for {}: target modes {:?}, residual modes {:?}, {} actuator and {} sensor candidates, lambda = {}, criterion {}",
+            rep.case, rep.targets, rep.residual, rep.n_candidates.0, rep.n_candidates.1, rep.spillover_weight, rep.criterion
         ))
     );
     print_role(ui, &rep.actuators);

@@ -435,3 +435,67 @@ fn limits_noise_impulse_and_lqr_kalman() {
     assert_eq!(out, out2);
     assert!(s["open_loop"][2][1]["rms"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn place_avoids_the_node_of_a_target_mode_and_reports_a_valid_bound() {
+    // Mode 2 of the simply supported beam has its node at node 11 (mid-span):
+    // no choice may sit there, and the best single location is at a quarter
+    // point (nodes 6 or 16, x = 0.25 or 0.75 m), where mode 2 peaks.
+    let (code, out, err) = modalspace(&[
+        "place",
+        "--example",
+        "ssb-mode1",
+        "--targets",
+        "2",
+        "--actuators",
+        "2",
+        "--sensors",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    assert_eq!(v["targets"], serde_json::json!([2]));
+    assert_eq!(v["n_candidates"], serde_json::json!([21, 21]), "y DOFs of the case only");
+    for role in ["actuators", "sensors"] {
+        let r = &v[role];
+        let best = r["best_single"][0][0].as_u64().unwrap();
+        assert!(best == 6 || best == 16, "{role}: best single location {best}");
+        for set in ["greedy", "relaxed"] {
+            let chosen: Vec<u64> = r[set]["chosen"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|c| c[0].as_u64().unwrap())
+                .collect();
+            assert_eq!(chosen.len(), 2);
+            assert!(!chosen.contains(&11), "{role} {set}: {chosen:?} contains node 11");
+        }
+        let (m, b) = (
+            r["relaxed"]["measure"].as_f64().unwrap(),
+            r["relaxed"]["upper_bound"].as_f64().unwrap(),
+        );
+        assert!(b >= m - 1e-9, "{role}: bound {b} below the chosen measure {m}");
+    }
+}
+
+#[test]
+fn place_on_the_bracket_and_bad_requests() {
+    let (code, out, err) = modalspace(&["place", "--example", "bracket-modes12", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    assert_eq!(v["actuators"]["k"], 2);
+    let g = v["actuators"]["greedy"]["measure"].as_f64().unwrap();
+    let b = v["actuators"]["relaxed"]["upper_bound"].as_f64().unwrap();
+    assert!(g > 0.0 && b >= g - 1e-9, "greedy {g}, bound {b}");
+
+    let (code, _, err) = modalspace(&["place", "--example", "ssb-mode1", "--actuators", "0"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--actuators") && err.contains("k = 0"), "{err}");
+    let (code, _, err) = modalspace(&["place", "--example", "ssb-mode1", "--targets", "9"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains('9'), "{err}");
+    let (code, _, err) = modalspace(&["place", "--example", "ssb-mode1", "--dofs", "q"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--dofs"), "{err}");
+}
