@@ -202,3 +202,109 @@ pub fn allocate<'py>(
     alloc.allocate(&demand, &mut out).map_err(err)?;
     Ok(vector_to_numpy(py, &out))
 }
+
+/// force_limited_design(plant, modes, limit_n, *, disturbances, dt_s, duration_s,
+/// family="imsc_optimal", r_range=(1e-9, 1.0), damping_range=(0.01, 0.99),
+/// solver="rk4", tolerance=1e-3, allow_inexact=False) -> dict
+///
+/// The most aggressive design of `family` ("lqr": coupled LQR with the
+/// energy weighting, R = r I; "imsc_optimal": IMSC optimal with one R;
+/// "imsc_damping": IMSC pole placement to a damping ratio) whose simulated
+/// peak actuator force (N) under `disturbances` (Signal objects or arrays
+/// sampled at dt_s, one per plant disturbance) stays within `limit_n`, found
+/// by bisection on simulated peaks (true-state feedback on `modes`, every
+/// modelled mode in the plant). Returns a dict: "parameter" (R, or the
+/// damping ratio), "K" (n_actuators, 2 m_c), "peak_force_n", "rms_force_n",
+/// "peak_output", "max_real_part" (1/s), "exceeding" ((parameter, peak N)
+/// of the more aggressive end of the final bracket, or None) and
+/// "simulations".
+#[pyfunction]
+#[pyo3(signature = (plant, modes, limit_n, *, disturbances, dt_s, duration_s, family="imsc_optimal",
+    r_range=(1e-9, 1.0), damping_range=(0.01, 0.99), solver="rk4", tolerance=1e-3, allow_inexact=false))]
+#[allow(clippy::too_many_arguments)]
+pub fn force_limited_design<'py>(
+    py: Python<'py>,
+    plant: &crate::model::PyStateSpace,
+    modes: Vec<u32>,
+    limit_n: f64,
+    disturbances: &Bound<'py, PyAny>,
+    dt_s: f64,
+    duration_s: f64,
+    family: &str,
+    r_range: (f64, f64),
+    damping_range: (f64, f64),
+    solver: &str,
+    tolerance: f64,
+    allow_inexact: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    use modal_core::design::force_limit::{DesignFamily, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
+    use modal_core::sim::SimOptions;
+    if !(dt_s.is_finite() && dt_s > 0.0) {
+        return Err(input_error(py, format!("dt_s: must be finite and > 0, got {dt_s}")));
+    }
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        return Err(input_error(py, format!("duration_s: must be finite and > 0, got {duration_s}")));
+    }
+    let alloc = crate::design::allocation(allow_inexact);
+    let family = match family {
+        "lqr" => DesignFamily::Lqr {
+            r_min: r_range.0,
+            r_max: r_range.1,
+        },
+        "imsc_optimal" => DesignFamily::ImscOptimal {
+            r_min: r_range.0,
+            r_max: r_range.1,
+            allocation: alloc,
+        },
+        "imsc_damping" => DesignFamily::ImscDamping {
+            zeta_min: damping_range.0,
+            zeta_max: damping_range.1,
+            allocation: alloc,
+        },
+        other => {
+            return Err(input_error(
+                py,
+                format!("family: expected \"lqr\", \"imsc_optimal\" or \"imsc_damping\", got {other:?}"),
+            ))
+        }
+    };
+    let nw = plant.plant.disturbance_names().len();
+    let signals = crate::sim::disturbance_signals(py, Some(disturbances), nw, dt_s)?;
+    let steps = (duration_s / dt_s + 1e-9).floor() as usize + 1;
+    let options = SimOptions::new(dt_s, steps, crate::sim::integrator(py, solver)?);
+    let problem = ForceLimitProblem {
+        plant: &plant.plant,
+        modes: &modes,
+        limit_n,
+        disturbances: &signals,
+        sim: &options,
+        family,
+    };
+    let settings = ForceLimitSettings {
+        tolerance,
+        ..ForceLimitSettings::default()
+    };
+    let sol = py.detach(|| problem.solve(&settings)).map_err(|e| match e {
+        ForceLimitError::InvalidParameter { name, .. } => {
+            let arg = match name {
+                "r_min" | "r_max" => "r_range",
+                "zeta_min" | "zeta_max" => "damping_range",
+                other => other,
+            };
+            input_error(py, format!("{arg}: {e}"))
+        }
+        ForceLimitError::Infeasible { .. } => input_error(py, format!("limit_n: {e}")),
+        ForceLimitError::Design(d) => crate::design::design_error(py, d),
+        other => computation_error(py, other.to_string()),
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("parameter", sol.parameter)?;
+    d.set_item("K", crate::convert::matrix_to_numpy(py, &sol.k))?;
+    d.set_item("peak_force_n", sol.peak_force_n)?;
+    d.set_item("rms_force_n", sol.rms_force_n)?;
+    d.set_item("peak_output", sol.peak_output)?;
+    d.set_item("max_real_part", sol.max_real_part)?;
+    d.set_item("exceeding", sol.exceeding)?;
+    d.set_item("simulations", sol.simulations)?;
+    Ok(d)
+}

@@ -28,7 +28,7 @@ fn place_error(py: Python<'_>, e: PlaceError) -> PyErr {
     }
 }
 
-fn design_error(py: Python<'_>, e: DesignError) -> PyErr {
+pub(crate) fn design_error(py: Python<'_>, e: DesignError) -> PyErr {
     match e {
         DesignError::Place(p) => place_error(py, p),
         DesignError::Riccati(r) => riccati_error(py, r),
@@ -244,7 +244,7 @@ fn controlled(py: Python<'_>, plant: &PyStateSpace, modes: &[u32]) -> PyResult<m
         .map_err(|e| input_error(py, e.to_string()))
 }
 
-fn allocation(allow_inexact: bool) -> Allocation {
+pub(crate) fn allocation(allow_inexact: bool) -> Allocation {
     if allow_inexact {
         Allocation::AllowInexact
     } else {

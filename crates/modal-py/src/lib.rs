@@ -67,6 +67,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(beyond::placement, m)?,
         wrap_pyfunction!(beyond::butter_sos, m)?,
         wrap_pyfunction!(beyond::allocate, m)?,
+        wrap_pyfunction!(beyond::force_limited_design, m)?,
     ] {
         m.add_function(f)?;
     }

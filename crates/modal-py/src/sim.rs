@@ -105,7 +105,7 @@ impl Sink for Keep {
 }
 
 /// The integrator of a solver name.
-fn integrator(py: Python<'_>, solver: &str) -> PyResult<Integrator> {
+pub(crate) fn integrator(py: Python<'_>, solver: &str) -> PyResult<Integrator> {
     match solver.to_ascii_lowercase().as_str() {
         "exact" | "zoh" | "foh" => Ok(Integrator::Exact),
         name => Method::from_name(name).map(Integrator::RungeKutta).ok_or_else(|| {
@@ -405,7 +405,7 @@ fn output_rows(
 
 /// One `Signal` per plant disturbance from None, a list of Signal objects,
 /// or an array (n_samples,) / (n_samples, n_disturbances) sampled at dt_s.
-fn disturbance_signals(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>, nw: usize, dt_s: f64) -> PyResult<Vec<Signal>> {
+pub(crate) fn disturbance_signals(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>, nw: usize, dt_s: f64) -> PyResult<Vec<Signal>> {
     let Some(obj) = obj else { return Ok(Vec::new()) };
     if let Ok(s) = obj.cast::<PySignal>() {
         return disturbance_signals(py, Some(&pyo3::types::PyList::new(py, [s])?.into_any()), nw, dt_s);
