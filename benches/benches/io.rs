@@ -2,20 +2,23 @@
 //!
 //! Generates (once, in the system temp dir) a dataset-55 UFF file of
 //! 100,000 nodes x 6 DOF x 50 modes (about 450 MB) with `write_uff`, then
-//! measures `read_uff` on it. Before the timed runs it reads the file once
+//! measures `read_uff_file` on it (the path `read_model` takes: the file
+//! length sizes the shape array). Before the timed runs it reads the file once
 //! more with the peak resident set size reset (`/proc/self/clear_refs`) and
-//! prints peak memory over the shape matrix (8 bytes x nodes x 6 x 50).
+//! prints peak memory over the shape matrix (8 bytes x nodes x 6 x 50); the
+//! allocator-independent figure (counted heap bytes) is the `io_uff_memory`
+//! test of modal-core.
 //!
 //! `MODALSPACE_BENCH_NODES` overrides the node count. Run with
 //! `cargo bench -p modal-benches --bench io -- --quick` (or without `--quick`).
 
 use std::fs::File;
-use std::io::{BufReader, BufWriter, Write};
+use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use modal_core::io::uff::{read_uff, write_uff};
+use modal_core::io::uff::{read_uff_file, write_uff};
 use modal_core::model::{Dof, ModalData, ModalModel};
 
 const DOFS: usize = 6;
@@ -80,9 +83,7 @@ fn rss() -> Option<(u64, u64)> {
 }
 
 fn read(path: &PathBuf) -> ModalModel {
-    read_uff(BufReader::with_capacity(1 << 16, File::open(path).expect("open")))
-        .expect("read")
-        .0
+    read_uff_file(path).expect("read").0
 }
 
 fn bench(c: &mut Criterion) {

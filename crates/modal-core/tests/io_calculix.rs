@@ -1,7 +1,7 @@
 //! CalculiX frd/dat reader against files written by ccx 2.20 (decks in
 //! tests/fixtures/calculix and tests/fixtures/bracket) and broken variants.
 
-use modal_core::io::calculix::{self, FeReadError, Normalisation};
+use modal_core::io::calculix::{self, FeReadError, MassNormalisation};
 use modal_core::model::Dof;
 use std::io::Cursor;
 
@@ -21,7 +21,7 @@ fn cantilever_frd_and_dat() {
     assert_eq!((m.n_nodes(), m.dofs().len(), m.n_modes()), (68, 3, 4));
     assert_eq!(m.dofs(), &[Dof::X, Dof::Y, Dof::Z]);
     assert_eq!(m.mode_numbers(), &[1, 2, 3, 4]);
-    assert_eq!(rep.normalisation, Normalisation::Stated);
+    assert_eq!(rep.mass_normalisation, MassNormalisation::Stated);
     let f = m.frequencies_hz();
     for (got, want) in f.iter().zip([427.0488, 841.8437, 2655.206, 5077.540]) {
         assert!((got - want).abs() < 1e-6 * want, "{got} vs {want}");
@@ -57,7 +57,7 @@ fn bracket_frd_and_dat() {
     )
     .unwrap();
     assert_eq!((m.n_nodes(), m.dofs().len(), m.n_modes()), (1430, 3, 10));
-    assert_eq!(rep.normalisation, Normalisation::Stated);
+    assert_eq!(rep.mass_normalisation, MassNormalisation::Stated);
     let want = [
         37.03705, 76.88702, 146.9410, 335.5795, 776.9675, 979.1817, 1061.534, 1530.595, 1726.511, 1876.929,
     ];
@@ -68,7 +68,8 @@ fn bracket_frd_and_dat() {
     assert_eq!(m.mode_shape(2, Dof::X).unwrap()[0], -3.83155E-03);
     assert_eq!(m.mode_shape(2, Dof::Y).unwrap()[0], -1.97966E-03);
     assert_eq!(m.mode_shape(2, Dof::Z).unwrap()[0], -1.15736E-02);
-    assert!(rep.rigid_body_modes.is_empty());
+    assert!(m.rigid_body_modes().is_empty());
+    assert_eq!(rep.format, modal_core::io::Format::CalculixFrd);
 }
 
 #[test]
@@ -87,7 +88,7 @@ fn frd_detection() {
     }
 }
 
-fn read(s: &str) -> Result<(modal_core::model::ModalModel, calculix::FeReadReport), FeReadError> {
+fn read(s: &str) -> Result<(modal_core::model::ModalModel, calculix::ReadReport), FeReadError> {
     calculix::read_frd(Cursor::new(s.as_bytes().to_vec()))
 }
 

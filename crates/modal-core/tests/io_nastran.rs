@@ -2,7 +2,8 @@
 //! tests/fixtures/nastran/ORIGIN.md and the shared fixtures' ORIGIN.md) and
 //! against broken variants.
 
-use modal_core::io::nastran::{self, CdHandling, FeReadError, LocalCdGrid, Normalisation};
+use modal_core::io::nastran::{self, CdHandling, FeReadError, Format, LocalCdGrid, MassNormalisation};
+use modal_core::io::CoordinateSystems;
 use modal_core::model::{Dof, ModalModel};
 use std::io::Cursor;
 
@@ -11,7 +12,7 @@ fn fixture(name: &str) -> Vec<u8> {
     std::fs::read(&p).unwrap_or_else(|e| panic!("{p}: {e}"))
 }
 
-fn f06(name: &str) -> (ModalModel, nastran::FeReadReport) {
+fn f06(name: &str) -> (ModalModel, nastran::ReadReport) {
     nastran::read_f06(Cursor::new(fixture(name))).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
@@ -41,8 +42,8 @@ fn beam_modes_max_normalised_is_rescaled() {
         456.6603, 456.6603, 2674.588, 2674.588, 3554.923, 4507.487, 6626.104, 6626.104, 11111.59, 11111.59,
     ];
     assert_freqs(&m, &want.iter().copied().enumerate().collect::<Vec<_>>());
-    let Normalisation::Rescaled { generalised_mass } = &rep.normalisation else {
-        panic!("{:?}", rep.normalisation)
+    let MassNormalisation::Rescaled { modal_masses: generalised_mass } = &rep.mass_normalisation else {
+        panic!("{:?}", rep.mass_normalisation)
     };
     let gm = [
         8.801022E-03,
@@ -69,7 +70,8 @@ fn beam_modes_max_normalised_is_rescaled() {
     let c = m.coordinates().expect("GRID echo gives coordinates");
     assert_eq!(c[m.node_index(12).unwrap()], [5.49607, 0.0, 0.0]);
     assert!(rep.local_cd_grids.is_empty());
-    assert!(rep.rigid_body_modes.is_empty());
+    assert!(m.rigid_body_modes().is_empty());
+    assert_eq!(rep.coordinate_systems, CoordinateSystems::Global);
 }
 
 #[test]
@@ -77,7 +79,7 @@ fn mode_solid_shell_bar_mass_normalised_without_echo() {
     let (m, rep) = f06("mode_solid_shell_bar.f06");
     assert_eq!((m.n_nodes(), m.dofs().len(), m.n_modes()), (25, 6, 3));
     assert_freqs(&m, &[(0, 71.26832), (1, 75.95746), (2, 125.7872)]);
-    assert_eq!(rep.normalisation, Normalisation::Stated);
+    assert_eq!(rep.mass_normalisation, MassNormalisation::Stated);
     assert!(m.coordinates().is_none(), "ECHO = NONE: no GRID cards");
     assert!(rep.notes.iter().any(|n| n.contains("no GRID cards")));
     for g in 22..=25 {
@@ -109,7 +111,7 @@ fn crop_local_output_system_is_rotated_to_basic() {
             (4, 71.32120),
         ],
     );
-    assert_eq!(rep.normalisation, Normalisation::Stated);
+    assert_eq!(rep.mass_normalisation, MassNormalisation::Stated);
     assert_eq!(
         rep.local_cd_grids,
         vec![LocalCdGrid {
@@ -117,6 +119,11 @@ fn crop_local_output_system_is_rotated_to_basic() {
             cd: 111,
             handling: CdHandling::RotatedToBasic
         }]
+    );
+    assert_eq!(rep.format, Format::NastranF06);
+    assert_eq!(
+        rep.coordinate_systems,
+        CoordinateSystems::TransformedToGlobal { nodes: vec![10404] }
     );
     // Printed in CORD2R 111 as T2 = 1.566373, T3 = 0; local y = global -Z,
     // local z = global Y. In basic it moves in Z like its neighbours.
@@ -146,9 +153,9 @@ fn buckled_is_normal_modes_with_page_breaks_and_local_systems() {
             (14, 18.13819),
         ],
     );
-    assert_eq!(rep.normalisation, Normalisation::Stated);
-    assert_eq!(rep.rigid_body_modes, vec![1]);
+    assert_eq!(rep.mass_normalisation, MassNormalisation::Stated);
     assert_eq!(m.rigid_body_modes(), vec![1]);
+    assert!(rep.notes.iter().any(|n| n == "rigid-body modes (frequency 0): [1]"));
     let mut cd: Vec<(u64, u32)> = rep.local_cd_grids.iter().map(|g| (g.grid, g.cd)).collect();
     cd.sort();
     assert_eq!(cd, vec![(43, 222), (8035, 111), (8041, 111)]);
@@ -156,6 +163,12 @@ fn buckled_is_normal_modes_with_page_breaks_and_local_systems() {
         .local_cd_grids
         .iter()
         .all(|g| g.handling == CdHandling::RotatedToBasic));
+    let CoordinateSystems::TransformedToGlobal { nodes } = &rep.coordinate_systems else {
+        panic!("{:?}", rep.coordinate_systems)
+    };
+    let mut nodes = nodes.clone();
+    nodes.sort();
+    assert_eq!(nodes, vec![43, 8035, 8041]);
     // Ids 1-63 and 8001-8041 (those printed), the last row after the page break.
     assert!(m.node_index(63).is_ok() && m.node_index(8041).is_ok());
     assert!(m
@@ -184,9 +197,9 @@ fn ha144ds_rigid_body_modes_and_varying_generalised_mass() {
             (20, 1804.011),
         ],
     );
-    assert_eq!(rep.rigid_body_modes, vec![1, 2, 3]);
-    let Normalisation::Rescaled { generalised_mass } = &rep.normalisation else {
-        panic!("{:?}", rep.normalisation)
+    assert_eq!(m.rigid_body_modes(), vec![1, 2, 3]);
+    let MassNormalisation::Rescaled { modal_masses: generalised_mass } = &rep.mass_normalisation else {
+        panic!("{:?}", rep.mass_normalisation)
     };
     assert_eq!(
         &generalised_mass[..5],
@@ -238,7 +251,7 @@ fn text(name: &str) -> String {
     String::from_utf8(fixture(name)).unwrap()
 }
 
-fn read_str(s: &str) -> Result<(ModalModel, nastran::FeReadReport), FeReadError> {
+fn read_str(s: &str) -> Result<(ModalModel, nastran::ReadReport), FeReadError> {
     nastran::read_f06(Cursor::new(s.as_bytes().to_vec()))
 }
 
@@ -336,11 +349,11 @@ fn pch_reads_punched_beam_modes() {
     let (p, rep) = nastran::read_pch(Cursor::new(fixture("beam_modes.pch"))).unwrap();
     assert_eq!((p.n_nodes(), p.dofs().len(), p.n_modes()), (12, 6, 3));
     assert_freqs(&p, &[(0, 456.6603), (1, 456.6603), (2, 2674.588)]);
-    assert!(matches!(rep.normalisation, Normalisation::Unknown { .. }));
+    assert!(matches!(rep.mass_normalisation, MassNormalisation::Unknown));
     assert!(p.coordinates().is_none());
     // Same vectors as the f06 (which the f06 reader rescaled by 1/sqrt(gm)).
     let (f, frep) = f06("beam_modes.f06");
-    let Normalisation::Rescaled { generalised_mass } = frep.normalisation else {
+    let MassNormalisation::Rescaled { modal_masses: generalised_mass } = frep.mass_normalisation else {
         panic!()
     };
     for &g in p.node_ids() {
@@ -374,7 +387,8 @@ fn pch_subcases_and_clamped_eigenvalue() {
         3.9478418e5f64.sqrt() / (2.0 * std::f64::consts::PI),
         1e-12
     ));
-    assert_eq!(rep.rigid_body_modes, vec![1]);
+    assert_eq!(p.rigid_body_modes(), vec![1]);
+    assert_eq!(rep.format, Format::NastranPunch);
     assert!(rep.notes.iter().any(|n| n.contains("clamped to 0")), "{:?}", rep.notes);
     assert!(
         rep.notes.iter().any(|n| n.contains("subcases [2] skipped")),

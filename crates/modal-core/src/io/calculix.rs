@@ -15,7 +15,7 @@
 //! # Normalisation
 //! CalculiX mass-normalises the eigenvectors of *FREQUENCY. If the frd
 //! states a generalised mass (`1PGM`) of 1 for every mode, the report says
-//! [`Normalisation::Stated`]; other values are rescaled by 1/sqrt(m_r). With
+//! [`MassNormalisation::Stated`]; other values are rescaled by 1/sqrt(m_r). With
 //! the `.dat` ([`read_frd_with_dat`]) the normalisation is checked: for a
 //! mass-normalised mode, participation factor^2 = effective modal mass for
 //! every direction; a mismatch (or a frequency that differs from the frd)
@@ -24,8 +24,9 @@
 //! Units: the deck's own (SI if the deck is in SI: m, kg, s; then shapes
 //! are in 1/sqrt(kg)). DOFs: x y z (solid elements carry translations only).
 
-use super::fe_error::{cols, parse_real, shorten, Lines};
-pub use super::fe_error::{FeReadError, FeReadReport, Normalisation};
+use super::fe_error::{cols, note_rigid_body_modes, parse_real, shorten, Lines};
+pub use super::fe_error::FeReadError;
+pub use super::{Format, MassNormalisation, ReadReport};
 use crate::model::{Dof, ModalData, ModalModel};
 use std::collections::{HashMap, HashSet};
 use std::io::BufRead;
@@ -227,14 +228,14 @@ fn data_record(line: &str, long: bool, n: usize, ln: usize) -> Result<(u64, Vec<
 ///
 /// The model has DOFs x y z, frequencies in Hz, zero damping, the mode
 /// numbers of the file and the node coordinates of the node block.
-pub fn read_frd<R: BufRead>(frd: R) -> Result<(ModalModel, FeReadReport), FeReadError> {
+pub fn read_frd<R: BufRead>(frd: R) -> Result<(ModalModel, ReadReport), FeReadError> {
     read(frd, None)
 }
 
 /// Reads the modes of a CalculiX `.frd` and cross-checks them against the
 /// `.dat` of the same run: same modes and frequencies, and mass
 /// normalisation from participation factors and effective modal masses.
-pub fn read_frd_with_dat<R: BufRead, S: BufRead>(frd: R, dat: S) -> Result<(ModalModel, FeReadReport), FeReadError> {
+pub fn read_frd_with_dat<R: BufRead, S: BufRead>(frd: R, dat: S) -> Result<(ModalModel, ReadReport), FeReadError> {
     let dat = read_dat_modes(dat)?;
     read(frd, Some(dat))
 }
@@ -247,9 +248,9 @@ enum FrdState {
     Disp,
 }
 
-fn read<R: BufRead>(frd: R, dat: Option<Vec<DatMode>>) -> Result<(ModalModel, FeReadReport), FeReadError> {
+fn read<R: BufRead>(frd: R, dat: Option<Vec<DatMode>>) -> Result<(ModalModel, ReadReport), FeReadError> {
     let mut lines = Lines::new(frd);
-    let mut report = FeReadReport::new("CalculiX frd");
+    let mut report = ReadReport::new(Format::CalculixFrd);
     let mut coords: HashMap<u64, [f64; 3]> = HashMap::new();
     let mut node_order: Vec<u64> = Vec::new();
     let mut long = true;
@@ -539,17 +540,7 @@ fn read<R: BufRead>(frd: R, dat: Option<Vec<DatMode>>) -> Result<(ModalModel, Fe
         }
         freqs.push(b.frequency_hz);
     }
-    report.rigid_body_modes = modes
-        .iter()
-        .zip(&freqs)
-        .filter(|(_, f)| **f < crate::model::RIGID_BODY_HZ)
-        .map(|(m, _)| *m)
-        .collect();
-    if !report.rigid_body_modes.is_empty() {
-        report
-            .notes
-            .push(format!("rigid-body modes (frequency 0): {:?}", report.rigid_body_modes));
-    }
+    note_rigid_body_modes(&mut report, &modes, &freqs);
 
     // Normalisation from 1PGM.
     let gm: Option<Vec<f64>> = blocks.iter().map(|b| b.gen_mass).collect();
@@ -565,23 +556,19 @@ fn read<R: BufRead>(frd: R, dat: Option<Vec<DatMode>>) -> Result<(ModalModel, Fe
                 }
             }
             if gm.iter().all(|g| (g - 1.0).abs() <= GM_TOL) {
-                report.normalisation = Normalisation::Stated;
+                report.mass_normalisation = MassNormalisation::Stated;
             } else {
                 scale = gm.iter().map(|g| 1.0 / g.sqrt()).collect();
                 report
                     .notes
                     .push("generalised masses are not 1: shapes rescaled by 1/sqrt(generalised mass)".into());
-                report.normalisation = Normalisation::Rescaled {
-                    generalised_mass: gm.clone(),
+                report.mass_normalisation = MassNormalisation::Rescaled {
+                    modal_masses: gm.clone(),
                 };
             }
         }
         None => {
-            report.normalisation = Normalisation::Unknown {
-                reason: "no generalised mass (1PGM) in the frd; CalculiX mass-normalises *FREQUENCY \
-                         eigenvectors, so the shapes are used as written"
-                    .into(),
-            };
+            report.mass_normalisation = MassNormalisation::Unknown;
         }
     }
 
@@ -639,7 +626,7 @@ fn read<R: BufRead>(frd: R, dat: Option<Vec<DatMode>>) -> Result<(ModalModel, Fe
                  for all {checked} modes"
             ));
             if gm.is_none() {
-                report.normalisation = Normalisation::Stated;
+                report.mass_normalisation = MassNormalisation::Stated;
             }
         } else {
             report.notes.push(format!(
@@ -649,6 +636,13 @@ fn read<R: BufRead>(frd: R, dat: Option<Vec<DatMode>>) -> Result<(ModalModel, Fe
         }
     }
 
+    if report.mass_normalisation == MassNormalisation::Unknown {
+        report.notes.push(
+            "mass normalisation unknown: no generalised mass (1PGM) in the frd and no .dat check; CalculiX \
+             mass-normalises *FREQUENCY eigenvectors, so the shapes are used as written"
+                .into(),
+        );
+    }
     report.notes.push("damping not in the file: set to 0".into());
     report
         .notes

@@ -1,10 +1,12 @@
-//! Error and report types shared by the FE-solver readers ([`super::nastran`],
-//! [`super::calculix`]), and the line reader and Fortran number parsing they
-//! use.
+//! The error type and the local-system record shared by the FE-solver
+//! readers ([`super::nastran`], [`super::calculix`]), and the line reader and
+//! Fortran number parsing they use. They report in [`ReadReport`], as every
+//! reader does.
 //!
 //! Every error that comes from the file carries the 1-based line number and
 //! says what was expected there.
 
+use super::ReadReport;
 use crate::model::ModelError;
 use std::io::BufRead;
 
@@ -67,26 +69,6 @@ pub enum FeReadError {
     Model(#[from] ModelError),
 }
 
-/// How the mass normalisation (Phi^T M Phi = I) of the shapes was established.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Normalisation {
-    /// The file states a generalised mass of 1 for every mode (to 1e-4
-    /// relative): the shapes are used as printed.
-    Stated,
-    /// The file states generalised masses m_r != 1 (in the model's mass
-    /// unit): the shapes were rescaled by 1 / sqrt(m_r) to mass-normalise them.
-    Rescaled {
-        /// The stated generalised masses, one per mode in model order.
-        generalised_mass: Vec<f64>,
-    },
-    /// The file does not state it: the shapes are used as printed and may
-    /// not be mass-normalised.
-    Unknown {
-        /// Why it could not be established.
-        reason: String,
-    },
-}
-
 /// What a reader did with a grid whose vector components are given in a
 /// local output coordinate system (Nastran GRID field CD != 0).
 #[derive(Clone, Debug, PartialEq)]
@@ -113,31 +95,17 @@ pub struct LocalCdGrid {
     pub handling: CdHandling,
 }
 
-/// What a reader found besides the modal model.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FeReadReport {
-    /// The format read, e.g. `"Nastran f06"`.
-    pub format: &'static str,
-    /// How mass normalisation was established.
-    pub normalisation: Normalisation,
-    /// Grids whose values were given in a local output system (CD != 0).
-    pub local_cd_grids: Vec<LocalCdGrid>,
-    /// Mode numbers of rigid-body modes (frequency 0).
-    pub rigid_body_modes: Vec<u32>,
-    /// Everything else worth knowing: clamped eigenvalues, skipped subcases,
-    /// units, skipped points.
-    pub notes: Vec<String>,
-}
-
-impl FeReadReport {
-    pub(crate) fn new(format: &'static str) -> Self {
-        Self {
-            format,
-            normalisation: Normalisation::Unknown { reason: String::new() },
-            local_cd_grids: Vec::new(),
-            rigid_body_modes: Vec::new(),
-            notes: Vec::new(),
-        }
+/// Notes the rigid-body modes (frequency below [`RIGID_BODY_HZ`](crate::model::RIGID_BODY_HZ))
+/// of `modes` (mode numbers) with `freqs_hz` (Hz, same order).
+pub(crate) fn note_rigid_body_modes(report: &mut ReadReport, modes: &[u32], freqs_hz: &[f64]) {
+    let rigid: Vec<u32> = modes
+        .iter()
+        .zip(freqs_hz)
+        .filter(|(_, f)| **f < crate::model::RIGID_BODY_HZ)
+        .map(|(m, _)| *m)
+        .collect();
+    if !rigid.is_empty() {
+        report.notes.push(format!("rigid-body modes (frequency 0): {rigid:?}"));
     }
 }
 

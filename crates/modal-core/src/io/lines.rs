@@ -10,6 +10,7 @@ pub(crate) struct Lines<R> {
     inner: R,
     buf: Vec<u8>,
     line: usize,
+    bytes: u64,
 }
 
 impl<R: BufRead> Lines<R> {
@@ -18,12 +19,18 @@ impl<R: BufRead> Lines<R> {
             inner,
             buf: Vec::with_capacity(256),
             line: 0,
+            bytes: 0,
         }
     }
 
     /// Number of the line last returned (0 before the first).
     pub(crate) fn line_no(&self) -> usize {
         self.line
+    }
+
+    /// Number of bytes read so far (line ends included).
+    pub(crate) fn bytes_read(&self) -> u64 {
+        self.bytes
     }
 
     /// The next line, without its end-of-line bytes; `None` at end of file.
@@ -34,6 +41,7 @@ impl<R: BufRead> Lines<R> {
             return Ok(None);
         }
         self.line += 1;
+        self.bytes += n as u64;
         if self.buf.last() == Some(&b'\n') {
             self.buf.pop();
         }
@@ -67,6 +75,7 @@ mod tests {
         assert_eq!(l.next_line().unwrap(), Some(&b""[..]));
         assert_eq!(l.next_line().unwrap(), Some(&b"c"[..]));
         assert_eq!(l.line_no(), 4);
+        assert_eq!(l.bytes_read(), 8);
         assert_eq!(l.next_line().unwrap(), None);
     }
 

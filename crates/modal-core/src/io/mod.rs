@@ -24,7 +24,7 @@ pub mod npz;
 pub mod uff;
 
 mod fe_error;
-pub use fe_error::{CdHandling, FeReadError, FeReadReport, LocalCdGrid, Normalisation};
+pub use fe_error::{CdHandling, FeReadError, LocalCdGrid};
 
 mod lines;
 mod numfmt;
@@ -98,7 +98,8 @@ pub enum CoordinateSystems {
     },
 }
 
-/// What a reader did to produce the model, returned beside it.
+/// What a reader did to produce the model, returned beside it by every
+/// reader (UFF, NPZ, JSON, CSV, Nastran, CalculiX).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReadReport {
     /// The format that was read.
@@ -107,7 +108,14 @@ pub struct ReadReport {
     pub mass_normalisation: MassNormalisation,
     /// Coordinate systems of coordinates and shape values.
     pub coordinate_systems: CoordinateSystems,
-    /// Every assumption, default and conversion, in plain words.
+    /// Nastran grids whose components the file gives in a local output
+    /// system (GRID field CD != 0), and what the reader did with each (the
+    /// rotated ones are also in [`CoordinateSystems::TransformedToGlobal`];
+    /// the excluded ones are not in the model). Empty for other formats.
+    pub local_cd_grids: Vec<LocalCdGrid>,
+    /// Every assumption, default and conversion, in plain words (also the
+    /// reason when the mass normalisation is unknown, and the rigid-body
+    /// modes, which [`ModalModel::rigid_body_modes`] lists).
     pub notes: Vec<String>,
 }
 
@@ -118,8 +126,30 @@ impl ReadReport {
             format,
             mass_normalisation: MassNormalisation::Stated,
             coordinate_systems: CoordinateSystems::Global,
+            local_cd_grids: Vec::new(),
             notes: Vec::new(),
         }
+    }
+
+    /// Records a Nastran grid with a local output system: a rotated grid is
+    /// added to [`CoordinateSystems::TransformedToGlobal`], an excluded one
+    /// gets a note.
+    pub(crate) fn push_local_cd_grid(&mut self, g: LocalCdGrid) {
+        match &g.handling {
+            CdHandling::RotatedToBasic => match &mut self.coordinate_systems {
+                CoordinateSystems::TransformedToGlobal { nodes } | CoordinateSystems::Local { nodes } => {
+                    nodes.push(g.grid)
+                }
+                cs @ CoordinateSystems::Global => {
+                    *cs = CoordinateSystems::TransformedToGlobal { nodes: vec![g.grid] }
+                }
+            },
+            CdHandling::Excluded { reason } => self.notes.push(format!(
+                "grid {} (output system {}) left out of the model: {reason}",
+                g.grid, g.cd
+            )),
+        }
+        self.local_cd_grids.push(g);
     }
 }
 
@@ -249,48 +279,6 @@ pub fn detect_format(head: &[u8]) -> Format {
     Format::Unknown
 }
 
-/// The common report of a Nastran / CalculiX read.
-fn fe_report(format: Format, (model, fe): (ModalModel, FeReadReport)) -> (ModalModel, ReadReport) {
-    let mut notes = fe.notes;
-    let mass_normalisation = match fe.normalisation {
-        Normalisation::Stated => MassNormalisation::Stated,
-        Normalisation::Rescaled { generalised_mass } => MassNormalisation::Rescaled {
-            modal_masses: generalised_mass,
-        },
-        Normalisation::Unknown { reason } => {
-            notes.push(format!("mass normalisation unknown: {reason}"));
-            MassNormalisation::Unknown
-        }
-    };
-    let mut rotated = Vec::new();
-    for g in &fe.local_cd_grids {
-        match &g.handling {
-            CdHandling::RotatedToBasic => rotated.push(g.grid),
-            CdHandling::Excluded { reason } => notes.push(format!(
-                "grid {} (output system {}) left out of the model: {reason}",
-                g.grid, g.cd
-            )),
-        }
-    }
-    if !fe.rigid_body_modes.is_empty() {
-        notes.push(format!("rigid-body modes: {:?}", fe.rigid_body_modes));
-    }
-    let coordinate_systems = if rotated.is_empty() {
-        CoordinateSystems::Global
-    } else {
-        CoordinateSystems::TransformedToGlobal { nodes: rotated }
-    };
-    (
-        model,
-        ReadReport {
-            format,
-            mass_normalisation,
-            coordinate_systems,
-            notes,
-        },
-    )
-}
-
 /// Reads a modal model from a file of any supported format, detected from
 /// its content (see [`detect_format`]).
 pub fn read_model(path: impl AsRef<Path>) -> Result<(ModalModel, ReadReport), IoError> {
@@ -300,24 +288,24 @@ pub fn read_model(path: impl AsRef<Path>) -> Result<(ModalModel, ReadReport), Io
     file.seek(SeekFrom::Start(0))?;
     let format = detect_format(&head);
     match format {
-        Format::Uff => uff::read_uff(BufReader::with_capacity(1 << 16, file)),
+        Format::Uff => {
+            let len = file.metadata()?.len();
+            uff::read_uff_with_len(BufReader::with_capacity(1 << 16, file), len)
+        }
         Format::Npz => npz::read_npz(BufReader::new(file)),
         Format::Json => json::read_json(BufReader::new(file)),
         Format::Csv => csv::read_csv(BufReader::new(file)),
-        Format::NastranF06 => Ok(fe_report(format, nastran::read_f06(BufReader::new(file))?)),
-        Format::NastranPunch => Ok(fe_report(format, nastran::read_pch(BufReader::new(file))?)),
+        Format::NastranF06 => Ok(nastran::read_f06(BufReader::new(file))?),
+        Format::NastranPunch => Ok(nastran::read_pch(BufReader::new(file))?),
         Format::CalculixFrd => {
             // A `.dat` beside the `.frd` carries the eigenvalue table and
             // the generalised masses.
             let dat = path.as_ref().with_extension("dat");
             let frd = BufReader::new(file);
-            Ok(fe_report(
-                format,
-                match File::open(&dat) {
-                    Ok(d) => calculix::read_frd_with_dat(frd, BufReader::new(d))?,
-                    Err(_) => calculix::read_frd(frd)?,
-                },
-            ))
+            Ok(match File::open(&dat) {
+                Ok(d) => calculix::read_frd_with_dat(frd, BufReader::new(d))?,
+                Err(_) => calculix::read_frd(frd)?,
+            })
         }
         Format::Unknown => Err(IoError::Unsupported {
             format,

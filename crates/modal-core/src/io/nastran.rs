@@ -16,10 +16,10 @@
 //! to the basic system. A grid whose CD cannot be resolved (CORD2C/S, CORD1x,
 //! a missing card) is left out of the model and listed in the report.
 //!
-//! Normalisation: generalised mass 1 for every mode is [`Normalisation::Stated`];
+//! Normalisation: generalised mass 1 for every mode is [`MassNormalisation::Stated`];
 //! otherwise each shape is divided by sqrt(generalised mass)
-//! ([`Normalisation::Rescaled`]); without an eigenvalue table it is
-//! [`Normalisation::Unknown`].
+//! ([`MassNormalisation::Rescaled`]); without an eigenvalue table it is
+//! [`MassNormalisation::Unknown`], with the reason in the notes.
 //!
 //! Subcases: the first real-eigenvalue table and the vectors after it are
 //! read; further tables (other subcases) are noted in the report.
@@ -38,8 +38,9 @@
 //! Units: Nastran files carry none; frequencies are in Hz, coordinates and
 //! shapes are in the model's own units (SI if the model was built in SI).
 
-use super::fe_error::{cols, parse_real, shorten, split_reals, Lines};
-pub use super::fe_error::{CdHandling, FeReadError, FeReadReport, LocalCdGrid, Normalisation};
+use super::fe_error::{cols, note_rigid_body_modes, parse_real, shorten, split_reals, Lines};
+pub use super::fe_error::{CdHandling, FeReadError, LocalCdGrid};
+pub use super::{Format, MassNormalisation, ReadReport};
 use crate::model::{Dof, ModalData, ModalModel};
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::io::BufRead;
@@ -372,9 +373,9 @@ fn value_after(line: &str, key: &str) -> Option<f64> {
 /// The model has DOFs x y z rx ry rz (T1..R3), frequencies in Hz from the
 /// `CYCLES` column, zero damping, the file's mode numbers, and coordinates
 /// when the file echoes GRID cards for every grid.
-pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeReadError> {
+pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), FeReadError> {
     let mut lines = Lines::new(reader);
-    let mut report = FeReadReport::new("Nastran f06");
+    let mut report = ReadReport::new(Format::NastranF06);
     let mut bulk = Bulk::default();
     let mut pending: Option<Card> = None;
     let mut eig: BTreeMap<u32, EigRow> = BTreeMap::new();
@@ -742,23 +743,14 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
         };
         freqs.push(f);
     }
-    report.rigid_body_modes = modes
-        .iter()
-        .zip(&freqs)
-        .filter(|(_, f)| **f < crate::model::RIGID_BODY_HZ)
-        .map(|(m, _)| *m)
-        .collect();
-    if !report.rigid_body_modes.is_empty() {
-        report
-            .notes
-            .push(format!("rigid-body modes (frequency 0): {:?}", report.rigid_body_modes));
-    }
+    note_rigid_body_modes(&mut report, &modes, &freqs);
 
     // Normalisation.
     let scale: Vec<f64> = if eig.is_empty() {
-        report.normalisation = Normalisation::Unknown {
-            reason: "no REAL EIGENVALUES table, so no generalised mass".into(),
-        };
+        report.mass_normalisation = MassNormalisation::Unknown;
+        report
+            .notes
+            .push("mass normalisation unknown: no REAL EIGENVALUES table, so no generalised mass".into());
         vec![1.0; modes.len()]
     } else {
         let gm: Vec<f64> = modes.iter().map(|m| eig[m].gen_mass).collect();
@@ -771,7 +763,7 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
             }
         }
         if gm.iter().all(|g| (g - 1.0).abs() <= GM_TOL) {
-            report.normalisation = Normalisation::Stated;
+            report.mass_normalisation = MassNormalisation::Stated;
             vec![1.0; modes.len()]
         } else {
             report.notes.push(
@@ -779,7 +771,7 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                     .into(),
             );
             let s = gm.iter().map(|g| 1.0 / g.sqrt()).collect();
-            report.normalisation = Normalisation::Rescaled { generalised_mass: gm };
+            report.mass_normalisation = MassNormalisation::Rescaled { modal_masses: gm };
             s
         }
     };
@@ -809,7 +801,7 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                 match bulk.systems.frame(g.cd) {
                     Ok(f) => {
                         frame = Some(f);
-                        report.local_cd_grids.push(LocalCdGrid {
+                        report.push_local_cd_grid(LocalCdGrid {
                             grid: id,
                             cd: g.cd,
                             handling: CdHandling::RotatedToBasic,
@@ -817,7 +809,7 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
                     }
                     Err(reason) => {
                         excluded = true;
-                        report.local_cd_grids.push(LocalCdGrid {
+                        report.push_local_cd_grid(LocalCdGrid {
                             grid: id,
                             cd: g.cd,
                             handling: CdHandling::Excluded { reason },
@@ -895,11 +887,11 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
 ///
 /// Frequencies come from the `$EIGENVALUE` header (omega^2, (rad/s)^2):
 /// f = sqrt(lambda) / (2 pi) Hz. The normalisation is
-/// [`Normalisation::Unknown`]: a punch file does not state the generalised
+/// [`MassNormalisation::Unknown`]: a punch file does not state the generalised
 /// mass. Only the first subcase with eigenvectors is read.
-pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeReadError> {
+pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), FeReadError> {
     let mut lines = Lines::new(reader);
-    let mut report = FeReadReport::new("Nastran pch");
+    let mut report = ReadReport::new(Format::NastranPunch);
     // Block state from the `$` headers.
     let mut block = String::new();
     let mut real = true;
@@ -1152,20 +1144,11 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, FeReadReport), FeR
             freqs.push(lam.sqrt() / TWO_PI);
         }
     }
-    report.rigid_body_modes = modes
-        .iter()
-        .zip(&freqs)
-        .filter(|(_, f)| **f < crate::model::RIGID_BODY_HZ)
-        .map(|(m, _)| *m)
-        .collect();
-    if !report.rigid_body_modes.is_empty() {
-        report
-            .notes
-            .push(format!("rigid-body modes (frequency 0): {:?}", report.rigid_body_modes));
-    }
-    report.normalisation = Normalisation::Unknown {
-        reason: "a punch file does not state the generalised mass; shapes used as punched".into(),
-    };
+    note_rigid_body_modes(&mut report, &modes, &freqs);
+    report.mass_normalisation = MassNormalisation::Unknown;
+    report.notes.push(
+        "mass normalisation unknown: a punch file does not state the generalised mass; shapes used as punched".into(),
+    );
     report.notes.push(
         "punch files carry no coordinates and no output coordinate systems (CD): components taken as punched".into(),
     );

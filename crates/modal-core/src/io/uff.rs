@@ -49,12 +49,19 @@
 //!   kept local and listed ([`CoordinateSystems::Local`]).
 //!
 //! # Scale
-//! The reader is streaming (one line in memory). After the first mode it
-//! splits the nodes into [`STRIPS`] strips and keeps, per strip, one
-//! mode-major array that grows by one mode at a time (`reserve_exact`, no
-//! spare capacity). Assembling the final (node, DOF, mode) array transposes
-//! one strip at a time and frees it, so peak memory is about
-//! (1 + 1/STRIPS) times the shape matrix.
+//! The reader is streaming (one line in memory) and writes every value
+//! straight into the final (node, DOF, mode) array, so the shapes are held
+//! once. That array needs the number of modes, which UFF states nowhere; it
+//! is estimated after the first mode from the bytes left to read
+//! ([`read_uff_with_len`], which [`read_uff_file`] and
+//! [`read_model`](super::read_model) call with the file length): modes
+//! written alike take alike many bytes, so the estimate is exact for the
+//! usual file of mode datasets only, and the peak is the shape matrix plus
+//! the node tables (about 1.1 x for 6 DOF, 50 modes; `io_uff_memory` test).
+//! If more modes come than estimated (or no length is given, [`read_uff`])
+//! the array grows to 1.5 x its mode capacity, or to a new estimate, and
+//! unused capacity is given back at the end; each growth or trim is one
+//! reallocation.
 //!
 //! # Writing
 //! [`write_uff`] writes one 2411 (if the model has coordinates) and one 55
@@ -72,9 +79,6 @@ use super::lines::{is_blank, is_delimiter, Lines};
 use super::numfmt::{fmt_e, parse_ints, parse_reals, trim};
 use super::{show, CoordinateSystems, Format, IoError, MassNormalisation, ReadReport};
 use crate::model::{Dof, ModalData, ModalModel};
-
-/// Number of node strips the mode data are kept in while reading.
-pub const STRIPS: usize = 16;
 
 fn perr(line: usize, expected: impl Into<String>, found: impl Into<String>) -> IoError {
     IoError::Parse {
@@ -124,13 +128,15 @@ struct State {
     node_ids: Vec<u64>,
     node_index: HashMap<u64, usize>,
     modes: Vec<ModeHead>,
-    /// The first mode's values, rows `node * ndv + k`, until the node count
-    /// is known.
-    first: Vec<f64>,
-    /// Rows (`node * ndv + k`) per strip; a multiple of `ndv`.
-    strip_rows: usize,
-    /// Per strip, mode-major: mode j, strip row r at `j * len + r`.
-    strips: Vec<Vec<f64>>,
+    /// Length of the input in bytes, if known (for the mode estimate).
+    len_hint: Option<u64>,
+    /// Byte offset of the dataset being read, and of the first mode's.
+    dataset_byte: u64,
+    first_mode_byte: u64,
+    /// Mode values in the final layout: row `node * ndv + k`, mode j at
+    /// `row * cap + j`; `cap` modes per row.
+    shapes: Vec<f64>,
+    cap: usize,
     /// `stamp[i] == mode + 1` once node i was seen in that mode.
     stamp: Vec<u32>,
     skipped: Vec<(String, usize)>,
@@ -140,6 +146,53 @@ struct State {
 }
 
 impl State {
+    /// Modes expected in all, with `done` modes read at byte `now` of the
+    /// input: `done` plus the bytes left over the bytes per mode so far.
+    /// `None` without a length hint.
+    fn estimate_modes(&self, done: usize, now: u64) -> Option<usize> {
+        let per_mode = (now - self.first_mode_byte) / done as u64;
+        let left = self.len_hint?.saturating_sub(now) / per_mode.max(1);
+        Some(done.saturating_add(usize::try_from(left).unwrap_or(usize::MAX)))
+    }
+
+    /// Sets the mode capacity of the shape array to `new_cap` (more than the
+    /// modes read): one exact reallocation, then the rows move to their new
+    /// places. Falls back to 1.5 x the capacity if `new_cap` (an estimate
+    /// from a wrong length) cannot be allocated.
+    fn grow(&mut self, new_cap: usize) {
+        let (rows, cap) = (self.node_ids.len() * self.ndv, self.cap);
+        let least = cap + cap.div_ceil(2);
+        let len = match rows.checked_mul(new_cap) {
+            Some(len) if self.shapes.try_reserve_exact(len - self.shapes.len()).is_ok() => len,
+            _ if new_cap > least => return self.grow(least),
+            _ => {
+                let len = rows * new_cap;
+                self.shapes.reserve_exact(len - self.shapes.len());
+                len
+            }
+        };
+        self.shapes.resize(len, 0.0);
+        // Last row first: each moves up, past rows still to move.
+        for r in (1..rows).rev() {
+            self.shapes.copy_within(r * cap..r * cap + cap, r * new_cap);
+        }
+        self.cap = new_cap;
+    }
+
+    /// Gives the shape array exactly `m` modes per row.
+    fn trim(&mut self, m: usize) {
+        let (rows, cap) = (self.node_ids.len() * self.ndv, self.cap);
+        if cap == m {
+            return;
+        }
+        for r in 1..rows {
+            self.shapes.copy_within(r * cap..r * cap + m, r * m);
+        }
+        self.shapes.truncate(rows * m);
+        self.shapes.shrink_to_fit();
+        self.cap = m;
+    }
+
     fn skip_note(&mut self, what: String) {
         if let Some(e) = self.skipped.iter_mut().find(|(w, _)| *w == what) {
             e.1 += 1;
@@ -151,9 +204,25 @@ impl State {
 
 /// Reads the normal modes of a UFF file (see the [module docs](self)).
 pub fn read_uff<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoError> {
+    read(reader, None)
+}
+
+/// [`read_uff`] of an input of `len_bytes` bytes: the length gives the
+/// estimate of the number of modes that keeps the peak memory at the shape
+/// matrix (see [Scale](self#scale)). A wrong length costs memory or time,
+/// never correctness.
+pub fn read_uff_with_len<R: BufRead>(reader: R, len_bytes: u64) -> Result<(ModalModel, ReadReport), IoError> {
+    read(reader, Some(len_bytes))
+}
+
+fn read<R: BufRead>(reader: R, len_hint: Option<u64>) -> Result<(ModalModel, ReadReport), IoError> {
     let mut lines = Lines::new(reader);
-    let mut st = State::default();
+    let mut st = State {
+        len_hint,
+        ..State::default()
+    };
     loop {
+        st.dataset_byte = lines.bytes_read();
         let start = lines.line_no() + 1;
         let Some(line) = lines.next_line()? else {
             break;
@@ -201,7 +270,9 @@ pub fn read_uff<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
 
 /// Reads a UFF file by path.
 pub fn read_uff_file(path: impl AsRef<Path>) -> Result<(ModalModel, ReadReport), IoError> {
-    read_uff(std::io::BufReader::with_capacity(1 << 16, File::open(path)?))
+    let file = File::open(path)?;
+    let len = file.metadata()?.len();
+    read_uff_with_len(std::io::BufReader::with_capacity(1 << 16, file), len)
 }
 
 /// The next line inside dataset `n` (begun at line `start`); end of file
@@ -655,14 +726,15 @@ fn read_values<R: BufRead>(
     let per_node = if complex { 2 * ndv } else { ndv };
     let j = st.modes.len();
     let first = j == 0;
-    if !first {
-        // One more mode in every strip, zero until read.
-        let rows = st.node_ids.len() * ndv;
-        for (b, strip) in st.strips.iter_mut().enumerate() {
-            let len = st.strip_rows.min(rows - b * st.strip_rows);
-            strip.reserve_exact(len);
-            strip.resize(strip.len() + len, 0.0);
-        }
+    if first {
+        st.first_mode_byte = st.dataset_byte;
+    } else if j == st.cap {
+        // More modes than estimated: estimate again, or grow by half.
+        let new_cap = match st.estimate_modes(j, lines.bytes_read()) {
+            Some(e) => e.max(j + 1),
+            None => j + j.div_ceil(2),
+        };
+        st.grow(new_cap);
     }
     let stamp = j as u32 + 1;
     let mut pos = 0usize;
@@ -743,7 +815,7 @@ fn read_values<R: BufRead>(
             }
             st.node_ids.push(node);
             st.stamp.push(stamp);
-            st.first.extend_from_slice(&vals[..ndv]);
+            st.shapes.extend_from_slice(&vals[..ndv]);
         } else {
             let i = if st.node_ids.get(pos) == Some(&node) {
                 pos
@@ -769,11 +841,10 @@ fn read_values<R: BufRead>(
             st.stamp[i] = stamp;
             seen += 1;
             pos = i + 1;
-            let row = i * ndv;
-            let (b, off) = (row / st.strip_rows, row % st.strip_rows);
-            let strip = &mut st.strips[b];
-            let len = strip.len() / (j + 1);
-            strip[j * len + off..j * len + off + ndv].copy_from_slice(&vals[..ndv]);
+            let cap = st.cap;
+            for (k, &v) in vals[..ndv].iter().enumerate() {
+                st.shapes[(i * ndv + k) * cap + j] = v;
+            }
         }
     }
     let end = lines.line_no();
@@ -785,10 +856,12 @@ fn read_values<R: BufRead>(
                 "an empty dataset",
             ));
         }
-        let nodes_per_strip = st.node_ids.len().div_ceil(STRIPS);
-        st.strip_rows = nodes_per_strip * ndv;
-        st.strips = st.first.chunks(st.strip_rows).map(<[f64]>::to_vec).collect();
-        st.first = Vec::new();
+        // One mode per row so far; the rest go into the estimated capacity.
+        st.shapes.shrink_to_fit();
+        st.cap = 1;
+        if let Some(cap) = st.estimate_modes(1, lines.bytes_read()).filter(|&c| c > 1) {
+            st.grow(cap);
+        }
     } else if seen != st.node_ids.len() {
         let missing = st.stamp.iter().position(|&s| s != stamp).map_or(0, |i| st.node_ids[i]);
         return Err(perr(
@@ -1058,28 +1131,12 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         ));
     }
 
-    // Assembly: transpose each strip (mode-major) into the final (row, mode)
-    // layout and free it; then scale and rotate in place.
+    // Shapes: drop the spare mode capacity; then scale and rotate in place.
+    drop(std::mem::take(&mut st.geom));
+    drop(std::mem::take(&mut st.node_index));
+    st.trim(m);
     let dofs: Vec<Dof> = Dof::ALL[..ndv].to_vec();
-    let mut shapes: Vec<f64> = Vec::new();
-    shapes.reserve_exact(n_nodes * ndv * m);
-    for strip in st.strips.iter_mut() {
-        let s = std::mem::take(strip);
-        let len = s.len() / m;
-        let base = shapes.len();
-        shapes.resize(base + len * m, 0.0);
-        let out = &mut shapes[base..];
-        // Tiles of 64 rows keep both sides in cache.
-        for r0 in (0..len).step_by(64) {
-            let r1 = (r0 + 64).min(len);
-            for j in 0..m {
-                for (r, &v) in (r0..r1).zip(&s[j * len + r0..j * len + r1]) {
-                    out[r * m + j] = v;
-                }
-            }
-        }
-    }
-    drop(st.strips);
+    let mut shapes = std::mem::take(&mut st.shapes);
     for (i, node) in shapes.chunks_exact_mut(ndv * m).enumerate() {
         for j in 0..m {
             let mut v = [0.0; 6];
