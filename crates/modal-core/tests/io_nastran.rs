@@ -42,7 +42,10 @@ fn beam_modes_max_normalised_is_rescaled() {
         456.6603, 456.6603, 2674.588, 2674.588, 3554.923, 4507.487, 6626.104, 6626.104, 11111.59, 11111.59,
     ];
     assert_freqs(&m, &want.iter().copied().enumerate().collect::<Vec<_>>());
-    let MassNormalisation::Rescaled { modal_masses: generalised_mass } = &rep.mass_normalisation else {
+    let MassNormalisation::Rescaled {
+        modal_masses: generalised_mass,
+    } = &rep.mass_normalisation
+    else {
         panic!("{:?}", rep.mass_normalisation)
     };
     let gm = [
@@ -198,7 +201,10 @@ fn ha144ds_rigid_body_modes_and_varying_generalised_mass() {
         ],
     );
     assert_eq!(m.rigid_body_modes(), vec![1, 2, 3]);
-    let MassNormalisation::Rescaled { modal_masses: generalised_mass } = &rep.mass_normalisation else {
+    let MassNormalisation::Rescaled {
+        modal_masses: generalised_mass,
+    } = &rep.mass_normalisation
+    else {
         panic!("{:?}", rep.mass_normalisation)
     };
     assert_eq!(
@@ -353,7 +359,10 @@ fn pch_reads_punched_beam_modes() {
     assert!(p.coordinates().is_none());
     // Same vectors as the f06 (which the f06 reader rescaled by 1/sqrt(gm)).
     let (f, frep) = f06("beam_modes.f06");
-    let MassNormalisation::Rescaled { modal_masses: generalised_mass } = frep.mass_normalisation else {
+    let MassNormalisation::Rescaled {
+        modal_masses: generalised_mass,
+    } = frep.mass_normalisation
+    else {
         panic!()
     };
     for &g in p.node_ids() {

@@ -24,8 +24,8 @@
 //! Units: the deck's own (SI if the deck is in SI: m, kg, s; then shapes
 //! are in 1/sqrt(kg)). DOFs: x y z (solid elements carry translations only).
 
-use super::fe_error::{cols, note_rigid_body_modes, parse_real, shorten, Lines};
 pub use super::fe_error::FeReadError;
+use super::fe_error::{cols, note_rigid_body_modes, parse_real, shorten, Lines};
 pub use super::{Format, MassNormalisation, ReadReport};
 use crate::model::{Dof, ModalData, ModalModel};
 use std::collections::{HashMap, HashSet};

@@ -140,9 +140,7 @@ impl ReadReport {
                 CoordinateSystems::TransformedToGlobal { nodes } | CoordinateSystems::Local { nodes } => {
                     nodes.push(g.grid)
                 }
-                cs @ CoordinateSystems::Global => {
-                    *cs = CoordinateSystems::TransformedToGlobal { nodes: vec![g.grid] }
-                }
+                cs @ CoordinateSystems::Global => *cs = CoordinateSystems::TransformedToGlobal { nodes: vec![g.grid] },
             },
             CdHandling::Excluded { reason } => self.notes.push(format!(
                 "grid {} (output system {}) left out of the model: {reason}",
