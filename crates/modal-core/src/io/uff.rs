@@ -56,8 +56,11 @@
 //! ([`read_uff_with_len`], which [`read_uff_file`] and
 //! [`read_model`](super::read_model) call with the file length): modes
 //! written alike take alike many bytes, so the estimate is exact for the
-//! usual file of mode datasets only, and the peak is the shape matrix plus
-//! the node tables (about 1.1 x for 6 DOF, 50 modes; `io_uff_memory` test).
+//! usual file of mode datasets only. Modes are staged mode-major in groups
+//! of up to capacity / 8 (at most 8) and written into the array a group at a
+//! time, so each of its cache lines is loaded once per group rather than
+//! once per mode. The peak is the shape matrix, the stage (1/8) and the node
+//! tables: 1.22 x for 6 DOF, 50 modes (`io_uff_memory` test).
 //! If more modes come than estimated (or no length is given, [`read_uff`])
 //! the array grows to 1.5 x its mode capacity, or to a new estimate, and
 //! unused capacity is given back at the end; each growth or trim is one
@@ -137,6 +140,13 @@ struct State {
     /// `row * cap + j`; `cap` modes per row.
     shapes: Vec<f64>,
     cap: usize,
+    /// Modes `staged_from..` not yet in `shapes`, mode-major (row r of the
+    /// g-th at `g * rows + r`), up to `group` of them: written into `shapes`
+    /// together, so each cache line of it is loaded once per group, not once
+    /// per mode.
+    stage: Vec<f64>,
+    group: usize,
+    staged_from: usize,
     /// `stamp[i] == mode + 1` once node i was seen in that mode.
     stamp: Vec<u32>,
     skipped: Vec<(String, usize)>,
@@ -177,6 +187,18 @@ impl State {
             self.shapes.copy_within(r * cap..r * cap + cap, r * new_cap);
         }
         self.cap = new_cap;
+    }
+
+    /// Moves the staged modes `staged_from..upto` into the shape array.
+    fn flush(&mut self, upto: usize) {
+        let (rows, cap, j0) = (self.node_ids.len() * self.ndv, self.cap, self.staged_from);
+        let cnt = upto - j0;
+        for (r, dst) in self.shapes.chunks_exact_mut(cap).enumerate() {
+            for (g, d) in dst[j0..upto].iter_mut().enumerate().take(cnt) {
+                *d = self.stage[g * rows + r];
+            }
+        }
+        self.staged_from = upto;
     }
 
     /// Gives the shape array exactly `m` modes per row.
@@ -841,9 +863,14 @@ fn read_values<R: BufRead>(
             st.stamp[i] = stamp;
             seen += 1;
             pos = i + 1;
-            let cap = st.cap;
-            for (k, &v) in vals[..ndv].iter().enumerate() {
-                st.shapes[(i * ndv + k) * cap + j] = v;
+            if st.group > 1 {
+                let at = (j - st.staged_from) * st.node_ids.len() * ndv + i * ndv;
+                st.stage[at..at + ndv].copy_from_slice(&vals[..ndv]);
+            } else {
+                let cap = st.cap;
+                for (k, &v) in vals[..ndv].iter().enumerate() {
+                    st.shapes[(i * ndv + k) * cap + j] = v;
+                }
             }
         }
     }
@@ -861,7 +888,14 @@ fn read_values<R: BufRead>(
         st.cap = 1;
         if let Some(cap) = st.estimate_modes(1, lines.bytes_read()).filter(|&c| c > 1) {
             st.grow(cap);
+            // Stage up to cap / 8 modes (1/8 of the matrix, and 8 modes,
+            // one cache line per row, at most).
+            st.group = (st.cap / 8).clamp(1, 8);
+            if st.group > 1 {
+                st.stage = vec![0.0; st.group * st.shapes.len() / st.cap];
+            }
         }
+        st.staged_from = 1;
     } else if seen != st.node_ids.len() {
         let missing = st.stamp.iter().position(|&s| s != stamp).map_or(0, |i| st.node_ids[i]);
         return Err(perr(
@@ -874,6 +908,9 @@ fn read_values<R: BufRead>(
         ));
     }
     st.modes.push(head);
+    if st.group > 1 && j + 1 - st.staged_from == st.group {
+        st.flush(j + 1);
+    }
     Ok(())
 }
 
@@ -1134,6 +1171,10 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
     // Shapes: drop the spare mode capacity; then scale and rotate in place.
     drop(std::mem::take(&mut st.geom));
     drop(std::mem::take(&mut st.node_index));
+    if st.group > 1 {
+        st.flush(m);
+        st.stage = Vec::new();
+    }
     st.trim(m);
     let dofs: Vec<Dof> = Dof::ALL[..ndv].to_vec();
     let mut shapes = std::mem::take(&mut st.shapes);
