@@ -5,12 +5,18 @@
 //! sensor nodes within 0.5 % of each signal's peak, for a 1 N step and a
 //! 1 N 10 Hz sine.
 //!
-//! Per mode r, with p_r = F phi_f,r, eta'' + 2 zeta w eta' + w^2 eta = p_r u(t)
-//! from rest, solved in closed form; the sensor displacement is
-//! y = sum_r phi_s,r eta_r.
+//! Two computations of ours: the project's state-space plant
+//! ([`ModalPlant`], force at the load node as actuator, displacement
+//! sensors) run by [`lsim`] (first-order hold, at CalculiX's 0.1 ms step),
+//! and, per mode r with p_r = F phi_f,r, eta'' + 2 zeta w eta' + w^2 eta =
+//! p_r u(t) from rest in closed form, y = sum_r phi_s,r eta_r. Both must
+//! be within 0.5 % of the CalculiX peak.
 
+use faer::Mat;
 use modal_core::io::calculix;
 use modal_core::model::{Dof, ModalModel};
+use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+use modal_core::sim::lsim::{lsim, LsimMethod, Lti};
 use std::collections::HashMap;
 use std::f64::consts::PI;
 use std::io::Cursor;
@@ -86,28 +92,75 @@ fn eta(w: f64, z: f64, p: f64, load: &Load, t: f64) -> f64 {
     }
 }
 
-/// Max |modal - CalculiX| as % of the CalculiX peak, per sensor.
+/// CalculiX's *MODAL DYNAMIC time step (s) in both decks.
+const DT: f64 = 1e-4;
+
+/// Displacements at `sensors` (columns) at t = k DT up to `t_end` (s) from
+/// the project's plant and `lsim`.
+fn plant_response(
+    m: &ModalModel,
+    (load_node, load_dof): (u64, Dof),
+    load: &Load,
+    sensors: &[(u64, Dof)],
+    t_end: f64,
+) -> Mat<f64> {
+    let actuators = [LoadPattern::point("F", load_node, load_dof)];
+    let sens: Vec<Sensor> = sensors
+        .iter()
+        .map(|&(n, d)| Sensor::point(format!("{n}{d}"), n, d, Quantity::Displacement))
+        .collect();
+    let spec = PlantSpec {
+        modes: None,
+        actuators: &actuators,
+        disturbances: &[],
+        sensors: &sens,
+    };
+    let p = ModalPlant::new(m, &spec).unwrap().matrices();
+    let n_t = (t_end / DT).round() as usize + 1;
+    let t: Vec<f64> = (0..n_t).map(|k| k as f64 * DT).collect();
+    let u = Mat::from_fn(n_t, 1, |k, _| match load {
+        Load::Step => 1.0,
+        Load::Sine { hz } => (2.0 * PI * hz * t[k]).sin(),
+    });
+    let sys = Lti {
+        a: p.a.as_ref(),
+        b: p.b.as_ref(),
+        c: p.c.as_ref(),
+        d: p.d.as_ref(),
+    };
+    lsim(sys, u.as_ref(), &t, None, LsimMethod::Foh).unwrap().0
+}
+
+/// Max |ours - CalculiX| as % of the CalculiX peak, per sensor: first the
+/// plant + lsim response, then the closed form.
 fn compare(m: &ModalModel, load_node: u64, load_dof: Dof, load: Load, dat: &str, sensors: &[(u64, Dof)]) -> Vec<f64> {
     let phi_f = m.mode_shape(load_node, load_dof).unwrap();
     let h = history(dat);
-    sensors
-        .iter()
-        .map(|&(node, dof)| {
-            let phi_s = m.mode_shape(node, dof).unwrap();
-            let (mut err, mut peak, mut n) = (0.0f64, 0.0f64, 0);
-            for (t, _, u) in h.iter().filter(|r| r.1 == node) {
-                let y: f64 = (0..m.n_modes())
-                    .map(|r| phi_s[r] * eta(m.omega()[r], m.damping()[r], phi_f[r], &load, *t))
-                    .sum();
-                let fe = u[dof.component()];
-                err = err.max((y - fe).abs());
-                peak = peak.max(fe.abs());
-                n += 1;
-            }
-            assert!(n >= 500, "sensor {node}: {n} samples");
-            100.0 * err / peak
-        })
-        .collect()
+    let t_end = h.iter().map(|r| r.0).fold(0.0, f64::max);
+    let y_ss = plant_response(m, (load_node, load_dof), &load, sensors, t_end);
+    let mut plant_err = Vec::new();
+    let mut closed_err = Vec::new();
+    for (s, &(node, dof)) in sensors.iter().enumerate() {
+        let phi_s = m.mode_shape(node, dof).unwrap();
+        let (mut e_ss, mut e_cf, mut peak, mut n) = (0.0f64, 0.0f64, 0.0f64, 0);
+        for (t, _, u) in h.iter().filter(|r| r.1 == node) {
+            let y: f64 = (0..m.n_modes())
+                .map(|r| phi_s[r] * eta(m.omega()[r], m.damping()[r], phi_f[r], &load, *t))
+                .sum();
+            let k = (t / DT).round() as usize;
+            assert!((k as f64 * DT - t).abs() < 1e-9, "output time {t} off the step grid");
+            let fe = u[dof.component()];
+            e_ss = e_ss.max((y_ss[(k, s)] - fe).abs());
+            e_cf = e_cf.max((y - fe).abs());
+            peak = peak.max(fe.abs());
+            n += 1;
+        }
+        assert!(n >= 500, "sensor {node}: {n} samples");
+        plant_err.push(100.0 * e_ss / peak);
+        closed_err.push(100.0 * e_cf / peak);
+    }
+    plant_err.extend(closed_err);
+    plant_err
 }
 
 #[test]
@@ -155,8 +208,8 @@ fn step_response_matches_calculix_modal_dynamic() {
         &[(n["FLANGE_TIP"], Dof::Y), (n["UPRIGHT_MID"], Dof::X)],
     );
     eprintln!(
-        "step: max error {:.5} % (FLANGE_TIP y), {:.5} % (UPRIGHT_MID x) of peak",
-        e[0], e[1]
+        "step: max error of plant + lsim {:.5} % (FLANGE_TIP y), {:.5} % (UPRIGHT_MID x) of peak; closed form {:.5} %, {:.5} %",
+        e[0], e[1], e[2], e[3]
     );
     assert!(e.iter().all(|&x| x < 0.5), "{e:?}");
 }
@@ -174,8 +227,8 @@ fn sine_response_matches_calculix_modal_dynamic() {
         &[(n["FLANGE_TIP"], Dof::Y), (n["UPRIGHT_MID"], Dof::X)],
     );
     eprintln!(
-        "10 Hz sine: max error {:.5} % (FLANGE_TIP y), {:.5} % (UPRIGHT_MID x) of peak",
-        e[0], e[1]
+        "10 Hz sine: max error of plant + lsim {:.5} % (FLANGE_TIP y), {:.5} % (UPRIGHT_MID x) of peak; closed form {:.5} %, {:.5} %",
+        e[0], e[1], e[2], e[3]
     );
     assert!(e.iter().all(|&x| x < 0.5), "{e:?}");
 }
