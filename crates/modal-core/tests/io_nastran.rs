@@ -466,3 +466,18 @@ fn never_panics_on_prefixes_and_garbage() {
     let _ = nastran::read_f06(Cursor::new(&garbage));
     let _ = nastran::read_pch(Cursor::new(&garbage));
 }
+
+#[test]
+fn read_model_returns_the_readers_own_report() {
+    for name in ["crop.f06", "buckled.f06", "beam_modes.pch"] {
+        let path = format!("{}/../../tests/fixtures/nastran/{name}", env!("CARGO_MANIFEST_DIR"));
+        let (m, rep) = modal_core::io::read_model(&path).unwrap();
+        let (m2, rep2) = if name.ends_with(".pch") {
+            nastran::read_pch(Cursor::new(fixture(name))).unwrap()
+        } else {
+            nastran::read_f06(Cursor::new(fixture(name))).unwrap()
+        };
+        assert_eq!(rep, rep2, "{name}");
+        assert_eq!(m.shapes(), m2.shapes(), "{name}");
+    }
+}
