@@ -92,6 +92,6 @@ __all__ = [
 ]
 
 # Beyond the thesis (issue 8): placement, prefilters, allocation.
-from ._native import allocate, butter_sos, placement  # noqa: E402
+from ._native import allocate, butter_sos, force_limited_design, placement  # noqa: E402
 
-__all__ += ["placement", "butter_sos", "allocate"]
+__all__ += ["placement", "butter_sos", "allocate", "force_limited_design"]

@@ -1,7 +1,7 @@
 """Type stubs of the Rust extension (shapes and units in the docstrings)."""
 
 import os
-from typing import Any, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -411,3 +411,22 @@ def butter_sos(order: int, cutoff_hz: float, *, fs_hz: float) -> npt.NDArray[np.
     """Digital Butterworth low-pass, (order/2, 6) rows [b0, b1, b2, 1, a1, a2] as scipy.signal.butter(output="sos")."""
 def allocate(B_L: ArrayLike, f: ArrayLike, F_max: ArrayLike, *, method: str = "qp") -> npt.NDArray[np.float64]:
     """Forces (N) argmin ||B_L F - f|| with |F_i| <= F_max ("qp", clarabel) or clamp(pinv(B_L) f) ("saturation")."""
+def force_limited_design(
+    plant: StateSpace,
+    modes: Sequence[int],
+    limit_n: float,
+    *,
+    disturbances: Any,
+    dt_s: float,
+    duration_s: float,
+    family: str = "imsc_optimal",
+    r_range: Tuple[float, float] = (1e-9, 1.0),
+    damping_range: Tuple[float, float] = (0.01, 0.99),
+    solver: str = "rk4",
+    tolerance: float = 1e-3,
+    allow_inexact: bool = False,
+) -> Dict[str, Any]:
+    """Most aggressive design of `family` ("lqr", "imsc_optimal", "imsc_damping") whose simulated
+    peak actuator force (N) stays within limit_n; bisection on simulated peaks. Returns parameter,
+    K, peak_force_n, rms_force_n, peak_output, max_real_part (1/s), exceeding, simulations."""
+    ...

@@ -90,3 +90,51 @@ def test_allocate_matches_brute_force_and_pinv():
         ms.allocate(b, f, [-1.0])
     with pytest.raises(ms.InputError, match="method"):
         ms.allocate(b, f, 1.0, method="lp")
+
+
+def thesis_plant():
+    """Thesis 5.2.2.1: 6 modes, 1 % damping, disturbance node 6, sensor node 10, actuator node 11."""
+    b = ms.simply_supported_beam(n_modes=6, damping=0.01)
+    return b.state_space(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")])
+
+
+def test_force_limited_design_brackets_the_limit_with_the_public_simulator():
+    # The found R, designed again and simulated by ms.simulate (an
+    # independent path through the public API), peaks within the limit; a
+    # design 1 % more aggressive (R 1 % smaller, beyond the 1e-3 bisection
+    # tolerance) exceeds it.
+    plant = thesis_plant()
+    limit, dt, dur = 0.6, 2e-4, 0.6
+    step = [ms.Signal.step(1.0)]
+    out = ms.force_limited_design(plant, [1], limit, disturbances=step, dt_s=dt, duration_s=dur, r_range=(1e-8, 1.0))
+    r = out["parameter"]
+    assert out["peak_force_n"] <= limit
+    assert out["max_real_part"] < 0.0
+    design = ms.imsc_optimal(plant, [1], R=r)
+    np.testing.assert_allclose(out["K"], design.K, rtol=1e-12)
+
+    def peak(R):
+        res = ms.simulate(plant, dt_s=dt, duration_s=dur, disturbances=step,
+                          controller=ms.imsc_optimal(plant, [1], R=R), solver="rk4")
+        return np.abs(res.u).max()
+
+    assert peak(r) == pytest.approx(out["peak_force_n"], rel=1e-9)
+    assert peak(r) <= limit
+    assert peak(r * 0.99) > limit
+
+
+def test_force_limited_design_errors_name_the_argument():
+    plant = thesis_plant()
+    step = [ms.Signal.step(1.0)]
+    kw = dict(disturbances=step, dt_s=2e-4, duration_s=0.2)
+    with pytest.raises(ms.InputError, match="family"):
+        ms.force_limited_design(plant, [1], 0.6, family="pid", **kw)
+    with pytest.raises(ms.InputError, match="r_range"):
+        ms.force_limited_design(plant, [1], 0.6, r_range=(1.0, 1e-3), **kw)
+    with pytest.raises(ms.InputError, match="limit_n"):
+        ms.force_limited_design(plant, [1], float("nan"), **kw)
+    # Even R = 1 (the least aggressive end) pushes more than 1 uN: infeasible.
+    with pytest.raises(ms.InputError, match="limit_n"):
+        ms.force_limited_design(plant, [1], 1e-6, r_range=(1e-6, 1.0), **kw)
+    with pytest.raises(ms.InputError, match="dt_s"):
+        ms.force_limited_design(plant, [1], 0.6, disturbances=step, dt_s=-1.0, duration_s=0.2)

@@ -456,7 +456,11 @@ fn place_avoids_the_node_of_a_target_mode_and_reports_a_valid_bound() {
     assert_eq!(code, 0, "{err}");
     let v = json(&out);
     assert_eq!(v["targets"], serde_json::json!([2]));
-    assert_eq!(v["n_candidates"], serde_json::json!([21, 21]), "y DOFs of the case only");
+    assert_eq!(
+        v["n_candidates"],
+        serde_json::json!([21, 21]),
+        "y DOFs of the case only"
+    );
     for role in ["actuators", "sensors"] {
         let r = &v[role];
         let best = r["best_single"][0][0].as_u64().unwrap();

@@ -243,7 +243,10 @@ pub fn force_limited_design<'py>(
         return Err(input_error(py, format!("dt_s: must be finite and > 0, got {dt_s}")));
     }
     if !(duration_s.is_finite() && duration_s > 0.0) {
-        return Err(input_error(py, format!("duration_s: must be finite and > 0, got {duration_s}")));
+        return Err(input_error(
+            py,
+            format!("duration_s: must be finite and > 0, got {duration_s}"),
+        ));
     }
     let alloc = crate::design::allocation(allow_inexact);
     let family = match family {

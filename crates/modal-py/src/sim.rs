@@ -405,7 +405,12 @@ fn output_rows(
 
 /// One `Signal` per plant disturbance from None, a list of Signal objects,
 /// or an array (n_samples,) / (n_samples, n_disturbances) sampled at dt_s.
-pub(crate) fn disturbance_signals(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>, nw: usize, dt_s: f64) -> PyResult<Vec<Signal>> {
+pub(crate) fn disturbance_signals(
+    py: Python<'_>,
+    obj: Option<&Bound<'_, PyAny>>,
+    nw: usize,
+    dt_s: f64,
+) -> PyResult<Vec<Signal>> {
     let Some(obj) = obj else { return Ok(Vec::new()) };
     if let Ok(s) = obj.cast::<PySignal>() {
         return disturbance_signals(py, Some(&pyo3::types::PyList::new(py, [s])?.into_any()), nw, dt_s);
