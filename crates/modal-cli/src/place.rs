@@ -188,6 +188,9 @@ fn candidates(
         .collect())
 }
 
+/// A score-vs-node curve: label, one score per node in node order.
+type ScoreCurve = (String, Vec<f64>);
+
 /// The DOF labels a case pattern uses (`dof`, or those of its `entries`).
 fn pattern_dofs<'a>(dof: &'a Option<String>, entries: &'a Option<Vec<(u64, String, f64)>>) -> Vec<&'a str> {
     dof.iter()
@@ -203,7 +206,7 @@ pub fn report(
     base: &Path,
     origin: &str,
     req: &PlaceRequest,
-) -> Result<(PlaceReport, ModalModel, Vec<(String, Vec<f64>)>), CliError> {
+) -> Result<(PlaceReport, ModalModel, Vec<ScoreCurve>), CliError> {
     let (model, _, _) = case.build_model(base)?;
     let targets = match &req.targets {
         Some(t) => t.clone(),
