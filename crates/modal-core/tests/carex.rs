@@ -961,11 +961,14 @@ fn carex_file_examples_both_paths() {
 }
 
 /// 4.4 (n = 421) through the default path (EigenNewton at this size) and
-/// the Schur path (a 842 x 842 QZ). Ignored: its `Auto` solve had not
-/// finished after 9.7 CPU minutes (release build) when last run; run with
+/// the Schur path (a 842 x 842 QZ). Ignored: the solve used to hang in
+/// faer's unbalanced `eigenvalues()` of the closed loop (fixed: balanced
+/// first); it now finishes in about 15 s (release), but `Auto` ends on the
+/// Schur path with a relative residual of 4.2e-11 (target 1e-12) and a
+/// condition estimate of 0, so the accuracy target is not met yet. Run with
 /// `cargo test --release -p modal-core --test carex -- --ignored carex_4_4`.
 #[test]
-#[ignore = "CAREX 4.4 did not finish within 10 CPU minutes (release); see docs/benchmarks-riccati.md"]
+#[ignore = "CAREX 4.4: residual 4.2e-11 above its 1e-12 target (release, ~15 s); see the doc comment"]
 fn carex_4_4_both_paths() {
     let ex = example_4_4();
     let t = std::time::Instant::now();

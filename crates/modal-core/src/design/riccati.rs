@@ -651,7 +651,9 @@ fn care_finish(
     }
     let (_, residual, gain) = care_residual(d, x.as_ref());
     let ac = d.a - d.b * &gain;
-    let eigs = ac.eigenvalues().map_err(|_| LinalgError::NoConvergence)?;
+    // Balanced first: faer's unbalanced multishift QR stalls on the closed
+    // loop of CAREX 4.4 (n = 421) and loses digits on stiff modal loops.
+    let eigs = crate::linalg::eig::eigenvalues(ac.as_ref()).ok_or(LinalgError::NoConvergence)?;
     let anorm = d.a.norm_l2() + d.g.norm_l2() + d.q.norm_l2();
     let margin = eigs.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
     let on_boundary = eigs
