@@ -428,6 +428,43 @@ pub enum ControllerSpec {
         #[serde(default = "default_r")]
         r: OneOrMany,
     },
+    /// The most aggressive design of `family` whose simulated peak force
+    /// (true-state feedback, run `run`) stays within `limit_n` (bisection).
+    ForceLimited {
+        /// "imsc-optimal", "coupled-lqr" (search R in [r_min, r_max]) or
+        /// "imsc-pole-placement" (search the damping in [damping_min, damping_max]).
+        family: String,
+        /// Peak force limit per actuator (N).
+        limit_n: f64,
+        /// The simulation run whose disturbance is used (default: the first).
+        #[serde(default)]
+        run: Option<String>,
+        /// Most aggressive R searched.
+        #[serde(default = "default_r_min")]
+        r_min: f64,
+        /// Least aggressive R searched.
+        #[serde(default = "default_r_max")]
+        r_max: f64,
+        /// Least aggressive damping target searched.
+        #[serde(default = "default_damping_min")]
+        damping_min: f64,
+        /// Most aggressive damping target searched.
+        #[serde(default = "default_damping_max")]
+        damping_max: f64,
+    },
+}
+
+fn default_r_min() -> f64 {
+    1e-9
+}
+fn default_r_max() -> f64 {
+    1.0
+}
+fn default_damping_min() -> f64 {
+    0.01
+}
+fn default_damping_max() -> f64 {
+    0.99
 }
 
 /// The observer.

@@ -6,6 +6,7 @@ use crate::error::CliError;
 use faer::Mat;
 use modal_core::analysis::closed_loop::{closed_loop, ClosedLoop};
 use modal_core::design::coupled::coupled_pole_placement;
+use modal_core::design::force_limit::{DesignFamily, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::lqr::{coupled_lqr, kalman_observer};
 use modal_core::design::observer::{luenberger, ObserverDesign};
@@ -136,6 +137,76 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                 vec![(
                     format!("coupled-pole-placement zeta={}", fmt_list(&damping.values())),
                     d.k,
+                )]
+            }
+            ControllerSpec::ForceLimited {
+                family,
+                limit_n,
+                run,
+                r_min,
+                r_max,
+                damping_min,
+                damping_max,
+            } => {
+                let key = format!("control.controllers[{i}]");
+                let runs = crate::performance::runs(case, plant)?;
+                let chosen = match run {
+                    None => runs.first(),
+                    Some(name) => runs.iter().find(|r| &r.name == name),
+                }
+                .ok_or_else(|| {
+                    case.err(
+                        &format!("{key}.run"),
+                        "a force-limited design needs a [simulation] run (with a disturbance and a sensor) by that name",
+                    )
+                })?;
+                let (signals, options) = crate::performance::run_setup(case, plant, chosen)?;
+                let allocation = Allocation::RequireExact;
+                let fam = match family.as_str() {
+                    "imsc-optimal" => DesignFamily::ImscOptimal {
+                        r_min: *r_min,
+                        r_max: *r_max,
+                        allocation,
+                    },
+                    "coupled-lqr" => DesignFamily::Lqr {
+                        r_min: *r_min,
+                        r_max: *r_max,
+                    },
+                    "imsc-pole-placement" => DesignFamily::ImscDamping {
+                        zeta_min: *damping_min,
+                        zeta_max: *damping_max,
+                        allocation,
+                    },
+                    other => {
+                        return Err(case.err(
+                            &format!("{key}.family"),
+                            format!(
+                                "expected \"imsc-optimal\", \"coupled-lqr\" or \"imsc-pole-placement\", got {other:?}"
+                            ),
+                        ))
+                    }
+                };
+                let problem = ForceLimitProblem {
+                    plant,
+                    modes: &controlled,
+                    limit_n: *limit_n,
+                    disturbances: &signals,
+                    sim: &options,
+                    family: fam,
+                };
+                let sol = problem.solve(&ForceLimitSettings::default()).map_err(|e| match e {
+                    ForceLimitError::Sim(_) | ForceLimitError::ClosedLoop(_) => {
+                        CliError::Computation(format!("{key}: {e}"))
+                    }
+                    _ => case.err(&format!("{key}.limit_n"), e),
+                })?;
+                let what = if family == "imsc-pole-placement" { "zeta" } else { "R" };
+                vec![(
+                    format!(
+                        "force-limited {family} {what}={:.4e} (true-state peak {:.4} N <= {limit_n} N, run {})",
+                        sol.parameter, sol.peak_force_n, chosen.name
+                    ),
+                    sol.k,
                 )]
             }
             ControllerSpec::CoupledLqr { r } => {

@@ -94,16 +94,9 @@ pub fn runs(case: &Case, plant: &ModalPlant) -> Result<Vec<Run>, CliError> {
     Ok(out)
 }
 
-/// Simulates `run` on `plant` with `lp` (open loop when `None`), actuator
-/// forces saturated at `limits_n`.
-pub fn simulate_run(
-    case: &Case,
-    plant: &ModalPlant,
-    limits_n: &[f64],
-    lp: Option<&Loop>,
-    obs: Option<&ObserverDesign>,
-    run: &Run,
-) -> Result<(Recorder, RunFigures), CliError> {
+/// The disturbance signals (one per plant disturbance, zero but the run's)
+/// and the simulation options (time grid, integrator; no limits) of `run`.
+pub fn run_setup(case: &Case, plant: &ModalPlant, run: &Run) -> Result<(Vec<Signal>, SimOptions), CliError> {
     let sim = case.simulation.as_ref().expect("runs exist only with [simulation]");
     let method = Method::from_name(&sim.solver).ok_or_else(|| {
         case.err(
@@ -126,6 +119,24 @@ pub fn simulate_run(
         .spec
         .signal(sim.duration_s, sim.dt_s)
         .map_err(|e| CliError::Input(e.to_string()))?;
+    Ok((
+        signals,
+        SimOptions::new(sim.dt_s, n_steps, Integrator::RungeKutta(method)),
+    ))
+}
+
+/// Simulates `run` on `plant` with `lp` (open loop when `None`), actuator
+/// forces saturated at `limits_n`.
+pub fn simulate_run(
+    case: &Case,
+    plant: &ModalPlant,
+    limits_n: &[f64],
+    lp: Option<&Loop>,
+    obs: Option<&ObserverDesign>,
+    run: &Run,
+) -> Result<(Recorder, RunFigures), CliError> {
+    let (signals, mut options) = run_setup(case, plant, run)?;
+    let dt_s = options.dt;
     let scenario = Scenario {
         disturbances: &signals,
         x0: None,
@@ -143,7 +154,6 @@ pub fn simulate_run(
             k: &l.k,
         },
     };
-    let mut options = SimOptions::new(sim.dt_s, n_steps, Integrator::RungeKutta(method));
     if limits_n.iter().any(|l| l.is_finite()) {
         options.limits = Some((limits_n.iter().map(|l| -l).collect(), limits_n.to_vec()));
     }
@@ -151,7 +161,7 @@ pub fn simulate_run(
     simulate(plant, &[], &scenario, &options, control, &mut rec)
         .map_err(|e| CliError::Computation(format!("simulation {}: {e}", run.name)))?;
     let y = rec.sensor(0);
-    let stats = signal_stats(&y, sim.dt_s).map_err(|e| CliError::Computation(e.to_string()))?;
+    let stats = signal_stats(&y, dt_s).map_err(|e| CliError::Computation(e.to_string()))?;
     let settling_s = match run.spec {
         SignalSpec::Step { amplitude_n, .. } => {
             // The exact static response -C A^-1 B_w + D_w is the final value
@@ -169,11 +179,12 @@ pub fn simulate_run(
                     run.disturbance,
                 ),
             };
-            settling_time(&y, sim.dt_s, 0.02, SettlingReference::Final(Some(gain * amplitude_n)))
+            settling_time(&y, dt_s, 0.02, SettlingReference::Final(Some(gain * amplitude_n)))
                 .map_err(|e| CliError::Computation(e.to_string()))?
         }
-        SignalSpec::Impulse { .. } => settling_time(&y, sim.dt_s, 0.02, SettlingReference::Peak)
-            .map_err(|e| CliError::Computation(e.to_string()))?,
+        SignalSpec::Impulse { .. } => {
+            settling_time(&y, dt_s, 0.02, SettlingReference::Peak).map_err(|e| CliError::Computation(e.to_string()))?
+        }
         _ => None,
     };
     let peak_force_n = rec.u.iter().fold(0.0f64, |a, v| a.max(v.abs()));

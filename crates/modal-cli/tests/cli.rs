@@ -503,3 +503,48 @@ fn place_on_the_bracket_and_bad_requests() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--dofs"), "{err}");
 }
+
+#[test]
+fn force_limited_controller_keeps_its_peak_within_the_limit() {
+    // Thesis 5.2.2.1 with true-state feedback (no observer): the force-limited
+    // IMSC optimal design is the smallest R whose simulated peak force under
+    // the 1 N step stays within 0.5 N; the run's own simulation (the same
+    // loop through the CLI's simulator) must show a peak force <= 0.5 N, and
+    // the plain R = 0.001 design of the thesis pushes harder than that.
+    let case = GOOD.split("[[control.controllers]]").next().unwrap().to_string()
+        + r#"
+[[control.controllers]]
+type = "force-limited"
+family = "imsc-optimal"
+limit_n = 0.5
+
+[[control.controllers]]
+type = "imsc-optimal"
+r = 1e-5
+
+[simulation]
+dt_s = 2e-4
+duration_s = 0.5
+solver = "ode4"
+"#;
+    let p = write_case("force_limited.toml", &case);
+    let (code, out, err) = modalspace(&["run", p.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}\n{out}");
+    let v = json(&out);
+    let designs = v["designs"].as_array().unwrap();
+    let peak = |d: &serde_json::Value| d["runs"][0][1]["peak_force_n"].as_f64().unwrap();
+    let fl = designs
+        .iter()
+        .find(|d| d["label"].as_str().unwrap().starts_with("force-limited"))
+        .unwrap();
+    assert!(peak(fl) <= 0.5 + 1e-9, "force-limited peak {} N", peak(fl));
+    assert!(peak(fl) > 0.45, "not the most aggressive: {} N", peak(fl));
+    let aggressive = designs.iter().find(|d| d["label"] == "imsc-optimal R=0.00001").unwrap();
+    assert!(peak(aggressive) > 0.5, "R = 1e-5 peaks at {} N", peak(aggressive));
+
+    let bad = case.replace("limit_n = 0.5", "limit_n = 1e-9");
+    let p = write_case("force_limited_bad.toml", &bad);
+    let (code, _, err) = modalspace(&["run", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("limit_n"), "{err}");
+}
