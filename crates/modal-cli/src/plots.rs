@@ -45,12 +45,15 @@ fn perr(e: impl std::fmt::Display) -> CliError {
 /// Draws `$body` (with the drawing area bound to `$root`, returning
 /// `Result<(), String>`) into `<stem>.svg` and `<stem>.png`.
 macro_rules! both {
-    ($dir:expr, $stem:expr, |$root:ident| $body:block) => {{
+    ($dir:expr, $stem:expr, |$root:ident| $body:block) => {
+        both!($dir, $stem, SIZE, |$root| $body)
+    };
+    ($dir:expr, $stem:expr, $size:expr, |$root:ident| $body:block) => {{
         font();
         let svg = $dir.join(format!("{}.svg", $stem));
         let png = $dir.join(format!("{}.png", $stem));
         {
-            let $root = SVGBackend::new(&svg, SIZE).into_drawing_area();
+            let $root = SVGBackend::new(&svg, $size).into_drawing_area();
             $root.fill(&WHITE).map_err(perr)?;
             #[allow(clippy::redundant_closure_call)]
             let r: Result<(), String> = (|| $body)();
@@ -58,7 +61,7 @@ macro_rules! both {
             $root.present().map_err(perr)?;
         }
         {
-            let $root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+            let $root = BitMapBackend::new(&png, $size).into_drawing_area();
             $root.fill(&WHITE).map_err(perr)?;
             #[allow(clippy::redundant_closure_call)]
             let r: Result<(), String> = (|| $body)();
@@ -198,55 +201,74 @@ fn sensor_unit(name: &str) -> &'static str {
     }
 }
 
+/// At most this many panels of each kind (sensors, actuators) in one figure;
+/// the CSV and NPZ outputs always hold every channel.
+const MAX_PANELS: usize = 6;
+
+/// The height of a figure with `panels` stacked panels, px.
+fn stacked_height(panels: usize) -> u32 {
+    (SIZE.1 / 2) * panels.max(2) as u32
+}
+
 /// Every plot of a run.
 pub fn write_all(dir: &Path, built: &Built, out: &Outcome) -> Result<(), CliError> {
     let plant = &built.plant;
-    let sensor = plant.sensor_names().first().cloned().unwrap_or_default();
-    let actuator = plant.actuator_names().first().cloned().unwrap_or_default();
+    let sensors = &plant.sensor_names()[..plant.sensor_names().len().min(MAX_PANELS)];
+    let actuators = &plant.actuator_names()[..plant.actuator_names().len().min(MAX_PANELS)];
     for s in &out.series {
         let t = &s.records[0].1.t;
-        let y: Vec<(String, &[f64], Vec<f64>)> = s
-            .records
-            .iter()
-            .map(|(l, r)| (l.clone(), t.as_slice(), r.sensor(0)))
-            .collect();
-        let u: Vec<(String, &[f64], Vec<f64>)> = s
-            .records
-            .iter()
-            .skip(1)
-            .map(|(l, r)| (l.clone(), t.as_slice(), r.force(0)))
-            .collect();
-        // Keep the controllers' colours: the open loop has no force curve,
-        // so its slot is an empty series.
-        let mut u_all = vec![("open loop (no force)".to_string(), t.as_slice(), vec![0.0; t.len()])];
-        u_all.extend(u);
-        let title_y = format!("run {}: response at {sensor}", s.name);
-        let title_u = format!("run {}: force of {actuator}", s.name);
-        let unit = sensor_unit(&sensor);
-        both!(dir, format!("time_{}", s.name), |root| {
-            let (top, bottom) = root.split_vertically(SIZE.1 / 2);
-            line_chart(&top, &title_y, "time (s)", &format!("response ({unit})"), &y, false)?;
-            line_chart(&bottom, &title_u, "time (s)", "force (N)", &u_all, false)
+        let panels = sensors.len() + actuators.len();
+        let size = (SIZE.0, stacked_height(panels));
+        both!(dir, format!("time_{}", s.name), size, |root| {
+            let areas = root.split_evenly((panels.max(1), 1));
+            for (j, sensor) in sensors.iter().enumerate() {
+                let y: Vec<(String, &[f64], Vec<f64>)> = s
+                    .records
+                    .iter()
+                    .map(|(l, r)| (l.clone(), t.as_slice(), r.sensor(j)))
+                    .collect();
+                let title = format!("run {}: response at {sensor}", s.name);
+                let unit = sensor_unit(sensor);
+                line_chart(&areas[j], &title, "time (s)", &format!("response ({unit})"), &y, false)?;
+            }
+            for (k, actuator) in actuators.iter().enumerate() {
+                // Keep the controllers' colours: the open loop has no force
+                // curve, so its slot is an empty series.
+                let mut u = vec![("open loop (no force)".to_string(), t.as_slice(), vec![0.0; t.len()])];
+                u.extend(
+                    s.records
+                        .iter()
+                        .skip(1)
+                        .map(|(l, r)| (l.clone(), t.as_slice(), r.force(k))),
+                );
+                let title = format!("run {}: force of {actuator}", s.name);
+                line_chart(&areas[sensors.len() + k], &title, "time (s)", "force (N)", &u, false)?;
+            }
+            Ok(())
         })?;
     }
     if let Some(frf) = &out.frf {
-        let curves: Vec<(String, &[f64], Vec<f64>)> = frf
-            .curves
-            .iter()
-            .map(|(l, per)| (l.clone(), frf.freqs_hz.as_slice(), per[0].clone()))
-            .collect();
         let dist = plant.disturbance_names().first().cloned().unwrap_or_default();
-        let title = format!("FRF {dist} -> {}", frf.sensors[0]);
-        let unit = sensor_unit(&frf.sensors[0]);
-        both!(dir, "frf", |root| {
-            line_chart(
-                &root,
-                &title,
-                "frequency (Hz)",
-                &format!("magnitude (dB re 1 {unit}/N)"),
-                &curves,
-                true,
-            )
+        let shown = frf.sensors.len().min(MAX_PANELS);
+        let size = if shown <= 1 {
+            SIZE
+        } else {
+            (SIZE.0, stacked_height(shown))
+        };
+        both!(dir, "frf", size, |root| {
+            let areas = root.split_evenly((shown.max(1), 1));
+            for (j, sensor) in frf.sensors.iter().take(shown).enumerate() {
+                let curves: Vec<(String, &[f64], Vec<f64>)> = frf
+                    .curves
+                    .iter()
+                    .map(|(l, per)| (l.clone(), frf.freqs_hz.as_slice(), per[j].clone()))
+                    .collect();
+                let title = format!("FRF {dist} -> {sensor}");
+                let unit = sensor_unit(sensor);
+                let y_label = format!("magnitude (dB re 1 {unit}/N)");
+                line_chart(&areas[j], &title, "frequency (Hz)", &y_label, &curves, true)?;
+            }
+            Ok(())
         })?;
     }
     if !out.loops.is_empty() {
