@@ -407,8 +407,11 @@ def placement(
     spillover_weight: float = 0.25,
 ) -> dict[str, Any]:
     """Closed-form Gramian placement: nodes, dofs, score per candidate, chosen_nodes, chosen_dofs, measure, upper_bound."""
-def butter_sos(order: int, cutoff_hz: float, *, fs_hz: float) -> npt.NDArray[np.float64]:
-    """Digital Butterworth low-pass, (order/2, 6) rows [b0, b1, b2, 1, a1, a2] as scipy.signal.butter(output="sos")."""
+def butter_sos(
+    order: int, cutoff_hz: Union[float, Tuple[float, float]], *, fs_hz: float, btype: str = "lowpass"
+) -> npt.NDArray[np.float64]:
+    """Digital Butterworth "lowpass" (cutoff_hz, Hz) or "bandpass" ((low_hz, high_hz)), rows [b0, b1, b2, 1, a1, a2]
+    with the response of scipy.signal.butter(order, cutoff_hz, btype, output="sos", fs=fs_hz)."""
 def allocate(B_L: ArrayLike, f: ArrayLike, F_max: ArrayLike, *, method: str = "qp") -> npt.NDArray[np.float64]:
     """Forces (N) argmin ||B_L F - f|| with |F_i| <= F_max ("qp", clarabel) or clamp(pinv(B_L) f) ("saturation")."""
 def force_limited_design(

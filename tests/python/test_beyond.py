@@ -45,11 +45,74 @@ def test_butter_sos_matches_scipy(order, fc, fs):
     np.testing.assert_allclose(ms.butter_sos(order, fc, fs_hz=fs), sg.butter(order, fc, output="sos", fs=fs), rtol=1e-11, atol=1e-16)
 
 
+def response(sos, fs, freqs):
+    return sg.sosfreqz(sos, worN=freqs, fs=fs)[1]
+
+
+BUTTER_CASES = [
+    (1, 100.0, "lowpass", 1000.0),
+    (3, 100.0, "lowpass", 1000.0),
+    (5, 37.0, "lowpass", 400.0),
+    (7, 300.0, "lowpass", 10000.0),
+    (1, (50.0, 150.0), "bandpass", 1000.0),
+    (2, (50.0, 150.0), "bandpass", 1000.0),
+    (3, (50.0, 150.0), "bandpass", 1000.0),
+    (4, (20.0, 60.0), "bandpass", 2000.0),
+    (5, (2.0, 450.0), "bandpass", 1000.0),
+    (6, (80.0, 90.0), "bandpass", 1000.0),
+]
+
+
+@pytest.mark.parametrize("order,cutoff,btype,fs", BUTTER_CASES)
+def test_butter_sos_response_and_poles_match_scipy(order, cutoff, btype, fs):
+    got = ms.butter_sos(order, cutoff, fs_hz=fs, btype=btype)
+    want = sg.butter(order, cutoff, btype=btype, output="sos", fs=fs)
+    assert got.shape == want.shape
+    # Complex response on a grid up to Nyquist, relative to the passband gain 1.
+    f = np.linspace(0.0, 0.5 * fs, 2001)
+    h, h0 = response(got, fs, f), response(want, fs, f)
+    err = np.abs(h - h0) / np.maximum(np.abs(h0), 1e-3)
+    assert err.max() < 1e-10, err.max()
+    # Same poles (and zeros), same gain.
+    zg, pg, kg = sg.sos2zpk(got)
+    zw, pw, kw = sg.sos2zpk(want)
+    key = lambda v: (np.round(v.real, 9), np.round(v.imag, 9))
+    np.testing.assert_allclose(sorted(pg, key=key), sorted(pw, key=key), rtol=0, atol=1e-10)
+    assert abs(kg - kw) <= 1e-10 * abs(kw)
+    # -3 dB at every edge.
+    edges = np.atleast_1d(cutoff)
+    np.testing.assert_allclose(np.abs(response(got, fs, edges)), np.sqrt(0.5), rtol=1e-12)
+
+
+@pytest.mark.parametrize("order,fc,fs", [(3, 100.0, 1000.0), (5, 37.0, 400.0)])
+def test_butter_sos_odd_lowpass_has_one_first_order_row(order, fc, fs):
+    got = ms.butter_sos(order, fc, fs_hz=fs)
+    assert got[0, 2] == 0.0 and got[0, 5] == 0.0
+    np.testing.assert_allclose(got[0, :2] / got[0, 0], [1.0, 1.0])
+    # Its pole is scipy's real pole.
+    real = [p.real for p in sg.butter(order, fc, output="zpk", fs=fs)[1] if abs(p.imag) < 1e-12]
+    np.testing.assert_allclose(-got[0, 4], real[0], rtol=1e-12)
+    # Denominators row by row as scipy's (same section order).
+    np.testing.assert_allclose(got[:, 3:], sg.butter(order, fc, output="sos", fs=fs)[:, 3:], rtol=1e-10, atol=1e-14)
+
+
 def test_butter_sos_errors_name_the_argument():
     with pytest.raises(ms.InputError, match="order"):
-        ms.butter_sos(3, 10.0, fs_hz=100.0)
-    with pytest.raises(ms.InputError, match="fs_hz"):
+        ms.butter_sos(0, 10.0, fs_hz=100.0)
+    with pytest.raises(ms.InputError, match="cutoff_hz.*Nyquist"):
         ms.butter_sos(2, 60.0, fs_hz=100.0)
+    with pytest.raises(ms.InputError, match="cutoff_hz.*Nyquist"):
+        ms.butter_sos(2, (10.0, 50.0), fs_hz=100.0, btype="bandpass")
+    with pytest.raises(ms.InputError, match="cutoff_hz.*low_hz < high_hz"):
+        ms.butter_sos(2, (30.0, 20.0), fs_hz=100.0, btype="bandpass")
+    with pytest.raises(ms.InputError, match="cutoff_hz"):
+        ms.butter_sos(2, float("nan"), fs_hz=100.0)
+    with pytest.raises(ms.InputError, match="fs_hz"):
+        ms.butter_sos(2, 10.0, fs_hz=float("nan"))
+    with pytest.raises(ms.InputError, match="cutoff_hz.*pair"):
+        ms.butter_sos(2, 10.0, fs_hz=100.0, btype="bandpass")
+    with pytest.raises(ms.InputError, match="btype"):
+        ms.butter_sos(2, 10.0, fs_hz=100.0, btype="highpass")
 
 
 def brute_force(b, f, lim):

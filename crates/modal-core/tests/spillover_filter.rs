@@ -4,10 +4,10 @@
 //! (IMSC on mode 1, observer on mode 1 at 5x the plant poles) made stable by
 //! a low-pass on the sensor.
 
-use faer::Mat;
+use faer::{c64, Mat};
 use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::analysis::filters::{
-    butter_lowpass_analog, butter_lowpass_sos, closed_loop_filtered, AnalogFilter, FilterError,
+    butter_lowpass_analog, butter_lowpass_sos, closed_loop_filtered, AnalogFilter, Butterworth, FilterError,
 };
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::observer::luenberger;
@@ -113,11 +113,130 @@ fn sos_design_matches_scipy_butter() {
             }
         }
     }
-    assert_eq!(butter_lowpass_sos(3, 10.0, 100.0), Err(FilterError::Order(3)));
+    assert_eq!(butter_lowpass_sos(0, 10.0, 100.0), Err(FilterError::Order(0)));
     assert!(matches!(
         butter_lowpass_sos(2, 60.0, 100.0),
+        Err(FilterError::AboveNyquist { name: "cutoff_hz", .. })
+    ));
+    assert!(matches!(
+        butter_lowpass_sos(2, 50.0, 100.0),
+        Err(FilterError::AboveNyquist { name: "cutoff_hz", .. })
+    ));
+    assert!(matches!(
+        butter_lowpass_sos(2, f64::NAN, 100.0),
+        Err(FilterError::Frequency { name: "cutoff_hz", .. })
+    ));
+    assert!(matches!(
+        butter_lowpass_sos(2, 10.0, f64::NAN),
         Err(FilterError::Frequency { name: "fs_hz", .. })
     ));
+    assert_eq!(
+        Butterworth::bandpass(2, 80.0, 40.0).sos(1000.0),
+        Err(FilterError::Band {
+            low_hz: 80.0,
+            high_hz: 40.0
+        })
+    );
+    assert!(matches!(
+        Butterworth::bandpass(2, 40.0, 40.0).analog(),
+        Err(FilterError::Band { .. })
+    ));
+    assert!(matches!(
+        Butterworth::bandpass(2, 40.0, 600.0).sos(1000.0),
+        Err(FilterError::AboveNyquist { name: "high_hz", .. })
+    ));
+    assert!(matches!(
+        Butterworth::bandpass(2, -1.0, 60.0).analog(),
+        Err(FilterError::Frequency { name: "low_hz", .. })
+    ));
+}
+
+/// C (j w I - A)^-1 B + D by complex Gaussian elimination (w in rad/s).
+fn analog_response(f: &AnalogFilter, w: f64) -> c64 {
+    let n = f.a.nrows();
+    let mut m: Vec<Vec<c64>> = (0..n)
+        .map(|i| {
+            let mut row: Vec<c64> = (0..n)
+                .map(|j| c64::new(0.0, if i == j { w } else { 0.0 }) - f.a[(i, j)])
+                .collect();
+            row.push(c64::new(f.b[(i, 0)], 0.0));
+            row
+        })
+        .collect();
+    for col in 0..n {
+        let piv = (col..n)
+            .max_by(|&x, &y| m[x][col].norm().total_cmp(&m[y][col].norm()))
+            .unwrap();
+        m.swap(col, piv);
+        for r in 0..n {
+            if r != col {
+                let q = m[r][col] / m[col][col];
+                for k in col..=n {
+                    let v = m[col][k];
+                    m[r][k] -= q * v;
+                }
+            }
+        }
+    }
+    (0..n).map(|i| m[i][n] / m[i][i] * f.c[(0, i)]).sum::<c64>() + f.d
+}
+
+/// H(e^{j w / fs}) of SOS rows.
+fn sos_response(rows: &[[f64; 6]], w: f64, fs: f64) -> c64 {
+    let z1 = c64::new(0.0, -w / fs).exp();
+    rows.iter()
+        .map(|r| (r[0] + r[1] * z1 + r[2] * z1 * z1) / (r[3] + r[4] * z1 + r[5] * z1 * z1))
+        .product()
+}
+
+/// Closed-form Butterworth magnitude at w (rad/s) with edges in rad/s.
+fn butter_magnitude(order: usize, band: (f64, Option<f64>), w: f64) -> f64 {
+    let x = match band {
+        (wc, None) => w / wc,
+        (w1, Some(w2)) => (w * w - w1 * w2) / (w * (w2 - w1)),
+    };
+    1.0 / (1.0 + x.abs().powi(2 * order as i32)).sqrt()
+}
+
+#[test]
+fn analog_and_digital_designs_have_the_butterworth_magnitude() {
+    use std::f64::consts::{FRAC_1_SQRT_2, PI};
+    let fs = 1000.0;
+    let mut worst: (f64, f64) = (0.0, 0.0);
+    for order in 1..=7 {
+        for (filter, edges) in [
+            (Butterworth::lowpass(order, 60.0), (60.0, None)),
+            (Butterworth::bandpass(order, 40.0, 90.0), (40.0, Some(90.0))),
+            (Butterworth::bandpass(order, 5.0, 300.0), (5.0, Some(300.0))),
+        ] {
+            let analog = filter.analog().unwrap();
+            assert_eq!(analog.a.nrows(), filter.n_states());
+            let sos = filter.sos(fs).unwrap();
+            let warp = |f: f64| 2.0 * fs * (PI * f / fs).tan();
+            let (lo, hi) = edges;
+            // -3 dB exactly at the edges.
+            for f in std::iter::once(lo).chain(hi) {
+                let ha = analog_response(&analog, 2.0 * PI * f).norm();
+                let hd = sos_response(&sos, 2.0 * PI * f, fs).norm();
+                assert!((ha - FRAC_1_SQRT_2).abs() < 1e-12, "{filter:?} analog {ha} at {f} Hz");
+                assert!((hd - FRAC_1_SQRT_2).abs() < 1e-12, "{filter:?} digital {hd} at {f} Hz");
+            }
+            for i in 1..100 {
+                let f = 4.9 * i as f64;
+                let w = 2.0 * PI * f;
+                let want_a = butter_magnitude(order, (2.0 * PI * lo, hi.map(|h| 2.0 * PI * h)), w);
+                let want_d = butter_magnitude(order, (warp(lo), hi.map(warp)), warp(f));
+                let ea = (analog_response(&analog, w).norm() - want_a).abs() / want_a;
+                let ed = (sos_response(&sos, w, fs).norm() - want_d).abs() / want_d;
+                worst = (worst.0.max(ea), worst.1.max(ed));
+            }
+        }
+    }
+    eprintln!(
+        "worst relative magnitude error: analog {:.2e}, digital {:.2e}",
+        worst.0, worst.1
+    );
+    assert!(worst.0 < 1e-9 && worst.1 < 1e-9, "{worst:?}");
 }
 
 fn impulse<const S: usize>(rows: &[[f64; 6]]) -> Vec<f64> {

@@ -3,7 +3,7 @@
 
 use crate::convert::{computation_error, f64_matrix, f64_vector, input_error, vector_to_numpy};
 use crate::model::PyModalModel;
-use modal_core::analysis::filters::{butter_lowpass_sos, FilterError};
+use modal_core::analysis::filters::{Butterworth, FilterError};
 use modal_core::design::placement::{Candidate, Criterion, PlacementError, PlacementProblem, PlacementSettings, Role};
 use modal_core::model::Dof;
 use modal_core::plant::Quantity;
@@ -132,26 +132,69 @@ pub fn placement<'py>(
     Ok(d)
 }
 
-/// butter_sos(order, cutoff_hz, *, fs_hz) -> ndarray (order/2, 6)
+/// butter_sos(order, cutoff_hz, *, fs_hz, btype="lowpass") -> ndarray (n_sections, 6)
 ///
-/// Digital Butterworth low-pass as second-order sections, rows
-/// [b0, b1, b2, 1, a1, a2] (as scipy.signal.butter(order, cutoff_hz,
-/// output="sos", fs=fs_hz)); even orders.
+/// Digital Butterworth filter as second-order sections, rows
+/// [b0, b1, b2, 1, a1, a2], with the response of
+/// scipy.signal.butter(order, cutoff_hz, btype, output="sos", fs=fs_hz):
+/// btype="lowpass" (cutoff_hz in Hz; ceil(order/2) rows, a first-order
+/// section as [b0, b0, 0, 1, a1, 0] for odd orders) or "bandpass"
+/// (cutoff_hz = (low_hz, high_hz); order rows, 2 order poles).
 #[pyfunction]
-#[pyo3(signature = (order, cutoff_hz, *, fs_hz))]
+#[pyo3(signature = (order, cutoff_hz, *, fs_hz, btype="lowpass"))]
 pub fn butter_sos<'py>(
     py: Python<'py>,
     order: usize,
-    cutoff_hz: f64,
+    cutoff_hz: &Bound<'_, PyAny>,
     fs_hz: f64,
+    btype: &str,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows = butter_lowpass_sos(order, cutoff_hz, fs_hz).map_err(|e| {
-        let arg = match &e {
-            FilterError::Order(_) => "order",
-            FilterError::Frequency { name, .. } => name,
-        };
-        input_error(py, format!("{arg}: {e}"))
-    })?;
+    let filter = butterworth(py, order, cutoff_hz, btype)?;
+    let rows = filter.sos(fs_hz).map_err(|e| filter_error(py, e))?;
+    sos_to_numpy(py, &rows)
+}
+
+/// The Butterworth filter of `butter_sos`'s arguments.
+pub(crate) fn butterworth(
+    py: Python<'_>,
+    order: usize,
+    cutoff_hz: &Bound<'_, PyAny>,
+    btype: &str,
+) -> PyResult<Butterworth> {
+    match btype {
+        "lowpass" => {
+            let fc: f64 = cutoff_hz
+                .extract()
+                .map_err(|_| input_error(py, "cutoff_hz: expected one frequency (Hz) for btype=\"lowpass\""))?;
+            Ok(Butterworth::lowpass(order, fc))
+        }
+        "bandpass" => {
+            let (lo, hi): (f64, f64) = cutoff_hz.extract().map_err(|_| {
+                input_error(
+                    py,
+                    "cutoff_hz: expected a pair (low_hz, high_hz) for btype=\"bandpass\"",
+                )
+            })?;
+            Ok(Butterworth::bandpass(order, lo, hi))
+        }
+        other => Err(input_error(
+            py,
+            format!("btype: {other:?} is not \"lowpass\" or \"bandpass\""),
+        )),
+    }
+}
+
+/// A [`FilterError`] as an InputError naming the argument.
+pub(crate) fn filter_error(py: Python<'_>, e: FilterError) -> PyErr {
+    let arg = match &e {
+        FilterError::Order(_) => "order",
+        FilterError::Frequency { name: "fs_hz", .. } => "fs_hz",
+        _ => "cutoff_hz",
+    };
+    input_error(py, format!("{arg}: {e}"))
+}
+
+fn sos_to_numpy<'py>(py: Python<'py>, rows: &[[f64; 6]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
     let arr = Array2::from_shape_vec((rows.len(), 6), flat).map_err(|e| computation_error(py, e.to_string()))?;
     Ok(arr.into_pyarray(py))

@@ -1,14 +1,19 @@
 //! Butterworth sensor prefilters against observation spillover: the
-//! digital design as second-order sections (as `scipy.signal.butter(N, fc,
-//! output='sos', fs=fs)`), the analog prototype as a state space, and the
-//! closed loop of [`closed_loop`](super::closed_loop::closed_loop) extended
-//! with the filter states on every sensor.
+//! digital design as second-order sections (as `scipy.signal.butter(N, Wn,
+//! btype, output='sos', fs=fs)`), the analog prototype as a state space, and
+//! the closed loop of [`closed_loop`](super::closed_loop::closed_loop)
+//! extended with the filter states on every sensor.
 //!
-//! Low-pass of even order N, cutoff f_c (Hz): analog sections
+//! Low-pass of order N, cutoff f_c (Hz): analog sections
 //! w_c^2 / (s^2 + 2 zeta_k w_c s + w_c^2), zeta_k = sin(pi (2k + 1) / (2N)),
-//! k = 0 .. N/2; digital sections by the bilinear transform prewarped at
-//! f_c, the most damped section first and the whole gain in the first
-//! section (scipy's ordering).
+//! k = 0 .. N/2, and for odd N one first-order section w_c / (s + w_c).
+//! Band-pass of order N (2N poles), band [f_1, f_2] (Hz): the normalised
+//! prototype poles p_k mapped by s^2 - p_k b s + w_0^2 = 0, w_0 = sqrt(w_1
+//! w_2), b = w_2 - w_1, giving N sections b s / (s^2 + a_1 s + a_0).
+//! Digital sections by the bilinear transform prewarped at the cutoffs,
+//! ordered by pole radius (the section nearest the unit circle last) with the
+//! whole gain in the first section, as scipy orders them; numerators are
+//! [1, 2, 1] (low-pass), [1, 1, 0] (first order) and [1, 0, -1] (band-pass).
 
 use super::closed_loop::ClosedLoopError;
 use crate::linalg::eig::eigenvalues;
@@ -19,68 +24,293 @@ use faer::{c64, Mat};
 /// What is wrong with a filter request.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum FilterError {
-    /// An order that is not a positive even number.
-    #[error("order = {0} is invalid: expected an even number >= 2")]
+    /// Order 0.
+    #[error("order = {0} is invalid: expected >= 1")]
     Order(usize),
-    /// A frequency outside its range.
+    /// A frequency that is not finite and > 0.
     #[error("{name} = {value} Hz is invalid: expected {expected}")]
     Frequency {
-        /// "cutoff_hz" or "fs_hz".
+        /// "cutoff_hz", "low_hz", "high_hz" or "fs_hz".
         name: &'static str,
         /// Value (Hz).
         value: f64,
         /// Range.
         expected: &'static str,
     },
+    /// A cutoff at or above the Nyquist frequency fs / 2.
+    #[error("{name} = {value_hz} Hz is invalid: expected < the Nyquist frequency {nyquist_hz} Hz")]
+    AboveNyquist {
+        /// "cutoff_hz", "low_hz" or "high_hz".
+        name: &'static str,
+        /// Value (Hz).
+        value_hz: f64,
+        /// fs / 2 (Hz).
+        nyquist_hz: f64,
+    },
+    /// A band whose low edge is not below its high edge.
+    #[error("band [{low_hz}, {high_hz}] Hz is invalid: expected low_hz < high_hz")]
+    Band {
+        /// Low edge (Hz).
+        low_hz: f64,
+        /// High edge (Hz).
+        high_hz: f64,
+    },
 }
 
-fn check(order: usize, cutoff_hz: f64) -> Result<(), FilterError> {
-    if order == 0 || order % 2 != 0 {
-        return Err(FilterError::Order(order));
-    }
-    if !(cutoff_hz.is_finite() && cutoff_hz > 0.0) {
-        return Err(FilterError::Frequency {
-            name: "cutoff_hz",
-            value: cutoff_hz,
+/// The pass band of a Butterworth filter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Band {
+    /// Pass below `cutoff_hz` (Hz, -3 dB).
+    LowPass {
+        /// -3 dB frequency (Hz).
+        cutoff_hz: f64,
+    },
+    /// Pass between `low_hz` and `high_hz` (Hz, both -3 dB).
+    BandPass {
+        /// Lower -3 dB frequency (Hz).
+        low_hz: f64,
+        /// Upper -3 dB frequency (Hz).
+        high_hz: f64,
+    },
+}
+
+/// A Butterworth filter: order (low-pass: N poles; band-pass: 2N poles) and
+/// band.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Butterworth {
+    /// Prototype order N >= 1.
+    pub order: usize,
+    /// Pass band.
+    pub band: Band,
+}
+
+/// One analog section: denominator s^2 + a1 s + a0 (or s + a0 for
+/// `first`), numerator by kind.
+#[derive(Clone, Copy, Debug)]
+struct Section {
+    kind: Kind,
+    a1: f64,
+    a0: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    /// a0 / (s + a0).
+    First,
+    /// a0 / (s^2 + a1 s + a0).
+    LowPass,
+    /// b s / (s^2 + a1 s + a0).
+    BandPass(f64),
+}
+
+fn positive(name: &'static str, value: f64) -> Result<(), FilterError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(FilterError::Frequency {
+            name,
+            value,
             expected: "finite and > 0",
-        });
-    }
-    Ok(())
-}
-
-/// Damping ratios of the analog sections, most damped first.
-fn section_damping(order: usize) -> impl Iterator<Item = f64> {
-    (0..order / 2)
-        .rev()
-        .map(move |k| (PI * (2 * k + 1) as f64 / (2 * order) as f64).sin())
-}
-
-/// Digital Butterworth low-pass as rows [b0, b1, b2, a0 = 1, a1, a2].
-pub fn butter_lowpass_sos(order: usize, cutoff_hz: f64, fs_hz: f64) -> Result<Vec<[f64; 6]>, FilterError> {
-    check(order, cutoff_hz)?;
-    if !(fs_hz.is_finite() && fs_hz > 2.0 * cutoff_hz) {
-        return Err(FilterError::Frequency {
-            name: "fs_hz",
-            value: fs_hz,
-            expected: "finite and > 2 cutoff_hz",
-        });
-    }
-    let kb = 2.0 * fs_hz;
-    let w = kb * (PI * cutoff_hz / fs_hz).tan();
-    let mut gain = 1.0;
-    let mut rows: Vec<[f64; 6]> = section_damping(order)
-        .map(|z| {
-            let a0 = kb * kb + 2.0 * z * w * kb + w * w;
-            gain *= w * w / a0;
-            let a1 = 2.0 * (w * w - kb * kb) / a0;
-            let a2 = (kb * kb - 2.0 * z * w * kb + w * w) / a0;
-            [1.0, 2.0, 1.0, 1.0, a1, a2]
         })
-        .collect();
-    for b in &mut rows[0][..3] {
-        *b *= gain;
     }
-    Ok(rows)
+}
+
+impl Butterworth {
+    /// Low-pass of `order` with -3 dB frequency `cutoff_hz` (Hz).
+    pub fn lowpass(order: usize, cutoff_hz: f64) -> Self {
+        Self {
+            order,
+            band: Band::LowPass { cutoff_hz },
+        }
+    }
+
+    /// Band-pass of prototype `order` between `low_hz` and `high_hz` (Hz).
+    pub fn bandpass(order: usize, low_hz: f64, high_hz: f64) -> Self {
+        Self {
+            order,
+            band: Band::BandPass { low_hz, high_hz },
+        }
+    }
+
+    /// Checks the order and band; with `fs_hz`, also that every edge is
+    /// below the Nyquist frequency.
+    pub fn validate(&self, fs_hz: Option<f64>) -> Result<(), FilterError> {
+        if self.order == 0 {
+            return Err(FilterError::Order(0));
+        }
+        let edges: [(&'static str, f64); 2] = match self.band {
+            Band::LowPass { cutoff_hz } => [("cutoff_hz", cutoff_hz), ("cutoff_hz", cutoff_hz)],
+            Band::BandPass { low_hz, high_hz } => [("low_hz", low_hz), ("high_hz", high_hz)],
+        };
+        for (name, f) in edges {
+            positive(name, f)?;
+        }
+        if let Band::BandPass { low_hz, high_hz } = self.band {
+            if low_hz >= high_hz {
+                return Err(FilterError::Band { low_hz, high_hz });
+            }
+        }
+        if let Some(fs) = fs_hz {
+            positive("fs_hz", fs)?;
+            for (name, f) in edges {
+                if f >= 0.5 * fs {
+                    return Err(FilterError::AboveNyquist {
+                        name,
+                        value_hz: f,
+                        nyquist_hz: 0.5 * fs,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of filter states (low-pass: N; band-pass: 2N).
+    pub fn n_states(&self) -> usize {
+        match self.band {
+            Band::LowPass { .. } => self.order,
+            Band::BandPass { .. } => 2 * self.order,
+        }
+    }
+
+    /// Analog sections at the edges `warp(f)` (rad/s).
+    fn sections(&self, warp: impl Fn(f64) -> f64) -> Vec<Section> {
+        let n = self.order;
+        let pole_angle = |k: usize| PI * (2 * k + 1) as f64 / (2 * n) as f64;
+        match self.band {
+            Band::LowPass { cutoff_hz } => {
+                let w = warp(cutoff_hz);
+                let first = (n % 2 == 1).then_some(Section {
+                    kind: Kind::First,
+                    a1: 0.0,
+                    a0: w,
+                });
+                first
+                    .into_iter()
+                    .chain((0..n / 2).rev().map(|k| Section {
+                        kind: Kind::LowPass,
+                        a1: 2.0 * pole_angle(k).sin() * w,
+                        a0: w * w,
+                    }))
+                    .collect()
+            }
+            Band::BandPass { low_hz, high_hz } => {
+                let (w1, w2) = (warp(low_hz), warp(high_hz));
+                let (b, w0sq) = (w2 - w1, w1 * w2);
+                let mut out = Vec::with_capacity(n);
+                // Prototype poles -sin(theta_k) + j cos(theta_k), upper half.
+                for k in 0..n / 2 {
+                    let p = c64::new(-pole_angle(k).sin(), pole_angle(k).cos());
+                    let pb = p * b;
+                    let disc = (pb * pb - c64::new(4.0 * w0sq, 0.0)).sqrt();
+                    for r in [(pb + disc) * 0.5, (pb - disc) * 0.5] {
+                        out.push(Section {
+                            kind: Kind::BandPass(b),
+                            a1: -2.0 * r.re,
+                            a0: r.re * r.re + r.im * r.im,
+                        });
+                    }
+                }
+                if n % 2 == 1 {
+                    out.push(Section {
+                        kind: Kind::BandPass(b),
+                        a1: b,
+                        a0: w0sq,
+                    });
+                }
+                out
+            }
+        }
+    }
+
+    /// Digital design at the sample rate `fs_hz` (Hz) as rows
+    /// [b0, b1, b2, a0 = 1, a1, a2]; ceil(N/2) rows (low-pass) or N rows
+    /// (band-pass).
+    pub fn sos(&self, fs_hz: f64) -> Result<Vec<[f64; 6]>, FilterError> {
+        self.validate(Some(fs_hz))?;
+        let kb = 2.0 * fs_hz;
+        let mut gain = 1.0;
+        let mut rows: Vec<[f64; 6]> = self
+            .sections(|f| kb * (PI * f / fs_hz).tan())
+            .into_iter()
+            .map(|s| {
+                let (num, d0, d1, d2) = match s.kind {
+                    Kind::First => ([1.0, 1.0, 0.0], kb + s.a0, s.a0 - kb, 0.0),
+                    _ => {
+                        let num = if s.kind == Kind::LowPass {
+                            [1.0, 2.0, 1.0]
+                        } else {
+                            [1.0, 0.0, -1.0]
+                        };
+                        (
+                            num,
+                            kb * kb + s.a1 * kb + s.a0,
+                            2.0 * (s.a0 - kb * kb),
+                            kb * kb - s.a1 * kb + s.a0,
+                        )
+                    }
+                };
+                gain *= match s.kind {
+                    Kind::BandPass(b) => b * kb,
+                    _ => s.a0,
+                } / d0;
+                [num[0], num[1], num[2], 1.0, d1 / d0, d2 / d0]
+            })
+            .collect();
+        // Pole radius^2: a2 for a pair, a1^2 for a first-order section.
+        let radius = |r: &[f64; 6]| if r[5] == 0.0 { r[4] * r[4] } else { r[5].abs() };
+        rows.sort_by(|x, y| radius(x).total_cmp(&radius(y)));
+        for b in &mut rows[0][..3] {
+            *b *= gain;
+        }
+        Ok(rows)
+    }
+
+    /// Analog design: the sections in series, each in the state [v, v']
+    /// (first order: [v]), input gain on the highest derivative.
+    pub fn analog(&self) -> Result<AnalogFilter, FilterError> {
+        self.validate(None)?;
+        let n = self.n_states();
+        let mut a = Mat::zeros(n, n);
+        let mut b = Mat::zeros(n, 1);
+        let mut c = Mat::zeros(1, n);
+        // Output of the previous section: (state index, gain).
+        let mut prev: Option<(usize, f64)> = None;
+        let mut i = 0;
+        for s in self.sections(|f| 2.0 * PI * f) {
+            let (drive, input, out) = match s.kind {
+                Kind::First => {
+                    a[(i, i)] = -s.a0;
+                    (i, s.a0, (i, 1.0))
+                }
+                kind => {
+                    a[(i, i + 1)] = 1.0;
+                    a[(i + 1, i)] = -s.a0;
+                    a[(i + 1, i + 1)] = -s.a1;
+                    match kind {
+                        Kind::BandPass(bw) => (i + 1, 1.0, (i + 1, bw)),
+                        _ => (i + 1, s.a0, (i, 1.0)),
+                    }
+                }
+            };
+            match prev {
+                None => b[(drive, 0)] = input,
+                Some((j, g)) => a[(drive, j)] = input * g,
+            }
+            prev = Some(out);
+            i = drive + 1;
+        }
+        if let Some((j, g)) = prev {
+            c[(0, j)] = g;
+        }
+        Ok(AnalogFilter { a, b, c, d: 0.0 })
+    }
+}
+
+/// Digital Butterworth low-pass of `order` at `cutoff_hz` (Hz), sampled at
+/// `fs_hz` (Hz): [`Butterworth::sos`].
+pub fn butter_lowpass_sos(order: usize, cutoff_hz: f64, fs_hz: f64) -> Result<Vec<[f64; 6]>, FilterError> {
+    Butterworth::lowpass(order, cutoff_hz).sos(fs_hz)
 }
 
 /// A continuous SISO filter x_f' = A x_f + B u, y = C x_f + D u.
@@ -96,29 +326,10 @@ pub struct AnalogFilter {
     pub d: f64,
 }
 
-/// The analog Butterworth low-pass of even `order` and cutoff `cutoff_hz`
-/// (Hz): the sections in series, each in the state [v, v'].
+/// The analog Butterworth low-pass of `order` and cutoff `cutoff_hz` (Hz):
+/// [`Butterworth::analog`].
 pub fn butter_lowpass_analog(order: usize, cutoff_hz: f64) -> Result<AnalogFilter, FilterError> {
-    check(order, cutoff_hz)?;
-    let w = 2.0 * PI * cutoff_hz;
-    let n = order;
-    let mut a = Mat::zeros(n, n);
-    let mut b = Mat::zeros(n, 1);
-    for (s, z) in section_damping(order).enumerate() {
-        let (i, j) = (2 * s, 2 * s + 1);
-        a[(i, j)] = 1.0;
-        a[(j, i)] = -w * w;
-        a[(j, j)] = -2.0 * z * w;
-        // Input: the previous section's output w^2 v_prev (or u).
-        if s == 0 {
-            b[(j, 0)] = w * w;
-        } else {
-            a[(j, i - 2)] = w * w;
-        }
-    }
-    let mut c = Mat::zeros(1, n);
-    c[(0, n - 2)] = 1.0;
-    Ok(AnalogFilter { a, b, c, d: 0.0 })
+    Butterworth::lowpass(order, cutoff_hz).analog()
 }
 
 /// The filtered closed loop: its state matrix and eigenvalues.
