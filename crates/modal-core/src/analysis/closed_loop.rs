@@ -197,31 +197,46 @@ pub fn closed_loop(
             (a, b_w, c_y, c_u, obs_spill)
         }
     };
-    let eig = eigenvalues(a.as_ref()).ok_or(ClosedLoopError::NoConvergence)?;
-    let max_real_part = eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-    let mut poles: Vec<ClosedLoopPole> = eig
-        .iter()
-        .filter(|z| z.im >= 0.0)
-        .map(|&z| {
-            let r = z.norm();
-            ClosedLoopPole {
-                pole: z,
-                natural_frequency_hz: r / (2.0 * core::f64::consts::PI),
-                damping: if r > 0.0 { -z.re / r } else { 0.0 },
-            }
+    ClosedLoop::from_parts(a, b_w, c_y, ss.d_w, c_u, control_spillover, observation_spillover)
+}
+
+impl ClosedLoop {
+    /// The loop of the given matrices with its eigenvalues and poles.
+    pub(crate) fn from_parts(
+        a: Mat<f64>,
+        b_w: Mat<f64>,
+        c_y: Mat<f64>,
+        d_y: Mat<f64>,
+        c_u: Mat<f64>,
+        control_spillover: Mat<f64>,
+        observation_spillover: Mat<f64>,
+    ) -> Result<Self, ClosedLoopError> {
+        let eig = eigenvalues(a.as_ref()).ok_or(ClosedLoopError::NoConvergence)?;
+        let max_real_part = eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        let mut poles: Vec<ClosedLoopPole> = eig
+            .iter()
+            .filter(|z| z.im >= 0.0)
+            .map(|&z| {
+                let r = z.norm();
+                ClosedLoopPole {
+                    pole: z,
+                    natural_frequency_hz: r / (2.0 * core::f64::consts::PI),
+                    damping: if r > 0.0 { -z.re / r } else { 0.0 },
+                }
+            })
+            .collect();
+        poles.sort_by(|a, b| a.natural_frequency_hz.total_cmp(&b.natural_frequency_hz));
+        Ok(ClosedLoop {
+            a,
+            b_w,
+            c_y,
+            d_y,
+            c_u,
+            eigenvalues: eig,
+            poles,
+            max_real_part,
+            control_spillover,
+            observation_spillover,
         })
-        .collect();
-    poles.sort_by(|a, b| a.natural_frequency_hz.total_cmp(&b.natural_frequency_hz));
-    Ok(ClosedLoop {
-        a,
-        b_w,
-        c_y,
-        d_y: ss.d_w,
-        c_u,
-        eigenvalues: eig,
-        poles,
-        max_real_part,
-        control_spillover,
-        observation_spillover,
-    })
+    }
 }

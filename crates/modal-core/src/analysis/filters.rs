@@ -15,8 +15,7 @@
 //! whole gain in the first section, as scipy orders them; numerators are
 //! [1, 2, 1] (low-pass), [1, 1, 0] (first order) and [1, 0, -1] (band-pass).
 
-use super::closed_loop::ClosedLoopError;
-use crate::linalg::eig::eigenvalues;
+use super::closed_loop::{ClosedLoop, ClosedLoopError};
 use crate::plant::ModalPlant;
 use core::f64::consts::PI;
 use faer::{c64, Mat};
@@ -332,34 +331,31 @@ pub fn butter_lowpass_analog(order: usize, cutoff_hz: f64) -> Result<AnalogFilte
     Butterworth::lowpass(order, cutoff_hz).analog()
 }
 
-/// The filtered closed loop: its state matrix and eigenvalues.
-#[derive(Clone, Debug)]
-pub struct FilteredClosedLoop {
-    /// State matrix over z = [x (2N); x_f (n_y n_f); x_hat (2 m_o)].
-    pub a: Mat<f64>,
-    /// Every eigenvalue of `a`.
-    pub eigenvalues: Vec<c64>,
-    /// Largest real part (1/s): negative = stable.
-    pub max_real_part: f64,
-}
-
 /// The closed loop of [`closed_loop`](super::closed_loop::closed_loop) with
 /// an observer `l` on `modes` whose sensor readings pass through `filter`
-/// (one copy per sensor) before the observer:
-/// x' = A x - B K x_hat, x_f' = A_f x_f + B_f (C x - D K x_hat),
-/// x_hat' = (A_o - B_o K + L D_o K - L C_o) x_hat + L (C_f x_f + D_f y).
+/// (one copy per sensor) before the observer, over the state
+/// z = [x (2N); x_f (n_y n_f, sensor by sensor); x_hat (2 m_o)]:
+/// x' = A x - B K x_hat + B_w w, x_f' = A_f x_f + B_f y,
+/// x_hat' = (A_o - B_o K + L D_o K - L C_o) x_hat + L (C_f x_f + D_f y),
+/// with the raw sensor reading y = C x - D K x_hat + D_w w (`c_y`, `d_y`)
+/// and u = -K x_hat (`c_u`). The spillover matrices are the unfiltered
+/// loop's.
 pub fn closed_loop_filtered(
     plant: &ModalPlant,
     modes: &[u32],
     k: &Mat<f64>,
     l: &Mat<f64>,
     filter: &AnalogFilter,
-) -> Result<FilteredClosedLoop, ClosedLoopError> {
-    let (obs, _) = plant.split(modes)?;
+) -> Result<ClosedLoop, ClosedLoopError> {
+    let (obs, rest) = plant.split(modes)?;
     let ss = plant.matrices();
     let o = obs.matrices();
     let (n, no) = (plant.n_states(), obs.n_states());
-    let (na, ny) = (plant.actuator_names().len(), plant.sensor_names().len());
+    let (na, ny, nw) = (
+        plant.actuator_names().len(),
+        plant.sensor_names().len(),
+        plant.disturbance_names().len(),
+    );
     let shape = |arg, m: &Mat<f64>, r, c| {
         if m.nrows() != r || m.ncols() != c {
             Err(ClosedLoopError::Shape {
@@ -378,52 +374,63 @@ pub fn closed_loop_filtered(
     let nfa = ny * nf;
     let size = n + nfa + no;
     let (fx, hx) = (n, n + nfa);
+    // Raw sensor readings y = C_y z + D_w w.
+    let mut c_y = Mat::zeros(ny, size);
+    c_y.as_mut().get_mut(.., 0..n).copy_from(&ss.c);
+    c_y.as_mut().get_mut(.., hx..size).copy_from(-&ss.d * k);
     let mut a = Mat::zeros(size, size);
-    let bk = &ss.b * k;
-    let dk = &ss.d * k; // (ny, no)
+    let mut b_w = Mat::zeros(size, nw);
     a.as_mut().get_mut(0..n, 0..n).copy_from(&ss.a);
-    a.as_mut().get_mut(0..n, hx..size).copy_from(-&bk);
-    // Filter of sensor i on y_i = C_i x - (D K)_i x_hat.
+    a.as_mut().get_mut(0..n, hx..size).copy_from(-&ss.b * k);
+    b_w.as_mut().get_mut(0..n, ..).copy_from(&ss.b_w);
+    // Observer: L (y_f - C_o x_hat - D_o u), u = -K x_hat.
+    let obs_block = &o.a - &o.b * k - l * &o.c + l * &o.d * k;
+    a.as_mut().get_mut(hx..size, hx..size).copy_from(&obs_block);
+    // Filter of sensor i on y_i; y_f,i = C_f x_f,i + D_f y_i into the observer.
     for i in 0..ny {
         let f0 = fx + i * nf;
         a.as_mut().get_mut(f0..f0 + nf, f0..f0 + nf).copy_from(&filter.a);
-        for p in 0..nf {
-            let bf = filter.b[(p, 0)];
-            if bf != 0.0 {
-                for j in 0..n {
-                    a[(f0 + p, j)] += bf * ss.c[(i, j)];
+        for (rows, gain) in [(f0..f0 + nf, None), (hx..size, Some(filter.d))] {
+            for (p, r) in rows.enumerate() {
+                // Coefficient of y_i in row r.
+                let g = match gain {
+                    None => filter.b[(p, 0)],
+                    Some(d) => l[(p, i)] * d,
+                };
+                if g == 0.0 {
+                    continue;
                 }
-                for j in 0..no {
-                    a[(f0 + p, hx + j)] -= bf * dk[(i, j)];
+                for j in 0..size {
+                    a[(r, j)] += g * c_y[(i, j)];
+                }
+                for j in 0..nw {
+                    b_w[(r, j)] += g * ss.d_w[(i, j)];
                 }
             }
         }
-    }
-    // Observer: L (y_f - C_o x_hat - D_o u), u = -K x_hat; y_f = C_f x_f + D_f y.
-    let obs_block = &o.a - &o.b * k - l * &o.c + l * &o.d * k;
-    a.as_mut().get_mut(hx..size, hx..size).copy_from(&obs_block);
-    for i in 0..ny {
-        let f0 = fx + i * nf;
         for r in 0..no {
-            let li = l[(r, i)];
             for p in 0..nf {
-                a[(hx + r, f0 + p)] += li * filter.c[(0, p)];
-            }
-            if filter.d != 0.0 {
-                for j in 0..n {
-                    a[(hx + r, j)] += li * filter.d * ss.c[(i, j)];
-                }
-                for j in 0..no {
-                    a[(hx + r, hx + j)] -= li * filter.d * dk[(i, j)];
-                }
+                a[(hx + r, f0 + p)] += l[(r, i)] * filter.c[(0, p)];
             }
         }
     }
-    let eig = eigenvalues(a.as_ref()).ok_or(ClosedLoopError::NoConvergence)?;
-    let max_real_part = eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-    Ok(FilteredClosedLoop {
+    let mut c_u = Mat::zeros(na, size);
+    c_u.as_mut().get_mut(.., hx..size).copy_from(-k);
+    let control_spillover = match &rest {
+        Some(r) => &r.b() * k,
+        None => Mat::zeros(0, no),
+    };
+    let observation_spillover = match &rest {
+        Some(r) => l * &r.c(),
+        None => Mat::zeros(no, 0),
+    };
+    ClosedLoop::from_parts(
         a,
-        eigenvalues: eig,
-        max_real_part,
-    })
+        b_w,
+        c_y,
+        ss.d_w.clone(),
+        c_u,
+        control_spillover,
+        observation_spillover,
+    )
 }
