@@ -9,6 +9,7 @@
 //! built-in examples (`modalspace examples`) are complete case files.
 
 use crate::error::CliError;
+use modal_core::analysis::filters::{Butterworth, FilterError};
 use modal_core::model::{Dof, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PatternEntry, PlantSpec, Quantity, Sensor};
 use modal_core::sim::{ChirpKind, Signal};
@@ -394,6 +395,57 @@ pub struct ControlSection {
     /// Observer; none means true-state feedback (a reference run).
     #[serde(default)]
     pub observer: Option<ObserverSpec>,
+    /// Butterworth prefilter on every sensor signal before the observer.
+    #[serde(default)]
+    pub prefilter: Option<PrefilterSpec>,
+}
+
+/// `[control.prefilter]`: a Butterworth filter on each sensor reading
+/// inside the loop (analog in continuous runs and the spillover analysis).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrefilterSpec {
+    /// "lowpass" or "bandpass".
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Prototype order (band-pass: 2 order poles).
+    #[serde(default = "default_prefilter_order")]
+    pub order: usize,
+    /// -3 dB frequency (Hz), or [low_hz, high_hz] for a band-pass.
+    pub cutoff_hz: OneOrMany,
+}
+
+fn default_prefilter_order() -> usize {
+    2
+}
+
+impl PrefilterSpec {
+    /// The filter, or (key leaf, message).
+    pub fn butterworth(&self) -> Result<Butterworth, (&'static str, String)> {
+        let f = self.cutoff_hz.values();
+        let filter = match (self.kind.as_str(), f.as_slice()) {
+            ("lowpass", [fc]) => Butterworth::lowpass(self.order, *fc),
+            ("bandpass", [lo, hi]) => Butterworth::bandpass(self.order, *lo, *hi),
+            ("lowpass", _) => return Err(("cutoff_hz", format!("expected one frequency (Hz), got {f:?}"))),
+            ("bandpass", _) => return Err(("cutoff_hz", format!("expected [low_hz, high_hz], got {f:?}"))),
+            (other, _) => return Err(("type", format!("expected \"lowpass\" or \"bandpass\", got {other:?}"))),
+        };
+        filter.validate(None).map_err(|e| {
+            let leaf = if matches!(e, FilterError::Order(_)) {
+                "order"
+            } else {
+                "cutoff_hz"
+            };
+            (leaf, e.to_string())
+        })?;
+        Ok(filter)
+    }
+
+    /// "lowpass order 2, 50 Hz" or "bandpass order 2, 40-90 Hz".
+    pub fn label(&self) -> String {
+        let f: Vec<String> = self.cutoff_hz.values().iter().map(|v| format!("{v}")).collect();
+        format!("Butterworth {} order {}, {} Hz", self.kind, self.order, f.join("-"))
+    }
 }
 
 /// One controller design.

@@ -78,12 +78,29 @@ pub fn check_report(case: &Case, plant: &ModalPlant) -> Result<(String, Vec<Stri
         "Closed loops (all {} modelled modes, spillover included):",
         plant.n_modes()
     );
+    if let Some(p) = case.control.as_ref().and_then(|c| c.prefilter.as_ref()) {
+        let _ = writeln!(out, "Prefilter: {} on every sensor (analog, in the loop)", p.label());
+    }
     for l in &loops {
+        if let Some(u) = &l.unfiltered {
+            let verdict = if u.is_stable(1e-9) { "stable" } else { "UNSTABLE" };
+            let _ = writeln!(
+                out,
+                "  {:<40} {verdict:<9} largest real part {:+.4} 1/s (without the prefilter)",
+                l.label, u.max_real_part
+            );
+        }
         let verdict = if l.closed.is_stable(1e-9) { "stable" } else { "UNSTABLE" };
         let _ = writeln!(
             out,
-            "  {:<40} {verdict:<9} largest real part {:+.4} 1/s",
-            l.label, l.closed.max_real_part
+            "  {:<40} {verdict:<9} largest real part {:+.4} 1/s{}",
+            l.label,
+            l.closed.max_real_part,
+            if l.unfiltered.is_some() {
+                " (with the prefilter)"
+            } else {
+                ""
+            }
         );
         if !l.closed.is_stable(1e-9) {
             warnings.push(format!(

@@ -5,6 +5,7 @@ use crate::case::{Case, ControllerSpec, ObserverSpec, OneOrMany};
 use crate::error::CliError;
 use faer::Mat;
 use modal_core::analysis::closed_loop::{closed_loop, ClosedLoop};
+use modal_core::analysis::filters::closed_loop_filtered;
 use modal_core::design::coupled::coupled_pole_placement;
 use modal_core::design::force_limit::{DesignFamily, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
@@ -26,6 +27,9 @@ pub struct Loop {
     /// The regulator alone: true-state feedback on the controlled modes
     /// (the designed poles, no observer, no spillover).
     pub regulator: ClosedLoop,
+    /// With a `[control.prefilter]`: the loop without it (`closed` is the
+    /// loop with the analog filter on every sensor).
+    pub unfiltered: Option<ClosedLoop>,
 }
 
 /// The observer of a case, if any, and its description.
@@ -113,6 +117,21 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
     let (cplant, _) = plant.split(&controlled).map_err(|e| case.err("control.modes", e))?;
     let obs = observer(case, plant, &controlled)?;
     let state_modes = obs.as_ref().map_or_else(|| controlled.clone(), |o| o.modes.clone());
+    let prefilter = match &ctrl.prefilter {
+        None => None,
+        Some(spec) => {
+            let f = spec
+                .butterworth()
+                .map_err(|(leaf, m)| case.err(&format!("control.prefilter.{leaf}"), m))?;
+            let Some(o) = &obs else {
+                return Err(case.err(
+                    "control.prefilter",
+                    "a prefilter needs an observer: true-state feedback reads no sensor",
+                ));
+            };
+            Some((f.analog().map_err(|e| case.err("control.prefilter", e))?, &o.l))
+        }
+    };
     let mut loops = Vec::new();
     for (i, spec) in ctrl.controllers.iter().enumerate() {
         let what = |e: &dyn std::fmt::Display| case.err(&format!("control.controllers[{i}]"), e);
@@ -220,12 +239,21 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
             let k = widen(&k_c, &controlled, &state_modes);
             let closed = closed_loop(plant, &state_modes, &k, obs.as_ref().map(|o| &o.l))
                 .map_err(|e| CliError::Computation(format!("{label}: closed loop: {e}")))?;
+            let (closed, unfiltered) = match &prefilter {
+                None => (closed, None),
+                Some((filter, l)) => (
+                    closed_loop_filtered(plant, &state_modes, &k, l, filter)
+                        .map_err(|e| CliError::Computation(format!("{label}: filtered closed loop: {e}")))?,
+                    Some(closed),
+                ),
+            };
             loops.push(Loop {
                 label,
                 k,
                 state_modes: state_modes.clone(),
                 closed,
                 regulator,
+                unfiltered,
             });
         }
     }

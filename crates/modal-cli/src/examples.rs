@@ -27,6 +27,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         "thesis 5.3.2.3 analogue: CalculiX bracket, local flange mode 5 controlled, which other modes drop too",
         include_str!("examples/bracket-local.toml"),
     ),
+    (
+        "ssb-spillover-filter",
+        "beyond the thesis: mode-1 observer at 5x destabilised by observation spillover, stabilised by a 50 Hz low-pass prefilter",
+        include_str!("examples/ssb-spillover-filter.toml"),
+    ),
 ];
 
 /// The default example of `modalspace run`.

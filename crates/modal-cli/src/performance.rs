@@ -11,6 +11,7 @@ use modal_core::analysis::metrics::{
 };
 use modal_core::design::observer::ObserverDesign;
 use modal_core::plant::ModalPlant;
+use modal_core::sim::lsim::{lsim, LsimMethod, Lti};
 use modal_core::sim::{simulate, Control, Integrator, Method, Recorder, Scenario, Signal, SimOptions};
 use serde::Serialize;
 
@@ -137,6 +138,9 @@ pub fn simulate_run(
 ) -> Result<(Recorder, RunFigures), CliError> {
     let (signals, mut options) = run_setup(case, plant, run)?;
     let dt_s = options.dt;
+    if let Some(l) = lp.filter(|l| l.unfiltered.is_some()) {
+        return filtered_run(case, plant, limits_n, l, run, &signals, &options);
+    }
     let scenario = Scenario {
         disturbances: &signals,
         x0: None,
@@ -160,6 +164,17 @@ pub fn simulate_run(
     let mut rec = Recorder::default();
     simulate(plant, &[], &scenario, &options, control, &mut rec)
         .map_err(|e| CliError::Computation(format!("simulation {}: {e}", run.name)))?;
+    figures(plant, lp, run, rec, dt_s)
+}
+
+/// The response figures of a recorded run.
+fn figures(
+    plant: &ModalPlant,
+    lp: Option<&Loop>,
+    run: &Run,
+    rec: Recorder,
+    dt_s: f64,
+) -> Result<(Recorder, RunFigures), CliError> {
     let y = rec.sensor(0);
     let stats = signal_stats(&y, dt_s).map_err(|e| CliError::Computation(e.to_string()))?;
     let settling_s = match run.spec {
@@ -197,6 +212,74 @@ pub fn simulate_run(
             peak_force_n,
         },
     ))
+}
+
+/// A run of a loop with a sensor prefilter: the filtered closed loop
+/// (plant, analog filter on every sensor, continuous observer) as one
+/// linear system through `lsim` with the case's Runge-Kutta method.
+fn filtered_run(
+    case: &Case,
+    plant: &ModalPlant,
+    limits_n: &[f64],
+    lp: &Loop,
+    run: &Run,
+    signals: &[Signal],
+    options: &SimOptions,
+) -> Result<(Recorder, RunFigures), CliError> {
+    if limits_n.iter().any(|l| l.is_finite()) {
+        return Err(case.err(
+            "control.prefilter",
+            "force limits (actuators.limit_n) are not simulated with a prefilter: the filtered loop runs as a linear system",
+        ));
+    }
+    if matches!(run.spec, SignalSpec::Impulse { .. }) {
+        return Err(case.err(
+            &format!("simulation.runs[{}]", run.disturbance),
+            format!(
+                "run {}: an impulse is not simulated with a prefilter; use a step, chirp, sine or noise",
+                run.name
+            ),
+        ));
+    }
+    let Integrator::RungeKutta(method) = options.integrator else {
+        return Err(CliError::Computation(
+            "a prefiltered run needs a Runge-Kutta solver".into(),
+        ));
+    };
+    let cl = &lp.closed;
+    let (n, size) = (plant.n_states(), cl.a.nrows());
+    let (ny, nu, nw) = (cl.c_y.nrows(), cl.c_u.nrows(), signals.len());
+    let nt = options.n_steps;
+    let dt_s = options.dt;
+    let t: Vec<f64> = (0..nt).map(|k| k as f64 * dt_s).collect();
+    let w = Mat::from_fn(nt, nw, |k, j| signals[j].value(t[k]));
+    let c = Mat::from_fn(
+        ny + nu,
+        size,
+        |i, j| if i < ny { cl.c_y[(i, j)] } else { cl.c_u[(i - ny, j)] },
+    );
+    let d = Mat::from_fn(ny + nu, nw, |i, j| if i < ny { cl.d_y[(i, j)] } else { 0.0 });
+    let sys = Lti {
+        a: cl.a.as_ref(),
+        b: cl.b_w.as_ref(),
+        c: c.as_ref(),
+        d: d.as_ref(),
+    };
+    let (out, x) = lsim(sys, w.as_ref(), &t, None, LsimMethod::RungeKutta(method))
+        .map_err(|e| CliError::Computation(format!("simulation {}: {e}", run.name)))?;
+    let rows = |m: &Mat<f64>, cols: std::ops::Range<usize>| -> Vec<f64> {
+        (0..nt).flat_map(|k| cols.clone().map(move |j| m[(k, j)])).collect()
+    };
+    let rec = Recorder {
+        t,
+        w: rows(&w, 0..nw),
+        y: rows(&out, 0..ny),
+        u: rows(&out, ny..ny + nu),
+        x: rows(&x, 0..n),
+        x_hat: rows(&x, size - 2 * lp.state_modes.len()..size),
+        extra: vec![],
+    };
+    figures(plant, Some(lp), run, rec, dt_s)
 }
 
 /// Static gain from disturbance `j` to the first sensor.

@@ -81,6 +81,18 @@ pub struct Design {
     pub reductions_by_sensor: Vec<(String, Vec<Reduction>)>,
     /// Per run name: response figures (absent when unstable).
     pub runs: Vec<(String, RunFigures)>,
+    /// With a prefilter (`stable` and `max_real_part` are then the filtered
+    /// loop's): the verdict and largest real part (1/s) without it.
+    pub unfiltered: Option<UnfilteredLoop>,
+}
+
+/// The loop without its prefilter.
+#[derive(Debug, Serialize)]
+pub struct UnfilteredLoop {
+    /// Stable.
+    pub stable: bool,
+    /// Largest real part (1/s).
+    pub max_real_part: f64,
 }
 
 /// The whole machine-readable summary (summary.json, `--json`).
@@ -106,6 +118,8 @@ pub struct Summary {
     pub controlled_modes: Vec<u32>,
     /// Observer description.
     pub observer: String,
+    /// Sensor prefilter description, if any.
+    pub prefilter: Option<String>,
     /// The open loop per run.
     pub open_loop: Vec<(String, RunFigures)>,
     /// Designs.
@@ -284,6 +298,10 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
             reductions: red,
             reductions_by_sensor: by_sensor,
             runs: std::mem::take(&mut loop_runs[i]),
+            unfiltered: l.unfiltered.as_ref().map(|u| UnfilteredLoop {
+                stable: u.is_stable(1e-9),
+                max_real_part: u.max_real_part,
+            }),
         });
     }
     warnings.dedup();
@@ -309,6 +327,11 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
         sensors: plant.sensor_names().to_vec(),
         controlled_modes: controlled,
         observer: observer_label(case),
+        prefilter: case
+            .control
+            .as_ref()
+            .and_then(|c| c.prefilter.as_ref())
+            .map(|p| p.label()),
         open_loop,
         all_stable: designs.iter().all(|d| d.stable),
         designs,

@@ -548,3 +548,85 @@ solver = "ode4"
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("limit_n"), "{err}");
 }
+
+#[test]
+fn prefilter_example_is_unstable_without_and_stable_with_the_filter() {
+    let (code, out, err) = modalspace(&["run", "--example", "ssb-spillover-filter", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    let d = &v["designs"][0];
+    // The core test's figures (tests/spillover_filter.rs): +23.81 1/s
+    // without the filter; with the 2nd-order 50 Hz low-pass the slowest pole
+    // is the untouched mode 2, -zeta_2 omega_2.
+    let before = d["unfiltered"]["max_real_part"].as_f64().unwrap();
+    assert_eq!(d["unfiltered"]["stable"], false);
+    assert!((before - 23.81).abs() < 0.01, "unfiltered max real part {before}");
+    let mode2 = &v["modes"][1];
+    let want =
+        -mode2["damping"].as_f64().unwrap() * 2.0 * std::f64::consts::PI * mode2["frequency_hz"].as_f64().unwrap();
+    let after = d["max_real_part"].as_f64().unwrap();
+    assert_eq!(d["stable"], true);
+    assert!((after - want).abs() < 1e-6 * want.abs(), "{after} vs {want}");
+    assert!((after + 5.803).abs() < 1e-3, "{after}");
+    assert!(v["prefilter"].as_str().unwrap().contains("lowpass order 2, 50 Hz"));
+    // The simulated filtered loop (lsim of plant + filter + observer) settles
+    // to the exact static response within the run.
+    let step = &d["runs"][0][1];
+    assert!(step["settling_s"].as_f64().is_some_and(|s| s < 1.0), "{step}");
+    assert!(step["peak_force_n"].as_f64().unwrap() > 0.0);
+    let (code, out, _) = modalspace(&["check", "--example", "ssb-spillover-filter"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("UNSTABLE  largest real part +23.8097 1/s (without the prefilter)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("stable    largest real part -5.8028 1/s (with the prefilter)"),
+        "{out}"
+    );
+}
+
+#[test]
+fn bad_prefilters_exit_2_at_their_key() {
+    let (_, base, _) = modalspace(&["examples", "--show", "ssb-spillover-filter"]);
+    for (edit, line, key) in [
+        (
+            ("cutoff_hz = 50.0", "cutoff_hz = [60.0, 20.0]"),
+            36,
+            "control.prefilter.cutoff_hz",
+        ),
+        (("order = 2", "order = 0"), 35, "control.prefilter.order"),
+        (
+            ("type = \"lowpass\"", "type = \"highpass\""),
+            34,
+            "control.prefilter.type",
+        ),
+        (
+            ("type = \"lowpass\"", "type = \"bandpass\""),
+            36,
+            "control.prefilter.cutoff_hz",
+        ),
+        (
+            (
+                "type = \"lowpass\"\norder = 2\ncutoff_hz = 50.0",
+                "type = \"bandpass\"\norder = 2\ncutoff_hz = [90.0, 40.0]",
+            ),
+            36,
+            "low_hz < high_hz",
+        ),
+        (
+            ("observer = { type = \"luenberger\", factor = 5.0, modes = [1] }", ""),
+            29,
+            "a prefilter needs an observer",
+        ),
+    ] {
+        let text = base.replace(edit.0, edit.1);
+        let p = write_case("prefilter.toml", &text);
+        let (code, _, err) = modalspace(&["check", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "{edit:?}: {err}");
+        assert!(err.contains(key), "{edit:?}: {err}");
+        if line > 0 {
+            assert!(err.contains(&format!("prefilter.toml:{line}:")), "{edit:?}: {err}");
+        }
+    }
+}

@@ -305,7 +305,12 @@ fn passthrough_filter_reproduces_the_unfiltered_closed_loop() {
     let cl = closed_loop(&plant, &[1], &k, Some(&l)).unwrap();
     assert!((f.max_real_part - cl.max_real_part).abs() < 1e-9 * cl.max_real_part.abs());
     assert!((&f.a - &cl.a).norm_max() < 1e-12 * cl.a.norm_max());
-    for (x, y) in [(&f.b_w, &cl.b_w), (&f.c_y, &cl.c_y), (&f.d_y, &cl.d_y), (&f.c_u, &cl.c_u)] {
+    for (x, y) in [
+        (&f.b_w, &cl.b_w),
+        (&f.c_y, &cl.c_y),
+        (&f.d_y, &cl.d_y),
+        (&f.c_u, &cl.c_u),
+    ] {
         assert!((x - y).norm_max() <= 1e-12 * y.norm_max(), "{x:?} vs {y:?}");
     }
     assert_eq!(f.poles.len(), cl.poles.len());
