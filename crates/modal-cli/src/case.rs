@@ -398,6 +398,12 @@ pub struct ControlSection {
     /// Butterworth prefilter on every sensor signal before the observer.
     #[serde(default)]
     pub prefilter: Option<PrefilterSpec>,
+    /// "saturate" or "qp": also simulate each run with the sampled observer
+    /// controller (Ts = dt_s) whose modal force demand is allocated to the
+    /// limited actuators by pseudo-inverse plus saturation and by the
+    /// box-constrained QP, reporting both.
+    #[serde(default)]
+    pub allocation: Option<String>,
 }
 
 /// `[control.prefilter]`: a Butterworth filter on each sensor reading

@@ -10,9 +10,14 @@ use modal_core::analysis::metrics::{
     peak_reductions, settling_time, signal_stats, ModePeak, PeakSearch, SettlingReference, Verdict,
 };
 use modal_core::design::observer::ObserverDesign;
+use modal_core::design::place::PlaceOptions;
 use modal_core::plant::ModalPlant;
+use modal_core::runtime::ControllerStep;
+use modal_core::sim::allocation::{AllocatingController, AllocationMethod, Allocator};
 use modal_core::sim::lsim::{lsim, LsimMethod, Lti};
+use modal_core::sim::prefilter::PrefilteredController;
 use modal_core::sim::{simulate, Control, Integrator, Method, Recorder, Scenario, Signal, SimOptions};
+use modal_core::sim::{DiscreteDesign, DiscreteObserverGain};
 use serde::Serialize;
 
 /// Response figures of one run (first sensor, all actuators).
@@ -27,6 +32,22 @@ pub struct RunFigures {
     pub settling_s: Option<f64>,
     /// max |u| over all actuators (N).
     pub peak_force_n: f64,
+}
+
+/// One run through the sampled observer controller with force allocation.
+#[derive(Clone, Debug, Serialize)]
+pub struct AllocationFigures {
+    /// "saturate" (clamp(B_L^+ f)) or "qp" (box-constrained least squares).
+    pub method: String,
+    /// The method `[control] allocation` names.
+    pub chosen: bool,
+    /// max |F| over all actuators (N).
+    pub peak_force_n: f64,
+    /// RMS over the samples of ||B_L F - f|| (N/sqrt(kg), modal force):
+    /// the demanded modal force the limited forces leave unrealised.
+    pub rms_residual: f64,
+    /// max |y| of the first sensor (sensor units).
+    pub peak: f64,
 }
 
 /// A run of the case with its resolved signal and disturbance index.
@@ -138,8 +159,21 @@ pub fn simulate_run(
 ) -> Result<(Recorder, RunFigures), CliError> {
     let (signals, mut options) = run_setup(case, plant, run)?;
     let dt_s = options.dt;
-    if let Some(l) = lp.filter(|l| l.unfiltered.is_some()) {
-        return filtered_run(case, plant, limits_n, l, run, &signals, &options);
+    if let (Some(l), Some(o)) = (lp.filter(|l| l.unfiltered.is_some()), obs) {
+        if !limits_n.iter().any(|l| l.is_finite()) {
+            return filtered_run(case, plant, l, run, &signals, &options);
+        }
+        // Force limits: the sampled runtime controller (Ts = dt_s, its own
+        // saturation) behind the digital prefilter.
+        let (design, rows) = sampled(case, plant, l, o, dt_s)?;
+        let lo: Vec<f64> = limits_n.iter().map(|v| -v).collect();
+        let design = design
+            .with_limits(&lo, limits_n)
+            .map_err(|e| CliError::Computation(e.to_string()))?;
+        let mut ctrl = design.to_dyn();
+        let rec = run_sampled(plant, &signals, &options, &mut ctrl, rows.as_deref())
+            .map_err(|e| CliError::Computation(format!("simulation {}: {e}", run.name)))?;
+        return figures(plant, lp, run, rec, dt_s);
     }
     let scenario = Scenario {
         disturbances: &signals,
@@ -214,24 +248,17 @@ fn figures(
     ))
 }
 
-/// A run of a loop with a sensor prefilter: the filtered closed loop
+/// A run of a loop with a sensor prefilter and no force limits: the filtered closed loop
 /// (plant, analog filter on every sensor, continuous observer) as one
 /// linear system through `lsim` with the case's Runge-Kutta method.
 fn filtered_run(
     case: &Case,
     plant: &ModalPlant,
-    limits_n: &[f64],
     lp: &Loop,
     run: &Run,
     signals: &[Signal],
     options: &SimOptions,
 ) -> Result<(Recorder, RunFigures), CliError> {
-    if limits_n.iter().any(|l| l.is_finite()) {
-        return Err(case.err(
-            "control.prefilter",
-            "force limits (actuators.limit_n) are not simulated with a prefilter: the filtered loop runs as a linear system",
-        ));
-    }
     if matches!(run.spec, SignalSpec::Impulse { .. }) {
         return Err(case.err(
             &format!("simulation.runs[{}]", run.disturbance),
@@ -280,6 +307,121 @@ fn filtered_run(
         extra: vec![],
     };
     figures(plant, Some(lp), run, rec, dt_s)
+}
+
+/// `lp`'s observer controller discretised at `ts` (zero-order hold, the
+/// continuous observer poles mapped by exp(s Ts)), and the case's prefilter
+/// as digital sections at 1 / ts, if any.
+fn sampled(
+    case: &Case,
+    plant: &ModalPlant,
+    lp: &Loop,
+    obs: &ObserverDesign,
+    ts: f64,
+) -> Result<(DiscreteDesign, Option<Vec<[f64; 6]>>), CliError> {
+    let (obs_plant, _) = plant
+        .split(&obs.modes)
+        .map_err(|e| CliError::Computation(e.to_string()))?;
+    let design = DiscreteDesign::new(
+        &obs_plant,
+        &lp.k,
+        DiscreteObserverGain::ContinuousPoles(&obs.achieved_poles),
+        ts,
+        &PlaceOptions::default(),
+    )
+    .map_err(|e| CliError::Computation(format!("{}: discretisation: {e}", lp.label)))?;
+    let rows = match case.control.as_ref().and_then(|c| c.prefilter.as_ref()) {
+        Some(p) => Some(
+            p.butterworth()
+                .map_err(|(leaf, m)| case.err(&format!("control.prefilter.{leaf}"), m))?
+                .sos(1.0 / ts)
+                .map_err(|e| case.err("control.prefilter", format!("at the sample rate 1 / dt_s: {e}")))?,
+        ),
+        None => None,
+    };
+    Ok((design, rows))
+}
+
+/// Simulates `controller` (sampled every step) behind the digital
+/// prefilter `rows`, if any.
+fn run_sampled(
+    plant: &ModalPlant,
+    signals: &[Signal],
+    options: &SimOptions,
+    controller: &mut dyn ControllerStep<f64>,
+    rows: Option<&[[f64; 6]]>,
+) -> Result<Recorder, modal_core::sim::SimError> {
+    let scenario = Scenario {
+        disturbances: signals,
+        x0: None,
+        x_hat0: None,
+    };
+    let mut pre;
+    let controller: &mut dyn ControllerStep<f64> = match rows {
+        Some(r) => {
+            pre = PrefilteredController::from_rows(controller, r);
+            &mut pre
+        }
+        None => controller,
+    };
+    let mut rec = Recorder::default();
+    simulate(
+        plant,
+        &[],
+        &scenario,
+        options,
+        Control::Discrete {
+            controller,
+            substeps: 1,
+        },
+        &mut rec,
+    )?;
+    Ok(rec)
+}
+
+/// `run` with `lp`'s sampled observer controller (Ts = dt_s, see
+/// [`sampled`]) demanding the modal force f = B_L (-K x_hat) on the
+/// controlled modes (B_L: their (m_c, n_a) participation), allocated to the actuators within `limits_n` by both
+/// methods (sim::allocation), behind the digital prefilter if the case has
+/// one.
+pub fn allocation_runs(
+    case: &Case,
+    plant: &ModalPlant,
+    limits_n: &[f64],
+    lp: &Loop,
+    obs: &ObserverDesign,
+    run: &Run,
+    chosen: &str,
+) -> Result<Vec<AllocationFigures>, CliError> {
+    let (signals, options) = run_setup(case, plant, run)?;
+    let comp =
+        |e: &dyn std::fmt::Display| CliError::Computation(format!("{}: allocation run {}: {e}", lp.label, run.name));
+    let (design, rows) = sampled(case, plant, lp, obs, options.dt)?;
+    let controlled = case.control.as_ref().map_or(&[][..], |c| &c.modes[..]);
+    let (ctrl_plant, _) = plant.split(controlled).map_err(|e| comp(&e))?;
+    let b_l = ctrl_plant.modal_input();
+    let g = b_l * &lp.k;
+    let mut out = Vec::new();
+    for (name, method) in [
+        ("saturate", AllocationMethod::PseudoInverseSaturation),
+        ("qp", AllocationMethod::ConstrainedQp),
+    ] {
+        let alloc = Allocator::new(b_l, limits_n, method).map_err(|e| comp(&e))?;
+        let mut ctrl = AllocatingController::new(&design, &g, alloc).map_err(|e| comp(&e))?;
+        let rec = run_sampled(plant, &signals, &options, &mut ctrl, rows.as_deref()).map_err(|e| comp(&e))?;
+        if let Some(e) = &ctrl.failure {
+            return Err(comp(e));
+        }
+        let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        out.push(AllocationFigures {
+            method: name.into(),
+            chosen: name == chosen,
+            peak_force_n: max_abs(&rec.u),
+            rms_residual: ctrl.rms_residual(),
+            peak: max_abs(&rec.sensor(0)),
+        });
+    }
+    Ok(out)
 }
 
 /// Static gain from disturbance `j` to the first sensor.

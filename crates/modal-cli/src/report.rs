@@ -6,7 +6,7 @@ use crate::case::{Built, Case};
 use crate::check::check_report;
 use crate::designs::{design_all, observer_label, Loop};
 use crate::error::CliError;
-use crate::performance::{reductions, runs, simulate_run, RunFigures};
+use crate::performance::{allocation_runs, reductions, runs, simulate_run, AllocationFigures, RunFigures};
 use crate::ui::Ui;
 use modal_core::analysis::frf::{closed_loop_frf, logspace, plant_frf, ClosedLoopOutput, PlantInput, ResolventMethod};
 use modal_core::sim::Recorder;
@@ -84,6 +84,9 @@ pub struct Design {
     /// With a prefilter (`stable` and `max_real_part` are then the filtered
     /// loop's): the verdict and largest real part (1/s) without it.
     pub unfiltered: Option<UnfilteredLoop>,
+    /// With `[control] allocation`: per run name, the sampled controller
+    /// with saturation and with the QP allocation.
+    pub allocation: Vec<(String, Vec<AllocationFigures>)>,
 }
 
 /// The loop without its prefilter.
@@ -198,6 +201,28 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
     let mut series = Vec::new();
     let mut open_loop = Vec::new();
     let mut loop_runs: Vec<Vec<(String, RunFigures)>> = vec![vec![]; loops.len()];
+    let mut loop_allocs: Vec<Vec<(String, Vec<AllocationFigures>)>> = (0..loops.len()).map(|_| vec![]).collect();
+    let allocation = match case.control.as_ref().and_then(|c| c.allocation.as_deref()) {
+        None => None,
+        Some(m @ ("saturate" | "qp")) => {
+            let Some(o) = &obs else {
+                return Err(case.err(
+                    "control.allocation",
+                    "needs an observer (the sampled controller reads sensors)",
+                ));
+            };
+            if !built.limits_n.iter().all(|l| l.is_finite()) {
+                return Err(case.err("control.allocation", "needs a limit_n on every actuator"));
+            }
+            Some((m, o))
+        }
+        Some(other) => {
+            return Err(case.err(
+                "control.allocation",
+                format!("expected \"saturate\" or \"qp\", got {other:?}"),
+            ))
+        }
+    };
     for run in &run_list {
         let mut records = Vec::new();
         let (rec, fig) = simulate_run(case, plant, &built.limits_n, None, None, run)?;
@@ -209,6 +234,10 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
                 let (rec, fig) = simulate_run(case, plant, &built.limits_n, Some(l), obs.as_ref(), run)?;
                 records.push((l.label.clone(), rec));
                 loop_runs[i].push((run.name.clone(), fig));
+                if let Some((method, o)) = allocation {
+                    let figs = allocation_runs(case, plant, &built.limits_n, l, o, run, method)?;
+                    loop_allocs[i].push((run.name.clone(), figs));
+                }
             }
             bar.inc(1);
         }
@@ -298,6 +327,7 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
             reductions: red,
             reductions_by_sensor: by_sensor,
             runs: std::mem::take(&mut loop_runs[i]),
+            allocation: std::mem::take(&mut loop_allocs[i]),
             unfiltered: l.unfiltered.as_ref().map(|u| UnfilteredLoop {
                 stable: u.is_stable(1e-9),
                 max_real_part: u.max_real_part,

@@ -574,6 +574,19 @@ fn prefilter_example_is_unstable_without_and_stable_with_the_filter() {
     let step = &d["runs"][0][1];
     assert!(step["settling_s"].as_f64().is_some_and(|s| s < 1.0), "{step}");
     assert!(step["peak_force_n"].as_f64().unwrap() > 0.0);
+    // With a force limit the run is the sampled runtime controller
+    // (Ts = dt_s) behind the digital SOS at 10 kHz: within a few % of the
+    // continuous filtered loop (analog filter) when the limit is loose.
+    let (_, text, _) = modalspace(&["examples", "--show", "ssb-spillover-filter"]);
+    let text = text.replace("node = 11\ndof = \"y\"", "node = 11\ndof = \"y\"\nlimit_n = 1000.0");
+    let p = write_case("prefilter-limited.toml", &text);
+    let (code, out, err) = modalspace(&["run", p.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let sampled = &json(&out)["designs"][0]["runs"][0][1];
+    for key in ["peak", "peak_force_n", "rms"] {
+        let (a, b) = (step[key].as_f64().unwrap(), sampled[key].as_f64().unwrap());
+        assert!((a - b).abs() < 0.03 * a, "{key}: continuous {a} vs sampled {b}");
+    }
     let (code, out, _) = modalspace(&["check", "--example", "ssb-spillover-filter"]);
     assert_eq!(code, 0);
     assert!(
@@ -628,5 +641,118 @@ fn bad_prefilters_exit_2_at_their_key() {
         if line > 0 {
             assert!(err.contains(&format!("prefilter.toml:{line}:")), "{edit:?}: {err}");
         }
+    }
+}
+
+const ALLOCATION_CASE: &str = r#"title = "allocation"
+[model]
+source = "beam"
+n_modes = 6
+damping = 0.01
+
+[[actuators]]
+name = "a6"
+node = 6
+dof = "y"
+limit_n = LIMIT6
+
+[[actuators]]
+name = "a9"
+node = 9
+dof = "y"
+limit_n = LIMIT9
+
+[[disturbances]]
+name = "d4"
+node = 4
+dof = "y"
+
+[[sensors]]
+name = "s10"
+node = 10
+dof = "y"
+quantity = "displacement"
+
+[control]
+modes = [1]
+observer = { type = "luenberger", factor = 5.0, modes = [1, 2, 3, 4, 5, 6] }
+allocation = "qp"
+
+[[control.controllers]]
+type = "coupled-lqr"
+r = 1e-2
+
+[simulation]
+dt_s = 1e-4
+duration_s = 0.5
+solver = "ode4"
+
+[[simulation.runs]]
+name = "step"
+signal = { type = "step", amplitude_n = 1.0 }
+"#;
+
+/// (method, chosen, peak force N, RMS residual) of the allocation runs of design 0.
+fn allocation_figures(limit6: &str, limit9: &str, method: &str) -> Vec<(String, bool, f64, f64)> {
+    let text = ALLOCATION_CASE
+        .replace("LIMIT6", limit6)
+        .replace("LIMIT9", limit9)
+        .replace("allocation = \"qp\"", &format!("allocation = \"{method}\""));
+    let p = write_case(&format!("alloc-{limit6}-{limit9}-{method}.toml"), &text);
+    let (code, out, err) = modalspace(&["run", p.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    let runs = v["designs"][0]["allocation"][0][1].as_array().unwrap().clone();
+    runs.iter()
+        .map(|r| {
+            (
+                r["method"].as_str().unwrap().to_string(),
+                r["chosen"].as_bool().unwrap(),
+                r["peak_force_n"].as_f64().unwrap(),
+                r["rms_residual"].as_f64().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn constrained_allocation_reports_what_saturation_costs() {
+    // Two actuators on mode 1, the one at node 6 limited to 0.02 N, the one
+    // at node 9 to 1 N: saturation clips both in proportion, the QP moves
+    // the demand the first cannot give onto the second.
+    let f = allocation_figures("0.02", "1.0", "qp");
+    assert_eq!(
+        (f[0].0.as_str(), f[0].1, f[1].0.as_str(), f[1].1),
+        ("saturate", false, "qp", true)
+    );
+    for (m, _, peak, _) in &f {
+        assert!(*peak <= 1.0 + 1e-6, "{m}: peak {peak} N above the 1 N limit");
+    }
+    let (sat, qp) = (f[0].3, f[1].3);
+    eprintln!("RMS residual: saturate {sat:.4e}, qp {qp:.4e}");
+    assert!(qp < 0.5 * sat && qp > 0.0, "qp {qp} vs saturate {sat}");
+    // With the second actuator unlimited the QP realises every demand.
+    let f = allocation_figures("0.02", "1e6", "saturate");
+    assert!(f[0].1 && !f[1].1);
+    assert!(f[1].3 < 1e-6 * f[0].3, "{f:?}");
+    // Loose limits: both realise every demand (residual ~0); the QP's
+    // force differs from the minimum-norm one only along the null space of
+    // B_L, which its 1e-8 Tikhonov term pins loosely (0.1 % in the peak).
+    let f = allocation_figures("1e6", "1e6", "qp");
+    assert!(f[0].3 < 1e-9 && f[1].3 < 1e-6, "{f:?}");
+    assert!((f[0].2 - f[1].2).abs() < 1e-2 * f[0].2, "{f:?}");
+    // Bad requests exit 2 at the key.
+    for (edit, msg) in [
+        (("allocation = \"qp\"", "allocation = \"greedy\""), "control.allocation"),
+        (("limit_n = LIMIT9", ""), "needs a limit_n on every actuator"),
+    ] {
+        let text = ALLOCATION_CASE
+            .replace(edit.0, edit.1)
+            .replace("LIMIT6", "1")
+            .replace("LIMIT9", "1");
+        let p = write_case("alloc-bad.toml", &text);
+        let (code, _, err) = modalspace(&["run", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(msg) && err.contains("alloc-bad.toml:"), "{err}");
     }
 }

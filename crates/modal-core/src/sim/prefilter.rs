@@ -9,7 +9,9 @@ use crate::runtime::ControllerStep;
 /// each), sampled at the controller's rate.
 pub struct PrefilteredController<'a, const S: usize> {
     inner: &'a mut dyn ControllerStep<f64>,
+    /// `sections` cascaded blocks per measurement, measurement by measurement.
     filters: Vec<Sos<f64, S>>,
+    sections: usize,
     filtered: Vec<f64>,
 }
 
@@ -20,6 +22,23 @@ impl<'a, const S: usize> PrefilteredController<'a, S> {
         Self {
             inner,
             filters: vec![filter; n],
+            sections: 1,
+            filtered: vec![0.0; n],
+        }
+    }
+}
+
+impl<'a> PrefilteredController<'a, 1> {
+    /// `inner` behind the cascade of `rows` ([b0, b1, b2, a0, a1, a2] each,
+    /// as [`Butterworth::sos`](crate::analysis::filters::Butterworth::sos)
+    /// gives them; any number) on every measurement.
+    pub fn from_rows(inner: &'a mut dyn ControllerStep<f64>, rows: &[[f64; 6]]) -> Self {
+        let n = inner.n_inputs();
+        let cascade: Vec<Sos<f64, 1>> = rows.iter().map(|r| Sos::from_rows(&[*r])).collect();
+        Self {
+            inner,
+            filters: (0..n).flat_map(|_| cascade.iter().copied()).collect(),
+            sections: rows.len(),
             filtered: vec![0.0; n],
         }
     }
@@ -36,8 +55,11 @@ impl<const S: usize> ControllerStep<f64> for PrefilteredController<'_, S> {
         self.inner.n_states()
     }
     fn step(&mut self, measurements: &[f64], forces_out: &mut [f64]) {
-        for ((o, f), y) in self.filtered.iter_mut().zip(&mut self.filters).zip(measurements) {
-            *o = f.process(*y);
+        let s = self.sections;
+        for (i, (o, y)) in self.filtered.iter_mut().zip(measurements).enumerate() {
+            *o = self.filters[i * s..(i + 1) * s]
+                .iter_mut()
+                .fold(*y, |v, f| f.process(v));
         }
         self.inner.step(&self.filtered, forces_out);
     }
