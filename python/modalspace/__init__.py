@@ -95,3 +95,7 @@ __all__ = [
 from ._native import allocate, butter_sos, force_limited_design, placement  # noqa: E402
 
 __all__ += ["placement", "butter_sos", "allocate", "force_limited_design"]
+
+from ._native import closed_loop_filtered  # noqa: E402
+
+__all__ += ["closed_loop_filtered"]

@@ -380,6 +380,7 @@ def simulate(
     keep_states: bool = True,
     outputs: Optional[Sequence[Tuple[int, str, str]]] = None,
     model: Optional[ModalModel] = None,
+    prefilter: Optional[ArrayLike] = None,
 ) -> dict[str, Any]:
     """Native part of modalspace.simulate: a dict of t (n,), y, u, w, x, x_hat (n, .) arrays and names."""
 def frf(
@@ -433,3 +434,14 @@ def force_limited_design(
     peak actuator force (N) stays within limit_n; bisection on simulated peaks. Returns parameter,
     K, peak_force_n, rms_force_n, peak_output, max_real_part (1/s), exceeding, simulations."""
     ...
+def closed_loop_filtered(
+    plant: StateSpace,
+    modes: Sequence[int],
+    K: ArrayLike,
+    L: ArrayLike,
+    *,
+    order: int,
+    cutoff_hz: Union[float, Tuple[float, float]],
+    btype: str = "lowpass",
+) -> ClosedLoop:
+    """closed_loop with the analog Butterworth filter on every sensor before the observer (spillover with a prefilter)."""

@@ -163,6 +163,7 @@ def simulate(
     keep_states: bool = True,
     outputs: Optional[Sequence[tuple]] = None,
     model: Optional["_native.ModalModel"] = None,
+    prefilter: Any = None,
 ) -> SimulationResult:
     """Simulates `plant` (every modelled mode, so spillover acts) in open or closed loop.
 
@@ -199,6 +200,11 @@ def simulate(
     "velocity" or "acceleration", over every plant mode. The GIL is
     released during the run.
 
+    prefilter: with a RuntimeController, digital second-order sections
+    (n_sections, 6) [b0, b1, b2, a0, a1, a2] (e.g. butter_sos(2, 50.0,
+    fs_hz=1 / sample_time_s)) applied to every sensor reading at the
+    controller's rate before it (the runtime Sos block).
+
     Raises InputError (a ValueError) naming the argument on bad input,
     TypeError for wrong argument types.
     """
@@ -222,6 +228,7 @@ def simulate(
         keep_states=keep_states,
         outputs=outputs,
         model=model,
+        prefilter=prefilter,
     )
     return SimulationResult(
         t=d["t"],

@@ -201,3 +201,85 @@ def test_force_limited_design_errors_name_the_argument():
         ms.force_limited_design(plant, [1], 1e-6, r_range=(1e-6, 1.0), **kw)
     with pytest.raises(ms.InputError, match="dt_s"):
         ms.force_limited_design(plant, [1], 0.6, disturbances=step, dt_s=-1.0, duration_s=0.2)
+
+
+def spillover_case():
+    """Thesis 5.2.2.1 with the observer on mode 1 only at 5x: observation spillover."""
+    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
+    plant = beam.state_space(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")])
+    design = ms.imsc_pole_placement(plant, [1], damping=1 / np.sqrt(2))
+    obs = ms.luenberger(plant, [1], factor=5.0)
+    return plant, design, obs
+
+
+def numpy_filtered_loop(plant, K, L, filt):
+    """x' = A x - B K xh; xf' = Af xf + Bf (C x - D K xh); xh' = (Ao - Bo K - L Co + L Do K) xh + L (Cf xf + Df y)."""
+    A, B, C, D = plant.A, plant.B, plant.C, plant.D
+    af, bf, cf, df = filt
+    n, nf = A.shape[0], af.shape[0]
+    idx = [0, n // 2]  # mode 1: [eta_1, eta_1_dot]
+    Ao, Bo, Co = A[np.ix_(idx, idx)], B[idx], C[:, idx]
+    y_x, y_h = C, -D @ K  # y = C x - D K xh (one sensor)
+    top = np.hstack([A, np.zeros((n, nf)), -B @ K])
+    mid = np.hstack([bf @ y_x, af, bf @ y_h])
+    bot = np.hstack([L @ (df * y_x), L @ cf, Ao - Bo @ K - L @ Co + L @ D @ K + L @ (df * y_h)])
+    return np.vstack([top, mid, bot])
+
+
+@pytest.mark.parametrize(
+    "order,cutoff,btype", [(2, 50.0, "lowpass"), (3, 40.0, "lowpass"), (1, (20.0, 200.0), "bandpass"), (2, (10.0, 120.0), "bandpass")]
+)
+def test_closed_loop_filtered_matches_a_numpy_assembly_with_scipy_analog_butter(order, cutoff, btype):
+    plant, design, obs = spillover_case()
+    wn = 2 * np.pi * np.atleast_1d(cutoff)
+    filt = sg.tf2ss(*sg.butter(order, wn if btype == "bandpass" else wn[0], btype=btype, analog=True))
+    want = np.linalg.eigvals(numpy_filtered_loop(plant, design.K, obs.L, filt))
+    cl = ms.closed_loop_filtered(plant, [1], design.K, obs.L, order=order, cutoff_hz=cutoff, btype=btype)
+    got = cl.eigenvalues
+    assert len(got) == len(want)
+    key = lambda z: (round(z.real, 6), round(z.imag, 6))
+    err = np.abs(np.array(sorted(got, key=key)) - np.array(sorted(want, key=key))).max()
+    assert err < 1e-7 * np.abs(want).max(), err
+    assert abs(cl.max_real_part - want.real.max()) < 1e-7 * np.abs(want).max()
+
+
+def test_prefilter_removes_the_observation_spillover_instability():
+    plant, design, obs = spillover_case()
+    before = ms.closed_loop(plant, [1], design.K, obs.L).max_real_part
+    after = ms.closed_loop_filtered(plant, [1], design.K, obs.L, order=2, cutoff_hz=50.0).max_real_part
+    # The core test's figures: +23.81 1/s; with the filter the slowest pole
+    # is the untouched mode 2 (node 11 is a node of it), -zeta_2 omega_2.
+    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
+    mode2 = -0.01 * 2 * np.pi * beam.frequencies_hz[1]
+    assert abs(before - 23.81) < 0.01, before
+    assert abs(after - mode2) < 1e-6 * abs(mode2), (after, mode2)
+    with pytest.raises(ms.InputError, match="cutoff_hz"):
+        ms.closed_loop_filtered(plant, [1], design.K, obs.L, order=2, cutoff_hz=(50.0, 20.0), btype="bandpass")
+    with pytest.raises(ms.InputError, match="order"):
+        ms.closed_loop_filtered(plant, [1], design.K, obs.L, order=0, cutoff_hz=50.0)
+
+
+def test_simulate_with_a_digital_prefilter_on_the_runtime_controller():
+    plant, design, _ = spillover_case()
+    ts = 1e-4
+    ctrl = ms.RuntimeController(plant, design, sample_time_s=ts, observer_factor=5.0)
+    x0 = np.zeros(12)
+    x0[0] = 1e-4
+    run = lambda **kw: ms.simulate(plant, dt_s=ts, n_steps=10000, controller=ctrl, solver="exact", x0=x0, **kw)
+    sos = ms.butter_sos(2, 50.0, fs_hz=1 / ts)
+    plain, filtered = run(), run(prefilter=sos)
+    # An identity section changes nothing, bit for bit.
+    np.testing.assert_array_equal(run(prefilter=[[1.0, 0, 0, 1.0, 0, 0]]).u, plain.u)
+    # The controller saw scipy's sosfilt of the sensor record.
+    ctrl.reset()
+    want = ctrl.run(sg.sosfilt(sos, filtered.y, axis=0))
+    assert np.abs(want - filtered.u).max() <= 1e-9 * np.abs(filtered.u).max()
+    # Unfiltered: observation spillover diverges; filtered: decays.
+    y0 = abs(plain.y[0, 0])
+    late = lambda r: np.abs(r.y[9000:, 0]).max()
+    assert late(plain) > 1e3 * y0, late(plain)
+    assert late(filtered) < 1e-2 * y0, late(filtered)
+    with pytest.raises(ms.InputError, match="prefilter"):
+        run(prefilter=np.ones((2, 5)))
+    with pytest.raises(ms.InputError, match="prefilter"):
+        ms.simulate(plant, dt_s=ts, n_steps=10, controller=design, prefilter=sos)

@@ -184,6 +184,42 @@ pub(crate) fn butterworth(
     }
 }
 
+/// closed_loop_filtered(plant, modes, K, L, *, order, cutoff_hz, btype="lowpass") -> ClosedLoop
+///
+/// The closed loop of closed_loop(plant, modes, K, L) with the analog
+/// Butterworth filter (order, cutoff_hz in Hz, or (low_hz, high_hz) for
+/// btype="bandpass") on every sensor reading before the observer: state
+/// z = [x (2N); filter states (n_sensors n_f); x_hat (2 m_o)], C_y the raw
+/// sensor readings, eigenvalues and max_real_part (1/s) of the filtered
+/// loop: the spillover analysis with the prefilter.
+#[pyfunction]
+#[pyo3(signature = (plant, modes, K, L, *, order, cutoff_hz, btype="lowpass"))]
+#[allow(non_snake_case, clippy::too_many_arguments)]
+pub fn closed_loop_filtered(
+    py: Python<'_>,
+    plant: &crate::model::PyStateSpace,
+    modes: Vec<u32>,
+    K: &Bound<'_, PyAny>,
+    L: &Bound<'_, PyAny>,
+    order: usize,
+    cutoff_hz: &Bound<'_, PyAny>,
+    btype: &str,
+) -> PyResult<crate::design::PyClosedLoop> {
+    use modal_core::analysis::closed_loop::ClosedLoopError;
+    let k = f64_matrix(K, "K")?;
+    let l = f64_matrix(L, "L")?;
+    let filter = butterworth(py, order, cutoff_hz, btype)?
+        .analog()
+        .map_err(|e| filter_error(py, e))?;
+    let inner = py
+        .detach(|| modal_core::analysis::filters::closed_loop_filtered(&plant.plant, &modes, &k, &l, &filter))
+        .map_err(|e| match e {
+            ClosedLoopError::NoConvergence => computation_error(py, e.to_string()),
+            _ => input_error(py, e.to_string()),
+        })?;
+    Ok(crate::design::PyClosedLoop { inner })
+}
+
 /// A [`FilterError`] as an InputError naming the argument.
 pub(crate) fn filter_error(py: Python<'_>, e: FilterError) -> PyErr {
     let arg = match &e {

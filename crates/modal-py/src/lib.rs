@@ -68,6 +68,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(beyond::butter_sos, m)?,
         wrap_pyfunction!(beyond::allocate, m)?,
         wrap_pyfunction!(beyond::force_limited_design, m)?,
+        wrap_pyfunction!(beyond::closed_loop_filtered, m)?,
     ] {
         m.add_function(f)?;
     }

@@ -8,6 +8,7 @@ use crate::signal::{sampled_signal, PySignal};
 use faer::Mat;
 use modal_core::runtime::ControllerStep;
 use modal_core::sim::lsim::{lsim as core_lsim, LsimMethod, Lti};
+use modal_core::sim::prefilter::PrefilteredController;
 use modal_core::sim::{
     simulate as core_simulate, Control, DynController, Integrator, Method, Noise, OutputRow, Recorder, Sample,
     Scenario, Signal, SimOptions, Sink,
@@ -155,7 +156,7 @@ fn rows<'py>(py: Python<'py>, v: Vec<f64>, n: usize) -> PyResult<Bound<'py, PyAr
 /// SimulationResult. Steps t_k = k dt_s, k = 0 .. n_steps - 1 (n_steps, or
 /// duration_s / dt_s + 1). See modalspace.simulate for every argument.
 #[pyfunction]
-#[pyo3(signature = (plant, *, dt_s, duration_s=None, n_steps=None, disturbances=None, controller=None, observer=None, solver="rk4", x0=None, x_hat0=None, decimation=1, sensor_noise=None, actuator_noise_n=None, seed=0, u_min_n=None, u_max_n=None, keep_states=true, outputs=None, model=None))]
+#[pyo3(signature = (plant, *, dt_s, duration_s=None, n_steps=None, disturbances=None, controller=None, observer=None, solver="rk4", x0=None, x_hat0=None, decimation=1, sensor_noise=None, actuator_noise_n=None, seed=0, u_min_n=None, u_max_n=None, keep_states=true, outputs=None, model=None, prefilter=None))]
 pub fn simulate<'py>(
     py: Python<'py>,
     plant: &PyStateSpace,
@@ -177,8 +178,10 @@ pub fn simulate<'py>(
     keep_states: bool,
     outputs: Option<&Bound<'py, PyAny>>,
     model: Option<PyRef<'py, PyModalModel>>,
+    prefilter: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = &plant.plant;
+    let pre_rows = prefilter.map(|f| sos_rows(py, f)).transpose()?;
     let (nu, ny, nw, n) = (
         p.actuator_names().len(),
         p.sensor_names().len(),
@@ -280,6 +283,13 @@ pub fn simulate<'py>(
             }
         }
     };
+    if pre_rows.is_some() && !matches!(lp, Loop::Discrete { .. }) {
+        return Err(input_error(
+            py,
+            "prefilter: digital sections need a RuntimeController (sampled at its rate); \
+             closed_loop_filtered gives the continuous loop with the analog filter",
+        ));
+    }
     let limits = match (u_min_n, u_max_n) {
         (None, None) => None,
         (lo, hi) => {
@@ -336,12 +346,19 @@ pub fn simulate<'py>(
             x_hat0: x_hat0.as_deref(),
         };
         let mut lp = lp;
+        let mut pre;
         let control = match &mut lp {
             Loop::Open => Control::Open,
             Loop::TrueState { modes, k } => Control::StateFeedback { modes, k },
             Loop::Observer { modes, k, l } => Control::Observer { modes, k, l },
             Loop::Discrete { ctrl, substeps } => Control::Discrete {
-                controller: ctrl,
+                controller: match &pre_rows {
+                    Some(rows) => {
+                        pre = PrefilteredController::from_rows(ctrl, rows);
+                        &mut pre
+                    }
+                    None => ctrl,
+                },
                 substeps: *substeps,
             },
         };
@@ -366,6 +383,26 @@ pub fn simulate<'py>(
     d.set_item("disturbance_names", p.disturbance_names().to_vec())?;
     d.set_item("mode_numbers", p.mode_numbers().to_vec())?;
     Ok(d)
+}
+
+/// SOS rows (n_sections, 6) [b0, b1, b2, a0, a1, a2], finite, a0 != 0.
+fn sos_rows(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 6]>> {
+    let m = f64_matrix(obj, "prefilter")?;
+    if m.ncols() != 6 || m.nrows() == 0 {
+        return Err(input_error(
+            py,
+            format!(
+                "prefilter: expected (n_sections, 6) rows [b0, b1, b2, a0, a1, a2], got ({}, {})",
+                m.nrows(),
+                m.ncols()
+            ),
+        ));
+    }
+    let rows: Vec<[f64; 6]> = (0..m.nrows()).map(|i| core::array::from_fn(|j| m[(i, j)])).collect();
+    if rows.iter().any(|r| r.iter().any(|v| !v.is_finite()) || r[3] == 0.0) {
+        return Err(input_error(py, "prefilter: entries must be finite with a0 != 0"));
+    }
+    Ok(rows)
 }
 
 /// Extra physical outputs: items (node, dof, quantity) at the user's node
