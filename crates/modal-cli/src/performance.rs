@@ -309,6 +309,9 @@ fn filtered_run(
     figures(plant, Some(lp), run, rec, dt_s)
 }
 
+/// Digital prefilter sections [b0, b1, b2, a0, a1, a2].
+type SosRows = Vec<[f64; 6]>;
+
 /// `lp`'s observer controller discretised at `ts` (zero-order hold, the
 /// continuous observer poles mapped by exp(s Ts)), and the case's prefilter
 /// as digital sections at 1 / ts, if any.
@@ -318,7 +321,7 @@ fn sampled(
     lp: &Loop,
     obs: &ObserverDesign,
     ts: f64,
-) -> Result<(DiscreteDesign, Option<Vec<[f64; 6]>>), CliError> {
+) -> Result<(DiscreteDesign, Option<SosRows>), CliError> {
     let (obs_plant, _) = plant
         .split(&obs.modes)
         .map_err(|e| CliError::Computation(e.to_string()))?;

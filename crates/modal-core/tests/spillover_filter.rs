@@ -171,9 +171,9 @@ fn analog_response(f: &AnalogFilter, w: f64) -> c64 {
         for r in 0..n {
             if r != col {
                 let q = m[r][col] / m[col][col];
-                for k in col..=n {
-                    let v = m[col][k];
-                    m[r][k] -= q * v;
+                let pivot_row = m[col].clone();
+                for (x, v) in m[r].iter_mut().zip(&pivot_row).skip(col) {
+                    *x -= q * v;
                 }
             }
         }
