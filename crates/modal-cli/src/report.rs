@@ -521,6 +521,22 @@ fn print_table(case: &Case, out: &Outcome, ui: &Ui) {
                 d.label,
                 reduction_text(d, ui)
             );
+            if let Some((_, figs)) = d.allocation.iter().find(|(n, _)| n == run) {
+                let row: Vec<String> = figs
+                    .iter()
+                    .map(|a| {
+                        format!(
+                            "{}{}: peak force {:.4} N, RMS residual {:.4e}, peak {:.4e}",
+                            a.method,
+                            if a.chosen { " (chosen)" } else { "" },
+                            a.peak_force_n,
+                            a.rms_residual,
+                            a.peak
+                        )
+                    })
+                    .collect();
+                println!("    sampled, allocated: {}", row.join("; "));
+            }
         }
     }
 }
