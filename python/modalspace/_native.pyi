@@ -380,6 +380,7 @@ def simulate(
     keep_states: bool = True,
     outputs: Optional[Sequence[Tuple[int, str, str]]] = None,
     model: Optional[ModalModel] = None,
+    prefilter: Optional[ArrayLike] = None,
 ) -> dict[str, Any]:
     """Native part of modalspace.simulate: a dict of t (n,), y, u, w, x, x_hat (n, .) arrays and names."""
 def frf(
@@ -407,8 +408,11 @@ def placement(
     spillover_weight: float = 0.25,
 ) -> dict[str, Any]:
     """Closed-form Gramian placement: nodes, dofs, score per candidate, chosen_nodes, chosen_dofs, measure, upper_bound."""
-def butter_sos(order: int, cutoff_hz: float, *, fs_hz: float) -> npt.NDArray[np.float64]:
-    """Digital Butterworth low-pass, (order/2, 6) rows [b0, b1, b2, 1, a1, a2] as scipy.signal.butter(output="sos")."""
+def butter_sos(
+    order: int, cutoff_hz: Union[float, Tuple[float, float]], *, fs_hz: float, btype: str = "lowpass"
+) -> npt.NDArray[np.float64]:
+    """Digital Butterworth "lowpass" (cutoff_hz, Hz) or "bandpass" ((low_hz, high_hz)), rows [b0, b1, b2, 1, a1, a2]
+    with the response of scipy.signal.butter(order, cutoff_hz, btype, output="sos", fs=fs_hz)."""
 def allocate(B_L: ArrayLike, f: ArrayLike, F_max: ArrayLike, *, method: str = "qp") -> npt.NDArray[np.float64]:
     """Forces (N) argmin ||B_L F - f|| with |F_i| <= F_max ("qp", clarabel) or clamp(pinv(B_L) f) ("saturation")."""
 def force_limited_design(
@@ -430,3 +434,14 @@ def force_limited_design(
     peak actuator force (N) stays within limit_n; bisection on simulated peaks. Returns parameter,
     K, peak_force_n, rms_force_n, peak_output, max_real_part (1/s), exceeding, simulations."""
     ...
+def closed_loop_filtered(
+    plant: StateSpace,
+    modes: Sequence[int],
+    K: ArrayLike,
+    L: ArrayLike,
+    *,
+    order: int,
+    cutoff_hz: Union[float, Tuple[float, float]],
+    btype: str = "lowpass",
+) -> ClosedLoop:
+    """closed_loop with the analog Butterworth filter on every sensor before the observer (spillover with a prefilter)."""

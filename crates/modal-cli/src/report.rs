@@ -6,7 +6,7 @@ use crate::case::{Built, Case};
 use crate::check::check_report;
 use crate::designs::{design_all, observer_label, Loop};
 use crate::error::CliError;
-use crate::performance::{reductions, runs, simulate_run, RunFigures};
+use crate::performance::{allocation_runs, reductions, runs, simulate_run, AllocationFigures, RunFigures};
 use crate::ui::Ui;
 use modal_core::analysis::frf::{closed_loop_frf, logspace, plant_frf, ClosedLoopOutput, PlantInput, ResolventMethod};
 use modal_core::sim::Recorder;
@@ -81,6 +81,21 @@ pub struct Design {
     pub reductions_by_sensor: Vec<(String, Vec<Reduction>)>,
     /// Per run name: response figures (absent when unstable).
     pub runs: Vec<(String, RunFigures)>,
+    /// With a prefilter (`stable` and `max_real_part` are then the filtered
+    /// loop's): the verdict and largest real part (1/s) without it.
+    pub unfiltered: Option<UnfilteredLoop>,
+    /// With `[control] allocation`: per run name, the sampled controller
+    /// with saturation and with the QP allocation.
+    pub allocation: Vec<(String, Vec<AllocationFigures>)>,
+}
+
+/// The loop without its prefilter.
+#[derive(Debug, Serialize)]
+pub struct UnfilteredLoop {
+    /// Stable.
+    pub stable: bool,
+    /// Largest real part (1/s).
+    pub max_real_part: f64,
 }
 
 /// The whole machine-readable summary (summary.json, `--json`).
@@ -106,6 +121,8 @@ pub struct Summary {
     pub controlled_modes: Vec<u32>,
     /// Observer description.
     pub observer: String,
+    /// Sensor prefilter description, if any.
+    pub prefilter: Option<String>,
     /// The open loop per run.
     pub open_loop: Vec<(String, RunFigures)>,
     /// Designs.
@@ -184,6 +201,28 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
     let mut series = Vec::new();
     let mut open_loop = Vec::new();
     let mut loop_runs: Vec<Vec<(String, RunFigures)>> = vec![vec![]; loops.len()];
+    let mut loop_allocs: Vec<Vec<(String, Vec<AllocationFigures>)>> = (0..loops.len()).map(|_| vec![]).collect();
+    let allocation = match case.control.as_ref().and_then(|c| c.allocation.as_deref()) {
+        None => None,
+        Some(m @ ("saturate" | "qp")) => {
+            let Some(o) = &obs else {
+                return Err(case.err(
+                    "control.allocation",
+                    "needs an observer (the sampled controller reads sensors)",
+                ));
+            };
+            if !built.limits_n.iter().all(|l| l.is_finite()) {
+                return Err(case.err("control.allocation", "needs a limit_n on every actuator"));
+            }
+            Some((m, o))
+        }
+        Some(other) => {
+            return Err(case.err(
+                "control.allocation",
+                format!("expected \"saturate\" or \"qp\", got {other:?}"),
+            ))
+        }
+    };
     for run in &run_list {
         let mut records = Vec::new();
         let (rec, fig) = simulate_run(case, plant, &built.limits_n, None, None, run)?;
@@ -195,6 +234,10 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
                 let (rec, fig) = simulate_run(case, plant, &built.limits_n, Some(l), obs.as_ref(), run)?;
                 records.push((l.label.clone(), rec));
                 loop_runs[i].push((run.name.clone(), fig));
+                if let Some((method, o)) = allocation {
+                    let figs = allocation_runs(case, plant, &built.limits_n, l, o, run, method)?;
+                    loop_allocs[i].push((run.name.clone(), figs));
+                }
             }
             bar.inc(1);
         }
@@ -284,6 +327,11 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
             reductions: red,
             reductions_by_sensor: by_sensor,
             runs: std::mem::take(&mut loop_runs[i]),
+            allocation: std::mem::take(&mut loop_allocs[i]),
+            unfiltered: l.unfiltered.as_ref().map(|u| UnfilteredLoop {
+                stable: u.is_stable(1e-9),
+                max_real_part: u.max_real_part,
+            }),
         });
     }
     warnings.dedup();
@@ -309,6 +357,11 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
         sensors: plant.sensor_names().to_vec(),
         controlled_modes: controlled,
         observer: observer_label(case),
+        prefilter: case
+            .control
+            .as_ref()
+            .and_then(|c| c.prefilter.as_ref())
+            .map(|p| p.label()),
         open_loop,
         all_stable: designs.iter().all(|d| d.stable),
         designs,
@@ -468,6 +521,22 @@ fn print_table(case: &Case, out: &Outcome, ui: &Ui) {
                 d.label,
                 reduction_text(d, ui)
             );
+            if let Some((_, figs)) = d.allocation.iter().find(|(n, _)| n == run) {
+                let row: Vec<String> = figs
+                    .iter()
+                    .map(|a| {
+                        format!(
+                            "{}{}: peak force {:.4} N, RMS residual {:.4e}, peak {:.4e}",
+                            a.method,
+                            if a.chosen { " (chosen)" } else { "" },
+                            a.peak_force_n,
+                            a.rms_residual,
+                            a.peak
+                        )
+                    })
+                    .collect();
+                println!("    sampled, allocated: {}", row.join("; "));
+            }
         }
     }
 }
