@@ -694,11 +694,16 @@ signal = { type = "step", amplitude_n = 1.0 }
 
 /// (method, chosen, peak force N, RMS residual) of the allocation runs of design 0.
 fn allocation_figures(limit6: &str, limit9: &str, method: &str) -> Vec<(String, bool, f64, f64)> {
+    allocation_figures_r(limit6, limit9, method, "1e-2")
+}
+
+fn allocation_figures_r(limit6: &str, limit9: &str, method: &str, r: &str) -> Vec<(String, bool, f64, f64)> {
     let text = ALLOCATION_CASE
+        .replace("r = 1e-2", &format!("r = {r}"))
         .replace("LIMIT6", limit6)
         .replace("LIMIT9", limit9)
         .replace("allocation = \"qp\"", &format!("allocation = \"{method}\""));
-    let p = write_case(&format!("alloc-{limit6}-{limit9}-{method}.toml"), &text);
+    let p = write_case(&format!("alloc-{limit6}-{limit9}-{method}-{r}.toml"), &text);
     let (code, out, err) = modalspace(&["run", p.to_str().unwrap(), "--json"]);
     assert_eq!(code, 0, "{err}");
     let v = json(&out);
@@ -731,6 +736,12 @@ fn constrained_allocation_reports_what_saturation_costs() {
     let (sat, qp) = (f[0].3, f[1].3);
     eprintln!("RMS residual: saturate {sat:.4e}, qp {qp:.4e}");
     assert!(qp < 0.5 * sat && qp > 0.0, "qp {qp} vs saturate {sat}");
+    // R = 1e-3 drives modal demands to 3e5 (observer peaking) next to a
+    // 1e6 N limit: the scaled QP still solves every sample, and its forces
+    // stay within the limits.
+    for (m, _, peak, _) in &allocation_figures_r("0.02", "1e6", "qp", "1e-3") {
+        assert!(*peak <= 1e6 * (1.0 + 1e-9), "{m}: peak {peak} N");
+    }
     // With the second actuator unlimited the QP realises every demand.
     let f = allocation_figures("0.02", "1e6", "saturate");
     assert!(f[0].1 && !f[1].1);

@@ -102,6 +102,47 @@ fn qp_matches_the_exhaustive_active_set_solution() {
 }
 
 #[test]
+fn qp_is_scale_invariant_over_twelve_decades() {
+    // Demands of 1e-6 to 1e6 N/sqrt(kg) (observer peaking reaches 3e5) and
+    // limits from 0.02 N to 1e6 N in one problem: clarabel reported these as
+    // dual infeasible before the per-solve scaling. The answer is checked
+    // against the exhaustive active set, relative to the demand.
+    let b = Mat::from_fn(1, 2, |_, j| [0.6085806194501845, 0.8185391219807049][j]);
+    let b2 = Mat::from_fn(2, 2, |i, j| [[0.9, 0.7], [0.2, -0.5]][i][j]);
+    let mut worst: f64 = 0.0;
+    for (b, lim) in [
+        (&b, vec![0.02, 1e6]),
+        (&b, vec![1e5, 1e6]),
+        (&b, vec![1e-3, 1e9]),
+        (&b2, vec![0.02, 1e6]),
+        (&b2, vec![1.0, 1.0]),
+    ] {
+        let mut qp = Allocator::new(b, &lim, AllocationMethod::ConstrainedQp).unwrap();
+        for e in -6..=6 {
+            for sign in [1.0, -1.0] {
+                let f: Vec<f64> = (0..b.nrows())
+                    .map(|i| sign * 10f64.powi(e) * (1.0 - 1.7 * i as f64))
+                    .collect();
+                let mut x = vec![0.0; 2];
+                qp.allocate(&f, &mut x)
+                    .unwrap_or_else(|err| panic!("{f:?} {lim:?}: {err}"));
+                let (_, o_ref) = active_set(b, &f, &lim);
+                let f2: f64 = f.iter().map(|v| v * v).sum();
+                let gap = (objective(b, &x, &f) - o_ref) / f2;
+                assert!(gap < 1e-7, "{f:?} {lim:?}: relative objective gap {gap:.2e}");
+                assert!(x.iter().zip(&lim).all(|(v, l)| v.abs() <= *l));
+                worst = worst.max(gap);
+            }
+        }
+    }
+    let mut zero = vec![1.0; 2];
+    let mut qp = Allocator::new(&b, &[1.0], AllocationMethod::ConstrainedQp).unwrap();
+    assert_eq!(qp.allocate(&[0.0], &mut zero).unwrap(), 0.0);
+    assert_eq!(zero, vec![0.0, 0.0]);
+    eprintln!("scaled allocation QP: worst objective gap / ||f||^2 = {worst:.2e}");
+}
+
+#[test]
 fn loose_limits_give_the_pseudo_inverse() {
     let mut rng = Lcg(11);
     // Over- and under-actuated (minimum-norm) cases.

@@ -11,6 +11,13 @@
 //! A Tikhonov term eps ||F||^2 (eps = 1e-8 ||B_L||_F^2, a relative bias of that order in the fit) makes the QP's
 //! solution unique when B_L has more columns than rank: with loose limits it
 //! is then the minimum-norm least-squares force, the pseudo-inverse's.
+//!
+//! Each solve is scaled: with s = ||f|| / ||B_L||_F the QP is solved for
+//! z = F / s (unit-size demand, limits F_max / s) and F = s z. Without it
+//! clarabel reported demands of 1e5-1e6 N/sqrt(kg) (observer peaking) as
+//! dual infeasible. Limits above the a-priori bound on the optimum,
+//! ||z*|| <= ||f / s|| / sqrt(eps) = 1e4, never bind and are capped there,
+//! so a 1e6 N limit next to a 0.02 N one does not spoil the scaling.
 
 use super::controller::DiscreteDesign;
 use crate::design::imsc::pseudo_inverse;
@@ -68,9 +75,16 @@ pub struct Allocator {
     pinv: Vec<f64>,
     f_max: Vec<f64>,
     m: usize,
+    /// ||B_L||_F.
+    b_norm: f64,
     q: Vec<f64>,
+    /// Scaled constraint right-hand side [F_max / s; F_max / s] (2 n_a).
+    bounds: Vec<f64>,
     solver: Option<DefaultSolver<f64>>,
 }
+
+/// Scaled limits above this never bind (see the module doc) and are capped.
+const SCALED_LIMIT_CAP: f64 = 2e4;
 
 impl core::fmt::Debug for Allocator {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
@@ -151,7 +165,9 @@ impl Allocator {
             pinv,
             f_max,
             m,
+            b_norm: b_l.norm_l2(),
             q: vec![0.0; n],
+            bounds: vec![0.0; 2 * n],
             solver,
         })
     }
@@ -199,13 +215,21 @@ impl Allocator {
                     *o = v.clamp(-self.f_max[i], self.f_max[i]);
                 }
             }
+            Some(_) if f.iter().all(|v| *v == 0.0) || self.b_norm == 0.0 => out.fill(0.0),
             Some(solver) => {
-                // q = -2 B' f.
+                let scale = f.iter().map(|v| v * v).sum::<f64>().sqrt() / self.b_norm;
+                // q = -2 B' f / s; limits F_max / s, capped where they cannot bind.
                 for (j, q) in self.q.iter_mut().enumerate() {
-                    *q = -2.0 * (0..m).map(|i| self.b_l[i * n + j] * f[i]).sum::<f64>();
+                    *q = -2.0 * (0..m).map(|i| self.b_l[i * n + j] * f[i]).sum::<f64>() / scale;
+                }
+                for (j, l) in self.f_max.iter().enumerate() {
+                    let b = (l / scale).min(SCALED_LIMIT_CAP);
+                    self.bounds[j] = b;
+                    self.bounds[n + j] = b;
                 }
                 solver
                     .update_q(&self.q)
+                    .and_then(|_| solver.update_b(&self.bounds))
                     .map_err(|e| AllocationError::Solver(format!("{e:?}")))?;
                 solver.solve();
                 match solver.solution.status {
@@ -213,7 +237,7 @@ impl Allocator {
                     s => return Err(AllocationError::Solver(format!("{s:?}"))),
                 }
                 for ((o, x), l) in out.iter_mut().zip(&solver.solution.x).zip(&self.f_max) {
-                    *o = x.clamp(-l, *l);
+                    *o = (x * scale).clamp(-l, *l);
                 }
             }
         }
