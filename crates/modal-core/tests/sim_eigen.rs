@@ -12,8 +12,8 @@ use modal_core::design::place::PlaceOptions;
 use modal_core::model::Dof;
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
 use modal_core::sim::{
-    simulate, simulate_outputs, ChirpKind, Control, Integrator, Method, Recorder, Scenario, Signal, SimError,
-    SimOptions,
+    simulate, simulate_outputs, simulate_outputs_into, Channels, ChirpKind, Control, Integrator, Method, Recorder,
+    Scenario, Signal, SimError, SimOptions,
 };
 use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 
@@ -171,4 +171,65 @@ fn nonlinear_or_sampled_requests_are_refused() {
     let bad_k = Mat::<f64>::zeros(1, 3);
     let e = simulate_outputs(&plant, &sc, &opts, control(1, &bad_k, &l), &mut sink).unwrap_err();
     assert!(matches!(e, SimError::Invalid(_)), "{e}");
+}
+
+/// The buffer variant: sensors bit-equal to the closure variant, and the
+/// forces, plant states, observer estimates and disturbances it records
+/// against ode8 at dt/2 (x0 and x_hat0 set, decimation 3).
+#[test]
+fn buffers_with_forces_and_states_match_ode8() {
+    let (plant, k, l) = setup();
+    let (dt, n, dec) = (1e-4, 20_000, 3);
+    let chirp = [Signal::Chirp {
+        amplitude: 1.0,
+        f0_hz: 2.0,
+        f1_hz: 100.0,
+        t1: 100.0,
+        kind: ChirpKind::Linear,
+        t0: 0.0,
+    }];
+    let x0: Vec<f64> = (0..plant.n_states()).map(|i| 1e-5 * ((i % 3) as f64 - 1.0)).collect();
+    let xh0 = [2e-5, -1e-5];
+    let sc = Scenario {
+        disturbances: &chirp,
+        x0: Some(&x0),
+        x_hat0: Some(&xh0),
+    };
+    let mut opts = SimOptions::new(dt, n, Integrator::Exact);
+    opts.decimation = dec;
+    let n_rec = n.div_ceil(dec);
+    let (nz, nu) = (plant.n_states(), 1);
+    let width = 1 + nu + nz + 2;
+    let channels = Channels {
+        forces: true,
+        states: true,
+    };
+    let mut rows = vec![0.0; n_rec * width];
+    let mut w = vec![0.0; n_rec];
+    simulate_outputs_into(&plant, &sc, &opts, control(0, &k, &l), channels, &mut rows, &mut w).unwrap();
+    let mut y = Vec::new();
+    simulate_outputs(&plant, &sc, &opts, control(0, &k, &l), &mut |_, v| y.push(v[0])).unwrap();
+    assert_eq!(y.len(), n_rec);
+    assert!(y.iter().zip(rows.chunks_exact(width)).all(|(a, r)| a.to_bits() == r[0].to_bits()));
+    // Wrong buffer sizes are refused before any work.
+    let mut short = vec![0.0; n_rec * width - 1];
+    let e = simulate_outputs_into(&plant, &sc, &opts, control(0, &k, &l), channels, &mut short, &mut w).unwrap_err();
+    assert!(matches!(e, SimError::Shape { .. }), "{e}");
+    let mut ro = SimOptions::new(dt / 2.0, 2 * n, Integrator::RungeKutta(Method::DormandPrince8));
+    ro.decimation = 2 * dec;
+    let mut rec = Recorder::default();
+    simulate(&plant, &[], &sc, &ro, control(0, &k, &l), &mut rec).unwrap();
+    assert_eq!(rec.len(), n_rec);
+    let col = |off: usize, m: usize| -> Vec<f64> { rows.chunks_exact(width).flat_map(|r| r[off..off + m].to_vec()).collect() };
+    for (what, ours, reference, tol) in [
+        ("y", col(0, 1), rec.y.clone(), 1e-9),
+        ("u", col(1, nu), rec.u.clone(), 1e-9),
+        ("x", col(1 + nu, nz), rec.x.clone(), 1e-9),
+        ("x_hat", col(1 + nu + nz, 2), rec.x_hat.clone(), 1e-9),
+        ("w", w.clone(), rec.w.clone(), 1e-10),
+    ] {
+        let e = max_err_over_peak(&ours, &reference);
+        println!("{what}: {e:.2e}");
+        assert!(e < tol, "{what}: {e:e}");
+    }
 }

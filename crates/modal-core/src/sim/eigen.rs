@@ -58,31 +58,46 @@ fn phi123(z: c64) -> [c64; 3] {
     }
 }
 
+/// Coordinates handled together in the stepper's inner loops (four f64:
+/// two SSE2 registers, or one AVX register when the target has it).
+const LANES: usize = 4;
+
+/// One group of [`LANES`] coordinates.
+type Lane = [f64; LANES];
+
 /// The loop z' = A z + B w, y = C z + D w stepped exactly in the
 /// eigenbasis of A with a quadratic hold of w over each step of `dt`.
-/// Coordinates are stored as separate real and imaginary arrays so the
+///
+/// The stored state is not xi = V^-1 z but eta_k = xi_k - G1 w(t_k), where
+/// G1 weights w(t_k + dt) in the hold: then
+/// eta_(k+1) = E eta_k + (E G1 + G0) w(t_k) + Gm w(t_k + dt/2)
+/// (exactly the same recurrence, one input sample fewer per step), and
+/// y_k = C V eta_k + (D + C V G1) w(t_k). Coordinates are stored as real
+/// and imaginary groups of [`LANES`] (padded with zero coordinates) so the
 /// inner loops vectorise; no allocation after construction.
 #[derive(Clone, Debug)]
 pub struct EigenStepper {
     n_w: usize,
     n_y: usize,
-    /// e^(lambda_i dt) of the kept coordinates.
-    e_re: Vec<f64>,
-    e_im: Vec<f64>,
-    /// (n_keep, n_w) weights of w(t_k), w(t_k + dt/2), w(t_k + dt), row-major.
-    g_re: [Vec<f64>; 3],
-    g_im: [Vec<f64>; 3],
-    /// (n_y, n_keep) factor * C V, row-major (factor 2 for a pair).
-    c_re: Vec<f64>,
-    c_im: Vec<f64>,
-    /// (n_y, n_w) D, row-major.
+    /// Kept (complex) coordinates, before padding.
+    n_keep: usize,
+    /// Per group of coordinates, 2 + 4 n_w lanes: Re and Im of
+    /// e^(lambda dt), then per input j Re and Im of E G1 + G0 (weight of
+    /// w_j(t_k)) and of Gm (weight of w_j(t_k + dt/2)).
+    coef: Vec<Lane>,
+    /// (n_y, groups, 2) lanes: Re and Im of factor * C V (factor 2 for a pair).
+    c: Vec<Lane>,
+    /// (n_y, n_w) D + Re(factor C V G1), row-major.
     d: Vec<f64>,
+    /// (n_keep, n_w) G1 (to set the state), row-major.
+    g1_re: Vec<f64>,
+    g1_im: Vec<f64>,
     /// (n_keep, n) rows of V^-1 (to set the state).
     vinv_re: Vec<f64>,
     vinv_im: Vec<f64>,
-    /// The state xi of the kept coordinates.
-    xi_re: Vec<f64>,
-    xi_im: Vec<f64>,
+    /// The state eta, per group.
+    eta_re: Vec<Lane>,
+    eta_im: Vec<Lane>,
 }
 
 impl EigenStepper {
@@ -176,6 +191,8 @@ impl EigenStepper {
             )));
         }
         let nk = keep.len();
+        let groups = nk.div_ceil(LANES);
+        let stride = 2 + 4 * n_w;
         // With v, vinv of A_b: V^-1 B = vinv (D^-1 B), C V = (C D) v.
         let bc = Mat::<c64>::from_fn(n, n_w, |i, j| c64::new(b[(i, j)] / dsc[i], 0.0));
         let vib = &vinv * &bc;
@@ -184,43 +201,50 @@ impl EigenStepper {
         let mut st = Self {
             n_w,
             n_y,
-            e_re: vec![0.0; nk],
-            e_im: vec![0.0; nk],
-            g_re: [vec![0.0; nk * n_w], vec![0.0; nk * n_w], vec![0.0; nk * n_w]],
-            g_im: [vec![0.0; nk * n_w], vec![0.0; nk * n_w], vec![0.0; nk * n_w]],
-            c_re: vec![0.0; n_y * nk],
-            c_im: vec![0.0; n_y * nk],
+            n_keep: nk,
+            coef: vec![[0.0; LANES]; groups * stride],
+            c: vec![[0.0; LANES]; n_y * groups * 2],
             d: (0..n_y).flat_map(|i| (0..n_w).map(move |j| d[(i, j)])).collect(),
+            g1_re: vec![0.0; nk * n_w],
+            g1_im: vec![0.0; nk * n_w],
             vinv_re: vec![0.0; nk * n],
             vinv_im: vec![0.0; nk * n],
-            xi_re: vec![0.0; nk],
-            xi_im: vec![0.0; nk],
+            eta_re: vec![[0.0; LANES]; groups],
+            eta_im: vec![[0.0; LANES]; groups],
         };
         for (q, &(l, _, pair)) in keep.iter().enumerate() {
+            let (grp, lane) = (q / LANES, q % LANES);
             let z = l * dt;
             let e = c64::new(z.re.exp() * z.im.cos(), z.re.exp() * z.im.sin());
-            st.e_re[q] = e.re;
-            st.e_im[q] = e.im;
+            let base = grp * stride;
+            st.coef[base][lane] = e.re;
+            st.coef[base + 1][lane] = e.im;
             let [p1, p2, p3] = phi123(z);
             // Quadratic through w0, wm, w1: c0 = w0, c1 = -3 w0 + 4 wm - w1,
             // c2 = 2 w0 - 4 wm + 2 w1, weighted by h phi1, h phi2, 2 h phi3.
-            let weights = [
-                (p1 - p2 * 3.0 + p3 * 4.0) * dt,
-                (p2 * 4.0 - p3 * 8.0) * dt,
-                (p3 * 4.0 - p2) * dt,
-            ];
+            let w0g = (p1 - p2 * 3.0 + p3 * 4.0) * dt;
+            let wmg = (p2 * 4.0 - p3 * 8.0) * dt;
+            let w1g = (p3 * 4.0 - p2) * dt;
+            let factor = if pair { 2.0 } else { 1.0 };
             for j in 0..n_w {
                 let bj = vib[(q, j)];
-                for (h, wgt) in weights.iter().enumerate() {
-                    let g = *wgt * bj;
-                    st.g_re[h][q * n_w + j] = g.re;
-                    st.g_im[h][q * n_w + j] = g.im;
+                let g1 = w1g * bj;
+                let h = e * g1 + w0g * bj;
+                let gm = wmg * bj;
+                let at = base + 2 + 4 * j;
+                for (k, x) in [h.re, h.im, gm.re, gm.im].into_iter().enumerate() {
+                    st.coef[at + k][lane] = x;
+                }
+                st.g1_re[q * n_w + j] = g1.re;
+                st.g1_im[q * n_w + j] = g1.im;
+                for i in 0..n_y {
+                    st.d[i * n_w + j] += factor * (cv[(i, q)] * g1).re;
                 }
             }
-            let factor = if pair { 2.0 } else { 1.0 };
             for i in 0..n_y {
-                st.c_re[i * nk + q] = factor * cv[(i, q)].re;
-                st.c_im[i * nk + q] = factor * cv[(i, q)].im;
+                let at = (i * groups + grp) * 2;
+                st.c[at][lane] = factor * cv[(i, q)].re;
+                st.c[at + 1][lane] = factor * cv[(i, q)].im;
             }
             for j in 0..n {
                 st.vinv_re[q * n + j] = vinv[(q, j)].re / dsc[j];
@@ -233,21 +257,27 @@ impl EigenStepper {
     /// Number of stepped (complex) coordinates: real eigenvalues plus one
     /// per conjugate pair.
     pub fn n_coordinates(&self) -> usize {
-        self.e_re.len()
+        self.n_keep
     }
 
-    /// Sets the loop state z (length n).
-    pub fn set_state(&mut self, z: &[f64]) {
-        let n = self.vinv_re.len() / self.e_re.len().max(1);
+    /// Sets the loop state z (length n) at a time where the disturbances
+    /// are `w` (length n_w).
+    pub fn set_state(&mut self, z: &[f64], w: &[f64]) {
+        let n = self.vinv_re.len() / self.n_keep.max(1);
         assert_eq!(z.len(), n, "state length");
-        for q in 0..self.e_re.len() {
+        assert_eq!(w.len(), self.n_w, "disturbance length");
+        for q in 0..self.n_keep {
             let (mut re, mut im) = (0.0, 0.0);
             for (j, &x) in z.iter().enumerate() {
                 re += self.vinv_re[q * n + j] * x;
                 im += self.vinv_im[q * n + j] * x;
             }
-            self.xi_re[q] = re;
-            self.xi_im[q] = im;
+            for (j, &x) in w.iter().enumerate() {
+                re -= self.g1_re[q * self.n_w + j] * x;
+                im -= self.g1_im[q * self.n_w + j] * x;
+            }
+            self.eta_re[q / LANES][q % LANES] = re;
+            self.eta_im[q / LANES][q % LANES] = im;
         }
     }
 
@@ -257,76 +287,88 @@ impl EigenStepper {
     /// input from w is L D_w w, bounded).
     pub fn kick_plant(&mut self, j: usize, area: f64, b: MatRef<'_, f64>, n_plant: usize) {
         let n = b.nrows();
-        for q in 0..self.e_re.len() {
+        for q in 0..self.n_keep {
             let (mut re, mut im) = (0.0, 0.0);
             for i in 0..n_plant {
                 re += self.vinv_re[q * n + i] * b[(i, j)];
                 im += self.vinv_im[q * n + i] * b[(i, j)];
             }
-            self.xi_re[q] += re * area;
-            self.xi_im[q] += im * area;
+            self.eta_re[q / LANES][q % LANES] += re * area;
+            self.eta_im[q / LANES][q % LANES] += im * area;
         }
     }
 
-    /// y = C z + D w at the current state (`w` of length n_w, `y` n_y).
+    /// y = C z + D w at the current state, `w` = w(t_k) (length n_w), `y`
+    /// of length n_y.
     #[inline]
     pub fn output(&self, w: &[f64], y: &mut [f64]) {
-        let nk = self.e_re.len();
-        for (i, yi) in y.iter_mut().enumerate().take(self.n_y) {
-            let cr = &self.c_re[i * nk..(i + 1) * nk];
-            let ci = &self.c_im[i * nk..(i + 1) * nk];
-            let mut acc = 0.0;
-            for q in 0..nk {
-                acc += cr[q] * self.xi_re[q] - ci[q] * self.xi_im[q];
+        let (groups, nw) = (self.eta_re.len(), self.n_w);
+        for (i, (yi, ci)) in y.iter_mut().zip(self.c.chunks_exact(2 * groups)).enumerate() {
+            let mut acc = [0.0; LANES];
+            for (cg, (er, ei)) in ci.chunks_exact(2).zip(self.eta_re.iter().zip(&self.eta_im)) {
+                for l in 0..LANES {
+                    acc[l] += cg[0][l] * er[l] - cg[1][l] * ei[l];
+                }
             }
-            for (dj, wj) in self.d[i * self.n_w..(i + 1) * self.n_w].iter().zip(w) {
-                acc += dj * wj;
+            let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            for (dj, wj) in self.d[i * nw..(i + 1) * nw].iter().zip(w) {
+                s += dj * wj;
             }
-            *yi = acc;
+            *yi = s;
         }
     }
 
-    /// One step from t_k to t_k + dt with w(t_k) = `w0`, w(t_k + dt/2) =
-    /// `wm`, w(t_k + dt) = `w1`.
+    /// One step from t_k to t_k + dt with w(t_k) = `w0` and w(t_k + dt/2)
+    /// = `wm` (w(t_k + dt) enters through the state; see the type's doc).
     #[inline]
-    pub fn step(&mut self, w0: &[f64], wm: &[f64], w1: &[f64]) {
-        let nw = self.n_w;
-        for q in 0..self.e_re.len() {
-            let (xr, xi) = (self.xi_re[q], self.xi_im[q]);
-            let mut re = self.e_re[q] * xr - self.e_im[q] * xi;
-            let mut im = self.e_re[q] * xi + self.e_im[q] * xr;
-            for (h, w) in [w0, wm, w1].into_iter().enumerate() {
-                let gr = &self.g_re[h][q * nw..(q + 1) * nw];
-                let gi = &self.g_im[h][q * nw..(q + 1) * nw];
-                for j in 0..nw {
-                    re += gr[j] * w[j];
-                    im += gi[j] * w[j];
+    pub fn step(&mut self, w0: &[f64], wm: &[f64]) {
+        let nw = w0.len();
+        assert!(nw == self.n_w && wm.len() == nw, "disturbance length");
+        for (cf, (er, ei)) in self
+            .coef
+            .chunks_exact(2 + 4 * nw)
+            .zip(self.eta_re.iter_mut().zip(self.eta_im.iter_mut()))
+        {
+            let (xr, xi) = (*er, *ei);
+            let (fr, fi) = (cf[0], cf[1]);
+            let (mut nr, mut ni) = ([0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                nr[l] = fr[l] * xr[l] - fi[l] * xi[l];
+                ni[l] = fr[l] * xi[l] + fi[l] * xr[l];
+            }
+            for j in 0..nw {
+                let (a, m) = (w0[j], wm[j]);
+                let g = &cf[2 + 4 * j..6 + 4 * j];
+                for l in 0..LANES {
+                    nr[l] += g[0][l] * a + g[2][l] * m;
+                    ni[l] += g[1][l] * a + g[3][l] * m;
                 }
             }
-            self.xi_re[q] = re;
-            self.xi_im[q] = im;
+            *er = nr;
+            *ei = ni;
         }
     }
 }
 
-/// Samples of one [`Signal`] at t_j = (j / 2) dt, j = 0, 1, 2, ... (the
-/// half-step grid of [`EigenStepper`]). Sines and linear chirps are advanced
-/// by the rotation recurrence z_(j+1) = z_j r_j, r_(j+1) = r_j c on
-/// z_j = e^(i phase_j) (two complex products instead of a `sin`), re-anchored
-/// with `sin_cos` every [`SignalGrid::RESYNC`] samples so rounding cannot
-/// accumulate (difference from [`Signal::value`] below 1e-10 of the
-/// amplitude over 2e6 samples; the exact `sin` of a phase of 3e4 rad is
-/// itself uncertain by 7e-12). Every other signal calls [`Signal::value`].
+/// Samples of one [`Signal`] at t_n = (n + `offset`) dt, n = 0, 1, 2, ...
+/// ([`EigenStepper`] uses offsets 0 and 1/2). Sines and linear chirps are
+/// advanced by the rotation recurrence z_(n+1) = z_n r_n, r_(n+1) = r_n c
+/// on z_n = e^(i phase_n) (two complex products instead of a `sin`),
+/// re-anchored with `sin_cos` every [`SignalGrid::RESYNC`] samples so
+/// rounding cannot accumulate (difference from [`Signal::value`] below
+/// 1e-10 of the amplitude over 1e6 samples; the exact `sin` of a phase of
+/// 3e4 rad is itself uncertain by 7e-12). Every other signal calls
+/// [`Signal::value`].
 #[derive(Clone, Debug)]
 pub struct SignalGrid<'a> {
     signal: &'a Signal,
-    half_dt: f64,
     dt: f64,
-    j: usize,
+    offset: f64,
+    n: usize,
     /// Quadratic phase p0 + p1 s + p2 s^2 (s = t - t0) and amplitude, for
     /// a sine or a linear chirp.
     phase: Option<(f64, f64, f64, f64, f64)>,
-    /// e^(i phase_j), e^(i (phase_(j+1) - phase_j)), e^(i second difference).
+    /// e^(i phase_n), e^(i (phase_(n+1) - phase_n)), e^(i second difference).
     z: c64,
     r: c64,
     c: c64,
@@ -338,8 +380,9 @@ impl<'a> SignalGrid<'a> {
     /// Samples between re-anchorings of the recurrence.
     pub const RESYNC: usize = 64;
 
-    /// The grid of `signal` with step `dt` (s): samples every dt / 2.
-    pub fn new(signal: &'a Signal, dt: f64) -> Self {
+    /// The grid of `signal` at t_n = (n + `offset`) `dt` (s); t_n is
+    /// bit-equal to n dt for offset 0.
+    pub fn new(signal: &'a Signal, dt: f64, offset: f64) -> Self {
         let phase = match *signal {
             Signal::Sine {
                 amplitude,
@@ -371,9 +414,9 @@ impl<'a> SignalGrid<'a> {
         };
         Self {
             signal,
-            half_dt: 0.5 * dt,
             dt,
-            j: 0,
+            offset,
+            n: 0,
             phase,
             z: c64::new(1.0, 0.0),
             r: c64::new(1.0, 0.0),
@@ -387,33 +430,91 @@ impl<'a> SignalGrid<'a> {
         c64::new(c, s)
     }
 
-    /// The next sample (the first call gives t = 0).
+    /// The next sample (the first call gives t = offset dt).
     #[inline]
     pub fn next_value(&mut self) -> f64 {
-        let j = self.j;
-        self.j += 1;
-        // t_j = (j / 2) dt, bit-equal to k dt at the integer steps j = 2k.
-        let t = (j as f64 * 0.5) * self.dt;
+        let n = self.n;
+        self.n += 1;
+        let t = (n as f64 + self.offset) * self.dt;
         let Some((amp, t0, p0, p1, p2)) = self.phase else {
             return self.signal.value(t);
         };
         if t < t0 {
-            self.sync_at = j + 1;
+            self.sync_at = n + 1;
             return 0.0;
         }
-        if j >= self.sync_at {
+        if n >= self.sync_at {
             let s = t - t0;
-            let h = self.half_dt;
+            let h = self.dt;
             self.z = Self::cis(p0 + p1 * s + p2 * s * s);
             self.r = Self::cis(p1 * h + p2 * (2.0 * s * h + h * h));
             self.c = Self::cis(2.0 * p2 * h * h);
-            self.sync_at = j + Self::RESYNC;
+            self.sync_at = n + Self::RESYNC;
         }
         let v = amp * self.z.im;
         self.z *= self.r;
         self.r *= self.c;
         v
     }
+}
+
+/// What the eigenbasis path records at each kept step, in this order in
+/// each row: the sensors (n_y, always), the actuator forces u (n_u, N)
+/// when `forces`, the loop state z = [x; x_hat] (2N + 2 m_o) when `states`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Channels {
+    /// Record the actuator forces (N).
+    pub forces: bool,
+    /// Record the plant state [eta; eta_dot] and the observer estimate.
+    pub states: bool,
+}
+
+/// The LTI loop of `control` as (A, B, C, D) with C, D stacked for
+/// `channels`, and the observer's state count.
+type LtiLoop = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, usize);
+
+fn lti_loop(plant: &ModalPlant, control: Control<'_>, channels: Channels) -> Result<LtiLoop, SimError> {
+    let cl_err = |e: ClosedLoopError| SimError::Invalid(e.to_string());
+    let nu = plant.actuator_names().len();
+    let (a, b, c, d, c_u) = match control {
+        Control::Open => {
+            let ss = plant.matrices();
+            let n = ss.a.nrows();
+            (ss.a, ss.b_w, ss.c, ss.d_w, Mat::zeros(nu, n))
+        }
+        Control::StateFeedback { modes, k } => {
+            let cl = closed_loop(plant, modes, k, None).map_err(cl_err)?;
+            (cl.a, cl.b_w, cl.c_y, cl.d_y, cl.c_u)
+        }
+        Control::Observer { modes, k, l } => {
+            let cl = closed_loop(plant, modes, k, Some(l)).map_err(cl_err)?;
+            (cl.a, cl.b_w, cl.c_y, cl.d_y, cl.c_u)
+        }
+        Control::Discrete { .. } => {
+            return Err(SimError::Invalid(
+                "simulate_outputs needs a continuous loop; a discrete controller runs in simulate".into(),
+            ))
+        }
+    };
+    let n_obs = a.nrows() - plant.n_states();
+    let (nz, ny, nw) = (a.nrows(), c.nrows(), b.ncols());
+    let rows = ny + if channels.forces { nu } else { 0 } + if channels.states { nz } else { 0 };
+    let cs = Mat::from_fn(rows, nz, |i, j| {
+        if i < ny {
+            c[(i, j)]
+        } else if channels.forces && i < ny + nu {
+            c_u[(i - ny, j)]
+        } else {
+            let r = i - ny - if channels.forces { nu } else { 0 };
+            if r == j {
+                1.0
+            } else {
+                0.0
+            }
+        }
+    });
+    let ds = Mat::from_fn(rows, nw, |i, j| if i < ny { d[(i, j)] } else { 0.0 });
+    Ok((a, b, cs, ds, n_obs))
 }
 
 /// Runs the closed loop of `plant` under a *linear* `control` (open loop,
@@ -426,13 +527,77 @@ impl<'a> SignalGrid<'a> {
 /// estimate, a throughput benchmark): the states are never formed. The
 /// integrator in `options` must be [`Integrator::Exact`]; saturation,
 /// noise and discrete controllers make the loop nonlinear or sampled and
-/// are refused (use [`simulate`](super::simulate)). Deterministic to the bit.
+/// are refused (use [`simulate`](super::simulate)). Deterministic to the
+/// bit. [`simulate_outputs_into`] writes into buffers instead (faster: no
+/// call per sample) and can record forces and states too.
 pub fn simulate_outputs(
     plant: &ModalPlant,
     scenario: &Scenario<'_>,
     options: &SimOptions,
     control: Control<'_>,
     out: &mut dyn FnMut(usize, &[f64]),
+) -> Result<(), SimError> {
+    run(plant, scenario, options, control, Channels::default(), &mut |k, y, _| out(k, y))
+}
+
+/// [`simulate_outputs`] into preallocated row-major buffers: `rows` (n_rec,
+/// n_y [+ n_u] [+ 2N + 2 m_o]) as selected by `channels` (see
+/// [`Channels`]), and `w` (n_rec, n_w) the disturbances w(t_k) (or empty:
+/// not recorded), with n_rec = ceil(n_steps / decimation) kept steps
+/// t_k = k dt, k = 0, decimation, 2 decimation, ...
+pub fn simulate_outputs_into(
+    plant: &ModalPlant,
+    scenario: &Scenario<'_>,
+    options: &SimOptions,
+    control: Control<'_>,
+    channels: Channels,
+    rows: &mut [f64],
+    w: &mut [f64],
+) -> Result<(), SimError> {
+    let n_rec = options.n_steps.div_ceil(options.decimation.max(1));
+    let nw = plant.disturbance_names().len();
+    let n_obs = match control {
+        Control::Observer { modes, .. } => 2 * modes.len(),
+        _ => 0,
+    };
+    let width = plant.sensor_names().len()
+        + if channels.forces { plant.actuator_names().len() } else { 0 }
+        + if channels.states { plant.n_states() + n_obs } else { 0 };
+    if rows.len() != n_rec * width {
+        return Err(SimError::Shape {
+            what: "output buffer rows",
+            expected: format!("{n_rec} x {width}"),
+            got: rows.len().to_string(),
+        });
+    }
+    if !w.is_empty() && w.len() != n_rec * nw {
+        return Err(SimError::Shape {
+            what: "disturbance buffer w",
+            expected: format!("{n_rec} x {nw} or empty"),
+            got: w.len().to_string(),
+        });
+    }
+    let (mut ry, mut rw) = (rows.chunks_exact_mut(width.max(1)), w.chunks_exact_mut(nw.max(1)));
+    run(plant, scenario, options, control, channels, &mut |_, y, wk| {
+        if let Some(r) = ry.next() {
+            r.copy_from_slice(y);
+        }
+        if let Some(r) = rw.next() {
+            r.copy_from_slice(wk);
+        }
+    })
+}
+
+/// The checks, the loop assembly and the stepping shared by
+/// [`simulate_outputs`] and [`simulate_outputs_into`]: `emit(k, row, w_k)`
+/// for every kept step.
+fn run<F: FnMut(usize, &[f64], &[f64])>(
+    plant: &ModalPlant,
+    scenario: &Scenario<'_>,
+    options: &SimOptions,
+    control: Control<'_>,
+    channels: Channels,
+    emit: &mut F,
 ) -> Result<(), SimError> {
     if options.integrator != Integrator::Exact {
         return Err(SimError::Invalid(
@@ -455,28 +620,7 @@ pub fn simulate_outputs(
             got: scenario.disturbances.len().to_string(),
         });
     }
-    let cl_err = |e: ClosedLoopError| SimError::Invalid(e.to_string());
-    let (lti, n_obs) = match control {
-        Control::Open => {
-            let ss = plant.matrices();
-            ((ss.a, ss.b_w, ss.c, ss.d_w), 0)
-        }
-        Control::StateFeedback { modes, k } => {
-            let cl = closed_loop(plant, modes, k, None).map_err(cl_err)?;
-            ((cl.a, cl.b_w, cl.c_y, cl.d_y), 0)
-        }
-        Control::Observer { modes, k, l } => {
-            let cl = closed_loop(plant, modes, k, Some(l)).map_err(cl_err)?;
-            let no = cl.a.nrows() - plant.n_states();
-            ((cl.a, cl.b_w, cl.c_y, cl.d_y), no)
-        }
-        Control::Discrete { .. } => {
-            return Err(SimError::Invalid(
-                "simulate_outputs needs a continuous loop; a discrete controller runs in simulate".into(),
-            ))
-        }
-    };
-    let (a, b, c, d) = lti;
+    let (a, b, c, d, n_obs) = lti_loop(plant, control, channels)?;
     let mut stepper = EigenStepper::new(a.as_ref(), b.as_ref(), c.as_ref(), d.as_ref(), options.dt)?;
     let n = plant.n_states();
     let mut z0 = vec![0.0; n + n_obs];
@@ -492,15 +636,10 @@ pub fn simulate_outputs(
         }
         z0[n..].copy_from_slice(xh0);
     }
-    stepper.set_state(&z0);
-    let zero = Signal::Zero;
-    let mut grids: Vec<SignalGrid<'_>> = (0..nw)
-        .map(|j| SignalGrid::new(scenario.disturbances.get(j).unwrap_or(&zero), options.dt))
-        .collect();
     let dt = options.dt;
     // Impulses kick the velocities by B_w area; in loop coordinates that is
     // column j of B (the observer part of B carries L D_w, zero for a Dirac).
-    let kicks: Vec<(usize, usize, f64)> = scenario
+    let mut kicks: Vec<(usize, usize, f64)> = scenario
         .disturbances
         .iter()
         .enumerate()
@@ -509,30 +648,81 @@ pub fn simulate_outputs(
                 .map(|(t0, area)| (j, (t0 / dt - 1e-9).ceil().max(0.0) as usize, area))
         })
         .collect();
-    let mut w0: Vec<f64> = grids.iter_mut().map(|g| g.next_value()).collect();
-    let mut wm = vec![0.0; nw];
-    let mut w1 = vec![0.0; nw];
-    let mut y = vec![0.0; c.nrows()];
-    for k in 0..options.n_steps {
-        for &(j, ks, area) in &kicks {
-            if ks == k {
-                stepper.kick_plant(j, area, b.as_ref(), n);
-            }
-        }
-        if k % options.decimation == 0 {
-            stepper.output(&w0, &mut y);
-            out(k, &y);
-        }
-        for (g, (m, e)) in grids.iter_mut().zip(wm.iter_mut().zip(w1.iter_mut())) {
-            *m = g.next_value();
-            *e = g.next_value();
-        }
-        stepper.step(&w0, &wm, &w1);
-        core::mem::swap(&mut w0, &mut w1);
+    kicks.sort_by_key(|&(j, k, _)| (k, j));
+    let zero = Signal::Zero;
+    let grid = |offset: f64| -> Vec<SignalGrid<'_>> {
+        (0..nw)
+            .map(|j| SignalGrid::new(scenario.disturbances.get(j).unwrap_or(&zero), dt, offset))
+            .collect()
+    };
+    let lp = Stepping {
+        b: b.as_ref(),
+        n_plant: n,
+        kicks: &kicks,
+        n_steps: options.n_steps,
+        decimation: options.decimation,
+    };
+    let (mut on_step, mut mid_step) = (grid(0.0), grid(0.5));
+    // One input (the usual case) gets its own copy of the loop with the
+    // input count a constant; any other count runs the general one.
+    match nw {
+        1 => lp.drive::<1, F>(&mut stepper, &z0, &mut on_step, &mut mid_step, emit),
+        _ => lp.drive::<0, F>(&mut stepper, &z0, &mut on_step, &mut mid_step, emit),
     }
     Ok(())
 }
 
+/// The fixed part of one eigenbasis run.
+struct Stepping<'a> {
+    b: MatRef<'a, f64>,
+    n_plant: usize,
+    /// (input, step, area) of each impulse, by step.
+    kicks: &'a [(usize, usize, f64)],
+    n_steps: usize,
+    decimation: usize,
+}
+
+impl Stepping<'_> {
+    /// Steps from z0 through every step; `NW` is the input count, or 0 for
+    /// "read it from the stepper".
+    #[inline(always)]
+    fn drive<const NW: usize, F: FnMut(usize, &[f64], &[f64])>(
+        &self,
+        st: &mut EigenStepper,
+        z0: &[f64],
+        on_step: &mut [SignalGrid<'_>],
+        mid_step: &mut [SignalGrid<'_>],
+        emit: &mut F,
+    ) {
+        let nw = if NW == 0 { st.n_w } else { NW };
+        let (on_step, mid_step) = (&mut on_step[..nw], &mut mid_step[..nw]);
+        let mut w0v: Vec<f64> = on_step.iter_mut().map(|g| g.next_value()).collect();
+        let mut wmv = vec![0.0; nw];
+        // Slices of length nw: a constant in the one-input copy.
+        let (w0, wm) = (&mut w0v[..nw], &mut wmv[..nw]);
+        let mut y = vec![0.0; st.n_y];
+        st.set_state(z0, &w0);
+        let (mut next_kick, mut next_out) = (0, 0);
+        for k in 0..self.n_steps {
+            while let Some(&(j, _, area)) = self.kicks.get(next_kick).filter(|kick| kick.1 == k) {
+                st.kick_plant(j, area, self.b, self.n_plant);
+                next_kick += 1;
+            }
+            if k == next_out {
+                st.output(w0, &mut y);
+                emit(k, &y, w0);
+                next_out += self.decimation;
+            }
+            for (m, g) in wm.iter_mut().zip(mid_step.iter_mut()) {
+                *m = g.next_value();
+            }
+            st.step(w0, wm);
+            for (v, g) in w0.iter_mut().zip(on_step.iter_mut()) {
+                *v = g.next_value();
+            }
+        }
+    }
+}
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -559,13 +749,15 @@ mod tests {
         };
         let dt = 1e-4;
         for sig in [&chirp, &sine, &step] {
-            let mut g = SignalGrid::new(sig, dt);
-            let mut worst: f64 = 0.0;
-            for j in 0..2_000_000usize {
-                let t = (j as f64 * 0.5) * dt;
-                worst = worst.max((g.next_value() - sig.value(t)).abs());
+            for offset in [0.0, 0.5] {
+                let mut g = SignalGrid::new(sig, dt, offset);
+                let mut worst: f64 = 0.0;
+                for n in 0..1_000_000usize {
+                    let t = (n as f64 + offset) * dt;
+                    worst = worst.max((g.next_value() - sig.value(t)).abs());
+                }
+                assert!(worst < 1e-10, "{sig:?} offset {offset}: {worst:e}");
             }
-            assert!(worst < 1e-10, "{sig:?}: {worst:e}");
         }
     }
 
@@ -596,18 +788,20 @@ mod tests {
         let c = Mat::from_fn(1, 1, |_, _| 1.0);
         let d = Mat::<f64>::zeros(1, 1);
         let mut st = EigenStepper::new(a.as_ref(), b.as_ref(), c.as_ref(), d.as_ref(), dt).unwrap();
-        st.set_state(&[1.0]);
-        // w = t^2: z(t) = e^(lam t) (1 + 2/lam^3) - t^2/lam - 2t/lam^2 - 2/lam^3.
-        let w = |t: f64| t * t;
+        // w = 1 + t^2 (w(0) != 0, so the shifted state eta = xi - G1 w is
+        // exercised): z(t) = e^(lam t) (1 + 1/lam + 2/lam^3) - (1 + t^2)/lam - 2t/lam^2 - 2/lam^3.
+        let w = |t: f64| 1.0 + t * t;
+        st.set_state(&[1.0], &[w(0.0)]);
         let mut y = [0.0];
         for k in 0..40 {
             let t = k as f64 * dt;
-            st.step(&[w(t)], &[w(t + dt / 2.0)], &[w(t + dt)]);
+            st.step(&[w(t)], &[w(t + dt / 2.0)]);
         }
-        st.output(&[0.0], &mut y);
         let t = 40.0 * dt;
+        st.output(&[w(t)], &mut y);
         let l3 = lam * lam * lam;
-        let exact = (lam * t).exp() * (1.0 + 2.0 / l3) - t * t / lam - 2.0 * t / (lam * lam) - 2.0 / l3;
+        let exact =
+            (lam * t).exp() * (1.0 + 1.0 / lam + 2.0 / l3) - (1.0 + t * t) / lam - 2.0 * t / (lam * lam) - 2.0 / l3;
         assert!((y[0] - exact).abs() < 1e-13 * exact.abs(), "{} vs {exact}", y[0]);
         // Undamped oscillator x'' = -4 x from x = 1: x(t) = cos 2t.
         let a = Mat::from_fn(2, 2, |i, j| [[0.0, 1.0], [-4.0, 0.0]][i][j]);
@@ -615,9 +809,9 @@ mod tests {
         let c = Mat::from_fn(1, 2, |_, j| if j == 0 { 1.0 } else { 0.0 });
         let mut st = EigenStepper::new(a.as_ref(), b.as_ref(), c.as_ref(), d.as_ref(), dt).unwrap();
         assert_eq!(st.n_coordinates(), 1);
-        st.set_state(&[1.0, 0.0]);
+        st.set_state(&[1.0, 0.0], &[0.0]);
         for _ in 0..100 {
-            st.step(&[0.0], &[0.0], &[0.0]);
+            st.step(&[0.0], &[0.0]);
         }
         st.output(&[0.0], &mut y);
         assert!((y[0] - (2.0 * 100.0 * dt).cos()).abs() < 1e-13, "{}", y[0]);

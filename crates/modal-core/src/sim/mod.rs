@@ -17,7 +17,7 @@ pub use closed_loop_sim::{
     simulate, Control, Integrator, NullSink, OutputRow, Recorder, Sample, Scenario, SimOptions, Sink,
 };
 pub use controller::{DiscreteDesign, DiscreteObserverGain, DynController};
-pub use eigen::{simulate_outputs, EigenStepper, SignalGrid};
+pub use eigen::{simulate_outputs, simulate_outputs_into, Channels, EigenStepper, SignalGrid};
 pub use integrators::{Method, OdeSystem, RungeKutta, Tableau};
 pub use signals::{ChirpKind, Noise, Signal};
 
