@@ -7,8 +7,8 @@ use modal_benches::thesis_loop::{thesis_chirp, thesis_loop};
 use modal_core::design::place::PlaceOptions;
 use modal_core::runtime::ModalController;
 use modal_core::sim::{
-    simulate, simulate_outputs, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Method, Sample, Scenario,
-    SimOptions, Sink,
+    simulate, simulate_outputs, simulate_outputs_into, Channels, Control, DiscreteDesign, DiscreteObserverGain,
+    Integrator, Method, Sample, Scenario, SimOptions, Sink,
 };
 
 /// Keeps the sensor signal only (what an FRF needs).
@@ -52,7 +52,7 @@ fn sim(c: &mut Criterion) {
             sink.0
         })
     });
-    g.bench_function("continuous observer, exact eigenbasis (outputs only)", |b| {
+    g.bench_function("continuous observer, exact eigenbasis (closure per sample)", |b| {
         let opts = SimOptions::new(DT, N, Integrator::Exact);
         b.iter(|| {
             let mut y = Vec::with_capacity(N);
@@ -66,6 +66,27 @@ fn sim(c: &mut Criterion) {
                     l: &l,
                 },
                 &mut |_, v| y.push(v[0]),
+            )
+            .unwrap();
+            y
+        })
+    });
+    g.bench_function("continuous observer, exact eigenbasis (into a buffer)", |b| {
+        let opts = SimOptions::new(DT, N, Integrator::Exact);
+        b.iter(|| {
+            let mut y = vec![0.0; N];
+            simulate_outputs_into(
+                &plant,
+                &scenario,
+                &opts,
+                Control::Observer {
+                    modes: &[1],
+                    k: &k,
+                    l: &l,
+                },
+                Channels::default(),
+                &mut y,
+                &mut [],
             )
             .unwrap();
             y

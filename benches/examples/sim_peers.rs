@@ -8,8 +8,8 @@ use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::design::place::PlaceOptions;
 use modal_core::runtime::ModalController;
 use modal_core::sim::{
-    simulate, simulate_outputs, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Method, Sample, Scenario,
-    SimOptions, Sink,
+    simulate, simulate_outputs_into, Channels, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Method,
+    Sample, Scenario, SimOptions, Sink,
 };
 use std::io::Write;
 use std::time::Instant;
@@ -80,9 +80,9 @@ fn main() {
     // The same continuous loop stepped exactly in its eigenbasis (outputs only).
     let best = (0..3)
         .map(|_| {
-            let mut y = Vec::with_capacity(n);
             let t0 = Instant::now();
-            simulate_outputs(
+            let mut y = vec![0.0; n];
+            simulate_outputs_into(
                 &plant,
                 &scenario,
                 &SimOptions::new(dt, n, Integrator::Exact),
@@ -91,7 +91,9 @@ fn main() {
                     k: &k,
                     l: &l,
                 },
-                &mut |_, v| y.push(v[0]),
+                Channels::default(),
+                &mut y,
+                &mut [],
             )
             .unwrap();
             (y, t0.elapsed().as_secs_f64())

@@ -183,9 +183,14 @@ def simulate(
     copy runs: the object itself is not advanced).
 
     solver: "ode1" (Euler), "ode2", "ode3", "ode4" = "rk4", "ode5", "ode8";
-    or "exact" (aliases "zoh", "foh"): the exact per-mode transition with
-    forces held over each step and disturbances linear between steps, for
-    open loop and RuntimeController only.
+    or "exact" (aliases "zoh", "foh"). For open loop and RuntimeController,
+    "exact" is the per-mode transition with forces held over each step and
+    disturbances linear between steps. For a continuous controller (true
+    state feedback or with `observer`) it steps the whole LTI loop exactly
+    in its eigenbasis with the quadratic through w(t_k), w(t_k + dt_s/2),
+    w(t_k + dt_s) (about 20 times faster than "rk4" and more accurate than
+    "ode5"); no noise, force limits or `outputs` there, and a loop whose
+    eigenvector basis is ill-conditioned (nearly defective) is refused.
 
     x0: (2N,) initial plant state [eta; eta_dot]; x_hat0: initial observer
     estimate (2 m_o,). sensor_noise (sensor units) and actuator_noise_n (N):

@@ -233,8 +233,8 @@ def test_simulate_bad_input():
         ms.simulate(plant, dt_s=1e-4, n_steps=3, x0=np.zeros(5))
     with pytest.raises(ms.InputError, match="x0"):
         ms.simulate(plant, dt_s=1e-4, n_steps=3, x0=np.full(12, np.nan))
-    with pytest.raises(ms.InputError, match="exact"):
-        ms.simulate(plant, dt_s=1e-4, n_steps=3, controller=design, observer=obs, solver="exact")
+    with pytest.raises(ms.InputError, match="sensor_noise.*exact"):
+        ms.simulate(plant, dt_s=1e-4, n_steps=3, controller=design, observer=obs, solver="exact", sensor_noise=1e-6)
     with pytest.raises(ms.InputError, match="sensor_noise"):
         ms.simulate(plant, dt_s=1e-4, n_steps=3, sensor_noise=[1.0, 2.0])
     with pytest.raises(ms.InputError, match="u_min_n"):

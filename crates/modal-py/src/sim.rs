@@ -9,8 +9,8 @@ use faer::Mat;
 use modal_core::runtime::ControllerStep;
 use modal_core::sim::lsim::{lsim as core_lsim, LsimMethod, Lti};
 use modal_core::sim::{
-    simulate as core_simulate, Control, DynController, Integrator, Method, Noise, OutputRow, Recorder, Sample,
-    Scenario, Signal, SimOptions, Sink,
+    simulate as core_simulate, simulate_outputs_into, Channels, Control, DynController, Integrator, Method, Noise,
+    OutputRow, Recorder, Sample, Scenario, Signal, SimOptions, Sink,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -322,33 +322,59 @@ pub fn simulate<'py>(
     )?;
     opts.limits = limits;
     let n_rec = steps.div_ceil(decimation);
-    let mut sink = Keep {
-        states: keep_states,
-        rec: Recorder {
-            t: Vec::with_capacity(n_rec),
-            ..Default::default()
-        },
-    };
-    let run = py.detach(|| {
+    let lti = matches!(lp, Loop::TrueState { .. } | Loop::Observer { .. }) && integ == Integrator::Exact;
+    let rec = if lti {
+        for (given, name) in [
+            (opts.sensor_noise.is_some(), "sensor_noise"),
+            (opts.actuator_noise.is_some(), "actuator_noise_n"),
+            (opts.limits.is_some(), "u_min_n, u_max_n"),
+            (!extra.is_empty(), "outputs"),
+        ] {
+            if given {
+                return Err(input_error(
+                    py,
+                    format!(
+                        "{name}: solver=\"exact\" steps a continuous loop as one LTI system (no noise, limits \
+                         or extra outputs); use a Runge-Kutta solver"
+                    ),
+                ));
+            }
+        }
         let scenario = Scenario {
             disturbances: &signals,
             x0: x0.as_deref(),
             x_hat0: x_hat0.as_deref(),
         };
-        let mut lp = lp;
-        let control = match &mut lp {
-            Loop::Open => Control::Open,
-            Loop::TrueState { modes, k } => Control::StateFeedback { modes, k },
-            Loop::Observer { modes, k, l } => Control::Observer { modes, k, l },
-            Loop::Discrete { ctrl, substeps } => Control::Discrete {
-                controller: ctrl,
-                substeps: *substeps,
+        exact_loop(py, p, &scenario, &opts, &lp, keep_states)?
+    } else {
+        let mut sink = Keep {
+            states: keep_states,
+            rec: Recorder {
+                t: Vec::with_capacity(n_rec),
+                ..Default::default()
             },
         };
-        core_simulate(p, &extra, &scenario, &opts, control, &mut sink)
-    });
-    run.map_err(|e| sim_error(py, e))?;
-    let rec = sink.rec;
+        let run = py.detach(|| {
+            let scenario = Scenario {
+                disturbances: &signals,
+                x0: x0.as_deref(),
+                x_hat0: x_hat0.as_deref(),
+            };
+            let mut lp = lp;
+            let control = match &mut lp {
+                Loop::Open => Control::Open,
+                Loop::TrueState { modes, k } => Control::StateFeedback { modes, k },
+                Loop::Observer { modes, k, l } => Control::Observer { modes, k, l },
+                Loop::Discrete { ctrl, substeps } => Control::Discrete {
+                    controller: ctrl,
+                    substeps: *substeps,
+                },
+            };
+            core_simulate(p, &extra, &scenario, &opts, control, &mut sink)
+        });
+        run.map_err(|e| sim_error(py, e))?;
+        sink.rec
+    };
     let nr = rec.t.len();
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_vec(py, rec.t))?;
@@ -366,6 +392,60 @@ pub fn simulate<'py>(
     d.set_item("disturbance_names", p.disturbance_names().to_vec())?;
     d.set_item("mode_numbers", p.mode_numbers().to_vec())?;
     Ok(d)
+}
+
+/// A continuous linear loop (state feedback or observer) stepped exactly
+/// in its eigenbasis (`simulate_outputs_into`): the same record as the
+/// Runge-Kutta path, without extra outputs. `lp` is TrueState or Observer.
+fn exact_loop(
+    py: Python<'_>,
+    p: &modal_core::plant::ModalPlant,
+    scenario: &Scenario<'_>,
+    opts: &SimOptions,
+    lp: &Loop,
+    keep_states: bool,
+) -> PyResult<Recorder> {
+    let (ny, nu, nw, n) = (
+        p.sensor_names().len(),
+        p.actuator_names().len(),
+        p.disturbance_names().len(),
+        p.n_states(),
+    );
+    let n_obs = match lp {
+        Loop::Observer { modes, .. } => 2 * modes.len(),
+        _ => 0,
+    };
+    let n_rec = opts.n_steps.div_ceil(opts.decimation);
+    let width = ny + nu + if keep_states { n + n_obs } else { 0 };
+    let mut rows = vec![0.0; n_rec * width];
+    let mut w = vec![0.0; n_rec * nw];
+    let channels = Channels {
+        forces: true,
+        states: keep_states,
+    };
+    py.detach(|| {
+        let control = match lp {
+            Loop::TrueState { modes, k } => Control::StateFeedback { modes, k },
+            Loop::Observer { modes, k, l } => Control::Observer { modes, k, l },
+            _ => Control::Open,
+        };
+        simulate_outputs_into(p, scenario, opts, control, channels, &mut rows, &mut w)
+    })
+    .map_err(|e| sim_error(py, e))?;
+    let mut rec = Recorder {
+        t: (0..n_rec).map(|r| (r * opts.decimation) as f64 * opts.dt).collect(),
+        w,
+        ..Default::default()
+    };
+    for row in rows.chunks_exact(width.max(1)) {
+        rec.y.extend_from_slice(&row[..ny]);
+        rec.u.extend_from_slice(&row[ny..ny + nu]);
+        if keep_states {
+            rec.x.extend_from_slice(&row[ny + nu..ny + nu + n]);
+            rec.x_hat.extend_from_slice(&row[ny + nu + n..]);
+        }
+    }
+    Ok(rec)
 }
 
 /// Extra physical outputs: items (node, dof, quantity) at the user's node
