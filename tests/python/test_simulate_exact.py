@@ -33,7 +33,8 @@ def test_exact_matches_ode8_and_beats_rk4(with_observer):
     assert r.t.shape == (n,) and r.y.shape == (n, 1) and r.u.shape == (n, 1) and r.w.shape == (n, 1)
     assert r.x.shape == (n, 12) and r.x_hat.shape == ((n, 2) if with_observer else (n, 0))
     np.testing.assert_array_equal(r.t, ref.t)
-    # Measured: y 1.9e-13, u 2e-13, x 6e-12, x_hat 2e-13; rk4's y error 7e-8.
+    # Measured: y 3e-14, u 2.6e-13 (1.8e-12 without observer), x 2.6e-12, x_hat 2.6e-13, w 2e-14;
+    # rk4 y 6.8e-8.
     for name, tol in [("y", 1e-11), ("u", 1e-11), ("x", 1e-10), ("w", 1e-10)]:
         assert err(getattr(r, name), getattr(ref, name)) < tol, name
     if with_observer:
@@ -54,7 +55,7 @@ def test_exact_against_scipy_lsim_with_sampled_input_and_decimation():
                     solver="exact", decimation=dec, keep_states=False)
     assert r.x is None and r.y.shape == ((n + dec - 1) // dec, 1)
     np.testing.assert_allclose(r.t, t[::dec], rtol=0, atol=1e-12)
-    assert err(r.y[:, 0], y_ref[::dec]) < 1e-9
+    assert err(r.y[:, 0], y_ref[::dec]) < 1e-11  # measured 1.6e-14
 
 
 def test_exact_refuses_what_is_not_lti():

@@ -210,7 +210,10 @@ fn buffers_with_forces_and_states_match_ode8() {
     let mut y = Vec::new();
     simulate_outputs(&plant, &sc, &opts, control(0, &k, &l), &mut |_, v| y.push(v[0])).unwrap();
     assert_eq!(y.len(), n_rec);
-    assert!(y.iter().zip(rows.chunks_exact(width)).all(|(a, r)| a.to_bits() == r[0].to_bits()));
+    assert!(y
+        .iter()
+        .zip(rows.chunks_exact(width))
+        .all(|(a, r)| a.to_bits() == r[0].to_bits()));
     // Wrong buffer sizes are refused before any work.
     let mut short = vec![0.0; n_rec * width - 1];
     let e = simulate_outputs_into(&plant, &sc, &opts, control(0, &k, &l), channels, &mut short, &mut w).unwrap_err();
@@ -220,7 +223,11 @@ fn buffers_with_forces_and_states_match_ode8() {
     let mut rec = Recorder::default();
     simulate(&plant, &[], &sc, &ro, control(0, &k, &l), &mut rec).unwrap();
     assert_eq!(rec.len(), n_rec);
-    let col = |off: usize, m: usize| -> Vec<f64> { rows.chunks_exact(width).flat_map(|r| r[off..off + m].to_vec()).collect() };
+    let col = |off: usize, m: usize| -> Vec<f64> {
+        rows.chunks_exact(width)
+            .flat_map(|r| r[off..off + m].to_vec())
+            .collect()
+    };
     for (what, ours, reference, tol) in [
         ("y", col(0, 1), rec.y.clone(), 1e-9),
         ("u", col(1, nu), rec.u.clone(), 1e-9),

@@ -537,7 +537,14 @@ pub fn simulate_outputs(
     control: Control<'_>,
     out: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<(), SimError> {
-    run(plant, scenario, options, control, Channels::default(), &mut |k, y, _| out(k, y))
+    run(
+        plant,
+        scenario,
+        options,
+        control,
+        Channels::default(),
+        &mut |k, y, _| out(k, y),
+    )
 }
 
 /// [`simulate_outputs`] into preallocated row-major buffers: `rows` (n_rec,
@@ -561,7 +568,11 @@ pub fn simulate_outputs_into(
         _ => 0,
     };
     let width = plant.sensor_names().len()
-        + if channels.forces { plant.actuator_names().len() } else { 0 }
+        + if channels.forces {
+            plant.actuator_names().len()
+        } else {
+            0
+        }
         + if channels.states { plant.n_states() + n_obs } else { 0 };
     if rows.len() != n_rec * width {
         return Err(SimError::Shape {
@@ -701,7 +712,7 @@ impl Stepping<'_> {
         // Slices of length nw: a constant in the one-input copy.
         let (w0, wm) = (&mut w0v[..nw], &mut wmv[..nw]);
         let mut y = vec![0.0; st.n_y];
-        st.set_state(z0, &w0);
+        st.set_state(z0, w0);
         let (mut next_kick, mut next_out) = (0, 0);
         for k in 0..self.n_steps {
             while let Some(&(j, _, area)) = self.kicks.get(next_kick).filter(|kick| kick.1 == k) {
