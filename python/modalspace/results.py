@@ -188,8 +188,8 @@ def simulate(
     disturbances linear between steps. For a continuous controller (true
     state feedback or with `observer`) it steps the whole LTI loop exactly
     in its eigenbasis with the quadratic through w(t_k), w(t_k + dt_s/2),
-    w(t_k + dt_s) (about 20 times faster than "rk4" and more accurate than
-    "ode5"); no noise, force limits or `outputs` there, and a loop whose
+    w(t_k + dt_s) (10-20 times faster than "rk4" in the benchmarks, and more
+    accurate than "ode5"); no noise, force limits or `outputs` there, and a loop whose
     eigenvector basis is ill-conditioned (nearly defective) is refused.
 
     x0: (2N,) initial plant state [eta; eta_dot]; x_hat0: initial observer
