@@ -432,19 +432,25 @@ fn exact_loop(
         simulate_outputs_into(p, scenario, opts, control, channels, &mut rows, &mut w)
     })
     .map_err(|e| sim_error(py, e))?;
-    let mut rec = Recorder {
+    // Columns by iterator (a copy call per 1-value row costs more than the copy).
+    let cols = |from: usize, to: usize| -> Vec<f64> {
+        rows.chunks_exact(width.max(1))
+            .flat_map(|r| r[from..to].iter().copied())
+            .collect()
+    };
+    let (x, x_hat) = match keep_states {
+        true => (cols(ny + nu, ny + nu + n), cols(ny + nu + n, width)),
+        false => (Vec::new(), Vec::new()),
+    };
+    let rec = Recorder {
         t: (0..n_rec).map(|r| (r * opts.decimation) as f64 * opts.dt).collect(),
         w,
-        ..Default::default()
+        y: cols(0, ny),
+        u: cols(ny, ny + nu),
+        x,
+        x_hat,
+        extra: Vec::new(),
     };
-    for row in rows.chunks_exact(width.max(1)) {
-        rec.y.extend_from_slice(&row[..ny]);
-        rec.u.extend_from_slice(&row[ny..ny + nu]);
-        if keep_states {
-            rec.x.extend_from_slice(&row[ny + nu..ny + nu + n]);
-            rec.x_hat.extend_from_slice(&row[ny + nu + n..]);
-        }
-    }
     Ok(rec)
 }
 

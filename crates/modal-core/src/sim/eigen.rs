@@ -300,7 +300,7 @@ impl EigenStepper {
 
     /// y = C z + D w at the current state, `w` = w(t_k) (length n_w), `y`
     /// of length n_y.
-    #[inline]
+    #[inline(always)]
     pub fn output(&self, w: &[f64], y: &mut [f64]) {
         let (groups, nw) = (self.eta_re.len(), self.n_w);
         for (i, (yi, ci)) in y.iter_mut().zip(self.c.chunks_exact(2 * groups)).enumerate() {
@@ -320,7 +320,7 @@ impl EigenStepper {
 
     /// One step from t_k to t_k + dt with w(t_k) = `w0` and w(t_k + dt/2)
     /// = `wm` (w(t_k + dt) enters through the state; see the type's doc).
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, w0: &[f64], wm: &[f64]) {
         let nw = w0.len();
         assert!(nw == self.n_w && wm.len() == nw, "disturbance length");
@@ -590,11 +590,11 @@ pub fn simulate_outputs_into(
     }
     let (mut ry, mut rw) = (rows.chunks_exact_mut(width.max(1)), w.chunks_exact_mut(nw.max(1)));
     run(plant, scenario, options, control, channels, &mut |_, y, wk| {
-        if let Some(r) = ry.next() {
-            r.copy_from_slice(y);
-        }
-        if let Some(r) = rw.next() {
-            r.copy_from_slice(wk);
+        // Element by element: rows are a few values, a memcpy call each costs more.
+        for (r, v) in [(ry.next(), y), (rw.next(), wk)] {
+            if let Some(r) = r {
+                r.iter_mut().zip(v).for_each(|(d, s)| *d = *s);
+            }
         }
     })
 }
