@@ -5,6 +5,8 @@
 //!   and the real Schur form of a single matrix derived from it.
 //! * [`qz_reorder`]: reordering of a generalized real Schur form by adjacent
 //!   block swaps (Kagstrom 1993, the algorithm of LAPACK `tgexc`/`tgex2`).
+//! * [`schur`]: real Schur form of one matrix (Hessenberg reduction and
+//!   Francis double-shift QR, written here).
 //! * [`balance`]: symplectic (Hamiltonian-structure preserving) balancing.
 //! * [`lyapunov`]: continuous and discrete Lyapunov equations
 //!   (Bartels-Stewart on the real Schur form, plus an eigenvector-based
@@ -22,6 +24,7 @@ pub mod gen_sym_eigen;
 pub mod lyapunov;
 pub mod qz;
 pub mod qz_reorder;
+pub mod schur;
 mod small;
 
 pub use expm::expm;

@@ -145,28 +145,20 @@ pub fn qz(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<GeneralizedSchur, Li
     Ok(GeneralizedSchur { s, t, q, z })
 }
 
-/// Computes the real Schur form `A = U T U^T` of the `n x n` matrix `a`.
-///
-/// Computed as the QZ form of `(A, I)`: then `T_qz = Q^T Z` is orthogonal
-/// and upper triangular, hence `diag(+-1)` up to rounding, and
-/// `A = Q (S D) Q^T` with `D = diag(sign t_ii)`.
+/// Computes the real Schur form `A = U T U^T` of the `n x n` matrix `a`
+/// ([`super::schur::schur_in_place`]: Hessenberg reduction and Francis
+/// double-shift QR; 2x2 blocks in standard form).
 ///
 /// # Errors
-/// As [`qz`].
+/// [`LinalgError::Shape`]/[`LinalgError::NonFinite`] for bad input and
+/// [`LinalgError::NoConvergence`] if the QR iteration fails.
 pub fn real_schur(a: MatRef<'_, f64>) -> Result<RealSchur, LinalgError> {
     let n = a.nrows();
     check_matrix(a, "a", n, n)?;
-    let mut gs = qz(a, Mat::<f64>::identity(n, n).as_ref())?;
-    super::qz_reorder::standardize(&mut gs);
-    let mut t = gs.s;
-    for j in 0..n {
-        if gs.t[(j, j)] < 0.0 {
-            for i in 0..n {
-                t[(i, j)] = -t[(i, j)];
-            }
-        }
-    }
-    Ok(RealSchur { u: gs.q, t })
+    let mut t = a.to_owned();
+    let mut u = Mat::<f64>::identity(n, n);
+    super::schur::schur_in_place(t.as_mut(), u.as_mut())?;
+    Ok(RealSchur { u, t })
 }
 
 /// Diagonal block structure `(start, size)` of a quasi-triangular matrix
