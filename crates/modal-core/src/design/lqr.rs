@@ -3,6 +3,7 @@
 //! LQR with the energy weighting, and a Kalman observer on chosen modes.
 
 use super::riccati::{care, dare, RiccatiError, RiccatiSolution};
+use crate::linalg::LinalgError;
 use super::DesignError;
 use crate::plant::ModalPlant;
 use faer::{c64, Mat, MatRef};
@@ -134,11 +135,12 @@ pub fn dlqe(
 
 fn check_g(g: MatRef<'_, f64>, qn: MatRef<'_, f64>) -> Result<(), RiccatiError> {
     if qn.nrows() != g.ncols() || qn.ncols() != g.ncols() {
-        return Err(RiccatiError::Shape {
+        return Err(LinalgError::Shape {
             arg: "QN",
             expected: (g.ncols(), g.ncols()),
             found: (qn.nrows(), qn.ncols()),
-        });
+        }
+        .into());
     }
     Ok(())
 }

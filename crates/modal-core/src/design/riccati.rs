@@ -15,13 +15,17 @@
 //!
 //! # Methods
 //!
-//! [`CareMethod::Schur`] (Laub's Schur method in the form of Van Dooren /
-//! Arnold-Laub, as SLICOT `sb02od` and SciPy): symplectic balancing
-//! ([`symplectic_scaling`]), the extended `(2n+m)` pencil compressed to
-//! `2n x 2n` by a QR factorisation of its last `m` columns (no inverse of
-//! `R` is formed), QZ ([`qz`]), reordering of the stable eigenvalues to the
-//! top by block swaps ([`reorder`]), `X = U21 U11^-1` by LU, symmetrisation,
-//! then up to [`RiccatiSettings::refine_steps`] Newton-Kleinman
+//! [`CareMethod::Schur`] (Laub's Schur method): symplectic balancing
+//! ([`symplectic_scaling`]) and a scalar scaling of `Q` and `G`, then the
+//! real Schur form of the balanced Hamiltonian `[[A, -G], [-Q, -A^T]]` by
+//! this crate's Hessenberg / Francis QR ([`schur_in_place`]) when `R` is
+//! well conditioned (`cond(R) <=` [`HAMILTONIAN_MAX_COND_R`]); otherwise
+//! (or if that fails) the QZ form ([`qz`]) of the extended `(2n+m)` pencil
+//! compressed to `2n x 2n` by a QR factorisation of its last `m` columns
+//! (Van Dooren / Arnold-Laub, as SLICOT `sb02od` and SciPy; no inverse of
+//! `R` is formed). Then reordering of the stable eigenvalues to the top by
+//! block swaps ([`reorder`]), `X = U21 U11^-1` by LU, symmetrisation, and
+//! up to [`RiccatiSettings::refine_steps`] Newton-Kleinman
 //! defect-correction steps (each a Bartels-Stewart Lyapunov solve, accepted
 //! only if it lowers the residual).
 //!
@@ -39,11 +43,10 @@
 //! `Schur` if `EigenNewton` fails or does not reach a relative residual of
 //! [`AUTO_FALLBACK_RESIDUAL`]. The threshold was chosen by measurement on
 //! this project's 2-core benchmark machine (`docs/benchmarks-riccati.md`,
-//! modal systems): Schur 0.46 ms vs EigenNewton 0.38 ms at `n = 10`,
-//! 2.1 ms vs 1.5 ms at `n = 20`, 2.3 s vs 35 ms at `n = 100`. faer's QZ is
-//! only usable unblocked (see [`qz`]) and becomes the bottleneck beyond
-//! `n ~ 16`; for smaller `n` the Schur path is kept because it is the
-//! most robust (no eigenvector basis, works for defective Hamiltonians).
+//! modal systems, Hamiltonian Schur path): Schur is faster at `n = 10` and
+//! `n = 20`, EigenNewton at `n = 40` (about 5-6 ms vs 3.6-4 ms, loaded
+//! machine). Below the threshold the Schur path is also the more robust one
+//! (no eigenvector basis; works for defective Hamiltonians).
 //!
 //! [`dare`] always uses the Schur method on the extended symplectic pencil.
 //!
@@ -60,37 +63,16 @@
 
 use crate::linalg::balance::symplectic_scaling;
 use crate::linalg::lyapunov::{dlyap_schur, lyap_schur, EigenLyapunov};
-use crate::linalg::qz::{block_eigenvalues, qz, real_schur, GenEig};
+use crate::linalg::qz::{block_eigenvalues, qz, real_schur, GenEig, GeneralizedSchur};
+use crate::linalg::schur::schur_in_place;
 use crate::linalg::qz_reorder::{reorder, standardize};
-use crate::linalg::{is_finite, is_symmetric, norm_1, symmetrize, LinalgError};
+use crate::linalg::{check_matrix, is_finite, is_symmetric, norm_1, symmetrize, LinalgError};
 use faer::linalg::solvers::{DenseSolveCore, Llt, Solve};
 use faer::{c64, Mat, MatRef, Side};
 
 /// Errors of the Riccati solvers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RiccatiError {
-    /// An argument does not have the required shape.
-    #[error("argument `{arg}` has shape {found:?}, expected {expected:?}")]
-    Shape {
-        /// Name of the offending argument.
-        arg: &'static str,
-        /// Required `(rows, cols)`.
-        expected: (usize, usize),
-        /// Actual `(rows, cols)`.
-        found: (usize, usize),
-    },
-    /// An argument contains NaN or infinity.
-    #[error("argument `{arg}` contains NaN or infinite entries")]
-    NonFinite {
-        /// Name of the offending argument.
-        arg: &'static str,
-    },
-    /// `Q` or `R` is not symmetric.
-    #[error("argument `{arg}` is not symmetric")]
-    NotSymmetric {
-        /// Name of the offending argument.
-        arg: &'static str,
-    },
     /// `R` is not (numerically) positive definite.
     #[error("argument `{arg}` is not positive definite")]
     NotPositiveDefinite {
@@ -128,7 +110,9 @@ pub enum RiccatiError {
         /// of the closed-loop eigenvalues.
         margin: f64,
     },
-    /// A dense kernel failed (QZ non-convergence, rejected swap).
+    /// Bad input shared with the dense kernels (wrong shape, NaN or
+    /// infinite entries, `Q` or `R` not symmetric; the argument is named),
+    /// or a dense kernel failed (QR/QZ non-convergence, rejected swap).
     #[error(transparent)]
     Linalg(#[from] LinalgError),
 }
@@ -147,11 +131,17 @@ pub enum CareMethod {
 
 /// State dimension from which [`CareMethod::Auto`] uses
 /// [`CareMethod::EigenNewton`].
-pub const EIGEN_NEWTON_MIN_N: usize = 16;
+pub const EIGEN_NEWTON_MIN_N: usize = 30;
 
 /// Relative residual that [`CareMethod::EigenNewton`] must reach under
 /// [`CareMethod::Auto`], otherwise the Schur method is used.
 pub const AUTO_FALLBACK_RESIDUAL: f64 = 1e-12;
+
+/// Largest `cond(R)` (estimated from its Cholesky factor) for which the
+/// Schur method works on the Hamiltonian `[[A, -B R^-1 B^T], [-Q, -A^T]]`
+/// itself; above it the extended pencil (no `R^-1`) is used, as for CAREX
+/// 2.2 (`cond(R) = 4e8`).
+pub const HAMILTONIAN_MAX_COND_R: f64 = 1e6;
 
 /// Absolute stability-boundary test: eigenvalues with
 /// `|Re l| <= BOUNDARY_TOL ||H||_F` (continuous) or
@@ -272,20 +262,6 @@ struct Data<'a> {
     m: usize,
 }
 
-fn check(m: MatRef<'_, f64>, arg: &'static str, rows: usize, cols: usize) -> Result<(), RiccatiError> {
-    if m.nrows() != rows || m.ncols() != cols {
-        return Err(RiccatiError::Shape {
-            arg,
-            expected: (rows, cols),
-            found: (m.nrows(), m.ncols()),
-        });
-    }
-    if !is_finite(m) {
-        return Err(RiccatiError::NonFinite { arg });
-    }
-    Ok(())
-}
-
 fn validate<'a>(
     a: MatRef<'a, f64>,
     b: MatRef<'a, f64>,
@@ -294,23 +270,23 @@ fn validate<'a>(
     s: Option<MatRef<'a, f64>>,
 ) -> Result<Data<'a>, RiccatiError> {
     let n = a.nrows().max(1);
-    check(a, "a", n, n)?;
+    check_matrix(a, "a", n, n)?;
     let m = b.ncols().max(1);
-    check(b, "b", n, m)?;
-    check(q, "q", n, n)?;
-    check(r, "r", m, m)?;
+    check_matrix(b, "b", n, m)?;
+    check_matrix(q, "q", n, n)?;
+    check_matrix(r, "r", m, m)?;
     let s = match s {
         Some(s) => {
-            check(s, "s", n, m)?;
+            check_matrix(s, "s", n, m)?;
             s.to_owned()
         }
         None => Mat::zeros(n, m),
     };
     if !is_symmetric(q) {
-        return Err(RiccatiError::NotSymmetric { arg: "q" });
+        return Err(LinalgError::NotSymmetric { arg: "q" }.into());
     }
     if !is_symmetric(r) {
-        return Err(RiccatiError::NotSymmetric { arg: "r" });
+        return Err(LinalgError::NotSymmetric { arg: "r" }.into());
     }
     let rs = symmetrize(r);
     let r_llt = rs
@@ -417,7 +393,7 @@ fn solution_from_subspace(z: MatRef<'_, f64>, n: usize) -> Result<Mat<f64>, Ricc
 /// Checks boundary distance and the stable count of a QZ form, then
 /// reorders the stable blocks to the top.
 fn select_stable(
-    gs: &mut crate::linalg::qz::GeneralizedSchur,
+    gs: &mut GeneralizedSchur,
     n: usize,
     hnorm: f64,
     discrete: bool,
@@ -520,10 +496,22 @@ fn care_newton(d: &Data<'_>, x0: Mat<f64>, max_steps: usize, eigen: bool) -> (Ma
     (x, steps)
 }
 
-/// Initial `X` by the Schur method on the extended pencil.
-fn care_schur_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>, RiccatiError> {
+/// Largest ratio `cond(R) ~ (max l_ii / min l_ii)^2` from the Cholesky
+/// factor of `R` (a lower bound of the 2-norm condition number).
+fn r_condition(d: &Data<'_>) -> f64 {
+    let l = d.r_llt.L();
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for i in 0..d.m {
+        lo = lo.min(l[(i, i)].abs());
+        hi = hi.max(l[(i, i)].abs());
+    }
+    (hi / lo).powi(2)
+}
+
+/// QZ of the extended `(2n+m)` pencil of the scaled data, compressed to
+/// `2n x 2n` (no inverse of `R` is formed).
+fn extended_pencil_qz(d: &Data<'_>, sc: &Scaled) -> Result<GeneralizedSchur, RiccatiError> {
     let (n, m) = (d.n, d.m);
-    let sc = scale(d, balance);
     let nn = 2 * n + m;
     let mut l = Mat::<f64>::zeros(nn, 2 * n);
     let mut mm = Mat::<f64>::zeros(nn, 2 * n);
@@ -551,12 +539,37 @@ fn care_schur_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>, RiccatiEr
     let (lt, mt) = compress(l, mm, w);
     // faer's QZ occasionally fails on the compressed pencil (CAREX 4.1:
     // non-finite output); the Hamiltonian pencil (H, I) is then used.
-    let mut gs = match qz(lt.as_ref(), mt.as_ref()) {
+    Ok(match qz(lt.as_ref(), mt.as_ref()) {
         Ok(gs) => gs,
         Err(_) => qz(
-            hamiltonian(d, &sc).as_ref(),
+            hamiltonian(d, sc).as_ref(),
             Mat::<f64>::identity(2 * n, 2 * n).as_ref(),
         )?,
+    })
+}
+
+/// Initial `X` by the Schur method: the real Schur form of the balanced
+/// Hamiltonian ([`schur_in_place`]) when `cond(R) <=`
+/// [`HAMILTONIAN_MAX_COND_R`], else (or if that fails) the QZ form of the
+/// extended pencil, which never forms `R^-1`.
+fn care_schur_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>, RiccatiError> {
+    let n = d.n;
+    let sc = scale(d, balance);
+    let hamiltonian_schur = if r_condition(d) <= HAMILTONIAN_MAX_COND_R {
+        let mut t = hamiltonian(d, &sc);
+        let mut u = Mat::<f64>::identity(2 * n, 2 * n);
+        schur_in_place(t.as_mut(), u.as_mut()).ok().map(|()| GeneralizedSchur {
+            s: t,
+            t: Mat::<f64>::identity(2 * n, 2 * n),
+            q: u.clone(),
+            z: u,
+        })
+    } else {
+        None
+    };
+    let mut gs = match hamiltonian_schur {
+        Some(gs) => gs,
+        None => extended_pencil_qz(d, &sc)?,
     };
     let hnorm = sc.a.norm_l2() + sc.g.norm_l2() + sc.q.norm_l2();
     let suspect = select_stable(&mut gs, n, hnorm.max(f64::MIN_POSITIVE), false)?;
@@ -1039,7 +1052,7 @@ mod tests {
             None,
         )
         .unwrap_err();
-        assert!(matches!(e, RiccatiError::Shape { arg: "r", .. }), "{e}");
+        assert!(matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "r", .. })), "{e}");
         let e = care(
             a.as_ref(),
             Mat::<f64>::ones(2, 1).as_ref(),
@@ -1048,7 +1061,7 @@ mod tests {
             None,
         )
         .unwrap_err();
-        assert!(matches!(e, RiccatiError::Shape { arg: "b", .. }), "{e}");
+        assert!(matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "b", .. })), "{e}");
         let e = dare(
             a.as_ref(),
             b.as_ref(),
@@ -1057,15 +1070,15 @@ mod tests {
             Some(Mat::<f64>::ones(2, 1).as_ref()),
         )
         .unwrap_err();
-        assert!(matches!(e, RiccatiError::Shape { arg: "s", .. }), "{e}");
+        assert!(matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "s", .. })), "{e}");
         let mut qn = q.clone();
         qn[(1, 2)] = f64::NAN;
         let e = care(a.as_ref(), b.as_ref(), qn.as_ref(), r.as_ref(), None).unwrap_err();
-        assert!(matches!(e, RiccatiError::NonFinite { arg: "q" }), "{e}");
+        assert!(matches!(e, RiccatiError::Linalg(LinalgError::NonFinite { arg: "q" })), "{e}");
         let mut qs = q.clone();
         qs[(0, 2)] = 0.5;
         let e = care(a.as_ref(), b.as_ref(), qs.as_ref(), r.as_ref(), None).unwrap_err();
-        assert!(matches!(e, RiccatiError::NotSymmetric { arg: "q" }), "{e}");
+        assert!(matches!(e, RiccatiError::Linalg(LinalgError::NotSymmetric { arg: "q" })), "{e}");
         let e = care(a.as_ref(), b.as_ref(), q.as_ref(), mat![[-1.0]].as_ref(), None).unwrap_err();
         assert!(matches!(e, RiccatiError::NotPositiveDefinite { arg: "r" }), "{e}");
         let e = dare(a.as_ref(), b.as_ref(), q.as_ref(), mat![[0.0]].as_ref(), None).unwrap_err();

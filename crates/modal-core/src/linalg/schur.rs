@@ -20,16 +20,27 @@ use faer::MatMut;
 /// is also accepted.
 const STALL_ITS: usize = 25;
 
+/// Euclidean norm of `x`, scaled by its largest entry (no overflow, no
+/// `hypot` calls).
+fn norm2(x: &[f64]) -> f64 {
+    let amax = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if amax == 0.0 || !amax.is_finite() {
+        return amax;
+    }
+    let inv = 1.0 / amax;
+    x.iter().map(|v| (v * inv) * (v * inv)).sum::<f64>().sqrt() * amax
+}
+
 /// Householder reflector `I - tau v v^T` with `v[0] = 1` mapping `x` to
 /// `(beta, 0, ..., 0)`; overwrites `x[1..]` with `v[1..]` and returns
 /// `(beta, tau)`.
 fn householder(x: &mut [f64]) -> (f64, f64) {
     let alpha = x[0];
-    let xnorm = x[1..].iter().fold(0.0f64, |s, v| s.hypot(*v));
+    let xnorm = norm2(&x[1..]);
     if xnorm == 0.0 {
         return (alpha, 0.0);
     }
-    let beta = -alpha.signum() * alpha.hypot(xnorm);
+    let beta = -alpha.signum() * norm2(&[alpha, xnorm]);
     let tau = (beta - alpha) / beta;
     let sc = 1.0 / (alpha - beta);
     for v in &mut x[1..] {
@@ -38,34 +49,96 @@ fn householder(x: &mut [f64]) -> (f64, f64) {
     (beta, tau)
 }
 
-/// Applies `I - tau v v^T` (`v` of length 2 or 3 with `v[0] = 1`, acting on
-/// rows `k..k + v.len()`) from the left to columns `cols` of `h`.
+/// Pointer to entry `(i, j)` of `h`.
+///
+/// # Safety
+/// `(i, j)` must be in bounds.
+#[inline(always)]
+unsafe fn at(h: &mut MatMut<'_, f64>, i: usize, j: usize) -> *mut f64 {
+    h.as_ptr_mut()
+        .offset(i as isize * h.row_stride() + j as isize * h.col_stride())
+}
+
+/// Applies `I - tau v v^T` (`v[0] = 1`, acting on rows `k..k + v.len()`)
+/// from the left to columns `cols` of `h`.
 fn reflect_rows(h: &mut MatMut<'_, f64>, k: usize, v: &[f64], tau: f64, cols: core::ops::Range<usize>) {
+    assert!(k + v.len() <= h.nrows() && cols.end <= h.ncols());
     for j in cols {
-        let mut s = h[(k, j)];
-        for (r, vr) in v.iter().enumerate().skip(1) {
-            s += vr * h[(k + r, j)];
-        }
-        s *= tau;
-        h[(k, j)] -= s;
-        for (r, vr) in v.iter().enumerate().skip(1) {
-            h[(k + r, j)] -= s * vr;
+        // SAFETY: rows k..k + v.len() and column j are in bounds (asserted).
+        unsafe {
+            let mut s = *at(h, k, j);
+            for (r, vr) in v.iter().enumerate().skip(1) {
+                s += vr * *at(h, k + r, j);
+            }
+            s *= tau;
+            *at(h, k, j) -= s;
+            for (r, vr) in v.iter().enumerate().skip(1) {
+                *at(h, k + r, j) -= s * vr;
+            }
         }
     }
 }
 
 /// Applies `I - tau v v^T` from the right to columns `k..k + v.len()` of
-/// `h` in rows `rows`.
-fn reflect_cols(h: &mut MatMut<'_, f64>, k: usize, v: &[f64], tau: f64, rows: core::ops::Range<usize>) {
-    for i in rows {
-        let mut s = h[(i, k)];
-        for (r, vr) in v.iter().enumerate().skip(1) {
-            s += vr * h[(i, k + r)];
+/// `h` in rows `rows`; `w` (length `>= rows.end`) is workspace. Column
+/// oriented (`w = H v`, then `H -= tau w v^T`), for long reflectors.
+fn reflect_cols(
+    h: &mut MatMut<'_, f64>,
+    k: usize,
+    v: &[f64],
+    tau: f64,
+    rows: core::ops::Range<usize>,
+    w: &mut [f64],
+) {
+    assert!(k + v.len() <= h.ncols() && rows.end <= h.nrows() && w.len() >= rows.end);
+    let w = &mut w[rows.clone()];
+    w.fill(0.0);
+    for (r, vr) in v.iter().enumerate() {
+        for (wi, i) in w.iter_mut().zip(rows.clone()) {
+            // SAFETY: row i and column k + r are in bounds (asserted).
+            *wi += vr * unsafe { *at(h, i, k + r) };
         }
-        s *= tau;
-        h[(i, k)] -= s;
-        for (r, vr) in v.iter().enumerate().skip(1) {
-            h[(i, k + r)] -= s * vr;
+    }
+    for (r, vr) in v.iter().enumerate() {
+        let f = tau * vr;
+        for (wi, i) in w.iter().zip(rows.clone()) {
+            // SAFETY: as above.
+            unsafe { *at(h, i, k + r) -= f * wi };
+        }
+    }
+}
+
+/// Applies the 3-element reflector `I - tau v v^T`, `v = (1, v1, v2)`,
+/// from the right to columns `k..k + 3` of `h` in rows `rows` (bulge
+/// chase).
+fn reflect_cols3(h: &mut MatMut<'_, f64>, k: usize, v1: f64, v2: f64, tau: f64, rows: core::ops::Range<usize>) {
+    assert!(k + 3 <= h.ncols() && rows.end <= h.nrows());
+    let (t1, t2) = (tau * v1, tau * v2);
+    for i in rows {
+        // SAFETY: row i and columns k..k + 3 are in bounds (asserted).
+        unsafe {
+            let (a, b, c) = (at(h, i, k), at(h, i, k + 1), at(h, i, k + 2));
+            let s = *a + v1 * *b + v2 * *c;
+            *a -= s * tau;
+            *b -= s * t1;
+            *c -= s * t2;
+        }
+    }
+}
+
+/// Left application of the same reflector to rows `k..k + 3`, columns
+/// `cols`.
+fn reflect_rows3(h: &mut MatMut<'_, f64>, k: usize, v1: f64, v2: f64, tau: f64, cols: core::ops::Range<usize>) {
+    assert!(k + 3 <= h.nrows() && cols.end <= h.ncols());
+    let (t1, t2) = (tau * v1, tau * v2);
+    for j in cols {
+        // SAFETY: rows k..k + 3 and column j are in bounds (asserted).
+        unsafe {
+            let (a, b, c) = (at(h, k, j), at(h, k + 1, j), at(h, k + 2, j));
+            let s = *a + v1 * *b + v2 * *c;
+            *a -= s * tau;
+            *b -= s * t1;
+            *c -= s * t2;
         }
     }
 }
@@ -172,6 +245,7 @@ pub fn schur_in_place(mut h: MatMut<'_, f64>, mut u: MatMut<'_, f64>) -> Result<
     let n = h.nrows();
     let nu = u.nrows();
     let mut v = vec![0.0f64; n];
+    let mut w = vec![0.0f64; n.max(nu)];
     // Hessenberg reduction.
     for k in 0..n.saturating_sub(2) {
         let len = n - k - 1;
@@ -184,8 +258,8 @@ pub fn schur_in_place(mut h: MatMut<'_, f64>, mut u: MatMut<'_, f64>) -> Result<
         }
         v[0] = 1.0;
         reflect_rows(&mut h, k + 1, &v[..len], tau, k + 1..n);
-        reflect_cols(&mut h, k + 1, &v[..len], tau, 0..n);
-        reflect_cols(&mut u, k + 1, &v[..len], tau, 0..nu);
+        reflect_cols(&mut h, k + 1, &v[..len], tau, 0..n, &mut w);
+        reflect_cols(&mut u, k + 1, &v[..len], tau, 0..nu, &mut w);
         h[(k + 1, k)] = beta;
         for r in k + 2..n {
             h[(r, k)] = 0.0;
@@ -295,16 +369,16 @@ pub fn schur_in_place(mut h: MatMut<'_, f64>, mut u: MatMut<'_, f64>) -> Result<
             // Bulge chase.
             for k in m..i {
                 let nr = 3.min(i - k + 1);
-                let mut w = [0.0f64; 3];
+                let mut x = [0.0f64; 3];
                 if k > m {
-                    for (r, wr) in w[..nr].iter_mut().enumerate() {
-                        *wr = h[(k + r, k - 1)];
+                    for (r, xr) in x[..nr].iter_mut().enumerate() {
+                        *xr = h[(k + r, k - 1)];
                     }
                 } else {
-                    w[..nr].copy_from_slice(&xyz[..nr]);
+                    x[..nr].copy_from_slice(&xyz[..nr]);
                 }
-                let (beta, tau) = householder(&mut w[..nr]);
-                w[0] = 1.0;
+                let (beta, tau) = householder(&mut x[..nr]);
+                x[0] = 1.0;
                 if k > m {
                     h[(k, k - 1)] = beta;
                     h[(k + 1, k - 1)] = 0.0;
@@ -317,10 +391,16 @@ pub fn schur_in_place(mut h: MatMut<'_, f64>, mut u: MatMut<'_, f64>) -> Result<
                 if tau == 0.0 {
                     continue;
                 }
-                reflect_rows(&mut h, k, &w[..nr], tau, k..n);
                 let last = (k + 3).min(i);
-                reflect_cols(&mut h, k, &w[..nr], tau, 0..last + 1);
-                reflect_cols(&mut u, k, &w[..nr], tau, 0..nu);
+                if nr == 3 {
+                    reflect_rows3(&mut h, k, x[1], x[2], tau, k..n);
+                    reflect_cols3(&mut h, k, x[1], x[2], tau, 0..last + 1);
+                    reflect_cols3(&mut u, k, x[1], x[2], tau, 0..nu);
+                } else {
+                    reflect_rows(&mut h, k, &x[..nr], tau, k..n);
+                    reflect_cols(&mut h, k, &x[..nr], tau, 0..last + 1, &mut w);
+                    reflect_cols(&mut u, k, &x[..nr], tau, 0..nu, &mut w);
+                }
             }
         }
         if !converged {
