@@ -975,7 +975,10 @@ fn carex_file_examples_both_paths() {
 /// Ignored in debug builds only (an 842 x 842 Schur form); run with
 /// `cargo test --release -p modal-core --test carex`.
 #[test]
-#[cfg_attr(debug_assertions, ignore = "CAREX 4.4: n = 421, about 5 s in release; run with --release")]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "CAREX 4.4: n = 421, about 5 s in release; run with --release"
+)]
 fn carex_4_4() {
     let mut ex = example_4_4();
     ex.res_tol = 1e-10;

@@ -13,8 +13,8 @@ use modal_core::design::lqr::{self as core_lqr, GainSolution};
 use modal_core::design::observer::{luenberger as core_luenberger, luenberger_at, ObserverDesign};
 use modal_core::design::place::{place_observer_with, place_with, PlaceError, PlaceOptions};
 use modal_core::design::riccati::{self, RiccatiError};
-use modal_core::linalg::LinalgError;
 use modal_core::design::DesignError;
+use modal_core::linalg::LinalgError;
 use numpy::PyArray2;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -517,7 +517,9 @@ pub fn closed_loop(
 
 fn riccati_error(py: Python<'_>, e: RiccatiError) -> PyErr {
     match e {
-        RiccatiError::Linalg(LinalgError::Shape { .. } | LinalgError::NonFinite { .. } | LinalgError::NotSymmetric { .. })
+        RiccatiError::Linalg(
+            LinalgError::Shape { .. } | LinalgError::NonFinite { .. } | LinalgError::NotSymmetric { .. },
+        )
         | RiccatiError::NotPositiveDefinite { .. } => input_error(py, e.to_string()),
         _ => computation_error(py, format!("no stabilising solution: {e}")),
     }

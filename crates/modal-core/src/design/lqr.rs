@@ -3,8 +3,8 @@
 //! LQR with the energy weighting, and a Kalman observer on chosen modes.
 
 use super::riccati::{care, dare, RiccatiError, RiccatiSolution};
-use crate::linalg::LinalgError;
 use super::DesignError;
+use crate::linalg::LinalgError;
 use crate::plant::ModalPlant;
 use faer::{c64, Mat, MatRef};
 

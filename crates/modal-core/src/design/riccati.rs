@@ -64,8 +64,8 @@
 use crate::linalg::balance::symplectic_scaling;
 use crate::linalg::lyapunov::{dlyap_schur, lyap_schur, EigenLyapunov};
 use crate::linalg::qz::{block_eigenvalues, qz, real_schur, GenEig, GeneralizedSchur};
-use crate::linalg::schur::schur_in_place;
 use crate::linalg::qz_reorder::{reorder, standardize};
+use crate::linalg::schur::schur_in_place;
 use crate::linalg::{check_matrix, is_finite, is_symmetric, norm_1, symmetrize, LinalgError};
 use faer::linalg::solvers::{DenseSolveCore, Llt, Solve};
 use faer::{c64, Mat, MatRef, Side};
@@ -392,12 +392,7 @@ fn solution_from_subspace(z: MatRef<'_, f64>, n: usize) -> Result<Mat<f64>, Ricc
 
 /// Checks boundary distance and the stable count of a QZ form, then
 /// reorders the stable blocks to the top.
-fn select_stable(
-    gs: &mut GeneralizedSchur,
-    n: usize,
-    hnorm: f64,
-    discrete: bool,
-) -> Result<bool, RiccatiError> {
+fn select_stable(gs: &mut GeneralizedSchur, n: usize, hnorm: f64, discrete: bool) -> Result<bool, RiccatiError> {
     standardize(gs);
     let stable = move |e: GenEig| -> bool {
         match e.finite() {
@@ -541,10 +536,7 @@ fn extended_pencil_qz(d: &Data<'_>, sc: &Scaled) -> Result<GeneralizedSchur, Ric
     // non-finite output); the Hamiltonian pencil (H, I) is then used.
     Ok(match qz(lt.as_ref(), mt.as_ref()) {
         Ok(gs) => gs,
-        Err(_) => qz(
-            hamiltonian(d, sc).as_ref(),
-            Mat::<f64>::identity(2 * n, 2 * n).as_ref(),
-        )?,
+        Err(_) => qz(hamiltonian(d, sc).as_ref(), Mat::<f64>::identity(2 * n, 2 * n).as_ref())?,
     })
 }
 
@@ -1052,7 +1044,10 @@ mod tests {
             None,
         )
         .unwrap_err();
-        assert!(matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "r", .. })), "{e}");
+        assert!(
+            matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "r", .. })),
+            "{e}"
+        );
         let e = care(
             a.as_ref(),
             Mat::<f64>::ones(2, 1).as_ref(),
@@ -1061,7 +1056,10 @@ mod tests {
             None,
         )
         .unwrap_err();
-        assert!(matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "b", .. })), "{e}");
+        assert!(
+            matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "b", .. })),
+            "{e}"
+        );
         let e = dare(
             a.as_ref(),
             b.as_ref(),
@@ -1070,15 +1068,24 @@ mod tests {
             Some(Mat::<f64>::ones(2, 1).as_ref()),
         )
         .unwrap_err();
-        assert!(matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "s", .. })), "{e}");
+        assert!(
+            matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "s", .. })),
+            "{e}"
+        );
         let mut qn = q.clone();
         qn[(1, 2)] = f64::NAN;
         let e = care(a.as_ref(), b.as_ref(), qn.as_ref(), r.as_ref(), None).unwrap_err();
-        assert!(matches!(e, RiccatiError::Linalg(LinalgError::NonFinite { arg: "q" })), "{e}");
+        assert!(
+            matches!(e, RiccatiError::Linalg(LinalgError::NonFinite { arg: "q" })),
+            "{e}"
+        );
         let mut qs = q.clone();
         qs[(0, 2)] = 0.5;
         let e = care(a.as_ref(), b.as_ref(), qs.as_ref(), r.as_ref(), None).unwrap_err();
-        assert!(matches!(e, RiccatiError::Linalg(LinalgError::NotSymmetric { arg: "q" })), "{e}");
+        assert!(
+            matches!(e, RiccatiError::Linalg(LinalgError::NotSymmetric { arg: "q" })),
+            "{e}"
+        );
         let e = care(a.as_ref(), b.as_ref(), q.as_ref(), mat![[-1.0]].as_ref(), None).unwrap_err();
         assert!(matches!(e, RiccatiError::NotPositiveDefinite { arg: "r" }), "{e}");
         let e = dare(a.as_ref(), b.as_ref(), q.as_ref(), mat![[0.0]].as_ref(), None).unwrap_err();

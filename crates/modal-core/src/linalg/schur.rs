@@ -82,14 +82,7 @@ fn reflect_rows(h: &mut MatMut<'_, f64>, k: usize, v: &[f64], tau: f64, cols: co
 /// Applies `I - tau v v^T` from the right to columns `k..k + v.len()` of
 /// `h` in rows `rows`; `w` (length `>= rows.end`) is workspace. Column
 /// oriented (`w = H v`, then `H -= tau w v^T`), for long reflectors.
-fn reflect_cols(
-    h: &mut MatMut<'_, f64>,
-    k: usize,
-    v: &[f64],
-    tau: f64,
-    rows: core::ops::Range<usize>,
-    w: &mut [f64],
-) {
+fn reflect_cols(h: &mut MatMut<'_, f64>, k: usize, v: &[f64], tau: f64, rows: core::ops::Range<usize>, w: &mut [f64]) {
     assert!(k + v.len() <= h.ncols() && rows.end <= h.nrows() && w.len() >= rows.end);
     let w = &mut w[rows.clone()];
     w.fill(0.0);
@@ -429,7 +422,8 @@ pub fn schur_in_place(mut h: MatMut<'_, f64>, mut u: MatMut<'_, f64>) -> Result<
             h[(r, j)] = 0.0;
         }
     }
-    let finite = (0..n).all(|j| (0..n).all(|r| h[(r, j)].is_finite())) && (0..n).all(|j| (0..nu).all(|r| u[(r, j)].is_finite()));
+    let finite =
+        (0..n).all(|j| (0..n).all(|r| h[(r, j)].is_finite())) && (0..n).all(|j| (0..nu).all(|r| u[(r, j)].is_finite()));
     if !finite {
         return Err(LinalgError::NoConvergence);
     }
