@@ -31,8 +31,8 @@ cargo test --workspace
 echo "== pip install . (the Python package and the modalspace command)"
 python3 -m pip install -q .
 
-echo "== release-only tests (CARE on modal systems at n = 100 and 400, too slow unoptimised)"
-cargo test --release -p modal-core --test carex -- --ignored --skip carex_4_4
+echo "== release-only tests (CARE on modal systems at n = 100 and 400 and CAREX 4.4, too slow unoptimised)"
+cargo test --release -p modal-core --test carex
 
 echo "== pytest"
 

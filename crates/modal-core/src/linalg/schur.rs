@@ -233,7 +233,7 @@ fn standard_2x2(a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], f64, f64) {
 ///
 /// # Errors
 /// [`LinalgError::NoConvergence`] if the QR iteration does not converge in
-/// `30 n` sweeps per eigenvalue, or produces non-finite values.
+/// `30 max(10, n)` sweeps in total, or produces non-finite values.
 pub fn schur_in_place(mut h: MatMut<'_, f64>, mut u: MatMut<'_, f64>) -> Result<(), LinalgError> {
     let n = h.nrows();
     let nu = u.nrows();
@@ -264,6 +264,11 @@ pub fn schur_in_place(mut h: MatMut<'_, f64>, mut u: MatMut<'_, f64>) -> Result<
     let ulp = f64::EPSILON;
     let smlnum = f64::MIN_POSITIVE * (n as f64 / ulp);
     let max_its = 30 * n.max(10);
+    // Total sweeps over all deflations (a Francis sweep usually deflates
+    // one or two eigenvalues in 2-4 sweeps): bounds the work at
+    // about 300 n^2 max(10, n) flops before NoConvergence, so a pathological
+    // matrix cannot run for hours.
+    let mut budget = max_its;
     // Frobenius norm of the Hessenberg matrix, for the norm-wise deflation
     // test used only when the local test stalls (a multiple eigenvalue
     // whose subdiagonal noise, a few ulp of ||H||, stays above
@@ -315,9 +320,10 @@ pub fn schur_in_place(mut h: MatMut<'_, f64>, mut u: MatMut<'_, f64>) -> Result<
                 converged = true;
                 break;
             }
-            if its == max_its {
+            if its == max_its || budget == 0 {
                 break;
             }
+            budget -= 1;
             // Shifts: trace s and determinant t of the trailing 2x2 block
             // (or an exceptional pair).
             let (h11, h12, h21, h22) = if its == 10 {
