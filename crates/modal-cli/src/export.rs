@@ -4,9 +4,8 @@
 use crate::case::{Built, Case};
 use crate::designs::design_all;
 use crate::error::CliError;
-use modal_core::design::place::PlaceOptions;
+use crate::performance::discrete_design;
 use modal_core::export::{c_header, rust_source, CScalar};
-use modal_core::sim::{DiscreteDesign, DiscreteObserverGain};
 
 /// The source text of controller `index` of `case` sampled at `ts` (s).
 pub fn export(case: &Case, built: &Built, index: usize, ts: f64, lang: &str, scalar: &str) -> Result<String, CliError> {
@@ -27,20 +26,7 @@ pub fn export(case: &Case, built: &Built, index: usize, ts: f64, lang: &str, sca
     if !(ts.is_finite() && ts > 0.0) {
         return Err(CliError::Input(format!("--sample-time-s: expected > 0, got {ts}")));
     }
-    let (obs_plant, _) = built
-        .plant
-        .split(&obs.modes)
-        .map_err(|e| CliError::Computation(e.to_string()))?;
-    // The discrete observer poles are the continuous observer's mapped by
-    // exp(s Ts).
-    let design = DiscreteDesign::new(
-        &obs_plant,
-        &lp.k,
-        DiscreteObserverGain::ContinuousPoles(&obs.achieved_poles),
-        ts,
-        &PlaceOptions::default(),
-    )
-    .map_err(|e| CliError::Computation(format!("{}: discretisation: {e}", lp.label)))?;
+    let design = discrete_design(&built.plant, lp, &obs, ts)?;
     let lim = &built.limits_n;
     let design = design
         .with_limits(&lim.iter().map(|l| -l).collect::<Vec<_>>(), lim)

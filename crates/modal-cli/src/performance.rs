@@ -312,8 +312,29 @@ fn filtered_run(
 /// Digital prefilter sections [b0, b1, b2, a0, a1, a2].
 type SosRows = Vec<[f64; 6]>;
 
-/// `lp`'s observer controller discretised at `ts` (zero-order hold, the
-/// continuous observer poles mapped by exp(s Ts)), and the case's prefilter
+/// `lp`'s observer controller discretised at `ts` s (zero-order hold; the
+/// discrete observer poles are the continuous observer's mapped by
+/// exp(s Ts)).
+pub(crate) fn discrete_design(
+    plant: &ModalPlant,
+    lp: &Loop,
+    obs: &ObserverDesign,
+    ts: f64,
+) -> Result<DiscreteDesign, CliError> {
+    let (obs_plant, _) = plant
+        .split(&obs.modes)
+        .map_err(|e| CliError::Computation(e.to_string()))?;
+    DiscreteDesign::new(
+        &obs_plant,
+        &lp.k,
+        DiscreteObserverGain::ContinuousPoles(&obs.achieved_poles),
+        ts,
+        &PlaceOptions::default(),
+    )
+    .map_err(|e| CliError::Computation(format!("{}: discretisation: {e}", lp.label)))
+}
+
+/// [`discrete_design`], and the case's prefilter
 /// as digital sections at 1 / ts, if any.
 fn sampled(
     case: &Case,
@@ -322,17 +343,7 @@ fn sampled(
     obs: &ObserverDesign,
     ts: f64,
 ) -> Result<(DiscreteDesign, Option<SosRows>), CliError> {
-    let (obs_plant, _) = plant
-        .split(&obs.modes)
-        .map_err(|e| CliError::Computation(e.to_string()))?;
-    let design = DiscreteDesign::new(
-        &obs_plant,
-        &lp.k,
-        DiscreteObserverGain::ContinuousPoles(&obs.achieved_poles),
-        ts,
-        &PlaceOptions::default(),
-    )
-    .map_err(|e| CliError::Computation(format!("{}: discretisation: {e}", lp.label)))?;
+    let design = discrete_design(plant, lp, obs, ts)?;
     let rows = match case.control.as_ref().and_then(|c| c.prefilter.as_ref()) {
         Some(p) => Some(
             p.butterworth()
