@@ -2,38 +2,27 @@
 //! by IMSC pole placement to damping 1/sqrt(2), disturbance node 6, sensor
 //! node 10, actuator node 11, 6 modes with 1 % damping.
 
+mod common;
+
 use faer::{c64, Mat};
 use modal_core::analysis::closed_loop::closed_loop;
-use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::observer::luenberger;
 use modal_core::design::place::PlaceOptions;
 use modal_core::linalg::eig::eigenvalues;
-use modal_core::model::{Dof, ModalModel};
-use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+use modal_core::model::ModalModel;
+use modal_core::plant::ModalPlant;
 use modal_core::runtime::{ControllerStep, ModalController};
 use modal_core::sim::{
     simulate, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Method, Noise, Recorder, Scenario, Signal,
     SimOptions,
 };
-use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 
-const ZETA_D: f64 = std::f64::consts::FRAC_1_SQRT_2;
+use common::ZETA_D;
 
 fn setup() -> (ModalModel, ModalPlant, Mat<f64>) {
-    let model = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default()).unwrap();
-    let plant = ModalPlant::new(
-        &model,
-        &PlantSpec {
-            modes: None,
-            actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
-            disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
-            sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
-        },
-    )
-    .unwrap();
-    let (ctrl, _) = plant.split(&[1]).unwrap();
-    let design = ImscDesign::pole_placement(&ctrl, &[ImscTarget::Damping(ZETA_D)], Allocation::RequireExact).unwrap();
-    (model, plant, design.k)
+    let (model, plant) = common::thesis_plant();
+    let k = common::mode1_gain(&plant);
+    (model, plant, k)
 }
 
 /// The mode-1 gain spread over an observer on `modes` (zero elsewhere).

@@ -5,40 +5,17 @@
 //! state feedback on the true states, and open loop; chirp, sine, step and
 //! impulse inputs; decimation and initial states.
 
+mod common;
+
 use faer::Mat;
-use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
-use modal_core::design::observer::luenberger;
-use modal_core::design::place::PlaceOptions;
-use modal_core::model::Dof;
-use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+use modal_core::plant::ModalPlant;
 use modal_core::sim::{
     simulate, simulate_outputs, simulate_outputs_into, Channels, ChirpKind, Control, Integrator, Method, Recorder,
     Scenario, Signal, SimError, SimOptions,
 };
-use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 
 fn setup() -> (ModalPlant, Mat<f64>, Mat<f64>) {
-    let model = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default()).unwrap();
-    let plant = ModalPlant::new(
-        &model,
-        &PlantSpec {
-            modes: None,
-            actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
-            disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
-            sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
-        },
-    )
-    .unwrap();
-    let (ctrl, _) = plant.split(&[1]).unwrap();
-    let k = ImscDesign::pole_placement(
-        &ctrl,
-        &[ImscTarget::Damping(std::f64::consts::FRAC_1_SQRT_2)],
-        Allocation::RequireExact,
-    )
-    .unwrap()
-    .k;
-    let l = luenberger(&ctrl, 2.0, &PlaceOptions::default()).unwrap().l;
-    (plant, k, l)
+    common::mode1_loop(2.0)
 }
 
 fn control<'a>(which: usize, k: &'a Mat<f64>, l: &'a Mat<f64>) -> Control<'a> {

@@ -4,18 +4,16 @@
 //! (IMSC on mode 1, observer on mode 1 at 5x the plant poles) made stable by
 //! a low-pass on the sensor.
 
+mod common;
+
 use faer::{c64, Mat};
 use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::analysis::filters::{
     butter_lowpass_analog, butter_lowpass_sos, closed_loop_filtered, AnalogFilter, Butterworth, FilterError,
 };
-use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
-use modal_core::design::observer::luenberger;
 use modal_core::design::place::PlaceOptions;
-use modal_core::model::Dof;
-use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+use modal_core::plant::ModalPlant;
 use modal_core::runtime::sos::Sos;
-use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 
 type Case = (usize, f64, f64, &'static [[f64; 6]], &'static [f64]);
 
@@ -270,26 +268,7 @@ fn runtime_sos_block_matches_scipy_sosfilt() {
 }
 
 fn case() -> (ModalPlant, Mat<f64>, Mat<f64>) {
-    let model = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default()).unwrap();
-    let plant = ModalPlant::new(
-        &model,
-        &PlantSpec {
-            modes: None,
-            actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
-            disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
-            sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
-        },
-    )
-    .unwrap();
-    let (ctrl, _) = plant.split(&[1]).unwrap();
-    let design = ImscDesign::pole_placement(
-        &ctrl,
-        &[ImscTarget::Damping(std::f64::consts::FRAC_1_SQRT_2)],
-        Allocation::RequireExact,
-    )
-    .unwrap();
-    let obs = luenberger(&ctrl, 5.0, &PlaceOptions::default()).unwrap();
-    (plant, design.k, obs.l)
+    common::mode1_loop(5.0)
 }
 
 #[test]
