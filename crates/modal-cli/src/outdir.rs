@@ -6,6 +6,7 @@
 use crate::case::{Built, Case};
 use crate::error::CliError;
 use crate::report::{FrfTable, Outcome, RunSeries};
+use modal_core::io::npz::{f64_bytes, npy_bytes};
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -157,31 +158,6 @@ pub fn frf_csv(frf: &FrfTable) -> String {
     out
 }
 
-/// One .npy array (little-endian, C order).
-fn npy(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
-    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
-    let shape = match dims.len() {
-        1 => format!("({},)", dims[0]),
-        _ => format!("({})", dims.join(", ")),
-    };
-    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
-    // Magic (6) + version (2) + length (2) + header + '\n', padded to 64.
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + data.len());
-    out.extend_from_slice(b"\x93NUMPY\x01\x00");
-    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
-    out.extend_from_slice(data);
-    out
-}
-
-fn f64s(v: impl IntoIterator<Item = f64>) -> Vec<u8> {
-    v.into_iter().flat_map(f64::to_le_bytes).collect()
-}
-
 /// Strings as a fixed-width UTF-32 array ('<U n').
 fn strings(v: &[String]) -> Vec<u8> {
     let w = v.iter().map(|s| s.chars().count()).max().unwrap_or(1).max(1);
@@ -194,7 +170,7 @@ fn strings(v: &[String]) -> Vec<u8> {
         }
         data.resize(data.len() + 4 * (w - n), 0);
     }
-    npy(&format!("<U{w}"), &[v.len()], &data)
+    npy_bytes(&format!("<U{w}"), &[v.len()], &data)
 }
 
 /// Time series of one run as NPZ: `t` (n,), `y` (n_records, n, n_sensors),
@@ -222,15 +198,18 @@ pub fn series_npz(s: &RunSeries, built: &Built, decimation: usize) -> Result<Vec
     let nr = s.records.len();
     let labels: Vec<String> = s.records.iter().map(|r| r.0.clone()).collect();
     let arrays: Vec<(&str, Vec<u8>)> = vec![
-        ("t", npy("<f8", &[ks.len()], &f64s(ks.iter().map(|&k| rec0.t[k])))),
-        ("y", npy("<f8", &[nr, ks.len(), ny], &f64s(y))),
-        ("u", npy("<f8", &[nr, ks.len(), nu], &f64s(u))),
+        (
+            "t",
+            npy_bytes("<f8", &[ks.len()], &f64_bytes(ks.iter().map(|&k| rec0.t[k]))),
+        ),
+        ("y", npy_bytes("<f8", &[nr, ks.len(), ny], &f64_bytes(y))),
+        ("u", npy_bytes("<f8", &[nr, ks.len(), nu], &f64_bytes(u))),
         (
             "w",
-            npy(
+            npy_bytes(
                 "<f8",
                 &[ks.len(), nw],
-                &f64s(ks.iter().flat_map(|&k| (0..nw).map(move |j| rec0.w[k * nw + j]))),
+                &f64_bytes(ks.iter().flat_map(|&k| (0..nw).map(move |j| rec0.w[k * nw + j]))),
             ),
         ),
         ("labels", strings(&labels)),
@@ -283,7 +262,7 @@ mod tests {
 
     #[test]
     fn npy_headers_are_aligned_and_parse() {
-        let a = npy("<f8", &[2, 3], &f64s([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]));
+        let a = npy_bytes("<f8", &[2, 3], &f64_bytes([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]));
         let hlen = u16::from_le_bytes([a[8], a[9]]) as usize;
         assert_eq!((10 + hlen) % 64, 0);
         let header = std::str::from_utf8(&a[10..10 + hlen]).unwrap();

@@ -409,8 +409,10 @@ pub fn read_npz<R: Read + Seek>(reader: R) -> Result<(ModalModel, ReadReport), I
     Ok((model, report))
 }
 
-/// One `.npy` file: version 1.0 header padded to a multiple of 64 bytes.
-fn npy_bytes(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
+/// One `.npy` file: version 1.0 header padded to a multiple of 64 bytes;
+/// `descr` is the numpy dtype string (`"<f8"`, `"<U4"`), `shape` the C-order
+/// shape and `data` the little-endian element bytes.
+pub fn npy_bytes(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
     let dims: Vec<String> = shape.iter().map(|s| s.to_string()).collect();
     let shape_txt = if shape.len() == 1 {
         format!("({},)", dims[0])
@@ -430,7 +432,8 @@ fn npy_bytes(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
     out
 }
 
-fn f64_bytes(v: impl IntoIterator<Item = f64>) -> Vec<u8> {
+/// Little-endian bytes of `v`, the data of a `"<f8"` array.
+pub fn f64_bytes(v: impl IntoIterator<Item = f64>) -> Vec<u8> {
     v.into_iter().flat_map(f64::to_le_bytes).collect()
 }
 
