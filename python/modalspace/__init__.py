@@ -99,3 +99,9 @@ __all__ += ["placement", "butter_sos", "allocate", "force_limited_design"]
 from ._native import closed_loop_filtered  # noqa: E402
 
 __all__ += ["closed_loop_filtered"]
+
+# Robustness to model error (issue 14).
+from ._native import RobustProblem  # noqa: E402
+from .robust import RobustnessResult, robustness  # noqa: E402
+
+__all__ += ["robustness", "RobustnessResult", "RobustProblem"]

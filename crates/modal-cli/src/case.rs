@@ -49,6 +49,9 @@ pub struct Case {
     /// What `--out` writes.
     #[serde(default)]
     pub output: Option<OutputSection>,
+    /// Model error for `modalspace robust` (and the warnings of `run`/`check`).
+    #[serde(default)]
+    pub robustness: Option<RobustnessSection>,
     /// Free-text notes carried into the summary.
     #[serde(default)]
     pub notes: Vec<String>,
@@ -192,6 +195,73 @@ impl Default for OutputSection {
             decimation: 1,
         }
     }
+}
+
+/// One kind of model error: a bound (uniform on [-bound, bound]) or a
+/// table with a distribution.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum ErrorSpec {
+    /// Uniform on [-bound, bound].
+    Bound(f64),
+    /// `{ bound = .., distribution = "uniform" | "normal", sigma = .. }`.
+    Table(ErrorTable),
+}
+
+/// The table form of [`ErrorSpec`].
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErrorTable {
+    /// Largest |error| (normal: default 3 sigma).
+    #[serde(default)]
+    pub bound: Option<f64>,
+    /// "uniform" (default) or "normal".
+    #[serde(default)]
+    pub distribution: Option<String>,
+    /// Standard deviation of a normal distribution.
+    #[serde(default)]
+    pub sigma: Option<f64>,
+}
+
+/// `[robustness]`: how far the structure may be from the model, and the
+/// Monte-Carlo settings of `modalspace robust`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustnessSection {
+    /// Relative natural-frequency error per mode.
+    #[serde(default)]
+    pub frequency: Option<ErrorSpec>,
+    /// Relative damping-ratio error per mode.
+    #[serde(default)]
+    pub damping: Option<ErrorSpec>,
+    /// Relative mode-shape error at the actuators, per (mode, actuator).
+    #[serde(default)]
+    pub actuator_shape: Option<ErrorSpec>,
+    /// Relative mode-shape error at the sensors, per (sensor, mode).
+    #[serde(default)]
+    pub sensor_shape: Option<ErrorSpec>,
+    /// Relative actuator gain error.
+    #[serde(default)]
+    pub actuator_gain: Option<ErrorSpec>,
+    /// Relative sensor gain error.
+    #[serde(default)]
+    pub sensor_gain: Option<ErrorSpec>,
+    /// Actuator delay (s).
+    #[serde(default)]
+    pub delay_s: Option<ErrorSpec>,
+    /// Modes of the model file or beam to add to every structure beyond
+    /// `model.n_modes` (the model is built again with this many modes).
+    #[serde(default)]
+    pub residual_modes: Option<usize>,
+    /// Monte-Carlo samples (default 1000).
+    #[serde(default)]
+    pub samples: Option<usize>,
+    /// Seed (default 0).
+    #[serde(default)]
+    pub seed: Option<u64>,
+    /// Frequency scalings searched for the shift margins (default [0.5, 2.0]).
+    #[serde(default)]
+    pub shift_range: Option<[f64; 2]>,
 }
 
 /// The model source and its parameters: one flat table so every key keeps
@@ -860,6 +930,16 @@ pub fn file_model(path: &Path) -> Result<(ModalModel, Vec<String>), String> {
 impl Case {
     /// The model of the case and a description and reader notes.
     pub fn build_model(&self, base: &Path) -> Result<(ModalModel, String, Vec<String>), CliError> {
+        self.build_model_with(base, None)
+    }
+
+    /// [`build_model`](Self::build_model) with `n_modes` in place of
+    /// `model.n_modes` when given.
+    fn build_model_with(
+        &self,
+        base: &Path,
+        n_modes_override: Option<usize>,
+    ) -> Result<(ModalModel, String, Vec<String>), CliError> {
         let m = &self.model;
         let Some((_, keys)) = MODEL_KEYS.iter().find(|(s, _)| *s == m.source) else {
             return Err(self.err(
@@ -888,7 +968,8 @@ impl Case {
                 poisson_ratio: m.poisson_ratio.unwrap_or(0.33),
             },
         };
-        let n_modes = m.n_modes.unwrap_or(6);
+        let n_modes = n_modes_override.or(m.n_modes).unwrap_or(6);
+        let keep = n_modes_override.or(m.n_modes);
         let bad = |key: &str, e: String| self.err(&format!("model.{key}"), e);
         let (model, description, notes) = match m.source.as_str() {
             "beam" => {
@@ -932,7 +1013,7 @@ impl Case {
             }
             "bracket" => {
                 let (model, notes) = bracket_model().map_err(|e| bad("source", e))?;
-                let model = match m.n_modes {
+                let model = match keep {
                     Some(n) => model.truncate(n).map_err(|e| bad("n_modes", e.to_string()))?,
                     None => model,
                 };
@@ -943,7 +1024,7 @@ impl Case {
                     return Err(bad("source", "source = \"file\" needs `path`".into()));
                 };
                 let (model, notes) = file_model(&base.join(path)).map_err(|e| bad("path", e))?;
-                let model = match m.n_modes {
+                let model = match keep {
                     Some(n) => model.truncate(n).map_err(|e| bad("n_modes", e.to_string()))?,
                     None => model,
                 };
@@ -958,7 +1039,13 @@ impl Case {
     /// Builds the model and the plant (every modelled mode). `base` is the
     /// case file's folder, for relative model paths.
     pub fn build(&self, base: &Path) -> Result<Built, CliError> {
-        let (model, description, model_notes) = self.build_model(base)?;
+        self.build_with(base, None)
+    }
+
+    /// [`build`](Self::build) with `n_modes` modes in place of
+    /// `model.n_modes` (the residual modes of `[robustness]`).
+    pub fn build_with(&self, base: &Path, n_modes: Option<usize>) -> Result<Built, CliError> {
+        let (model, description, model_notes) = self.build_model_with(base, n_modes)?;
         let point_name = |name: &Option<String>, e: &[PatternEntry], prefix: &str| {
             name.clone()
                 .unwrap_or_else(|| format!("{prefix}{}@{}", e[0].dof, e[0].node))

@@ -2,8 +2,10 @@
 //! actuator and sensor, and the spillover stability of every designed loop.
 
 use crate::case::Case;
-use crate::designs::design_all;
+use crate::designs::{design_all, observer_label};
 use crate::error::CliError;
+use crate::robust::{fragile_warning, margin_line, margins_all};
+use modal_core::analysis::robust::Margins;
 use modal_core::plant::{ModalPlant, Quantity};
 use std::fmt::Write;
 
@@ -18,8 +20,9 @@ fn participation(values: impl Iterator<Item = f64>) -> Vec<(f64, f64)> {
     v.into_iter().map(|x| (x, x / max)).collect()
 }
 
-/// The report text and its warnings.
-pub fn check_report(case: &Case, plant: &ModalPlant) -> Result<(String, Vec<String>), CliError> {
+/// The report text, its warnings, and the margins of every designed loop
+/// (in design order).
+pub fn check_report(case: &Case, plant: &ModalPlant) -> Result<(String, Vec<String>, Vec<Margins>), CliError> {
     let mut out = String::new();
     let mut warnings = Vec::new();
     let modes = plant.mode_numbers();
@@ -69,7 +72,7 @@ pub fn check_report(case: &Case, plant: &ModalPlant) -> Result<(String, Vec<Stri
     }
     let (loops, obs) = design_all(case, plant)?;
     if let Some(o) = &obs {
-        let _ = writeln!(out, "Observer: Luenberger on modes {:?}", o.modes);
+        let _ = writeln!(out, "Observer: {} on modes {:?}", observer_label(case), o.modes);
     } else if case.control.is_some() {
         let _ = writeln!(out, "Observer: none (true-state feedback, a reference run)");
     }
@@ -81,7 +84,8 @@ pub fn check_report(case: &Case, plant: &ModalPlant) -> Result<(String, Vec<Stri
     if let Some(p) = case.control.as_ref().and_then(|c| c.prefilter.as_ref()) {
         let _ = writeln!(out, "Prefilter: {} on every sensor (analog, in the loop)", p.label());
     }
-    for l in &loops {
+    let margins = margins_all(case, plant, &loops, obs.as_ref())?;
+    for (l, m) in loops.iter().zip(&margins) {
         if let Some(u) = &l.unfiltered {
             let verdict = if u.is_stable(1e-9) { "stable" } else { "UNSTABLE" };
             let _ = writeln!(
@@ -102,12 +106,14 @@ pub fn check_report(case: &Case, plant: &ModalPlant) -> Result<(String, Vec<Stri
                 ""
             }
         );
+        let _ = writeln!(out, "  {:<40} margins: {}", "", margin_line(m, plant.actuator_names()));
         if !l.closed.is_stable(1e-9) {
             warnings.push(format!(
                 "{}: the closed loop is unstable (eigenvalue with real part {:+.3} 1/s): spillover",
                 l.label, l.closed.max_real_part
             ));
         }
+        warnings.extend(fragile_warning(&l.label, m));
     }
-    Ok((out, warnings))
+    Ok((out, warnings, margins))
 }

@@ -10,7 +10,7 @@ use modal_core::design::coupled::coupled_pole_placement;
 use modal_core::design::force_limit::{DesignFamily, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::lqr::{coupled_lqr, kalman_observer};
-use modal_core::design::observer::{luenberger, ObserverDesign};
+use modal_core::design::observer::{luenberger, widen_gain, ObserverDesign};
 use modal_core::design::place::PlaceOptions;
 use modal_core::plant::ModalPlant;
 
@@ -92,20 +92,6 @@ fn targets(d: &OneOrMany, keep: &str) -> Result<Vec<ImscTarget>, String> {
             k => Err(format!("expected \"natural\" or \"damped\", got {k:?}")),
         })
         .collect()
-}
-
-/// Spreads a gain over the controlled modes onto the observer state.
-fn widen(k: &Mat<f64>, controlled: &[u32], state_modes: &[u32]) -> Mat<f64> {
-    let (mc, mo) = (controlled.len(), state_modes.len());
-    let mut out = Mat::zeros(k.nrows(), 2 * mo);
-    for (jc, m) in controlled.iter().enumerate() {
-        let jo = state_modes.iter().position(|x| x == m).unwrap_or(jc);
-        for i in 0..k.nrows() {
-            out[(i, jo)] = k[(i, jc)];
-            out[(i, mo + jo)] = k[(i, mc + jc)];
-        }
-    }
-    out
 }
 
 /// Designs every controller of the case and closes each loop.
@@ -236,7 +222,9 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
         for (label, k_c) in designs {
             let regulator = closed_loop(&cplant, &controlled, &k_c, None)
                 .map_err(|e| CliError::Computation(format!("{label}: regulator: {e}")))?;
-            let k = widen(&k_c, &controlled, &state_modes);
+            // The observer holds every controlled mode (checked in `observer`).
+            let k = widen_gain(&k_c, &controlled, &state_modes)
+                .ok_or_else(|| CliError::Computation(format!("{label}: gain does not fit the observer state")))?;
             let closed = closed_loop(plant, &state_modes, &k, obs.as_ref().map(|o| &o.l))
                 .map_err(|e| CliError::Computation(format!("{label}: closed loop: {e}")))?;
             let (closed, unfiltered) = match &prefilter {

@@ -17,6 +17,7 @@ mod performance;
 mod place;
 mod plots;
 mod report;
+mod robust;
 mod ui;
 
 use case::Case;
@@ -157,6 +158,26 @@ enum Command {
         #[arg(long)]
         show: Option<String>,
     },
+    /// Robustness of every designed loop to model error: frequency-shift,
+    /// delay, gain and disk margins, a Monte-Carlo over the case's
+    /// `[robustness]` section (probability of instability, reductions) and
+    /// the worst case in the uncertainty box.
+    #[command(after_help = "Examples:\n  \
+        modalspace robust                                  (the default example)\n  \
+        modalspace robust --example ssb-modes12 --samples 10000 --out robust\n  \
+        modalspace robust my_case.toml --json")]
+    Robust {
+        #[command(flatten)]
+        case: CaseArg,
+        /// Monte-Carlo samples (default: `[robustness] samples`, else 1000).
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Seed (default: `[robustness] seed`, else 0).
+        #[arg(long)]
+        seed: Option<u64>,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
     /// Per-mode controllability and observability from each actuator and
     /// sensor, and the spillover stability of every designed loop.
     #[command(after_help = "Examples:\n  modalspace check --example ssb-mode1\n  modalspace check my_case.toml")]
@@ -281,10 +302,20 @@ fn execute(command: Command) -> Result<(), CliError> {
             }
             Ok(())
         }
+        Command::Robust {
+            case,
+            samples,
+            seed,
+            output,
+        } => {
+            let (c, base) = load(&case)?;
+            let ui = Ui::new(output.json, output.quiet);
+            robust::run(&c, &base, &ui, output.out.as_deref(), samples, seed)
+        }
         Command::Check(arg) => {
             let (case, base) = load(&arg)?;
             let built = case.build(&base)?;
-            let (text, warnings) = check::check_report(&case, &built.plant)?;
+            let (text, warnings, _) = check::check_report(&case, &built.plant)?;
             print!("{text}");
             for w in &warnings {
                 println!("warning: {w}");

@@ -416,3 +416,111 @@ pub fn placement_scores(dir: &Path, model: &ModalModel, curves: &[(String, Vec<f
         )
     })
 }
+
+/// Closed-loop FRF percentile bands: frequencies (Hz), the open loop (dB)
+/// and the 5 / 50 / 95 % closed-loop curves (dB).
+pub type FrfBands = (Vec<f64>, Vec<f64>, [Vec<f64>; 3]);
+
+/// One designed loop's robustness curves for [`robustness`].
+pub struct RobustSeries {
+    /// Design label.
+    pub label: String,
+    /// Uniform frequency scalings.
+    pub scales: Vec<f64>,
+    /// Largest closed-loop real part at each scaling (1/s).
+    pub shift_curve: Vec<f64>,
+    /// Largest real part of every Monte-Carlo sample (1/s).
+    pub max_real_parts: Vec<f64>,
+    /// FRF (Hz), open loop (dB), closed-loop 5/50/95 % percentiles (dB)
+    /// over sampled stable structures.
+    pub bands: Option<FrfBands>,
+}
+
+/// The robustness plots: stability margin vs uniform frequency shift
+/// (`robust_shift`), the Monte-Carlo histogram of the largest real part
+/// (`robust_histogram_<k>`) and the closed-loop FRF percentile bands
+/// (`robust_frf_<k>`), k the design's 1-based position.
+pub fn robustness(dir: &Path, series: &[RobustSeries]) -> Result<(), CliError> {
+    let curves: Vec<(String, &[f64], Vec<f64>)> = series
+        .iter()
+        .map(|s| (s.label.clone(), s.scales.as_slice(), s.shift_curve.clone()))
+        .collect();
+    both!(dir, "robust_shift", |root| {
+        line_chart(
+            &root,
+            "Largest closed-loop real part vs uniform frequency scaling (unstable above 0)",
+            "frequency scaling (true / model)",
+            "largest real part (1/s)",
+            &curves,
+            false,
+        )
+    })?;
+    for (k, s) in series.iter().enumerate() {
+        let stem = format!("robust_histogram_{}", k + 1);
+        both!(dir, &stem, |root| { histogram(&root, &s.label, &s.max_real_parts) })?;
+        if let Some((f, open, [p5, p50, p95])) = &s.bands {
+            let curves = vec![
+                ("open loop (model)".to_string(), f.as_slice(), open.clone()),
+                ("closed loop, 5 %".to_string(), f.as_slice(), p5.clone()),
+                ("closed loop, median".to_string(), f.as_slice(), p50.clone()),
+                ("closed loop, 95 %".to_string(), f.as_slice(), p95.clone()),
+            ];
+            let stem = format!("robust_frf_{}", k + 1);
+            let title = format!("{}: |H| over sampled structures", s.label);
+            both!(dir, &stem, |root| {
+                line_chart(
+                    &root,
+                    &title,
+                    "frequency (Hz)",
+                    "|H| (dB re 1 sensor unit / N)",
+                    &curves,
+                    true,
+                )
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// Histogram of `values` (finite ones), 50 bins, with the stability
+/// boundary (0) marked.
+fn histogram<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, label: &str, values: &[f64]) -> Result<(), String> {
+    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    let (lo, hi) = range(v.iter().copied().chain([0.0]));
+    const BINS: usize = 50;
+    let width = (hi - lo) / BINS as f64;
+    let mut counts = [0usize; BINS];
+    for x in &v {
+        let b = (((x - lo) / width) as usize).min(BINS - 1);
+        counts[b] += 1;
+    }
+    let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.1;
+    let unstable = v.iter().filter(|x| **x >= 0.0).count();
+    let title = format!(
+        "{label}: largest real part of {} sampled structures ({unstable} unstable)",
+        v.len()
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(55)
+        .y_label_area_size(80)
+        .build_cartesian_2d(lo..hi, 0.0..top)
+        .map_err(|e| e.to_string())?;
+    mesh!(chart, "largest real part (1/s)", "samples");
+    chart
+        .draw_series(counts.iter().enumerate().map(|(b, &c)| {
+            let x0 = lo + b as f64 * width;
+            let colour = if x0 + width > 0.0 {
+                RGBColor(214, 39, 40)
+            } else {
+                RGBColor(31, 119, 180)
+            };
+            Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], colour.filled())
+        }))
+        .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(LineSeries::new([(0.0, 0.0), (0.0, top)], BLACK.stroke_width(2)))
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}

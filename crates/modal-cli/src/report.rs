@@ -7,6 +7,7 @@ use crate::check::check_report;
 use crate::designs::{design_all, observer_label, Loop};
 use crate::error::CliError;
 use crate::performance::{allocation_runs, reductions, runs, simulate_run, AllocationFigures, RunFigures};
+use crate::robust::MarginsJson;
 use crate::ui::Ui;
 use modal_core::analysis::frf::{closed_loop_frf, logspace, plant_frf, ClosedLoopOutput, PlantInput, ResolventMethod};
 use modal_core::sim::Recorder;
@@ -87,6 +88,9 @@ pub struct Design {
     /// With `[control] allocation`: per run name, the sampled controller
     /// with saturation and with the QP allocation.
     pub allocation: Vec<(String, Vec<AllocationFigures>)>,
+    /// How far the structure may be from the model before the loop goes
+    /// unstable (nominal model, controller and observer kept as designed).
+    pub margins: MarginsJson,
 }
 
 /// The loop without its prefilter.
@@ -192,7 +196,7 @@ fn pole_rows(cl: &modal_core::analysis::closed_loop::ClosedLoop) -> Vec<PoleRow>
 /// Computes everything `work` asks for.
 pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcome, CliError> {
     let (model, plant) = (&built.model, &built.plant);
-    let (check_text, mut warnings) = check_report(case, plant)?;
+    let (check_text, mut warnings, margins) = check_report(case, plant)?;
     let (loops, obs) = design_all(case, plant)?;
     let controlled: Vec<u32> = case.control.as_ref().map_or_else(Vec::new, |c| c.modes.clone());
     let run_list = if work.simulate { runs(case, plant)? } else { vec![] };
@@ -332,6 +336,7 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
                 stable: u.is_stable(1e-9),
                 max_real_part: u.max_real_part,
             }),
+            margins: MarginsJson::new(&margins[i], plant.actuator_names()),
         });
     }
     warnings.dedup();

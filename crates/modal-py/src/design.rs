@@ -69,7 +69,7 @@ fn complex_list<'py>(py: Python<'py>, v: &[c64]) -> Vec<Bound<'py, pyo3::types::
 }
 
 /// c64 values as a (n,) complex128 numpy array.
-fn complex_to_numpy<'py>(py: Python<'py>, v: &[c64]) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn complex_to_numpy<'py>(py: Python<'py>, v: &[c64]) -> PyResult<Bound<'py, PyAny>> {
     py.import("numpy")?
         .call_method1("asarray", (complex_list(py, v), "complex128"))
 }

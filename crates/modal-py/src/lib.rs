@@ -10,6 +10,7 @@ mod convert;
 mod design;
 mod frf;
 mod model;
+mod robust;
 mod runtime;
 mod signal;
 mod sim;
@@ -63,6 +64,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(frf::frf, m)?)?;
     m.add_function(wrap_pyfunction!(cli_main, m)?)?;
+    m.add_class::<robust::PyRobustProblem>()?;
     for f in [
         wrap_pyfunction!(beyond::placement, m)?,
         wrap_pyfunction!(beyond::butter_sos, m)?,

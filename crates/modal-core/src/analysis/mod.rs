@@ -4,4 +4,5 @@ pub mod frf;
 pub mod gramian;
 pub mod kalman;
 pub mod metrics;
+pub mod robust;
 pub mod spectral;

@@ -16,6 +16,7 @@
 //! * [`expm`]: matrix exponential by scaling and squaring (Higham 2005).
 //! * [`eig`]: eigenvalues of real matrices after exact balancing.
 //! * [`gen_sym_eigen`]: the symmetric-definite problem K v = lambda M v.
+//! * [`random`]: counter-based random numbers (SplitMix64, keyed deviates).
 //!
 //! All functions take `faer::MatRef<'_, f64>` and return `faer::Mat<f64>`.
 
@@ -26,6 +27,7 @@ pub mod gen_sym_eigen;
 pub mod lyapunov;
 pub mod qz;
 pub mod qz_reorder;
+pub mod random;
 pub mod schur;
 pub mod schur_reorder;
 mod small;

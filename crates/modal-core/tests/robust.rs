@@ -1,0 +1,145 @@
+//! Robustness to model error (analysis::robust) on the thesis 5.2.2.1 loop:
+//! the assembled loop against `closed_loop`, the delay margin against its
+//! closed form, sampling reproducibility and the byte round trip. The
+//! margins against a numpy brute force are in tests/python/test_robust.py.
+
+mod common;
+
+use common::{mode1_gain, mode1_loop, thesis_plant};
+use faer::Mat;
+use modal_core::analysis::closed_loop::closed_loop;
+use modal_core::analysis::filters::{closed_loop_filtered, Butterworth};
+use modal_core::analysis::robust::{LoopController, Param, RobustOptions, RobustProblem, Uncertainty};
+use modal_core::design::observer::luenberger;
+use modal_core::design::place::PlaceOptions;
+use modal_core::plant::ModalPlant;
+
+fn max_re(e: &[faer::c64]) -> f64 {
+    e.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn sorted(mut e: Vec<faer::c64>) -> Vec<faer::c64> {
+    e.sort_by(|a, b| a.im.total_cmp(&b.im).then(a.re.total_cmp(&b.re)));
+    e
+}
+
+fn problem(plant: &ModalPlant, ctrl: LoopController, u: Uncertainty) -> RobustProblem {
+    RobustProblem::new(plant, None, ctrl, &[1], u, RobustOptions::default()).unwrap()
+}
+
+#[test]
+fn assembled_loop_has_the_eigenvalues_of_closed_loop() {
+    let (plant, k, l) = mode1_loop(2.0);
+    // Observer on mode 1, true-state feedback, and a prefiltered observer on all 6 modes.
+    let all: Vec<u32> = plant.mode_numbers().to_vec();
+    let (obs6, _) = plant.split(&all).unwrap();
+    let l6 = luenberger(&obs6, 2.0, &PlaceOptions::default()).unwrap().l;
+    let mut k6 = Mat::zeros(1, 12);
+    k6[(0, 0)] = k[(0, 0)];
+    k6[(0, 6)] = k[(0, 1)];
+    let filter = Butterworth::lowpass(2, 400.0).analog().unwrap();
+    let cases: Vec<(Vec<u32>, Mat<f64>, Option<Mat<f64>>, bool)> = vec![
+        (vec![1], k.clone(), Some(l.clone()), false),
+        (vec![1], k.clone(), None, false),
+        (all.clone(), k6.clone(), Some(l6.clone()), true),
+    ];
+    for (modes, kk, ll, filtered) in cases {
+        let reference = if filtered {
+            closed_loop_filtered(&plant, &modes, &kk, ll.as_ref().unwrap(), &filter).unwrap()
+        } else {
+            closed_loop(&plant, &modes, &kk, ll.as_ref()).unwrap()
+        };
+        let ctrl = LoopController::new(&plant, &modes, &kk, ll.as_ref(), filtered.then_some(&filter)).unwrap();
+        let p = problem(&plant, ctrl, Uncertainty::default());
+        let ours = sorted(p.eigenvalues(p.nominal()).unwrap());
+        let theirs = sorted(reference.eigenvalues.clone());
+        assert_eq!(ours.len(), theirs.len());
+        let scale = theirs.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        for (a, b) in ours.iter().zip(&theirs) {
+            // Same matrix up to an exact power-of-two similarity: rounding of
+            // the eigenvalue solver only (measured 2e-13 of the spectral radius).
+            assert!((a - b).norm() <= 1e-10 * scale, "{a} vs {b}");
+        }
+        assert!((max_re(&ours) - reference.max_real_part).abs() <= 1e-10 * scale);
+    }
+}
+
+#[test]
+fn delay_margin_of_velocity_feedback_matches_the_closed_form() {
+    // One mode, u = -h eta': L_neg(s) = h b s / (s^2 + 2 zeta w s + w^2).
+    let (_, full) = thesis_plant();
+    let plant = full.subset(&[1]).unwrap();
+    let (w, z, b) = (plant.omega()[0], plant.damping()[0], plant.modal_input()[(0, 0)]);
+    let h = 40.0 * w / b.abs() * b.signum() * 0.1;
+    let mut k = Mat::zeros(1, 2);
+    k[(0, 1)] = h;
+    let ctrl = LoopController::new(&plant, &[1], &k, None, None).unwrap();
+    let p = problem(&plant, ctrl, Uncertainty::default());
+    let (tau, wc) = p.delay_margin(p.nominal()).unwrap().unwrap();
+    // |L| = 1: x^2 - (2 w^2 - 4 zeta^2 w^2 + c^2) x + w^4 = 0, x = w_c^2, c = h b.
+    let c = h * b;
+    let bb = 2.0 * w * w - 4.0 * z * z * w * w + c * c;
+    let best = [1.0, -1.0]
+        .iter()
+        .map(|s| {
+            let x = 0.5 * (bb + s * (bb * bb - 4.0 * w.powi(4)).sqrt());
+            let wx = x.sqrt();
+            // arg L_neg(j wx) = pi/2 - arg(w^2 - wx^2 + 2 j zeta w wx); tau = (pi + arg) mod 2 pi / wx.
+            let arg = std::f64::consts::FRAC_PI_2 - (2.0 * z * w * wx).atan2(w * w - wx * wx);
+            (
+                (std::f64::consts::PI + arg).rem_euclid(2.0 * std::f64::consts::PI) / wx,
+                wx,
+            )
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap();
+    assert!((tau - best.0).abs() <= 1e-9 * best.0, "tau {tau} vs {}", best.0);
+    assert!((wc - best.1).abs() <= 1e-9 * best.1, "w_c {wc} vs {}", best.1);
+}
+
+#[test]
+fn samples_do_not_depend_on_threads_or_chunks_and_survive_bytes() {
+    let (plant, k, l) = mode1_loop(2.0);
+    let u = Uncertainty {
+        frequency: Param::uniform(0.05),
+        damping: Param::normal(0.2, 0.5),
+        sensor_gain: Param::uniform(0.1),
+        ..Default::default()
+    };
+    let ctrl = LoopController::new(&plant, &[1], &k, Some(&l), None).unwrap();
+    let mut opts = RobustOptions {
+        threads: 1,
+        ..Default::default()
+    };
+    let one = RobustProblem::new(&plant, None, ctrl.clone(), &[1], u, opts).unwrap();
+    opts.threads = 3;
+    let three = RobustProblem::new(&plant, None, ctrl, &[1], u, opts).unwrap();
+    let a = one.samples(11, 0, 40);
+    let mut b = three.samples(11, 0, 17);
+    b.extend(three.samples(11, 17, 23));
+    assert_eq!(a.len(), 40);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.max_real_part.to_bits(), y.max_real_part.to_bits());
+        assert_eq!(x.seed, y.seed);
+        assert_eq!(x.reductions_db.len(), 1);
+    }
+    let back = RobustProblem::from_bytes(&one.to_bytes()).unwrap();
+    let c = back.samples(11, 0, 40);
+    for (x, y) in a.iter().zip(&c) {
+        assert_eq!(x.max_real_part.to_bits(), y.max_real_part.to_bits());
+        assert_eq!(x.reductions_db[0].to_bits(), y.reductions_db[0].to_bits());
+    }
+    let worst = back.summarize(11, &c).worst.unwrap();
+    let again = back.sample(worst.index, worst.seed);
+    assert_eq!(again.max_real_part.to_bits(), worst.max_real_part.to_bits());
+}
+
+#[test]
+fn thesis_margins_print() {
+    let (plant, k, l) = mode1_loop(2.0);
+    let ctrl = LoopController::new(&plant, &[1], &k, Some(&l), None).unwrap();
+    let p = problem(&plant, ctrl, Uncertainty::default());
+    let m = p.margins().unwrap();
+    println!("{m:#?}");
+    let _ = mode1_gain;
+}
