@@ -49,3 +49,42 @@ pub fn thesis_chirp() -> Signal {
         t0: 0.0,
     }
 }
+
+/// The ssb-modes12 example's loop (thesis 5.2.2.2): the 20-element
+/// Timoshenko beam (6 modes, 1 % damping), actuator at node 14, disturbance
+/// at node 6, displacement sensors at nodes 7 and 14; coupled pole
+/// placement of modes 1-2 to 1/sqrt(2) with a Kalman observer on all 6
+/// modes (process noise 1 N^2 s, sensor noise 1e-11 m^2 s). Returns the
+/// plant, the gain K (1, 12) over the observer state and L (12, 2).
+pub fn ssb_modes12_loop() -> (ModalPlant, Mat<f64>, Mat<f64>) {
+    use modal_core::design::coupled::coupled_pole_placement;
+    use modal_core::design::lqr::kalman_observer;
+    use modal_core::design::observer::widen_gain;
+    use modal_core::structures::FeBeam;
+    let model = FeBeam::thesis().solve(6, 0.01).unwrap().model;
+    let plant = ModalPlant::new(
+        &model,
+        &PlantSpec {
+            modes: None,
+            actuators: &[LoadPattern::point("actuator", 14, Dof::Y)],
+            disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
+            sensors: &[
+                Sensor::point("sensor7", 7, Dof::Y, Quantity::Displacement),
+                Sensor::point("sensor14", 14, Dof::Y, Quantity::Displacement),
+            ],
+        },
+    )
+    .unwrap();
+    let (ctrl, _) = plant.split(&[1, 2]).unwrap();
+    let k = coupled_pole_placement(
+        &ctrl,
+        &[ImscTarget::Damping(std::f64::consts::FRAC_1_SQRT_2)],
+        &PlaceOptions::default(),
+    )
+    .unwrap()
+    .k;
+    let all: Vec<u32> = plant.mode_numbers().to_vec();
+    let l = kalman_observer(&plant, &[1.0], &[1e-11]).unwrap().gain;
+    let k = widen_gain(&k, &[1, 2], &all).unwrap();
+    (plant, k, l)
+}

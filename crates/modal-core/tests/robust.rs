@@ -38,7 +38,8 @@ fn assembled_loop_has_the_eigenvalues_of_closed_loop() {
     k6[(0, 0)] = k[(0, 0)];
     k6[(0, 6)] = k[(0, 1)];
     let filter = Butterworth::lowpass(2, 400.0).analog().unwrap();
-    let cases: Vec<(Vec<u32>, Mat<f64>, Option<Mat<f64>>, bool)> = vec![
+    type Case = (Vec<u32>, Mat<f64>, Option<Mat<f64>>, bool);
+    let cases: Vec<Case> = vec![
         (vec![1], k.clone(), Some(l.clone()), false),
         (vec![1], k.clone(), None, false),
         (all.clone(), k6.clone(), Some(l6.clone()), true),
