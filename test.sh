@@ -11,10 +11,12 @@ if command -v apt-get >/dev/null 2>&1 && ! command -v ccx >/dev/null 2>&1; then
     || echo "warning: could not install calculix-ccx"
 fi
 python3 -m pip install -q --upgrade pip >/dev/null 2>&1 || true
-python3 -m pip install -q "pytest>=7" "numpy>=1.21" "scipy>=1.8" "control>=0.9" "pyuff>=2.4" "matplotlib>=3.5" "maturin>=1.5,<2.0"
+python3 -m pip install -q "pytest>=7" "numpy>=1.21" "scipy>=1.8" "control>=0.9" "pyuff>=2.4" "matplotlib>=3.5" "maturin>=1.5,<2.0" "dask[distributed]>=2022.1"
 
 # The interop tests (Rust and Python) must fail, not skip, when pyuff or numpy is missing.
 export MODALSPACE_REQUIRE_PYUFF=1
+# The Dask robustness test (a LocalCluster with two worker processes) must fail, not skip, without dask.
+export MODALSPACE_REQUIRE_DASK=1
 
 echo "== cargo fmt --check"
 cargo fmt --all -- --check

@@ -27,10 +27,16 @@ fn bench(c: &mut Criterion) {
     let fast = problem(false);
     let full = problem(true);
     let mut g = c.benchmark_group("robust");
-    g.bench_function("sample_eigenvalues", |b| b.iter(|| black_box(fast.sample(0, black_box(12345)))));
-    g.bench_function("sample_with_reductions", |b| b.iter(|| black_box(full.sample(0, black_box(12345)))));
+    g.bench_function("sample_eigenvalues", |b| {
+        b.iter(|| black_box(fast.sample(0, black_box(12345))))
+    });
+    g.bench_function("sample_with_reductions", |b| {
+        b.iter(|| black_box(full.sample(0, black_box(12345))))
+    });
     g.sample_size(10);
-    g.bench_function("samples_10000_threads", |b| b.iter(|| black_box(fast.samples(7, 0, 10_000))));
+    g.bench_function("samples_10000_threads", |b| {
+        b.iter(|| black_box(fast.samples(7, 0, 10_000)))
+    });
     g.bench_function("margins", |b| b.iter(|| black_box(fast.margins().unwrap())));
     g.finish();
 }

@@ -445,3 +445,46 @@ def closed_loop_filtered(
     btype: str = "lowpass",
 ) -> ClosedLoop:
     """closed_loop with the analog Butterworth filter on every sensor before the observer (spillover with a prefilter)."""
+class RobustProblem:
+    """One loop (controller + observer as designed on the nominal plant) and an
+    uncertainty description; the numerics behind modalspace.robustness. Picklable
+    (to_bytes / from_bytes), so that Dask workers can receive it."""
+
+    def __init__(
+        self,
+        plant: StateSpace,
+        controller: Union[ImscDesign, StateFeedback],
+        observer: Optional[Observer] = None,
+        *,
+        uncertainty: Optional[Mapping[str, Any]] = None,
+        prefilter: Optional[Mapping[str, Any]] = None,
+        controlled: Optional[Sequence[int]] = None,
+        disturbance: int = 0,
+        sensor: int = 0,
+        reductions: bool = True,
+        shift_range: Tuple[float, float] = (0.5, 2.0),
+        threads: int = 0,
+    ) -> None: ...
+    def margins(self) -> Dict[str, Any]:
+        """frequency_shift (low, high) factors (nan: none in shift_range), per_mode_shift,
+        delay_s (s), gain_db per actuator (low_db, high_db), disk, disk_per_actuator,
+        stable, max_real_part (1/s) of the nominal loop."""
+    def samples(self, seed: int, start: int, count: int) -> Dict[str, npt.NDArray[Any]]:
+        """Samples start .. start + count of the stream `seed` (index, seed, max_real_part 1/s,
+        delay_s, stable, reductions_db (count, n_controlled)); the GIL is released."""
+    def summarize(self, seed: int, samples: Mapping[str, npt.NDArray[Any]]) -> Dict[str, Any]:
+        """probability_unstable, confidence_95 (Wilson), percentiles, worst."""
+    def worst_case(self, seed: int) -> Dict[str, Any]:
+        """Compass search over the uncertainty box from the perturbation of sample `seed`."""
+    def perturbation(self, seed: int) -> Dict[str, Any]: ...
+    def sample_eigenvalues(self, seed: int) -> npt.NDArray[np.complex128]:
+        """Closed-loop eigenvalues (1/s) of sample `seed`, bit for bit as samples() computed them."""
+    def closed_matrix(self, seed: Optional[int] = None) -> npt.NDArray[np.float64]:
+        """The closed-loop A of sample `seed` (None: the nominal loop)."""
+    @property
+    def controlled(self) -> list[int]: ...
+    @property
+    def modes(self) -> list[int]: ...
+    def to_bytes(self) -> bytes: ...
+    @staticmethod
+    def from_bytes(data: bytes, actuators: Sequence[str]) -> "RobustProblem": ...

@@ -172,10 +172,14 @@ def robustness(
     (dB, from `disturbance` to `sensor`, at each controlled resonance) can be
     switched off for speed. threads: native threads (0: all cores).
     """
-    if isinstance(n_samples, bool) or not isinstance(n_samples, (int, np.integer)) or n_samples < 1:
+    if not _is_int(n_samples) or n_samples < 1:
         raise _native_input_error(f"n_samples: expected an integer >= 1, got {n_samples!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
+    if not _is_int(seed) or not 0 <= seed < 2**64:
         raise _native_input_error(f"seed: expected an integer in [0, 2**64), got {seed!r}")
+    if not _is_int(threads) or threads < 0:
+        raise _native_input_error(f"threads: expected an integer >= 0 (0: all cores), got {threads!r}")
+    if chunk_size is not None and (not _is_int(chunk_size) or chunk_size < 1):
+        raise _native_input_error(f"chunk_size: expected an integer >= 1 or None, got {chunk_size!r}")
     problem = _native.RobustProblem(
         plant,
         controller,
@@ -187,15 +191,15 @@ def robustness(
         sensor=sensor,
         reductions=reductions,
         shift_range=tuple(shift_range),
-        threads=threads,
+        threads=int(threads),
     )
     margins = problem.margins()
     n, seed = int(n_samples), int(seed)
     if client is None:
-        step = chunk_size or _LOCAL_CHUNK
+        step = int(chunk_size or _LOCAL_CHUNK)
         parts = [problem.samples(seed, s, min(step, n - s)) for s in range(0, n, step)]
     else:
-        step = chunk_size or max(1, -(-n // (4 * max(1, len(client.scheduler_info()["workers"])))))
+        step = int(chunk_size or 0) or max(1, -(-n // (4 * max(1, len(client.scheduler_info()["workers"])))))
         starts = list(range(0, n, step))
         shared = client.scatter(problem, broadcast=True)
         futures = client.map(
@@ -223,6 +227,10 @@ def robustness(
         controlled=problem.controlled,
         _problem=problem,
     )
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
 
 
 def _native_input_error(msg):

@@ -300,8 +300,9 @@ def test_frequency_shift_margins_match_brute_force(thesis, key, expected):
     lp = Loop(thesis["plant"], thesis["imsc"], thesis["obs"][key])
     ref = brute_shift(lp)
     got = thesis["margins"][key]["frequency_shift"]
-    # Measured relative error (low, high): mode1_2x 1.1e-12, 5.8e-13; modes6_2x 5.3e-13, 5.7e-14;
-    # modes6_5x 4.3e-10, 2.1e-10 (its eigenvalues are ill-conditioned: 3e-8 between two eig calls).
+    # Measured relative error (low, high): mode1_2x 3.4e-14, 2.2e-14; modes6_2x 6.1e-14, 4.1e-13;
+    # modes6_5x 4.3e-10, 2.1e-10 (its closed-loop eigenvalues are ill-conditioned: 3e-8 between the
+    # sorted eigenvalues of the same matrix from two routines).
     for r_, g_ in zip(ref, got):
         assert rel(g_, r_) < 1e-6
     # The thesis figures (4 or 5 digits).
@@ -316,7 +317,7 @@ def test_per_mode_shift_margins_match_brute_force(thesis):
     lp6 = Loop(thesis["plant"], thesis["imsc"], thesis["obs"]["modes6_2x"])
     # Mode-1 observer: mode 1 (nan, 1.1303), mode 2 (nan, nan), mode 3 (0.6502, nan);
     # 6-mode observer: mode 3 (0.93719, 1.94520), mode 5 (0.73812, 1.22234).
-    # Measured relative error <= 8.4e-13; every nan side is nan in the walk too.
+    # Measured relative error <= 4.5e-14; every nan side is nan in the walk too.
     for lp, got, modes in [(lp1, got1, [1, 2, 3]), (lp6, got6, [3, 5])]:
         for mode in modes:
             ref = brute_shift(lp, which=mode - 1)
@@ -324,7 +325,7 @@ def test_per_mode_shift_margins_match_brute_force(thesis):
                 if np.isnan(r_):
                     assert np.isnan(g_), (mode, ref, got[mode])
                 else:
-                    assert rel(g_, r_) < 1e-9, (mode, ref, got[mode])
+                    assert rel(g_, r_) < 1e-11, (mode, ref, got[mode])
     assert np.isnan(got1[1][0]) and np.isnan(got1[2][0]) and np.isnan(got1[2][1]) and np.isnan(got1[3][1])
     np.testing.assert_allclose(got6[5], (0.7381208, 1.2223364), rtol=1e-6)
 
@@ -347,8 +348,8 @@ def test_delay_margin_matches_a_loop_transfer_sweep(thesis, key):
     lp = Loop(thesis["plant"], thesis["imsc"], thesis["obs"][key])
     tau, wc = siso_delay_margin(lp)
     m = thesis["margins"][key]
-    # Measured relative error: mode1_2x 2.4e-13 (tau 3.4956e-4 s at 45.008 Hz); modes6_2x 1.3e-12
-    # (1.0506e-4 s at 1177.15 Hz).
+    # Measured relative error (delay, its frequency): mode1_2x 2.2e-13, 7.8e-15 (tau 3.4956e-4 s at
+    # 45.008 Hz); modes6_2x 4.3e-12, 1.0e-13 (1.0506e-4 s at 1177.15 Hz). The 1e-6 of the brief.
     assert rel(m["delay_s"], tau) < 1e-6
     assert rel(m["delay_frequency_hz"], wc / (2 * np.pi)) < 1e-6
 
@@ -386,8 +387,9 @@ def test_delay_margin_matches_pade_delayed_loops(thesis, mimo, case):
     # Stable for delays below the margin.
     assert all(pade_alpha(lp, f * tau) < 0 for f in (0.25, 0.5, 0.9, 0.999))
     ref = so.brentq(lambda t: pade_alpha(lp, t), 0.99 * tau, 1.01 * tau, xtol=1e-16, rtol=1e-12)
-    # Measured relative error: thesis 1e-12, clqr_lu6 5e-11, imsc_lu6 2e-11 (Pade of order 10 at w tau ~ 1-1.7).
-    assert rel(tau, ref) < 1e-8
+    # Measured relative error: thesis 8.8e-13, clqr_lu6 3.7e-12, imsc_lu6 1.7e-12 (Pade of order 10 at
+    # w tau ~ 0.1-2).
+    assert rel(tau, ref) < 5e-11
 
 
 def lneg_control(lp):
@@ -411,8 +413,8 @@ def test_siso_margins_match_python_control(thesis):
     p3 = beam3.state_space(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", DISP)])
     i3 = ms.imsc_pole_placement(p3, [1], damping=ZD)
     cases.append(("3 modes, 3-mode observer 5x", p3, i3, ms.luenberger(p3, [1, 2, 3], factor=5.0), 5e-11, 2e-12))
-    # Measured relative error against python-control (gain low / high dB, delay): thesis -, 4.1e-12, 1.0e-13;
-    # 3-mode 5x 2.9e-12, 7.5e-13, 1.7e-13.
+    # Measured relative error against python-control (gain low / high dB, delay, its frequency): thesis -,
+    # 4.1e-12, 1.0e-13, 2.9e-15; 3-mode 5x 2.9e-12, 7.5e-13, 1.7e-13, 4.1e-14.
     for name, plant, design, obs, tol_g, tol_d in cases:
         lp = Loop(plant, design, obs)
         gm, pm, _, _, wgc, _ = control.stability_margins(lneg_control(lp), returnall=True)
@@ -428,7 +430,7 @@ def test_siso_margins_match_python_control(thesis):
         assert rel(r.margins["delay_s"], taus.min()) < tol_d, name
         assert rel(r.margins["delay_frequency_hz"], wgc[np.argmin(taus)] / (2 * np.pi)) < 1e-9, name
     assert not np.isnan(got[0]) and not np.isnan(got[1])  # the 3-mode 5x loop has both gain margins
-    # True-state velocity feedback (observer None): delay = phase margin / crossover; measured 3.0e-16.
+    # True-state velocity feedback (observer None): delay = phase margin / crossover; measured 5.6e-16.
     lp = Loop(p, thesis["imsc"], None)
     _, pm, _, _, wgc, _ = control.stability_margins(lneg_control(lp), returnall=True)
     r = ms.robustness(p, thesis["imsc"], None, n_samples=1, reductions=False, worst_case=False)
@@ -455,8 +457,8 @@ def gain_walk(lp, j, lo=0.05, hi=20.0, h=2e-3):
 def test_gain_margins_match_an_eigenvalue_walk(thesis, mimo):
     # Each actuator's gain margin (the others closed) is where the closed loop with that actuator's force
     # scaled by g loses stability. Walked over g in [0.05, 20]: the feature's nan sides have no crossing there.
-    # Measured relative error (dB): thesis 6-mode 2x 1.8e-13 / 4.7e-13; imsc_lu6 y@14 7.3e-13 / 1.2e-12,
-    # y@5 - / 2.2e-12.
+    # Measured relative error (dB): thesis 6-mode 2x 8.5e-14 / 8.5e-13; imsc_lu6 y@5 - / 1.4e-12,
+    # y@14 7.0e-13 / 1.3e-12.
     checks = [
         (Loop(thesis["plant"], thesis["imsc"], thesis["obs"]["modes6_2x"]), thesis["margins"]["modes6_2x"], ["y@11"]),
         (Loop(mimo["plant"], *mimo["cases"]["imsc_lu6"]), mimo["margins"]["imsc_lu6"], ["y@5", "y@14"]),
@@ -469,7 +471,7 @@ def test_gain_margins_match_an_eigenvalue_walk(thesis, mimo):
                 if np.isnan(r_):
                     assert np.isnan(g_) or abs(g_) > 20 * np.log10(20) - 1e-9, (name, ref, got)
                 else:
-                    assert rel(g_, r_) < 1e-10, (name, ref, got)
+                    assert rel(g_, r_) < 2e-11, (name, ref, got)
     np.testing.assert_allclose(thesis["margins"]["modes6_2x"]["gain_db"]["y@11"], (-3.35264, 0.607236), rtol=1e-5)
     np.testing.assert_allclose(mimo["margins"]["imsc_lu6"]["gain_db"]["y@14"], (-9.052017, 3.148350), rtol=1e-6)
 
@@ -500,9 +502,10 @@ def test_siso_disk_margin_matches_a_sweep(thesis, key):
     )
     peak = max(v[k], -res.fun)
     d = thesis["margins"][key]["disk"]
-    # Measured relative error: mode1_2x 6.2e-15 (alpha 0.067746 at 45.847 Hz), modes6_2x 5.8e-13 (0.050076).
+    # Measured relative error (alpha, its frequency): mode1_2x 6.1e-15, 6.2e-11 (alpha 0.067746 at 45.847 Hz),
+    # modes6_2x 5.8e-13, 1.2e-9 (0.050076 at 46.165 Hz; a flat maximum locates less well).
     assert rel(d["alpha"], 1 / peak) < 1e-11
-    assert rel(d["frequency_hz"], res.x / (2 * np.pi)) < 1e-6
+    assert rel(d["frequency_hz"], res.x / (2 * np.pi)) < 2e-8
     disk_formulae(d)
     per = thesis["margins"][key]["disk_per_actuator"]["y@11"]
     assert per == d  # one actuator: the same disk
@@ -548,7 +551,7 @@ def test_mimo_disk_margin_matches_a_d_scaled_mu_bound(mimo, case):
     # peak at w -> 0: a controller pole near the origin).
     assert rel(m["disk"]["alpha"], alpha) < 1e-11
     disk_formulae(m["disk"])
-    # Per actuator (the other loop closed): L_j = L_jj + L_ji L_ij / (1 - L_ii); measured <= 6e-13.
+    # Per actuator (the other loop closed): L_j = L_jj + L_ji L_ij / (1 - L_ii); measured <= 6.0e-13.
     for j, name in enumerate(mimo["plant"].actuator_names):
         i = 1 - j
         lj = lambda l: l[..., j, j] + l[..., j, i] * l[..., i, j] / (1 - l[..., i, i])
@@ -622,7 +625,7 @@ def test_monte_carlo_uniform_frequency_matches_numpy(thesis):
         return z
 
     p_ref = numpy_mc(lp, draw, 2000, 12345)
-    # Measured: ours 0.323, numpy 0.3265 (z = 0.24).
+    # Measured: ours 0.323, numpy 0.3065 (z = 1.12).
     assert agree(r.probability_unstable, n, p_ref, 2000) < 4
     assert 0.2 < r.probability_unstable < 0.6
     # The summary against numpy on the samples.
@@ -640,7 +643,7 @@ def test_monte_carlo_uniform_frequency_matches_numpy(thesis):
     wc = r.worst_case
     assert wc["max_real_part"] >= r.worst["max_real_part"]
     assert np.abs(wc["perturbation"]["frequency"]).max() <= 0.12
-    assert rel(lp.alpha(lp.perturbed(wc["perturbation"])), wc["max_real_part"]) < 1e-9  # measured 1e-14
+    assert rel(lp.alpha(lp.perturbed(wc["perturbation"])), wc["max_real_part"]) < 2e-11  # measured 1.9e-12
 
 
 def test_monte_carlo_normal_damping_matches_numpy(thesis):
@@ -658,7 +661,7 @@ def test_monte_carlo_normal_damping_matches_numpy(thesis):
         return z
 
     p_ref = numpy_mc(lp, draw, 2000, 54321)
-    # Measured: ours 0.288, numpy 0.297 (z = 0.63).
+    # Measured: ours 0.288, numpy 0.2755 (z = 0.88).
     assert agree(r.probability_unstable, n, p_ref, 2000) < 4
     assert 0.2 < r.probability_unstable < 0.6
 
@@ -683,15 +686,15 @@ def test_sampled_errors_follow_their_distributions(thesis):
     assert np.abs(f).max() <= 0.05 and np.abs(dmp).max() <= 0.3 and np.abs(g).max() <= 0.15
     assert (tau >= 0).all() and tau.max() <= 1e-4
     assert np.all(np.array([x["sensor_shape"] for x in per]) == 0)
-    # Kolmogorov-Smirnov p-values (measured, seed 7): frequency >= 0.05 for every mode, damping >= 0.03,
-    # gain 0.6, delay 0.4.
+    # Kolmogorov-Smirnov p-values (measured, seed 7): frequency >= 0.24 for every mode, damping >= 0.12,
+    # gain 0.30, delay 0.41 (the seed fixes them: no flakiness).
     for k in range(6):
         assert st.kstest(f[:, k], st.uniform(-0.05, 0.1).cdf).pvalue > 1e-3
         assert st.kstest(dmp[:, k], st.truncnorm(-3, 3, scale=0.1).cdf).pvalue > 1e-3
     assert st.kstest(g, st.truncnorm(-1.5, 1.5, scale=0.1).cdf).pvalue > 1e-3
     assert st.kstest(tau, st.uniform(0, 1e-4).cdf).pvalue > 1e-3
     c = np.corrcoef(np.hstack([f, dmp]).T)
-    assert np.abs(c - np.eye(12)).max() < 0.15  # measured 0.08 (1/sqrt(1000) = 0.032)
+    assert np.abs(c - np.eye(12)).max() < 0.15  # measured 0.087 (1/sqrt(1000) = 0.032)
 
 
 def test_delay_uncertainty(thesis):
@@ -705,7 +708,7 @@ def test_delay_uncertainty(thesis):
     assert np.array_equal(s["stable"], s["delay_s"] < dm)
     assert (s["max_real_part"] < 0).all()  # the delay-free loop is nominal
     p_ref = 1 - dm / b
-    # Measured: 0.511 against 0.5006 (z = 0.66).
+    # Measured: 0.472 against 0.5006 (z = -1.81).
     assert abs(r.probability_unstable - p_ref) < 4 * np.sqrt(p_ref * (1 - p_ref) / n)
     assert np.isnan(s["reductions_db"][~s["stable"]]).all() and np.isfinite(s["reductions_db"][s["stable"]]).all()
     # (b) Frequency error and delay: each of 40 samples rebuilt (perturbation -> numpy loop, its own delay
@@ -717,11 +720,11 @@ def test_delay_uncertainty(thesis):
         pert = r.sample(int(r.samples["seed"][k]))["perturbation"]
         prm = lp.perturbed(pert)
         a = lp.alpha(prm)
-        assert rel(a, r.samples["max_real_part"][k]) < 1e-9
+        assert rel(a, r.samples["max_real_part"][k]) < 2e-12  # measured 1.5e-13
         stable = a < 0 and pert["delay_s"] < siso_delay_margin(lp, prm, 4000)[0]
         assert stable == r.samples["stable"][k], k
         n_unstable += not stable
-    assert 5 < n_unstable < 35  # measured 17: both outcomes are exercised
+    assert 5 < n_unstable < 35  # measured 16: both outcomes are exercised
 
 
 # ---------------------------------------------------------------- reductions
@@ -776,16 +779,16 @@ def numpy_reductions(lp, prm, bw, modes, sensor, delay=0.0):
 
 def test_reductions_match_numpy_frequency_responses(thesis, mimo):
     # Nominal (no uncertainty: every sample is the nominal structure), MIMO loop, sensor 1, modes 1-3.
-    # Measured abs error (dB): 1.5e-12.
+    # Measured abs error (dB): 1.2e-12.
     plant = mimo["plant"]
     d, o = mimo["cases"]["clqr_lu6"]
     lp = Loop(plant, d, o)
     r = ms.robustness(plant, d, o, n_samples=2, seed=1, sensor=1, controlled=[1, 2, 3], worst_case=False)
     ref = numpy_reductions(lp, lp.params(), plant.B_w, [1, 2, 3], 1)
     assert r.controlled == [1, 2, 3]
-    assert np.abs(r.samples["reductions_db"] - ref[None]).max() < 1e-8
+    assert np.abs(r.samples["reductions_db"] - ref[None]).max() < 2e-11
     np.testing.assert_allclose(ref, (17.4512, 9.62987, 0.0086138), rtol=1e-4)
-    # A perturbed, delayed thesis sample. Measured abs error 2e-12 dB.
+    # Perturbed, delayed thesis samples. Measured abs error <= 2.1e-14 dB.
     p, ob = thesis["plant"], thesis["obs"]["mode1_2x"]
     lp = Loop(p, thesis["imsc"], ob)
     u = {"frequency": 0.03, "delay_s": 1e-4}
@@ -794,7 +797,7 @@ def test_reductions_match_numpy_frequency_responses(thesis, mimo):
         assert r.samples["stable"][k]
         pert = r.sample(int(r.samples["seed"][k]))["perturbation"]
         ref = numpy_reductions(lp, lp.perturbed(pert), p.B_w, [1], 0, pert["delay_s"])
-        assert abs(r.samples["reductions_db"][k, 0] - ref[0]) < 1e-8
+        assert abs(r.samples["reductions_db"][k, 0] - ref[0]) < 2e-11
 
 
 # ---------------------------------------------------------------- 5. reproducibility
@@ -805,17 +808,20 @@ def test_every_sample_rebuilds_in_numpy():
     # each sample's largest real part from its perturbation, in numpy. Measured relative error 1.1e-11.
     beam = ms.fe_beam(n_elements=20, theory="timoshenko", n_modes=6, damping=0.01)
     q = [DISP, "acceleration"]
-    plant = beam.state_space(actuators=[(5, "y"), (14, "y")], disturbances=[(6, "y")], sensors=[(7, "y", q[0]), (14, "y", q[1])])
+    plant = beam.state_space(
+        actuators=[(5, "y"), (14, "y")], disturbances=[(6, "y")], sensors=[(7, "y", q[0]), (14, "y", q[1])]
+    )
     d, o = ms.coupled_lqr(plant, [1, 2]), ms.luenberger(plant, [1, 2, 3, 4, 5, 6], factor=2.0)
     lp = Loop(plant, d, o, q)
-    u = {"frequency": 0.05, "damping": 0.3, "actuator_shape": 0.1, "sensor_shape": 0.1, "actuator_gain": 0.2, "sensor_gain": 0.2}
+    u = {"frequency": 0.05, "damping": 0.3, "actuator_shape": 0.1, "sensor_shape": 0.1}
+    u.update(actuator_gain=0.2, sensor_gain=0.2)
     r = ms.robustness(plant, d, o, uncertainty=u, n_samples=300, seed=5, reductions=False, worst_case=False)
     assert 0.02 < r.probability_unstable < 0.5  # measured 0.077
     for k in range(300):
         pert = r.sample(int(r.samples["seed"][k]))["perturbation"]
         assert all(np.abs(pert[key]).max() <= b for key, b in u.items())
         a = lp.alpha(lp.perturbed(pert))
-        assert abs(a - r.samples["max_real_part"][k]) <= 1e-9 * max(1.0, abs(a)), k
+        assert abs(a - r.samples["max_real_part"][k]) <= 1e-10 * max(1.0, abs(a)), k
 
 
 def test_worst_sample_is_reproducible_bit_for_bit(thesis):
@@ -828,7 +834,7 @@ def test_worst_sample_is_reproducible_bit_for_bit(thesis):
     assert a["perturbation"] == b["perturbation"] == r.worst["perturbation"]
     assert a["eigenvalues"].real.max() == r.samples["max_real_part"][idx] == r.worst["max_real_part"]
     # numpy's eigenvalues of the sample's matrix and of the loop rebuilt here from its perturbation.
-    # Measured max |e - e_ref| / max |e|: 3.8e-15 and 4.1e-15.
+    # Measured max |e - e_ref| / max |e|: 2.5e-15 and 2.1e-15.
     e = np.sort_complex(a["eigenvalues"])
     lp = Loop(p, thesis["imsc"], o)
     for m_ in (a["A"], lp.closed(lp.perturbed(a["perturbation"]))):
@@ -845,7 +851,7 @@ def test_samples_do_not_depend_on_threads_chunks_or_repeats(thesis):
     kw = dict(uncertainty={"frequency": 0.3, "damping": 0.2, "delay_s": 3e-4}, n_samples=120, seed=99, worst_case=False)
     ref = ms.robustness(p, thesis["imsc"], o, **kw)
     assert np.array_equal(ref.samples["index"], np.arange(120))
-    assert 0 < ref.probability_unstable < 1  # both kinds of sample (NaN reductions too)
+    assert 0 < ref.probability_unstable < 1  # measured 0.375: both kinds of sample (NaN reductions too)
     for extra in ({}, {"threads": 1}, {"threads": 2}, {"chunk_size": 7}, {"threads": 2, "chunk_size": 50}):
         r = ms.robustness(p, thesis["imsc"], o, **kw, **extra)
         assert same_samples(r.samples, ref.samples), extra
@@ -917,6 +923,12 @@ def test_errors(thesis):
         run(shift_range=(1.0, 2.0))
     with pytest.raises(ms.InputError, match="controlled"):
         run(controlled=[9])
+    for bad in (0, -5, 2.5, "10"):
+        with pytest.raises(ms.InputError, match="chunk_size"):
+            run(chunk_size=bad)
+    for bad in (-1, 1.5, None):
+        with pytest.raises(ms.InputError, match="threads"):
+            run(threads=bad)
     assert issubclass(ms.InputError, ValueError)
     # Edges that work: the largest seed, a numpy integer count, a delay bound above 1 s (not relative).
     assert len(run(seed=2**64 - 1, n_samples=np.int64(3)).samples["index"]) == 3
@@ -925,7 +937,7 @@ def test_errors(thesis):
 
 def test_residual_modes_join_the_structure(thesis):
     # Design on 3 modes; the structure has 6 (residual_modes): the loop is the numpy loop of the 6-mode plant with
-    # the 3-mode observer. Measured: max real part 2e-15 relative, shift margins 1e-12.
+    # the 3-mode observer. Measured relative error: max real part 3.1e-14, shift margins 9.3e-15, 3.9e-15.
     beam = thesis["beam"]
     p6 = thesis["plant"]
     p3 = beam.select_modes([1, 2, 3]).state_space(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", DISP)])
@@ -934,7 +946,7 @@ def test_residual_modes_join_the_structure(thesis):
     r = ms.robustness(p3, i3, o3, uncertainty={"residual_modes": p6}, n_samples=1, reductions=False, worst_case=False)
     r3 = ms.robustness(p3, i3, o3, n_samples=1, reductions=False, worst_case=False)
     lp = Loop(p6, i3, o3)
-    assert rel(r.margins["max_real_part"], lp.alpha()) < 1e-9
+    assert rel(r.margins["max_real_part"], lp.alpha()) < 1e-12
     ref = brute_shift(lp)
     for r_, g_ in zip(ref, r.margins["frequency_shift"]):
         assert (np.isnan(r_) and np.isnan(g_)) or rel(g_, r_) < 1e-6

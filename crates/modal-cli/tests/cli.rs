@@ -339,6 +339,7 @@ fn simulate_frf_modes_and_export() {
         "check",
         "export-controller",
         "examples",
+        "robust",
     ] {
         let (code, out, _) = modalspace(&[cmd, "--help"]);
         assert_eq!(code, 0);
@@ -765,5 +766,106 @@ fn constrained_allocation_reports_what_saturation_costs() {
         let (code, _, err) = modalspace(&["run", p.to_str().unwrap()]);
         assert_eq!(code, 2, "{err}");
         assert!(err.contains(msg) && err.contains("alloc-bad.toml:"), "{err}");
+    }
+}
+
+#[test]
+fn robust_reports_margins_monte_carlo_and_the_worst_case() {
+    let dir = std::env::temp_dir().join(format!("modalspace-robust-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (code, out, err) = modalspace(&[
+        "robust",
+        "--example",
+        "ssb-mode1",
+        "--samples",
+        "200",
+        "--seed",
+        "7",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    let designs = v["designs"].as_array().unwrap();
+    assert_eq!(designs.len(), 2, "{out}");
+    for d in designs {
+        let m = &d["margins"];
+        // The recommended Kalman loop: stable from -44.9 % up, no upper limit below +100 %.
+        let low = m["frequency_shift"]["low"].as_f64().unwrap();
+        assert!((0.5..0.98).contains(&low), "{low}");
+        assert!(m["frequency_shift"]["high"].is_null(), "{m}");
+        assert!(m["delay_s"].as_f64().unwrap() > 1e-3, "{m}");
+        assert_eq!(m["fragile"], false);
+        assert_eq!(m["per_mode_shift"].as_array().unwrap().len(), 6);
+        assert_eq!(m["gain"][0]["actuator"], "actuator@11");
+        assert!(m["gain"][0]["high_db"].as_f64().unwrap() > 3.0, "{m}");
+        assert!(m["disk"]["alpha"].as_f64().unwrap() > 0.3, "{m}");
+        let mc = &d["monte_carlo"];
+        assert_eq!(mc["n_samples"], 200);
+        assert_eq!(mc["seed"], 7);
+        assert_eq!(mc["n_unstable"], 0, "{mc}");
+        let (lo, hi) = (mc["confidence_95"][0].as_f64().unwrap(), mc["confidence_95"][1].as_f64().unwrap());
+        assert!(lo == 0.0 && hi > 0.0 && hi < 0.03, "{mc}");
+        let red = &mc["reductions_db"][0];
+        assert_eq!(red[0], 1);
+        assert!(red[1].as_f64().unwrap() > 15.0, "{mc}"); // p5 of the mode-1 reduction
+        assert!(d["worst_case"]["max_real_part"].as_f64().unwrap() < 0.0, "{d}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary, v);
+    for png in ["robust_shift.png", "robust_histogram_1.png", "robust_frf_1.png"] {
+        assert!(dir.join(png).exists(), "{png} missing in {:?}", std::fs::read_dir(&dir).unwrap().collect::<Vec<_>>());
+    }
+    // The same seed gives the same numbers; another seed other samples.
+    let again = modalspace(&["robust", "--example", "ssb-mode1", "--samples", "200", "--seed", "7", "--json"]);
+    assert_eq!(json(&again.1), v);
+    let other = modalspace(&["robust", "--example", "ssb-mode1", "--samples", "200", "--seed", "8", "--json"]);
+    assert_ne!(json(&other.1)["designs"][0]["monte_carlo"], v["designs"][0]["monte_carlo"]);
+    // check and run print the margins beside the verdict; run --json carries them.
+    let (code, out, _) = modalspace(&["check", "--example", "ssb-mode1"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("frequency shift -44.") && out.contains("/ none"), "{out}");
+    let (code, out, _) = modalspace(&["run", "--json"]);
+    assert_eq!(code, 0);
+    let run = json(&out);
+    assert!(run["designs"][0]["margins"]["frequency_shift"]["low"].as_f64().unwrap() < 0.98, "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn fragile_loops_are_flagged_and_bad_robustness_sections_exit_2() {
+    // The thesis's Luenberger observer at 5x on all 6 modes: stable on the exact model only.
+    let fragile = GOOD.replace(
+        "[control]\nmodes = [1]\n",
+        "[control]\nmodes = [1]\nobserver = { type = \"luenberger\", factor = 5.0, modes = [1, 2, 3, 4, 5, 6] }\n",
+    );
+    let p = write_case("fragile.toml", &fragile);
+    let (code, out, err) = modalspace(&["check", p.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let text = format!("{out}{err}");
+    assert!(text.contains("stable on the exact model only"), "{text}");
+    let (_, out, _) = modalspace(&["robust", p.to_str().unwrap(), "--samples", "50", "--json"]);
+    let v = json(&out);
+    assert_eq!(v["designs"][0]["margins"]["fragile"], true, "{out}");
+    let low = v["designs"][0]["margins"]["frequency_shift"]["low"].as_f64().unwrap();
+    assert!(low > 0.99, "{low}");
+    assert!(v["designs"][0]["monte_carlo"]["n_unstable"].as_u64().unwrap() == 0 || !v["warnings"].as_array().unwrap().is_empty());
+    let bad: [(&str, &str, &[&str]); 5] = [
+        ("rb_key.toml", "[robustness]\nfrequence = 0.02\n", &["unknown field `frequence`"]),
+        ("rb_bound.toml", "[robustness]\nfrequency = -0.1\n", &["robustness.frequency"]),
+        ("rb_dist.toml", "[robustness]\ndamping = { distribution = \"normal\" }\n", &["robustness.damping", "sigma"]),
+        ("rb_resid.toml", "[robustness]\nresidual_modes = 3\n", &["robustness.residual_modes"]),
+        ("rb_range.toml", "[robustness]\nshift_range = [1.0, 2.0]\n", &["robustness.shift_range"]),
+    ];
+    for (name, section, needles) in bad {
+        let p = write_case(name, &format!("{GOOD}\n{section}"));
+        let (code, _, err) = modalspace(&["robust", p.to_str().unwrap(), "--samples", "5"]);
+        assert_eq!(code, 2, "{name}: {err}");
+        assert!(err.contains(name), "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: {n:?} not in {err:?}");
+        }
     }
 }

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{mode1_gain, mode1_loop, thesis_plant};
+use common::{mode1_loop, thesis_plant};
 use faer::Mat;
 use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::analysis::filters::{closed_loop_filtered, Butterworth};
@@ -136,11 +136,70 @@ fn samples_do_not_depend_on_threads_or_chunks_and_survive_bytes() {
 }
 
 #[test]
-fn thesis_margins_print() {
+fn shift_margins_bracket_the_dense_eigenvalue_crossing() {
+    // Thesis 5.2.2.1, IMSC pole placement with the mode-1 observer at 2x:
+    // stable from -35.0 % to +12.0 % (the numpy brute force of
+    // tests/python/test_robust.py finds 0.6500 and 1.1201; the issue's
+    // "-20 %" was the end of its search range). Just inside each
+    // margin the dense eigenvalues of the rebuilt loop are stable, just
+    // outside unstable (the numpy brute force is in tests/python).
     let (plant, k, l) = mode1_loop(2.0);
     let ctrl = LoopController::new(&plant, &[1], &k, Some(&l), None).unwrap();
     let p = problem(&plant, ctrl, Uncertainty::default());
     let m = p.margins().unwrap();
-    println!("{m:#?}");
-    let _ = mode1_gain;
+    assert!(m.stable && m.max_real_part < 0.0);
+    let (low, high) = (m.frequency_shift.low.unwrap(), m.frequency_shift.high.unwrap());
+    assert!((0.645..0.655).contains(&low) && (1.115..1.125).contains(&high), "{low} {high}");
+    let at = |factor: f64| {
+        let mut q = p.nominal_perturbation();
+        q.frequency.iter_mut().for_each(|f| *f = factor - 1.0);
+        max_re(&p.eigenvalues(&p.perturbed(&q)).unwrap())
+    };
+    for (edge, inside) in [(low, 1.0 + 1e-7), (high, 1.0 - 1e-7)] {
+        assert!(at(edge * inside) < 0.0, "stable just inside {edge}");
+        assert!(at(edge / inside) > 0.0, "unstable just outside {edge}");
+    }
+    // Per mode: each side found destabilises on the dense eigenvalues.
+    for (mode, s) in &m.per_mode_shift {
+        for f in [s.low, s.high].into_iter().flatten() {
+            let mut q = p.nominal_perturbation();
+            q.frequency[(*mode - 1) as usize] = f * (1.0 + 1e-7 * (f - 1.0).signum()) - 1.0;
+            assert!(max_re(&p.eigenvalues(&p.perturbed(&q)).unwrap()) > 0.0, "mode {mode} at {f}");
+        }
+    }
+}
+
+#[test]
+fn fast_roots_agree_with_the_dense_eigenvalues() {
+    // Observer (mode 1 at 2x) and true-state loops under 5 % frequency, 50 %
+    // damping, 10 % shape and gain error: the structured root tracker's
+    // largest real part against the dense eigenvalues of the assembled loop.
+    let (plant, k, l) = mode1_loop(2.0);
+    let u = Uncertainty {
+        frequency: Param::uniform(0.05),
+        damping: Param::uniform(0.5),
+        actuator_shape: Param::uniform(0.1),
+        sensor_shape: Param::uniform(0.1),
+        actuator_gain: Param::uniform(0.1),
+        sensor_gain: Param::uniform(0.1),
+        ..Default::default()
+    };
+    for l in [Some(&l), None] {
+        let ctrl = LoopController::new(&plant, &[1], &k, l, None).unwrap();
+        let p = problem(&plant, ctrl, u);
+        let mut worst: f64 = 0.0;
+        for i in 0..300u64 {
+            let seed = modal_core::analysis::robust::sample_seed(5, i);
+            let fast = p.sample_eigenvalues(seed).unwrap();
+            let dense = p.eigenvalues(&p.perturbed(&p.sample_perturbation(seed))).unwrap();
+            let radius = dense.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            worst = worst.max((max_re(&fast) - max_re(&dense)).abs() / radius);
+            assert_eq!(p.sample(i, seed).max_real_part.to_bits(), max_re(&fast).to_bits());
+        }
+        // Measured: 4e-15 (observer) and 1e-16 (true state) of the spectral radius.
+        assert!(
+            worst <= 1e-12,
+            "largest real part differs by {worst:e} of the spectral radius"
+        );
+    }
 }

@@ -347,8 +347,7 @@ impl PyRobustProblem {
     /// The closed-loop eigenvalues of the sample of seed `seed` (1/s), as the
     /// samples computed them.
     fn sample_eigenvalues<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyAny>> {
-        let p = self.inner.perturbed(&self.inner.sample_perturbation(seed));
-        let e = self.inner.eigenvalues(&p).map_err(|e| robust_error(py, e))?;
+        let e = self.inner.sample_eigenvalues(seed).map_err(|e| robust_error(py, e))?;
         crate::design::complex_to_numpy(py, &e)
     }
 

@@ -23,6 +23,7 @@
 //! controller's K_c(jw) by a dense LU of (jw I - A_k) on its exactly
 //! balanced form (A_k is fixed, small: 2 m_o + filter states).
 
+use super::roots::{Feedback, ModalController};
 use super::uncertainty::Perturbation;
 use super::RobustError;
 use crate::analysis::filters::AnalogFilter;
@@ -206,6 +207,8 @@ pub struct LoopController {
     pub(super) k: Mat<f64>,
     /// Whether a prefilter is part of the controller.
     pub(super) filtered: bool,
+    /// The modal form of a dynamic controller, when well conditioned.
+    pub(super) modal: Option<ModalController>,
 }
 
 #[derive(Clone, Debug)]
@@ -293,12 +296,65 @@ impl LoopController {
                 }
             }
         };
-        Ok(Self {
+        Ok(Self::from_kind(kind, modes.to_vec(), k.clone(), filter.is_some()))
+    }
+
+    /// The controller of `kind` with its modal form computed.
+    pub(super) fn from_kind(kind: Kind, state_modes: Vec<u32>, k: Mat<f64>, filtered: bool) -> Self {
+        let modal = match &kind {
+            Kind::Dynamic { a, b, c, .. } => ModalController::new(a, b, c),
+            Kind::StateFeedback => None,
+        };
+        Self {
             kind,
-            state_modes: modes.to_vec(),
-            k: k.clone(),
-            filtered: filter.is_some(),
-        })
+            state_modes,
+            k,
+            filtered,
+            modal,
+        }
+    }
+
+    /// The controller as the characteristic function needs it, when the
+    /// fast path applies (module docs of `roots`).
+    pub(super) fn feedback<'a>(&'a self, pos: &'a [usize]) -> Option<Feedback<'a>> {
+        match &self.kind {
+            Kind::StateFeedback => Some(Feedback::State { k: &self.k, pos }),
+            Kind::Dynamic { .. } => self.modal.as_ref().map(Feedback::Modal),
+        }
+    }
+
+    /// Trace of the closed-loop matrix on the structure `p`:
+    /// tr(A_p) + tr(A_k) + tr(B_k D_p C_k) (observer), tr(A_p - B_p K S)
+    /// (state feedback).
+    pub(super) fn closed_trace(&self, p: &PlantParameters, pos: &[usize]) -> f64 {
+        let m = p.n_modes();
+        let (na, ns) = (p.na, p.ns);
+        let mut t: f64 = (0..m).map(|r| -2.0 * p.zeta[r] * p.omega[r]).sum();
+        match &self.kind {
+            Kind::StateFeedback => {
+                let mo = pos.len();
+                for (q, &r) in pos.iter().enumerate() {
+                    for j in 0..na {
+                        t -= p.phi_a[r * na + j] * self.k[(j, mo + q)];
+                    }
+                }
+            }
+            Kind::Dynamic { a, b, c, .. } => {
+                t += (0..a.nrows()).map(|i| a[(i, i)]).sum::<f64>();
+                for i in 0..ns {
+                    if p.quantities[i] != Quantity::Acceleration {
+                        continue;
+                    }
+                    for j in 0..na {
+                        // D_p[i, j] (C_k B_k)[j, i].
+                        let d: f64 = (0..m).map(|r| p.phi_s[i * m + r] * p.phi_a[r * na + j]).sum();
+                        let cb: f64 = (0..a.nrows()).map(|l| c[(j, l)] * b[(l, i)]).sum();
+                        t += d * cb;
+                    }
+                }
+            }
+        }
+        t
     }
 
     /// Number of controller states.
@@ -477,6 +533,14 @@ impl LoopController {
                     }
                 }
                 (ku, kw)
+            }
+            Kind::Dynamic { .. } if self.modal.is_some() => {
+                let mc = self.modal.as_ref().expect("checked");
+                let mut kc = vec![zero; na * ns];
+                let mut dkc = vec![zero; na * ns];
+                mc.eval(c64::new(0.0, w), na, ns, &mut kc, &mut dkc);
+                let kc = Mat::<c64>::from_fn(na, ns, |i, j| kc[i * ns + j]);
+                (&kc * &g_yu, &kc * &g_yw)
             }
             Kind::Dynamic { a, b, c, .. } => {
                 let nk = a.nrows();

@@ -4,6 +4,7 @@
 //! transfer is -L, and the input sensitivity S = (I - L)^-1.
 
 use super::loops::PlantParameters;
+use super::roots::RootWork;
 use super::{RobustError, RobustProblem};
 use core::f64::consts::PI;
 use faer::linalg::solvers::{DenseSolveCore, Solve};
@@ -159,12 +160,14 @@ impl RobustProblem {
     /// at state position `mode` alone.
     pub fn shift_margin(&self, mode: Option<usize>) -> Result<ShiftMargin, RobustError> {
         let mut work = self.nominal.clone();
+        let mut start = self.nominal_roots();
+        let mut roots = RootWork::default();
         let mut alpha = |scale: f64| -> Result<f64, RobustError> {
             for r in 0..self.nominal.n_modes() {
                 let s = if mode.map_or(true, |q| q == r) { scale } else { 1.0 };
                 work.omega[r] = self.nominal.omega[r] * s;
             }
-            self.max_real_part(&work)
+            self.alpha_from(&work, &mut start, &mut roots)
         };
         let a0 = alpha(1.0)?;
         if a0 >= 0.0 {
@@ -174,49 +177,49 @@ impl RobustProblem {
             });
         }
         let (lo, hi) = self.options.shift_range;
-        let mut side = |end: f64| -> Result<Option<f64>, RobustError> {
-            let dir = if end < 1.0 { -1.0 } else { 1.0 };
-            let last = end.ln().abs();
-            let (mut x0, mut a_prev) = (0.0f64, a0);
-            let mut step = 1e-4f64;
-            let mut slope: Option<f64> = None;
-            loop {
-                if let Some(sl) = slope {
-                    // Toward instability at rate sl: step to halve the distance.
-                    step = if sl > 0.0 {
-                        0.5 * a_prev.abs() / sl
-                    } else {
-                        SHIFT_STEP_MAX
-                    };
-                    step = step.clamp(SHIFT_STEP_MIN, SHIFT_STEP_MAX);
-                }
-                let x1 = (x0 + step).min(last);
-                let a1 = alpha((dir * x1).exp())?;
-                if a1 >= 0.0 {
-                    // Bisect [x0 stable, x1 unstable].
-                    let (mut s, mut u) = (x0, x1);
-                    while u - s > 1e-13 {
-                        let mid = 0.5 * (s + u);
-                        if alpha((dir * mid).exp())? >= 0.0 {
-                            u = mid;
+        let side =
+            |end: f64, alpha: &mut dyn FnMut(f64) -> Result<f64, RobustError>| -> Result<Option<f64>, RobustError> {
+                let dir = if end < 1.0 { -1.0 } else { 1.0 };
+                let last = end.ln().abs();
+                let (mut x0, mut a_prev) = (0.0f64, a0);
+                let mut step = 1e-4f64;
+                let mut slope: Option<f64> = None;
+                loop {
+                    if let Some(sl) = slope {
+                        // Toward instability at rate sl: step to halve the distance.
+                        step = if sl > 0.0 {
+                            0.5 * a_prev.abs() / sl
                         } else {
-                            s = mid;
-                        }
+                            SHIFT_STEP_MAX
+                        };
+                        step = step.clamp(SHIFT_STEP_MIN, SHIFT_STEP_MAX);
                     }
-                    return Ok(Some((dir * u).exp()));
+                    let x1 = (x0 + step).min(last);
+                    let a1 = alpha((dir * x1).exp())?;
+                    if a1 >= 0.0 {
+                        // Bisect [x0 stable, x1 unstable].
+                        let (mut s, mut u) = (x0, x1);
+                        while u - s > 1e-13 {
+                            let mid = 0.5 * (s + u);
+                            if alpha((dir * mid).exp())? >= 0.0 {
+                                u = mid;
+                            } else {
+                                s = mid;
+                            }
+                        }
+                        return Ok(Some((dir * u).exp()));
+                    }
+                    if x1 >= last {
+                        return Ok(None);
+                    }
+                    slope = Some((a1 - a_prev) / (x1 - x0));
+                    x0 = x1;
+                    a_prev = a1;
                 }
-                if x1 >= last {
-                    return Ok(None);
-                }
-                slope = Some((a1 - a_prev) / (x1 - x0));
-                x0 = x1;
-                a_prev = a1;
-            }
-        };
-        Ok(ShiftMargin {
-            low: side(lo)?,
-            high: side(hi)?,
-        })
+            };
+        let low = side(lo, &mut alpha)?;
+        let high = side(hi, &mut alpha)?;
+        Ok(ShiftMargin { low, high })
     }
 
     /// Largest closed-loop real part (1/s) with every natural frequency

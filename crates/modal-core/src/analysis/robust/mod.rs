@@ -43,6 +43,7 @@
 mod loops;
 mod margins;
 mod montecarlo;
+mod roots;
 mod serial;
 pub mod uncertainty;
 
@@ -122,6 +123,8 @@ impl Default for RobustOptions {
 #[derive(Clone, Debug)]
 pub struct RobustProblem {
     nominal: PlantParameters,
+    /// Nominal closed-loop roots, the start of the fast path.
+    roots: roots::NominalRoots,
     controller: LoopController,
     positions: Vec<usize>,
     controlled: Vec<u32>,
@@ -179,7 +182,15 @@ impl RobustProblem {
                 options.peak_band
             )));
         }
+        let a = {
+            let mut a = Mat::zeros(0, 0);
+            controller.closed_matrix(&nominal, &positions, &mut a);
+            a
+        };
+        let eig =
+            crate::linalg::eig::eigenvalues(a.as_ref()).ok_or(RobustError::NoConvergence("closed-loop eigenvalue"))?;
         Ok(Self {
+            roots: roots::NominalRoots::new(&eig, &nominal),
             nominal,
             controller,
             positions,

@@ -8,6 +8,7 @@
 //! [`RobustProblem::samples`] concatenate to the same bits).
 
 use super::loops::PlantParameters;
+use super::roots::{supports, track, NominalRoots, RootWork};
 use super::uncertainty::{sample_seed, Perturbation};
 use super::{RobustError, RobustProblem};
 use crate::linalg::eig::eigenvalues;
@@ -115,6 +116,7 @@ struct Work {
     perturbation: Perturbation,
     plant: PlantParameters,
     a: Mat<f64>,
+    roots: RootWork,
 }
 
 impl RobustProblem {
@@ -123,11 +125,72 @@ impl RobustProblem {
             perturbation: self.nominal_perturbation(),
             plant: self.nominal.clone(),
             a: Mat::zeros(0, 0),
+            roots: RootWork::default(),
         }
     }
 
-    /// Largest real part of the closed loop on the structure of `w.plant`.
+    /// Largest real part of the closed loop on the structure of `w.plant`:
+    /// the certified fast path of `roots`, else the dense eigenvalues.
     fn alpha(&self, w: &mut Work) -> f64 {
+        if let Some(fb) = self.controller.feedback(&self.positions) {
+            if supports(self.nominal.na, self.nominal.ns) {
+                let trace = self.controller.closed_trace(&w.plant, &self.positions);
+                if let Some(a) = track(&w.plant, &fb, &self.roots, trace, &mut w.roots) {
+                    return a;
+                }
+            }
+        }
+        self.alpha_dense(w)
+    }
+
+    /// Largest real part on the structure `p`, tracked from the roots in
+    /// `start` (a nearby structure's: continuation), which become `p`'s;
+    /// the dense eigenvalues when tracking does not certify.
+    pub(crate) fn alpha_from(
+        &self,
+        p: &PlantParameters,
+        start: &mut NominalRoots,
+        w: &mut RootWork,
+    ) -> Result<f64, RobustError> {
+        if let Some(fb) = self.controller.feedback(&self.positions) {
+            if supports(self.nominal.na, self.nominal.ns) {
+                let trace = self.controller.closed_trace(p, &self.positions);
+                if let Some(a) = track(p, &fb, start, trace, w) {
+                    *start = NominalRoots::new(&w.roots(), p);
+                    return Ok(a);
+                }
+            }
+        }
+        let eig = self.eigenvalues(p)?;
+        *start = NominalRoots::new(&eig, p);
+        Ok(eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
+    }
+
+    /// The nominal roots (start of every continuation).
+    pub(crate) fn nominal_roots(&self) -> NominalRoots {
+        self.roots.clone()
+    }
+
+    /// Every closed-loop eigenvalue of the sample of seed `seed` (1/s), by
+    /// the same path the samples take (so its largest real part is the
+    /// sample's, bit for bit).
+    pub fn sample_eigenvalues(&self, seed: u64) -> Result<Vec<faer::c64>, RobustError> {
+        let mut w = self.work();
+        self.uncertainty.sample_into(seed, &mut w.perturbation);
+        self.nominal.perturb_into(&w.perturbation, &mut w.plant);
+        if let Some(fb) = self.controller.feedback(&self.positions) {
+            if supports(self.nominal.na, self.nominal.ns) {
+                let trace = self.controller.closed_trace(&w.plant, &self.positions);
+                if track(&w.plant, &fb, &self.roots, trace, &mut w.roots).is_some() {
+                    return Ok(w.roots.roots());
+                }
+            }
+        }
+        self.eigenvalues(&w.plant)
+    }
+
+    /// Largest real part from the dense eigenvalues of the assembled loop.
+    fn alpha_dense(&self, w: &mut Work) -> f64 {
         self.controller.closed_matrix(&w.plant, &self.positions, &mut w.a);
         match eigenvalues(w.a.as_ref()) {
             Some(e) => e.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),

@@ -115,12 +115,12 @@ impl RobustProblem {
                 poles: re.iter().zip(&im).map(|(&x, &y)| c64::new(x, y)).collect(),
             }
         };
-        let controller = LoopController {
+        let controller = LoopController::from_kind(
             kind,
-            state_modes: r.u32s(&c["state_modes"])?,
-            k: r.mat(&c["k"])?,
-            filtered: c["filtered"].as_bool().unwrap_or(false),
-        };
+            r.u32s(&c["state_modes"])?,
+            r.mat(&c["k"])?,
+            c["filtered"].as_bool().unwrap_or(false),
+        );
         let us = v["uncertainty"]
             .as_array()
             .ok_or_else(|| RobustError::Data("uncertainty".into()))?;
