@@ -791,9 +791,10 @@ fn robust_reports_margins_monte_carlo_and_the_worst_case() {
     assert_eq!(designs.len(), 2, "{out}");
     for d in designs {
         let m = &d["margins"];
-        // The recommended Kalman loop: stable from -44.9 % up, no upper limit below +100 %.
-        let low = m["frequency_shift"]["low"].as_f64().unwrap();
-        assert!((0.5..0.98).contains(&low), "{low}");
+        // The Kalman loops: pole placement stable from -44.9 % up, optimal
+        // everywhere in [0.5, 2]; neither has an upper limit.
+        let low = m["frequency_shift"]["low"].as_f64().unwrap_or(0.0);
+        assert!(low < 0.6, "{low}");
         assert!(m["frequency_shift"]["high"].is_null(), "{m}");
         assert!(m["delay_s"].as_f64().unwrap() > 1e-3, "{m}");
         assert_eq!(m["fragile"], false);
@@ -805,7 +806,10 @@ fn robust_reports_margins_monte_carlo_and_the_worst_case() {
         assert_eq!(mc["n_samples"], 200);
         assert_eq!(mc["seed"], 7);
         assert_eq!(mc["n_unstable"], 0, "{mc}");
-        let (lo, hi) = (mc["confidence_95"][0].as_f64().unwrap(), mc["confidence_95"][1].as_f64().unwrap());
+        let (lo, hi) = (
+            mc["confidence_95"][0].as_f64().unwrap(),
+            mc["confidence_95"][1].as_f64().unwrap(),
+        );
         assert!(lo == 0.0 && hi > 0.0 && hi < 0.03, "{mc}");
         let red = &mc["reductions_db"][0];
         assert_eq!(red[0], 1);
@@ -816,13 +820,38 @@ fn robust_reports_margins_monte_carlo_and_the_worst_case() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary, v);
     for png in ["robust_shift.png", "robust_histogram_1.png", "robust_frf_1.png"] {
-        assert!(dir.join(png).exists(), "{png} missing in {:?}", std::fs::read_dir(&dir).unwrap().collect::<Vec<_>>());
+        assert!(
+            dir.join(png).exists(),
+            "{png} missing in {:?}",
+            std::fs::read_dir(&dir).unwrap().collect::<Vec<_>>()
+        );
     }
     // The same seed gives the same numbers; another seed other samples.
-    let again = modalspace(&["robust", "--example", "ssb-mode1", "--samples", "200", "--seed", "7", "--json"]);
+    let again = modalspace(&[
+        "robust",
+        "--example",
+        "ssb-mode1",
+        "--samples",
+        "200",
+        "--seed",
+        "7",
+        "--json",
+    ]);
     assert_eq!(json(&again.1), v);
-    let other = modalspace(&["robust", "--example", "ssb-mode1", "--samples", "200", "--seed", "8", "--json"]);
-    assert_ne!(json(&other.1)["designs"][0]["monte_carlo"], v["designs"][0]["monte_carlo"]);
+    let other = modalspace(&[
+        "robust",
+        "--example",
+        "ssb-mode1",
+        "--samples",
+        "200",
+        "--seed",
+        "8",
+        "--json",
+    ]);
+    assert_ne!(
+        json(&other.1)["designs"][0]["monte_carlo"],
+        v["designs"][0]["monte_carlo"]
+    );
     // check and run print the margins beside the verdict; run --json carries them.
     let (code, out, _) = modalspace(&["check", "--example", "ssb-mode1"]);
     assert_eq!(code, 0);
@@ -830,7 +859,10 @@ fn robust_reports_margins_monte_carlo_and_the_worst_case() {
     let (code, out, _) = modalspace(&["run", "--json"]);
     assert_eq!(code, 0);
     let run = json(&out);
-    assert!(run["designs"][0]["margins"]["frequency_shift"]["low"].as_f64().unwrap() < 0.98, "{out}");
+    assert!(
+        run["designs"][0]["margins"]["frequency_shift"]["low"].as_f64().unwrap() < 0.98,
+        "{out}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -851,13 +883,36 @@ fn fragile_loops_are_flagged_and_bad_robustness_sections_exit_2() {
     assert_eq!(v["designs"][0]["margins"]["fragile"], true, "{out}");
     let low = v["designs"][0]["margins"]["frequency_shift"]["low"].as_f64().unwrap();
     assert!(low > 0.99, "{low}");
-    assert!(v["designs"][0]["monte_carlo"]["n_unstable"].as_u64().unwrap() == 0 || !v["warnings"].as_array().unwrap().is_empty());
+    assert!(
+        v["designs"][0]["monte_carlo"]["n_unstable"].as_u64().unwrap() == 0
+            || !v["warnings"].as_array().unwrap().is_empty()
+    );
     let bad: [(&str, &str, &[&str]); 5] = [
-        ("rb_key.toml", "[robustness]\nfrequence = 0.02\n", &["unknown field `frequence`"]),
-        ("rb_bound.toml", "[robustness]\nfrequency = -0.1\n", &["robustness.frequency"]),
-        ("rb_dist.toml", "[robustness]\ndamping = { distribution = \"normal\" }\n", &["robustness.damping", "sigma"]),
-        ("rb_resid.toml", "[robustness]\nresidual_modes = 3\n", &["robustness.residual_modes"]),
-        ("rb_range.toml", "[robustness]\nshift_range = [1.0, 2.0]\n", &["robustness.shift_range"]),
+        (
+            "rb_key.toml",
+            "[robustness]\nfrequence = 0.02\n",
+            &["unknown field `frequence`"],
+        ),
+        (
+            "rb_bound.toml",
+            "[robustness]\nfrequency = -0.1\n",
+            &["robustness.frequency"],
+        ),
+        (
+            "rb_dist.toml",
+            "[robustness]\ndamping = { distribution = \"normal\" }\n",
+            &["robustness.damping", "sigma"],
+        ),
+        (
+            "rb_resid.toml",
+            "[robustness]\nresidual_modes = 3\n",
+            &["robustness.residual_modes"],
+        ),
+        (
+            "rb_range.toml",
+            "[robustness]\nshift_range = [1.0, 2.0]\n",
+            &["robustness.shift_range"],
+        ),
     ];
     for (name, section, needles) in bad {
         let p = write_case(name, &format!("{GOOD}\n{section}"));

@@ -149,7 +149,10 @@ fn shift_margins_bracket_the_dense_eigenvalue_crossing() {
     let m = p.margins().unwrap();
     assert!(m.stable && m.max_real_part < 0.0);
     let (low, high) = (m.frequency_shift.low.unwrap(), m.frequency_shift.high.unwrap());
-    assert!((0.645..0.655).contains(&low) && (1.115..1.125).contains(&high), "{low} {high}");
+    assert!(
+        (0.645..0.655).contains(&low) && (1.115..1.125).contains(&high),
+        "{low} {high}"
+    );
     let at = |factor: f64| {
         let mut q = p.nominal_perturbation();
         q.frequency.iter_mut().for_each(|f| *f = factor - 1.0);
@@ -164,7 +167,10 @@ fn shift_margins_bracket_the_dense_eigenvalue_crossing() {
         for f in [s.low, s.high].into_iter().flatten() {
             let mut q = p.nominal_perturbation();
             q.frequency[(*mode - 1) as usize] = f * (1.0 + 1e-7 * (f - 1.0).signum()) - 1.0;
-            assert!(max_re(&p.eigenvalues(&p.perturbed(&q)).unwrap()) > 0.0, "mode {mode} at {f}");
+            assert!(
+                max_re(&p.eigenvalues(&p.perturbed(&q)).unwrap()) > 0.0,
+                "mode {mode} at {f}"
+            );
         }
     }
 }
