@@ -411,9 +411,13 @@ mod tests {
             let v = p.at(k as f64 / 1000.0);
             assert!(v.abs() <= 0.02);
         }
-        // Median of |e| of a normal truncated at 2 sigma: Phi^-1(0.5 + 0.5 * (2 Phi(2) - 1) / 2).
-        let q = 0.5 + 0.5 * (2.0 * normal_cdf(2.0) - 1.0) * 0.5;
-        assert!((p.at(q) - 0.01 * normal_quantile(q)).abs() < 1e-15);
+        // at(u) inverts the CDF of the normal truncated at 2 sigma:
+        // (Phi(x / sigma) - Phi(-2)) / (Phi(2) - Phi(-2)) = u.
+        let mass = normal_cdf(2.0) - normal_cdf(-2.0);
+        for u in [0.01, 0.2, 0.5, 0.75, 0.999] {
+            let x = p.at(u);
+            assert!(((normal_cdf(x / 0.01) - normal_cdf(-2.0)) / mass - u).abs() < 1e-13, "u = {u}: {x}");
+        }
     }
 
     #[test]
