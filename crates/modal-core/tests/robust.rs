@@ -194,6 +194,7 @@ fn fast_roots_agree_with_the_dense_eigenvalues() {
         let ctrl = LoopController::new(&plant, &[1], &k, l, None).unwrap();
         let p = problem(&plant, ctrl, u);
         let mut worst: f64 = 0.0;
+        let mut tracked = 0;
         for i in 0..300u64 {
             let seed = modal_core::analysis::robust::sample_seed(5, i);
             let fast = p.sample_eigenvalues(seed).unwrap();
@@ -201,11 +202,77 @@ fn fast_roots_agree_with_the_dense_eigenvalues() {
             let radius = dense.iter().map(|z| z.norm()).fold(0.0, f64::max);
             worst = worst.max((max_re(&fast) - max_re(&dense)).abs() / radius);
             assert_eq!(p.sample(i, seed).max_real_part.to_bits(), max_re(&fast).to_bits());
+            tracked += usize::from(p.sample_is_tracked(seed));
         }
+        // Measured on the fast path: 293 (observer) and 282 (true state) of 300.
+        assert!(tracked >= 270, "only {tracked} of 300 samples on the fast path");
         // Measured: 4e-15 (observer) and 1e-16 (true state) of the spectral radius.
         assert!(
             worst <= 1e-12,
             "largest real part differs by {worst:e} of the spectral radius"
         );
     }
+}
+
+#[test]
+fn fast_roots_agree_on_a_mimo_loop_with_velocity_and_acceleration_sensors() {
+    // Two actuators, three sensors of the three quantities, modes 1-2 by
+    // IMSC pole placement with a Luenberger observer at 2x on them: the
+    // structured tracker's every root against the dense eigenvalues.
+    use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+    use modal_core::model::Dof;
+    use modal_core::plant::{LoadPattern, PlantSpec, Quantity, Sensor};
+    let (model, _) = thesis_plant();
+    let plant = ModalPlant::new(
+        &model,
+        &PlantSpec {
+            modes: None,
+            actuators: &[
+                LoadPattern::point("a5", 5, Dof::Y),
+                LoadPattern::point("a14", 14, Dof::Y),
+            ],
+            disturbances: &[LoadPattern::point("w", 6, Dof::Y)],
+            sensors: &[
+                Sensor::point("v7", 7, Dof::Y, Quantity::Velocity),
+                Sensor::point("acc12", 12, Dof::Y, Quantity::Acceleration),
+                Sensor::point("d16", 16, Dof::Y, Quantity::Displacement),
+            ],
+        },
+    )
+    .unwrap();
+    let (ctrl, _) = plant.split(&[1, 2]).unwrap();
+    let k = ImscDesign::pole_placement(
+        &ctrl,
+        &[ImscTarget::Damping(0.5), ImscTarget::Damping(0.5)],
+        Allocation::RequireExact,
+    )
+    .unwrap()
+    .k;
+    let l = luenberger(&ctrl, 2.0, &PlaceOptions::default()).unwrap().l;
+    let u = Uncertainty {
+        frequency: Param::uniform(0.03),
+        damping: Param::uniform(0.3),
+        actuator_shape: Param::uniform(0.05),
+        sensor_gain: Param::uniform(0.05),
+        ..Default::default()
+    };
+    let c = LoopController::new(&plant, &[1, 2], &k, Some(&l), None).unwrap();
+    let p = RobustProblem::new(&plant, None, c, &[1, 2], u, RobustOptions::default()).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut tracked = 0;
+    for i in 0..100u64 {
+        let seed = modal_core::analysis::robust::sample_seed(3, i);
+        let fast = sorted(p.sample_eigenvalues(seed).unwrap());
+        let dense = sorted(p.eigenvalues(&p.perturbed(&p.sample_perturbation(seed))).unwrap());
+        assert_eq!(fast.len(), dense.len());
+        tracked += usize::from(p.sample_is_tracked(seed));
+        let radius = dense.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        worst = worst.max((max_re(&fast) - max_re(&dense)).abs() / radius);
+    }
+    assert!(
+        worst <= 1e-12,
+        "largest real part differs by {worst:e} of the spectral radius"
+    );
+    // Measured: 93 of 100 on the fast path.
+    assert!(tracked >= 90, "only {tracked} of 100 samples on the fast path");
 }

@@ -414,6 +414,10 @@ impl RobustProblem {
         };
         let (mu, w) = peak(&multi);
         let all = DiskMargin::from_peak(mu, w);
+        if na == 1 {
+            // One actuator: its loop is the multiloop one.
+            return (all, vec![all]);
+        }
         let per_act = (0..na)
             .map(|j| {
                 let (v, w) = peak(&|w| per(j, w));

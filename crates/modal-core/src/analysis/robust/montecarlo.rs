@@ -189,6 +189,22 @@ impl RobustProblem {
         self.eigenvalues(&w.plant)
     }
 
+    /// Whether the sample of seed `seed` is served by the structured root
+    /// tracker (certified; module `roots`) rather than the dense
+    /// eigenvalue solver: a diagnostic of the fast path.
+    pub fn sample_is_tracked(&self, seed: u64) -> bool {
+        let mut w = self.work();
+        self.uncertainty.sample_into(seed, &mut w.perturbation);
+        self.nominal.perturb_into(&w.perturbation, &mut w.plant);
+        match self.controller.feedback(&self.positions) {
+            Some(fb) if supports(self.nominal.na, self.nominal.ns) => {
+                let trace = self.controller.closed_trace(&w.plant, &self.positions);
+                track(&w.plant, &fb, &self.roots, trace, &mut w.roots).is_some()
+            }
+            _ => false,
+        }
+    }
+
     /// Largest real part from the dense eigenvalues of the assembled loop.
     fn alpha_dense(&self, w: &mut Work) -> f64 {
         self.controller.closed_matrix(&w.plant, &self.positions, &mut w.a);

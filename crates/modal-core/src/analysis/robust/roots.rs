@@ -35,6 +35,13 @@ use super::loops::PlantParameters;
 use crate::plant::Quantity;
 use faer::{c64, Mat};
 
+/// 1 / z with one division (num-complex's `inv` takes two).
+#[inline(always)]
+fn inv(z: c64) -> c64 {
+    let d = (z.re * z.re + z.im * z.im).recip();
+    c64::new(z.re * d, -z.im * d)
+}
+
 /// Largest numbers of actuators and sensors the fast path handles (stack
 /// arrays).
 const NA_MAX: usize = 8;
@@ -49,10 +56,8 @@ const MAX_CONDITION: f64 = 1e8;
 pub(crate) struct ModalController {
     /// Eigenvalues mu_k (n_k).
     pub mu: Vec<c64>,
-    /// (na, n_k) C_k V, row-major.
-    pub c: Vec<c64>,
-    /// (n_k, ns) V^-1 B_k, row-major.
-    pub b: Vec<c64>,
+    /// (n_k, na, ns) the residues c_k b_k^T, row-major per pole.
+    residues: Vec<c64>,
 }
 
 impl ModalController {
@@ -87,27 +92,35 @@ impl ModalController {
                 wb[k * ns + j] = (0..n).map(|l| w[(k, l)] * b[(l, j)]).sum();
             }
         }
-        Some(Self { mu, c: cv, b: wb })
-    }
-
-    /// (na, ns) K_c(s) and its derivative, row-major, into `kc`, `dkc`.
-    pub fn eval(&self, s: c64, na: usize, ns: usize, kc: &mut [c64], dkc: &mut [c64]) {
-        let nk = self.mu.len();
-        kc[..na * ns].fill(c64::new(0.0, 0.0));
-        dkc[..na * ns].fill(c64::new(0.0, 0.0));
-        for k in 0..nk {
-            let r = (s - self.mu[k]).inv();
-            let r2 = -r * r;
+        let mut residues = vec![c64::new(0.0, 0.0); n * na * ns];
+        for k in 0..n {
             for i in 0..na {
-                let ci = self.c[i * nk + k];
-                let (cr, cr2) = (ci * r, ci * r2);
                 for j in 0..ns {
-                    let bj = self.b[k * ns + j];
-                    kc[i * ns + j] += cr * bj;
-                    dkc[i * ns + j] += cr2 * bj;
+                    residues[(k * na + i) * ns + j] = cv[i * n + k] * wb[k * ns + j];
                 }
             }
         }
+        Some(Self { mu, residues })
+    }
+
+    /// (na, ns) K_c(s) and its derivative, row-major, into `kc`, `dkc`;
+    /// returns sum_k 1 / (s - mu_k) (the controller's share of chi'/chi).
+    pub fn eval(&self, s: c64, na: usize, ns: usize, kc: &mut [c64], dkc: &mut [c64]) -> c64 {
+        let len = na * ns;
+        let (kc, dkc) = (&mut kc[..len], &mut dkc[..len]);
+        kc.fill(c64::new(0.0, 0.0));
+        dkc.fill(c64::new(0.0, 0.0));
+        let mut total = c64::new(0.0, 0.0);
+        for (&mu, res) in self.mu.iter().zip(self.residues.chunks_exact(len)) {
+            let r = inv(s - mu);
+            let r2 = -(r * r);
+            total += r;
+            for ((k, d), &x) in kc.iter_mut().zip(dkc.iter_mut()).zip(res) {
+                *k += r * x;
+                *d += r2 * x;
+            }
+        }
+        total
     }
 }
 
@@ -155,13 +168,45 @@ pub(crate) enum Feedback<'a> {
     State { k: &'a Mat<f64>, pos: &'a [usize] },
 }
 
-/// Scratch of [`log_derivative`]: K_c, K_c' (na x ns), G, G' (ns x na).
+/// Scratch of [`log_derivative`]: K_c, K_c' (na x ns), G, G' (ns x na),
+/// L, L' (na x na).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Scratch {
     kc: Vec<c64>,
     dkc: Vec<c64>,
     g: Vec<c64>,
     dg: Vec<c64>,
+    l: Vec<c64>,
+    dl: Vec<c64>,
+    /// (m, ns, na) the structure's residues phi_s[i, r] phi_a[r, j].
+    residues: Vec<f64>,
+}
+
+impl Scratch {
+    /// Sizes the scratch for the structure `p` and computes its residues.
+    fn prepare(&mut self, p: &PlantParameters) {
+        let (m, na, ns) = (p.n_modes(), p.na, p.ns);
+        let zero = c64::new(0.0, 0.0);
+        for (v, len) in [
+            (&mut self.kc, na * ns),
+            (&mut self.dkc, na * ns),
+            (&mut self.g, ns * na),
+            (&mut self.dg, ns * na),
+            (&mut self.l, na * na),
+            (&mut self.dl, na * na),
+        ] {
+            v.clear();
+            v.resize(len, zero);
+        }
+        self.residues.clear();
+        for r in 0..m {
+            for i in 0..ns {
+                for j in 0..na {
+                    self.residues.push(p.phi_s[i * m + r] * p.phi_a[r * na + j]);
+                }
+            }
+        }
+    }
 }
 
 /// chi'/chi at s for the structure `p` (module docs).
@@ -171,42 +216,48 @@ pub(crate) fn log_derivative(p: &PlantParameters, fb: &Feedback<'_>, s: c64, sc:
     let zero = c64::new(0.0, 0.0);
     let one = c64::new(1.0, 0.0);
     let mut total = zero;
-    // L and L' (na x na).
-    let mut l = [zero; NA_MAX * NA_MAX];
-    let mut dl = [zero; NA_MAX * NA_MAX];
-    let (l, dl) = (&mut l[..na * na], &mut dl[..na * na]);
+    // L and L' (na x na); the scratch is sized by Scratch::prepare.
+    let Scratch {
+        kc,
+        dkc,
+        g,
+        dg,
+        l,
+        dl,
+        residues,
+    } = sc;
+    l.fill(zero);
+    dl.fill(zero);
     match fb {
         Feedback::Modal(mc) => {
-            for &mu in &mc.mu {
-                total += (s - mu).inv();
-            }
-            // K_c, K_c' (na x ns) and G, G' (ns x na).
-            for v in [&mut sc.kc, &mut sc.dkc, &mut sc.g, &mut sc.dg] {
-                v.clear();
-                v.resize(na * ns, zero);
-            }
-            let Scratch { kc, dkc, g, dg } = sc;
-            mc.eval(s, na, ns, kc, dkc);
-            for r in 0..m {
+            // K_c, K_c' (na x ns), then H = sum_r P_r / q_r and H' (ns x
+            // na), G = diag(sensor quantity factor) H.
+            total += mc.eval(s, na, ns, kc, dkc);
+            let len = ns * na;
+            g.fill(zero);
+            dg.fill(zero);
+            for (r, pr) in residues.chunks_exact(len).enumerate().take(m) {
                 let (w, z) = (p.omega[r], p.zeta[r]);
                 let q = s * s + s * (2.0 * z * w) + w * w;
                 let dq = s * 2.0 + 2.0 * z * w;
-                let iq = q.inv();
+                let iq = inv(q);
+                let diq = -(dq * iq * iq);
                 total += dq * iq;
-                for i in 0..ns {
-                    let (sp, dsp) = match p.quantities[i] {
-                        Quantity::Displacement => (one, zero),
-                        Quantity::Velocity => (s, one),
-                        Quantity::Acceleration => (s * s, s * 2.0),
-                    };
-                    let f = sp * iq;
-                    let df = (dsp - sp * dq * iq) * iq;
-                    let ph = p.phi_s[i * m + r];
-                    for j in 0..na {
-                        let a = ph * p.phi_a[r * na + j];
-                        g[i * na + j] += f * a;
-                        dg[i * na + j] += df * a;
-                    }
+                for ((h, dh), &x) in g.iter_mut().zip(dg.iter_mut()).zip(pr) {
+                    *h += iq * x;
+                    *dh += diq * x;
+                }
+            }
+            for i in 0..ns {
+                let (sp, dsp) = match p.quantities[i] {
+                    Quantity::Displacement => continue,
+                    Quantity::Velocity => (s, one),
+                    Quantity::Acceleration => (s * s, s * 2.0),
+                };
+                for j in 0..na {
+                    let (h, dh) = (g[i * na + j], dg[i * na + j]);
+                    g[i * na + j] = sp * h;
+                    dg[i * na + j] = dsp * h + sp * dh;
                 }
             }
             for i in 0..na {
@@ -226,13 +277,13 @@ pub(crate) fn log_derivative(p: &PlantParameters, fb: &Feedback<'_>, s: c64, sc:
             for r in 0..m {
                 let (w, z) = (p.omega[r], p.zeta[r]);
                 let q = s * s + s * (2.0 * z * w) + w * w;
-                total += (s * 2.0 + 2.0 * z * w) * q.inv();
+                total += (s * 2.0 + 2.0 * z * w) * inv(q);
             }
             for (qi, &r) in pos.iter().enumerate() {
                 let (w, z) = (p.omega[r], p.zeta[r]);
                 let q = s * s + s * (2.0 * z * w) + w * w;
                 let dq = s * 2.0 + 2.0 * z * w;
-                let iq = q.inv();
+                let iq = inv(q);
                 for i in 0..na {
                     let (kd, kv) = (k[(i, qi)], k[(i, mo + qi)]);
                     let num = s * kv + kd;
@@ -247,6 +298,9 @@ pub(crate) fn log_derivative(p: &PlantParameters, fb: &Feedback<'_>, s: c64, sc:
             }
         }
     }
+    if na == 1 {
+        return total - dl[0] * inv(one - l[0]);
+    }
     // tr((I - L)^-1 L'): solve (I - L) X = L' by Gaussian elimination with
     // partial pivoting on the stack.
     let mut a = [zero; NA_MAX * NA_MAX];
@@ -259,7 +313,7 @@ pub(crate) fn log_derivative(p: &PlantParameters, fb: &Feedback<'_>, s: c64, sc:
     let x = dl;
     for col in 0..na {
         let piv = (col..na)
-            .max_by(|&u, &v| a[u * na + col].norm().total_cmp(&a[v * na + col].norm()))
+            .max_by(|&u, &v| a[u * na + col].norm_sqr().total_cmp(&a[v * na + col].norm_sqr()))
             .unwrap_or(col);
         if piv != col {
             for j in 0..na {
@@ -267,7 +321,7 @@ pub(crate) fn log_derivative(p: &PlantParameters, fb: &Feedback<'_>, s: c64, sc:
                 x.swap(col * na + j, piv * na + j);
             }
         }
-        let d = a[col * na + col].inv();
+        let d = inv(a[col * na + col]);
         for row in col + 1..na {
             let f = a[row * na + col] * d;
             if f == zero {
@@ -284,7 +338,7 @@ pub(crate) fn log_derivative(p: &PlantParameters, fb: &Feedback<'_>, s: c64, sc:
         }
     }
     for col in (0..na).rev() {
-        let d = a[col * na + col].inv();
+        let d = inv(a[col * na + col]);
         for j in 0..na {
             let mut v = x[col * na + j];
             for k in col + 1..na {
@@ -331,6 +385,7 @@ pub(crate) fn track(
 }
 
 fn iterate(p: &PlantParameters, fb: &Feedback<'_>, start: &NominalRoots, trace: f64, w: &mut RootWork) -> Option<f64> {
+    w.scratch.prepare(p);
     w.upper.clear();
     w.upper.extend_from_slice(&start.upper);
     for (z, f) in w.upper.iter_mut().zip(&start.follow) {
@@ -357,27 +412,30 @@ fn iterate(p: &PlantParameters, fb: &Feedback<'_>, start: &NominalRoots, trace: 
             }
             let s = w.upper[k];
             let d = log_derivative(p, fb, s, &mut w.scratch);
-            let newton = d.inv();
+            let newton = inv(d);
             let step = {
                 // Repulsion by every other root: its own conjugate, the
-                // other pairs and the real roots.
-                let mut rep = (s - s.conj()).inv();
+                // other pairs (1/(s - t) + 1/(s - conj t) =
+                // 2 (s - Re t) / ((s - t)(s - conj t))) and the real roots.
+                let mut rep = inv(s - s.conj());
                 for (j, &t) in w.upper.iter().enumerate() {
                     if j != k {
-                        rep += (s - t).inv() + (s - t.conj()).inv();
+                        let u = s - t.re;
+                        rep += (u * 2.0) * inv(u * u + t.im * t.im);
                     }
                 }
                 for &x in &w.real {
-                    rep += (s - c64::new(x, 0.0)).inv();
+                    rep += inv(s - x);
                 }
-                newton / (c64::new(1.0, 0.0) - newton * rep)
+                newton * inv(c64::new(1.0, 0.0) - newton * rep)
             };
             let next = s - step;
-            if !(next.re.is_finite() && next.im.is_finite()) || next.im <= 1e-9 * next.norm() {
+            let next_sq = next.norm_sqr();
+            if !(next.re.is_finite() && next.im.is_finite()) || next.im <= 1e-9 * next_sq.sqrt() {
                 return None;
             }
             w.upper[k] = next;
-            if step.norm() <= TOL * next.norm() {
+            if step.norm_sqr() <= TOL * TOL * next_sq {
                 w.done_upper[k] = true;
             } else {
                 all = false;
@@ -393,7 +451,8 @@ fn iterate(p: &PlantParameters, fb: &Feedback<'_>, start: &NominalRoots, trace: 
             let step = {
                 let mut rep = 0.0;
                 for &t in &w.upper {
-                    rep += ((s - t).inv() + (s - t.conj()).inv()).re;
+                    let u = x - t.re;
+                    rep += 2.0 * u / (u * u + t.im * t.im);
                 }
                 for (j, &y) in w.real.iter().enumerate() {
                     if j != k {
@@ -448,7 +507,7 @@ fn certify(w: &RootWork, trace: f64) -> Option<f64> {
     let sep = 1e-8;
     for (k, &a) in w.upper.iter().enumerate() {
         for &b in &w.upper[k + 1..] {
-            if (a - b).norm() <= sep * a.norm().max(b.norm()) {
+            if (a - b).norm_sqr() <= sep * sep * a.norm_sqr().max(b.norm_sqr()) {
                 return None;
             }
         }

@@ -416,7 +416,10 @@ mod tests {
         let mass = normal_cdf(2.0) - normal_cdf(-2.0);
         for u in [0.01, 0.2, 0.5, 0.75, 0.999] {
             let x = p.at(u);
-            assert!(((normal_cdf(x / 0.01) - normal_cdf(-2.0)) / mass - u).abs() < 1e-13, "u = {u}: {x}");
+            assert!(
+                ((normal_cdf(x / 0.01) - normal_cdf(-2.0)) / mass - u).abs() < 1e-13,
+                "u = {u}: {x}"
+            );
         }
     }
 
