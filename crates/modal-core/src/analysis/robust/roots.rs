@@ -368,6 +368,9 @@ pub(crate) struct RootWork {
     real: Vec<f64>,
     done_upper: Vec<bool>,
     done_real: Vec<bool>,
+    /// Each root's previous correction (relative).
+    last_upper: Vec<f64>,
+    last_real: Vec<f64>,
 }
 
 /// The largest real part of the closed-loop eigenvalues of the structure
@@ -403,7 +406,16 @@ fn iterate(p: &PlantParameters, fb: &Feedback<'_>, start: &NominalRoots, trace: 
     w.done_upper.resize(nu, false);
     w.done_real.clear();
     w.done_real.resize(nr, false);
+    w.last_upper.clear();
+    w.last_upper.resize(nu, f64::INFINITY);
+    w.last_real.clear();
+    w.last_real.resize(nr, f64::INFINITY);
     const TOL: f64 = 1e-12;
+    // A root is done when its correction is below TOL, or when it is below
+    // 1e-5 and the corrections contract cubically: the error left after a
+    // correction d_k is about d_k (d_k / d_(k-1))^2 (Aberth's order 3 for
+    // simple roots), accepted below TOL. Every result is certified after.
+    let done = |d: f64, last: f64| d <= TOL || (d <= 1e-5 && d * (d / last) * (d / last) <= TOL);
     for _ in 0..MAX_ITER {
         let mut all = true;
         for k in 0..nu {
@@ -435,9 +447,11 @@ fn iterate(p: &PlantParameters, fb: &Feedback<'_>, start: &NominalRoots, trace: 
                 return None;
             }
             w.upper[k] = next;
-            if step.norm_sqr() <= TOL * TOL * next_sq {
+            let d = (step.norm_sqr() / next_sq).sqrt();
+            if done(d, w.last_upper[k]) {
                 w.done_upper[k] = true;
             } else {
+                w.last_upper[k] = d;
                 all = false;
             }
         }
@@ -466,9 +480,11 @@ fn iterate(p: &PlantParameters, fb: &Feedback<'_>, start: &NominalRoots, trace: 
                 return None;
             }
             w.real[k] = next;
-            if step.abs() <= TOL * next.abs().max(f64::MIN_POSITIVE) {
+            let d = step.abs() / next.abs().max(f64::MIN_POSITIVE);
+            if done(d, w.last_real[k]) {
                 w.done_real[k] = true;
             } else {
+                w.last_real[k] = d;
                 all = false;
             }
         }
