@@ -464,6 +464,7 @@ class RobustProblem:
         reductions: bool = True,
         shift_range: Tuple[float, float] = (0.5, 2.0),
         threads: int = 0,
+        sample_time_s: Optional[float] = None,
     ) -> None: ...
     def margins(self) -> Dict[str, Any]:
         """frequency_shift (low, high) factors (nan: none in shift_range), per_mode_shift,

@@ -45,12 +45,15 @@ class RobustnessResult:
     actuator loop with the others closed; ``"disk"`` the multiloop balanced
     disk margin (``alpha``, ``gain`` factors, ``gain_db``, ``phase_deg``,
     ``frequency_hz``); ``"disk_per_actuator"``; ``"stable"`` and
-    ``"max_real_part"`` (1/s) of the nominal loop.
+    ``"max_real_part"`` (1/s) of the nominal loop; ``"sampled"`` (with
+    sample_time_s, else None): ``sample_time_s``, ``spectral_radius``,
+    ``stable`` and ``delay_s`` of the sampled loop.
 
     probability_unstable: share of unstable samples, with
     confidence_interval its 95 % Wilson interval. samples: dict of arrays
     (``index``, ``seed``, ``max_real_part`` 1/s, ``delay_s``, ``stable``,
-    ``reductions_db`` (n, n_controlled)). summary: percentiles of the
+    ``spectral_radius`` (sampled loop; nan without one), ``reductions_db``
+    (n, n_controlled)). summary: percentiles of the
     largest real part and of each controlled mode's reduction (dB, stable
     samples). worst: the sample with the largest real part (``index``,
     ``seed``, ``perturbation``); worst_case: the pattern search over the
@@ -146,6 +149,7 @@ def robustness(
     threads: int = 0,
     worst_case: bool = True,
     chunk_size: Optional[int] = None,
+    sample_time_s: Optional[float] = None,
 ) -> RobustnessResult:
     """Margins and a Monte-Carlo of a loop over model error.
 
@@ -171,6 +175,15 @@ def robustness(
     over its workers in chunks (bit-identical to the local run). Reductions
     (dB, from `disturbance` to `sensor`, at each controlled resonance) can be
     switched off for speed. threads: native threads (0: all cores).
+
+    sample_time_s: the loop as the runtime runs it, sampled at this period
+    (s): the discrete observer controller (ZOH, observer poles mapped by
+    exp(s Ts), as ``RuntimeController``) on the exactly discretised
+    structure, the actuator delay exact (whole and fractional samples).
+    Every sample's ``stable`` is then the sampled loop's (its
+    ``spectral_radius`` below 1) and ``margins["sampled"]`` gives its
+    spectral radius and delay margin (s); the other margins stay the analog
+    loop's. Needs an observer; not with a prefilter.
     """
     if not _is_int(n_samples) or n_samples < 1:
         raise _native_input_error(f"n_samples: expected an integer >= 1, got {n_samples!r}")
@@ -192,6 +205,7 @@ def robustness(
         reductions=reductions,
         shift_range=tuple(shift_range),
         threads=int(threads),
+        sample_time_s=sample_time_s,
     )
     margins = problem.margins()
     n, seed = int(n_samples), int(seed)

@@ -951,3 +951,100 @@ def test_residual_modes_join_the_structure(thesis):
     for r_, g_ in zip(ref, r.margins["frequency_shift"]):
         assert (np.isnan(r_) and np.isnan(g_)) or rel(g_, r_) < 1e-6
     assert sorted(r.margins["per_mode_shift"]) == [1, 2, 3, 4, 5, 6] and sorted(r3.margins["per_mode_shift"]) == [1, 2, 3]
+
+
+# ---------------------------------------------------------------- the sampled loop (runtime controller at Ts)
+
+
+def sampled_numpy(plant, design, obs, ts):
+    """The sampled loop built independently: the structure and the observer model discretised by
+    scipy.linalg.expm of augmented matrices, the observer gain by scipy's place_poles at exp(s Ts) (one sensor:
+    unique), the delay by the modified z-transform. Returns rho(tau)."""
+    import scipy.linalg as sl
+    import scipy.signal as ss
+
+    a, b, c, d = plant.A, plant.B, plant.C, plant.D
+    n, na = a.shape[0], b.shape[1]
+
+    def gam(t):  # int_0^t e^(A s) ds B, from exp([[A, B], [0, 0]] t)
+        e = sl.expm(np.block([[a, b], [np.zeros((na, n + na))]]) * t)
+        return e[:n, :n], e[:n, n:]
+
+    phi, _ = gam(ts)
+    sub, _ = plant.split(obs.modes)
+    no = sub.A.shape[0]
+    e = sl.expm(np.block([[sub.A, sub.B], [np.zeros((na, no + na))]]) * ts)
+    ad, bd = e[:no, :no], e[:no, no:]
+    zp = np.exp(np.linalg.eigvals(sub.A - obs.L @ sub.C) * ts)
+    ld = ss.place_poles(ad.T, sub.C.T, zp).gain_matrix.T
+    k = widen(design, obs.modes)
+    fa = ad - ld @ sub.C - (bd - ld @ sub.D) @ k
+
+    def rho(tau):
+        dd, f = int(np.floor(tau / ts)), tau / ts - np.floor(tau / ts)
+        late_phi, g_new = gam((1 - f) * ts)
+        _, g_early = gam(f * ts)
+        g_old = late_phi @ g_early
+        slots = dd + 1
+        nz = n + no + slots * na
+        z = np.zeros((nz, nz))
+        u = lambda j: (slice(None), None) if j == 0 else slice(n + no + (j - 1) * na, n + no + j * na)
+
+        def put(rows, j, m):  # rows += m u_(k-j), u_k = -K x_hat
+            if j == 0:
+                z[rows, n : n + no] -= m @ k
+            else:
+                z[rows, u(j)] += m
+
+        z[:n, :n] = phi
+        put(slice(0, n), dd, g_new)
+        if f > 0:
+            put(slice(0, n), dd + 1, g_old)
+        xo = slice(n, n + no)
+        z[xo, n : n + no] += fa
+        z[xo, :n] += ld @ c
+        put(xo, dd + 1 if f > 0 else dd, ld @ d)
+        put(u(1), 0, np.eye(na))
+        for j in range(1, dd + 1):
+            z[u(j + 1), u(j)] = np.eye(na)
+        return np.abs(np.linalg.eigvals(z)).max()
+
+    return rho
+
+
+@pytest.mark.parametrize("key", ["mode1_2x", "modes6_2x"])
+def test_sampled_loop_matches_an_independent_numpy_loop(thesis, key):
+    p, o, ts = thesis["plant"], thesis["obs"][key], 1e-4
+    rho = sampled_numpy(p, thesis["imsc"], o, ts)
+    r = ms.robustness(p, thesis["imsc"], o, uncertainty={"delay_s": 2.5e-3}, n_samples=40, seed=3,
+                      reductions=False, worst_case=False, sample_time_s=ts)
+    s = r.samples
+    ref = np.array([rho(t) for t in s["delay_s"]])
+    # Measured: 6.2e-13 (mode1_2x), 6.1e-12 (modes6_2x) relative.
+    assert np.abs(s["spectral_radius"] / ref - 1).max() < 1e-10
+    assert np.array_equal(s["stable"], s["spectral_radius"] < 1)
+    m = r.margins["sampled"]
+    assert m["sample_time_s"] == ts and m["stable"] and rel(m["spectral_radius"], rho(0.0)) < 1e-11
+    # The delay margin: the first crossing of rho = 1 by a fine scan and bisection of the numpy loop.
+    ts_grid = np.arange(0, 200 * ts, ts / 8)
+    k = next(i for i, t in enumerate(ts_grid) if rho(t) >= 1)
+    root = so.brentq(lambda t: rho(t) - 1, ts_grid[k - 1], ts_grid[k], xtol=1e-14)
+    # Measured: 5.5e-12 (357.3 us; analog 349.6 us) and 4.9e-10 (53.2 us; analog 105.1 us).
+    assert rel(m["delay_s"], root) < 1e-6
+    # It sits near the analog loop's (the sampled loop adds about half a sample of hold).
+    assert abs(m["delay_s"] - r.margins["delay_s"]) < 2 * ts
+
+
+def test_sampled_loop_needs_an_observer_and_survives_pickling(thesis):
+    p, o = thesis["plant"], thesis["obs"]["mode1_2x"]
+    with pytest.raises(ms.InputError, match="sample_time_s"):
+        ms.robustness(p, thesis["imsc"], None, n_samples=2, sample_time_s=1e-4)
+    with pytest.raises(ms.InputError, match="sample_time_s"):
+        ms.robustness(p, thesis["imsc"], o, n_samples=2, sample_time_s=-1.0)
+    import pickle
+
+    prob = ms.RobustProblem(p, thesis["imsc"], o, uncertainty={"delay_s": 1e-3}, sample_time_s=1e-4)
+    back = pickle.loads(pickle.dumps(prob))
+    a, b = prob.samples(1, 0, 20), back.samples(1, 0, 20)
+    assert a["spectral_radius"].tobytes() == b["spectral_radius"].tobytes()
+    assert np.isnan(ms.RobustProblem(p, thesis["imsc"], o).samples(1, 0, 2)["spectral_radius"]).all()

@@ -262,6 +262,10 @@ pub struct RobustnessSection {
     /// Frequency scalings searched for the shift margins (default [0.5, 2.0]).
     #[serde(default)]
     pub shift_range: Option<[f64; 2]>,
+    /// Sample time (s) of the runtime controller: the sampled loop's
+    /// verdict, exact delay and delay margin join the analysis.
+    #[serde(default)]
+    pub sample_time_s: Option<f64>,
 }
 
 /// The model source and its parameters: one flat table so every key keeps

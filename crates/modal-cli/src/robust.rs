@@ -8,8 +8,8 @@ use crate::designs::{design_all, Loop};
 use crate::error::CliError;
 use crate::ui::Ui;
 use modal_core::analysis::robust::{
-    DiskMargin, LoopController, Margins, MonteCarlo, Param, RobustOptions, RobustProblem, Sample, ShiftMargin,
-    Uncertainty, WorstCase,
+    DiskMargin, LoopController, Margins, MonteCarlo, Param, RobustOptions, RobustProblem, Sample, SampledController,
+    SampledMargins, ShiftMargin, Uncertainty, WorstCase,
 };
 use modal_core::design::observer::ObserverDesign;
 use modal_core::plant::ModalPlant;
@@ -103,6 +103,33 @@ pub struct MarginsJson {
     pub disk: Option<DiskJson>,
     /// Whether a uniform frequency error below 5 % destabilises the loop.
     pub fragile: bool,
+    /// The sampled loop (`[robustness] sample_time_s`): null without one.
+    pub sampled: Option<SampledJson>,
+}
+
+/// The sampled loop's figures in JSON.
+#[derive(Clone, Debug, Serialize)]
+pub struct SampledJson {
+    /// Sample time (s).
+    pub sample_time_s: f64,
+    /// Spectral radius of the undelayed sampled loop.
+    pub spectral_radius: f64,
+    /// Spectral radius < 1.
+    pub stable: bool,
+    /// Smallest destabilising actuator delay (s), exact; null if none
+    /// within 200 samples.
+    pub delay_s: Option<f64>,
+}
+
+impl From<&SampledMargins> for SampledJson {
+    fn from(s: &SampledMargins) -> Self {
+        Self {
+            sample_time_s: s.sample_time_s,
+            spectral_radius: s.spectral_radius,
+            stable: s.stable,
+            delay_s: s.delay_s,
+        }
+    }
 }
 
 impl MarginsJson {
@@ -132,6 +159,7 @@ impl MarginsJson {
                 .collect(),
             disk: m.disk.as_ref().map(DiskJson::from),
             fragile: is_fragile(m),
+            sampled: m.sampled.as_ref().map(SampledJson::from),
         }
     }
 }
@@ -165,8 +193,22 @@ pub fn margin_line(m: &Margins, actuators: &[String]) -> String {
             format!("{name}{} / {} dB", db(g.low), db(g.high))
         })
         .collect();
+    let sampled = m.sampled.map_or(String::new(), |s| {
+        if s.stable {
+            format!(
+                "; sampled at {:.3e} s: delay {}",
+                s.sample_time_s,
+                s.delay_s.map_or("none".into(), |t| format!("{t:.3e} s"))
+            )
+        } else {
+            format!(
+                "; sampled at {:.3e} s: UNSTABLE (spectral radius {:.6})",
+                s.sample_time_s, s.spectral_radius
+            )
+        }
+    });
     format!(
-        "frequency shift {}, delay {}, gain {}, disk alpha {}",
+        "frequency shift {}, delay {}, gain {}, disk alpha {}{sampled}",
         shift_text(&m.frequency_shift),
         m.delay_s.map_or("none".into(), |t| format!("{t:.3e} s")),
         gain.join(", "),
@@ -176,6 +218,12 @@ pub fn margin_line(m: &Margins, actuators: &[String]) -> String {
 
 /// The warning for a loop that a small model error destabilises.
 pub fn fragile_warning(label: &str, m: &Margins) -> Option<String> {
+    if let Some(s) = m.sampled.filter(|s| m.stable && !s.stable) {
+        return Some(format!(
+            "{label}: stable as an analog loop but unstable sampled at {:.3e} s (spectral radius {:.6}): the runtime controller at that rate would not hold",
+            s.sample_time_s, s.spectral_radius
+        ));
+    }
     if !m.stable || !is_fragile(m) {
         return None;
     }
@@ -262,13 +310,29 @@ pub fn problem(
     if let Some([lo, hi]) = section.shift_range {
         options.shift_range = (lo, hi);
     }
-    RobustProblem::new(plant, residual, ctrl, &controlled, uncertainty, options).map_err(|e| {
+    let problem = RobustProblem::new(plant, residual, ctrl, &controlled, uncertainty, options).map_err(|e| {
         if e.is_input() && section.shift_range.is_some() {
             case.err("robustness.shift_range", e)
         } else {
             computation(e)
         }
-    })
+    })?;
+    let Some(ts) = section.sample_time_s else {
+        return Ok(problem);
+    };
+    let key = "robustness.sample_time_s";
+    let Some(o) = obs else {
+        return Err(case.err(key, "the sampled loop needs an observer ([control] observer)"));
+    };
+    if case.control.as_ref().is_some_and(|c| c.prefilter.is_some()) {
+        return Err(case.err(key, "the sampled loop with a prefilter is not supported"));
+    }
+    if !(ts.is_finite() && ts > 0.0) {
+        return Err(case.err(key, format!("expected finite and > 0, got {ts}")));
+    }
+    let d = crate::performance::discrete_design(plant, l, o, ts)?;
+    let s = SampledController::new(ts, &d.ad, &d.bd, &d.ld, &d.cd, &d.dd, &d.k).map_err(|e| case.err(key, e))?;
+    problem.with_sampled(s).map_err(computation)
 }
 
 /// The margins of every loop of the case (nominal model, no residual

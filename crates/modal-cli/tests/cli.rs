@@ -864,6 +864,25 @@ fn robust_reports_margins_monte_carlo_and_the_worst_case() {
         "{out}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+    // With the runtime's sample time the sampled loop (exact delay) joins the margins.
+    let (_, shown, _) = modalspace(&["examples", "--show", "ssb-mode1"]);
+    let p = write_case(
+        "sampled.toml",
+        &shown.replace("samples = 1000", "samples = 20\nsample_time_s = 1e-4"),
+    );
+    let (code, out, err) = modalspace(&["check", p.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("sampled at 1.000e-4 s: delay 5.9"), "{out}");
+    let (code, out, err) = modalspace(&["robust", p.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    let s = &v["designs"][0]["margins"]["sampled"];
+    assert_eq!(s["stable"], true);
+    let (tau, analog) = (
+        s["delay_s"].as_f64().unwrap(),
+        v["designs"][0]["margins"]["delay_s"].as_f64().unwrap(),
+    );
+    assert!((tau - analog).abs() < 2e-4, "sampled {tau} s vs analog {analog} s");
 }
 
 #[test]
@@ -887,7 +906,12 @@ fn fragile_loops_are_flagged_and_bad_robustness_sections_exit_2() {
         v["designs"][0]["monte_carlo"]["n_unstable"].as_u64().unwrap() == 0
             || !v["warnings"].as_array().unwrap().is_empty()
     );
-    let bad: [(&str, &str, &[&str]); 5] = [
+    let bad: [(&str, &str, &[&str]); 6] = [
+        (
+            "rb_ts.toml",
+            "[robustness]\nsample_time_s = 1e-4\n",
+            &["robustness.sample_time_s", "needs an observer"],
+        ),
         (
             "rb_key.toml",
             "[robustness]\nfrequence = 0.02\n",

@@ -276,3 +276,42 @@ fn fast_roots_agree_on_a_mimo_loop_with_velocity_and_acceleration_sensors() {
     // Measured: 93 of 100 on the fast path.
     assert!(tracked >= 90, "only {tracked} of 100 samples on the fast path");
 }
+
+#[test]
+fn sampled_loop_is_continuous_in_the_delay_and_refuses_bad_controllers() {
+    // The runtime controller of the mode-1 loop at 10 kHz: the spectral
+    // radius is continuous across whole samples (f -> 1 meets d + 1, f = 0)
+    // and grows towards the delay margin, which the search brackets.
+    use modal_core::analysis::robust::SampledController;
+    use modal_core::sim::{DiscreteDesign, DiscreteObserverGain};
+    let (plant, k, _) = mode1_loop(2.0);
+    let (obs_plant, _) = plant.split(&[1]).unwrap();
+    let ts = 1e-4;
+    let d = DiscreteDesign::new(
+        &obs_plant,
+        &k,
+        DiscreteObserverGain::PoleFactor(2.0),
+        ts,
+        &PlaceOptions::default(),
+    )
+    .unwrap();
+    let s = SampledController::new(ts, &d.ad, &d.bd, &d.ld, &d.cd, &d.dd, &d.k).unwrap();
+    let ctrl = LoopController::new(&plant, &[1], &k, None, None).unwrap();
+    let p = problem(&plant, ctrl, Uncertainty::default())
+        .with_sampled(s.clone())
+        .unwrap();
+    let nominal = p.nominal();
+    for whole in [1.0, 2.0, 3.0] {
+        let at = s.spectral_radius(nominal, whole * ts).unwrap();
+        let below = s.spectral_radius(nominal, whole * ts * (1.0 - 1e-9)).unwrap();
+        assert!((at - below).abs() < 1e-7, "{whole}: {at} vs {below}");
+    }
+    let m = p.margins().unwrap().sampled.unwrap();
+    assert!(m.stable && m.spectral_radius < 1.0);
+    let tau = m.delay_s.unwrap();
+    assert!(s.spectral_radius(nominal, tau * (1.0 - 1e-9)).unwrap() < 1.0);
+    assert!(s.spectral_radius(nominal, tau * (1.0 + 1e-9)).unwrap() >= 1.0);
+    // Wrong sizes and sample times are input errors.
+    assert!(SampledController::new(0.0, &d.ad, &d.bd, &d.ld, &d.cd, &d.dd, &d.k).is_err());
+    assert!(SampledController::new(ts, &d.ad, &d.bd, &d.ld, &d.cd, &d.dd, &d.ld).is_err());
+}

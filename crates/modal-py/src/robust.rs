@@ -8,9 +8,11 @@ use crate::design::{gain_of, PyObserver};
 use crate::model::PyStateSpace;
 use modal_core::analysis::robust::{
     DiskMargin, LoopController, Param, Percentiles, Perturbation, RobustError, RobustOptions, RobustProblem, Sample,
-    ShiftMargin, Uncertainty,
+    SampledController, ShiftMargin, Uncertainty,
 };
 use modal_core::design::observer::widen_gain;
+use modal_core::design::place::PlaceOptions;
+use modal_core::sim::controller::{DiscreteDesign, DiscreteObserverGain};
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
@@ -170,7 +172,7 @@ fn column<'py, T: Copy + numpy::Element>(py: Python<'py>, v: Vec<T>) -> Bound<'p
 #[pymethods]
 impl PyRobustProblem {
     #[new]
-    #[pyo3(signature = (plant, controller, observer=None, *, uncertainty=None, prefilter=None, controlled=None, disturbance=0, sensor=0, reductions=true, shift_range=(0.5, 2.0), threads=0))]
+    #[pyo3(signature = (plant, controller, observer=None, *, uncertainty=None, prefilter=None, controlled=None, disturbance=0, sensor=0, reductions=true, shift_range=(0.5, 2.0), threads=0, sample_time_s=None))]
     fn new(
         py: Python<'_>,
         plant: &PyStateSpace,
@@ -184,6 +186,7 @@ impl PyRobustProblem {
         reductions: bool,
         shift_range: (f64, f64),
         threads: usize,
+        sample_time_s: Option<f64>,
     ) -> PyResult<Self> {
         let (k_c, modes) = gain_of(controller).ok_or_else(|| {
             PyTypeError::new_err(format!(
@@ -237,8 +240,40 @@ impl PyRobustProblem {
             ..Default::default()
         };
         let controlled = controlled.unwrap_or(modes);
-        let inner = RobustProblem::new(&plant.plant, residual.as_ref(), ctrl, &controlled, u, options)
+        let mut inner = RobustProblem::new(&plant.plant, residual.as_ref(), ctrl, &controlled, u, options)
             .map_err(|e| robust_error(py, e))?;
+        if let Some(ts) = sample_time_s {
+            let Some(o) = &observer else {
+                return Err(input_error(py, "sample_time_s: the sampled loop needs an observer"));
+            };
+            if prefilter.is_some() {
+                return Err(input_error(
+                    py,
+                    "sample_time_s: the sampled loop with a prefilter is not supported (analyse the analog loop)",
+                ));
+            }
+            if !(ts.is_finite() && ts > 0.0) {
+                return Err(input_error(
+                    py,
+                    format!("sample_time_s: expected finite and > 0, got {ts}"),
+                ));
+            }
+            let (obs_plant, _) = plant
+                .plant
+                .split(&o.inner.modes)
+                .map_err(|e| input_error(py, format!("observer: {e}")))?;
+            let d = DiscreteDesign::new(
+                &obs_plant,
+                &k,
+                DiscreteObserverGain::ContinuousPoles(&o.inner.achieved_poles),
+                ts,
+                &PlaceOptions::default(),
+            )
+            .map_err(|e| computation_error(py, format!("sample_time_s: discrete observer: {e}")))?;
+            let s =
+                SampledController::new(ts, &d.ad, &d.bd, &d.ld, &d.cd, &d.dd, &d.k).map_err(|e| robust_error(py, e))?;
+            inner = inner.with_sampled(s).map_err(|e| robust_error(py, e))?;
+        }
         Ok(Self {
             inner,
             actuators: plant.plant.actuator_names().to_vec(),
@@ -279,6 +314,17 @@ impl PyRobustProblem {
             per_act.set_item(&self.actuators[j], disk(py, x)?)?;
         }
         d.set_item("disk_per_actuator", per_act)?;
+        match &m.sampled {
+            None => d.set_item("sampled", py.None())?,
+            Some(s) => {
+                let x = PyDict::new(py);
+                x.set_item("sample_time_s", s.sample_time_s)?;
+                x.set_item("spectral_radius", s.spectral_radius)?;
+                x.set_item("stable", s.stable)?;
+                x.set_item("delay_s", opt(s.delay_s))?;
+                d.set_item("sampled", x)?;
+            }
+        }
         Ok(d)
     }
 
@@ -409,6 +455,10 @@ fn samples_dict<'py>(py: Python<'py>, s: &[Sample], nc: usize) -> PyResult<Bound
     d.set_item("max_real_part", column(py, s.iter().map(|x| x.max_real_part).collect()))?;
     d.set_item("delay_s", column(py, s.iter().map(|x| x.delay_s).collect()))?;
     d.set_item("stable", column(py, s.iter().map(|x| x.stable).collect()))?;
+    d.set_item(
+        "spectral_radius",
+        column(py, s.iter().map(|x| x.spectral_radius).collect()),
+    )?;
     let flat: Vec<f64> = s.iter().flat_map(|x| x.reductions_db.iter().copied()).collect();
     let arr = vector_to_numpy(py, &flat).reshape([s.len(), nc])?;
     d.set_item("reductions_db", arr)?;
@@ -425,9 +475,10 @@ fn samples_from(d: &Bound<'_, PyDict>) -> PyResult<Vec<Sample>> {
     let alpha: Vec<f64> = get("max_real_part")?.extract()?;
     let delay: Vec<f64> = get("delay_s")?.extract()?;
     let stable: Vec<bool> = get("stable")?.extract()?;
+    let rho: Vec<f64> = get("spectral_radius")?.extract()?;
     let red: Vec<Vec<f64>> = get("reductions_db")?.call_method0("tolist")?.extract()?;
     let n = index.len();
-    if [seed.len(), alpha.len(), delay.len(), stable.len(), red.len()]
+    if [seed.len(), alpha.len(), delay.len(), stable.len(), rho.len(), red.len()]
         .iter()
         .any(|&l| l != n)
     {
@@ -440,6 +491,7 @@ fn samples_from(d: &Bound<'_, PyDict>) -> PyResult<Vec<Sample>> {
             max_real_part: alpha[k],
             delay_s: delay[k],
             stable: stable[k],
+            spectral_radius: rho[k],
             reductions_db: red[k].clone(),
         })
         .collect())

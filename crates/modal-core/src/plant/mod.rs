@@ -3,6 +3,8 @@
 
 pub mod modal_plant;
 pub mod pattern;
+pub mod transition;
 
 pub use modal_plant::{ModalPlant, PlantError, PlantSpec, StateSpaceMatrices};
 pub use pattern::{LoadPattern, PatternEntry, Quantity, Sensor};
+pub use transition::ModeTransition;

@@ -104,7 +104,28 @@ pub struct Margins {
     pub disk: Option<DiskMargin>,
     /// Disk margin of each actuator loop with the others closed.
     pub disk_per_actuator: Vec<DiskMargin>,
+    /// The sampled loop's verdict and delay margin, when the problem has
+    /// one ([`RobustProblem::with_sampled`]).
+    pub sampled: Option<SampledMargins>,
 }
+
+/// Stability and delay margin of the sampled loop (the runtime controller at
+/// Ts on the exactly discretised structure, exact delay).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampledMargins {
+    /// Sample time Ts (s).
+    pub sample_time_s: f64,
+    /// Spectral radius of the undelayed sampled loop.
+    pub spectral_radius: f64,
+    /// Spectral radius < 1.
+    pub stable: bool,
+    /// Smallest destabilising actuator delay (s), searched up to
+    /// [`SAMPLED_DELAY_SEARCH`] samples; `None` if none there.
+    pub delay_s: Option<f64>,
+}
+
+/// Samples of delay the sampled delay margin searches.
+pub const SAMPLED_DELAY_SEARCH: f64 = 200.0;
 
 /// Largest log(scale) step of the shift search and its smallest.
 const SHIFT_STEP_MAX: f64 = 2e-3;
@@ -135,7 +156,21 @@ impl RobustProblem {
             gain: Vec::new(),
             disk: None,
             disk_per_actuator: Vec::new(),
+            sampled: None,
         };
+        if let Some(s) = &self.sampled {
+            let rho = s.spectral_radius(&self.nominal, 0.0)?;
+            out.sampled = Some(SampledMargins {
+                sample_time_s: s.ts,
+                spectral_radius: rho,
+                stable: rho < 1.0,
+                delay_s: if rho < 1.0 {
+                    s.delay_margin(&self.nominal, SAMPLED_DELAY_SEARCH * s.ts)?
+                } else {
+                    None
+                },
+            });
+        }
         if !stable {
             return Ok(out);
         }

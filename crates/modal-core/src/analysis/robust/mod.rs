@@ -39,17 +39,26 @@
 //! least 1e-6, smaller where the largest real part nears 0) and bisects
 //! the sign change to 1e-12 relative; an instability window narrower than
 //! the step is missed.
+//!
+//! With a sampled loop ([`RobustProblem::with_sampled`], the runtime's
+//! discrete observer controller at Ts on the exactly discretised
+//! structure), a delay is exact in whole and fractional samples (module
+//! `sampled`): a sample is stable when that loop's spectral radius is
+//! below 1, and its delay margin is searched on a grid of Ts / 2 and
+//! bisected.
 
 mod loops;
 mod margins;
 mod montecarlo;
 mod roots;
+mod sampled;
 mod serial;
 pub mod uncertainty;
 
 pub use loops::{LoopAt, LoopController, PlantParameters};
-pub use margins::{DiskMargin, GainMargin, Margins, ShiftMargin};
+pub use margins::{DiskMargin, GainMargin, Margins, SampledMargins, ShiftMargin, SAMPLED_DELAY_SEARCH};
 pub use montecarlo::{MonteCarlo, Percentiles, Sample, WorstCase};
+pub use sampled::SampledController;
 pub use uncertainty::{sample_seed, Distribution, Param, Perturbation, Uncertainty, UncertaintyError};
 
 use crate::plant::ModalPlant;
@@ -130,6 +139,8 @@ pub struct RobustProblem {
     controlled: Vec<u32>,
     uncertainty: Uncertainty,
     options: RobustOptions,
+    /// The sampled loop, when the analysis is of the runtime controller.
+    sampled: Option<SampledController>,
 }
 
 impl RobustProblem {
@@ -197,6 +208,7 @@ impl RobustProblem {
             controlled,
             uncertainty,
             options,
+            sampled: None,
         })
     }
 
@@ -223,6 +235,27 @@ impl RobustProblem {
     /// The modes whose reductions are reported.
     pub fn controlled(&self) -> &[u32] {
         &self.controlled
+    }
+
+    /// The same problem with the sampled loop of `controller` (the runtime's
+    /// discrete observer controller): every sample's verdict (with its
+    /// delay, exact) and the margins' `sampled` figures are the sampled
+    /// loop's; the continuous loop's margins stay as they are.
+    pub fn with_sampled(mut self, controller: SampledController) -> Result<Self, RobustError> {
+        let (na, ns) = (controller.k.nrows(), controller.l.ncols());
+        if (na, ns) != (self.nominal.na, self.nominal.ns) {
+            return Err(RobustError::Input(format!(
+                "sampled controller: {na} actuators and {ns} sensors, the plant has {} and {}",
+                self.nominal.na, self.nominal.ns
+            )));
+        }
+        self.sampled = Some(controller);
+        Ok(self)
+    }
+
+    /// The sampled controller, if any.
+    pub fn sampled(&self) -> Option<&SampledController> {
+        self.sampled.as_ref()
     }
 
     /// The structure with the errors `p`.

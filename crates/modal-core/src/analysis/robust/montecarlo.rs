@@ -26,8 +26,12 @@ pub struct Sample {
     pub max_real_part: f64,
     /// The sampled actuator delay (s).
     pub delay_s: f64,
-    /// Stable: delay-free stable and the delay below the delay margin.
+    /// Stable: delay-free stable and the delay below the delay margin; with
+    /// a sampled loop, its spectral radius (with the delay) below 1.
     pub stable: bool,
+    /// Spectral radius of the sampled loop with the sample's delay (NaN
+    /// without a sampled loop).
+    pub spectral_radius: f64,
     /// Reduction at each controlled resonance (dB; NaN when unstable or not
     /// computed), in the order of [`RobustProblem::controlled`].
     pub reductions_db: Vec<f64>,
@@ -226,14 +230,18 @@ impl RobustProblem {
         let alpha = self.alpha(w);
         let tau = w.perturbation.delay_s;
         let mut stable = alpha < 0.0;
-        if stable && tau > 0.0 {
+        let mut spectral_radius = f64::NAN;
+        if let Some(s) = &self.sampled {
+            spectral_radius = s.spectral_radius(&w.plant, tau).unwrap_or(f64::NAN);
+            stable = spectral_radius < 1.0;
+        } else if stable && tau > 0.0 {
             stable = match self.delay_margin(&w.plant) {
                 Ok(Some((dm, _))) => tau < dm,
                 Ok(None) => true,
                 Err(_) => false,
             };
         }
-        let reductions_db = if stable && self.options.reductions {
+        let reductions_db = if stable && alpha < 0.0 && self.options.reductions {
             self.reductions(&w.plant, tau)
         } else {
             vec![f64::NAN; self.controlled.len()]
@@ -244,6 +252,7 @@ impl RobustProblem {
             max_real_part: alpha,
             delay_s: tau,
             stable,
+            spectral_radius,
             reductions_db,
         }
     }

@@ -4,7 +4,7 @@
 
 use super::loops::{Kind, LoopController, PlantParameters};
 use super::uncertainty::{Distribution, Param, Uncertainty};
-use super::{RobustError, RobustOptions, RobustProblem};
+use super::{RobustError, RobustOptions, RobustProblem, SampledController};
 use crate::plant::Quantity;
 use faer::{c64, Mat};
 use serde_json::{json, Value};
@@ -44,6 +44,10 @@ impl RobustProblem {
         };
         let u = &self.uncertainty;
         let o = &self.options;
+        let sampled = match &self.sampled {
+            None => Value::Null,
+            Some(s) => json!({"ts": s.ts.to_bits(), "a": mat(&s.a), "b": mat(&s.b), "l": mat(&s.l), "k": mat(&s.k)}),
+        };
         let v = json!({
             "format": "modalspace-robust-1",
             "plant": {
@@ -61,6 +65,7 @@ impl RobustProblem {
                 "disturbance": o.disturbance, "sensor": o.sensor, "peak_band": o.peak_band.to_bits(),
                 "reductions": o.reductions, "threads": o.threads, "worst_case_evaluations": o.worst_case_evaluations,
             },
+            "sampled": sampled,
         });
         serde_json::to_vec(&v).unwrap_or_default()
     }
@@ -152,7 +157,23 @@ impl RobustProblem {
             threads: r.usize(&o["threads"])?,
             worst_case_evaluations: r.usize(&o["worst_case_evaluations"])?,
         };
-        Self::from_parts(nominal, controller, r.u32s(&v["controlled"])?, uncertainty, options)
+        let problem = Self::from_parts(nominal, controller, r.u32s(&v["controlled"])?, uncertainty, options)?;
+        let s = &v["sampled"];
+        if s.is_null() {
+            return Ok(problem);
+        }
+        let sampled = SampledController {
+            ts: r.float(&s["ts"])?,
+            a: r.mat(&s["a"])?,
+            b: r.mat(&s["b"])?,
+            l: r.mat(&s["l"])?,
+            k: r.mat(&s["k"])?,
+        };
+        let nx = sampled.a.nrows();
+        if sampled.a.ncols() != nx || sampled.b.nrows() != nx || sampled.l.nrows() != nx || sampled.k.ncols() != nx {
+            return Err(RobustError::Data("sampled controller of inconsistent sizes".into()));
+        }
+        problem.with_sampled(sampled)
     }
 }
 
