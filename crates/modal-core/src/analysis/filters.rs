@@ -266,7 +266,7 @@ impl Butterworth {
     }
 
     /// Analog design: the sections in series, each in the state [v, v']
-    /// (first order: [v]), input gain on the highest derivative.
+    /// (first order: `[v]`), input gain on the highest derivative.
     pub fn analog(&self) -> Result<AnalogFilter, FilterError> {
         self.validate(None)?;
         let n = self.n_states();

@@ -8,7 +8,7 @@
 //! quasi-triangular `T` (1x1/2x2 blocks, Kronecker systems of size <= 4
 //! solved with complete pivoting), `O(n^3)` flops.
 //!
-//! [`EigenLyapunov`] is a cheaper eigenvector-based solver
+//! `EigenLyapunov` is a cheaper eigenvector-based solver
 //! (`A = V diag(l) V^-1`); its error grows with `cond(V)^2`, so it is used
 //! only for defect-correction steps (Newton refinement of Riccati
 //! solutions), where the equation's right-hand side is a small residual.

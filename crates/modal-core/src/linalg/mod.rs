@@ -13,7 +13,7 @@
 //! * [`lyapunov`]: continuous and discrete Lyapunov equations
 //!   (Bartels-Stewart on the real Schur form, plus an eigenvector-based
 //!   solver used for defect correction at large sizes).
-//! * [`expm`]: matrix exponential by scaling and squaring (Higham 2005).
+//! * [`expm()`]: matrix exponential by scaling and squaring (Higham 2005).
 //! * [`eig`]: eigenvalues of real matrices after exact balancing.
 //! * [`gen_sym_eigen`]: the symmetric-definite problem K v = lambda M v.
 //! * [`random`]: counter-based random numbers (SplitMix64, keyed deviates).

@@ -24,7 +24,7 @@ use crate::plant::{ModalPlant, Quantity};
 use crate::runtime::ControllerStep;
 use faer::Mat;
 
-/// An extra physical output: quantity of sum_r shape[r] eta_r over the
+/// An extra physical output: quantity of sum_r `shape[r]` eta_r over the
 /// plant's modes (in the plant's mode order).
 #[derive(Clone, Debug, PartialEq)]
 pub struct OutputRow {

@@ -1,7 +1,7 @@
 //! Exact discretisation: zero- and first-order hold through the matrix
 //! exponential, and the closed form of one modal 2x2 block.
 //!
-//! The matrix exponential is [`crate::linalg::expm`] (Pade 13, Higham 2005).
+//! The matrix exponential is [`crate::linalg::expm()`] (Pade 13, Higham 2005).
 
 use crate::linalg::{expm, LinalgError};
 use faer::{Mat, MatRef};

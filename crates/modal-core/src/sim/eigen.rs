@@ -73,7 +73,7 @@ type Lane = [f64; LANES];
 /// eta_(k+1) = E eta_k + (E G1 + G0) w(t_k) + Gm w(t_k + dt/2)
 /// (exactly the same recurrence, one input sample fewer per step), and
 /// y_k = C V eta_k + (D + C V G1) w(t_k). Coordinates are stored as real
-/// and imaginary groups of [`LANES`] (padded with zero coordinates) so the
+/// and imaginary groups of `LANES` (padded with zero coordinates) so the
 /// inner loops vectorise; no allocation after construction.
 #[derive(Clone, Debug)]
 pub struct EigenStepper {

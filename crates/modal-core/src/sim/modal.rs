@@ -74,7 +74,7 @@ impl ModalDynamics {
 }
 
 /// Output rows over modal states: row i reads quantity q_i of
-/// sum_r shape[i][r] eta_r.
+/// sum_r `shape[i][r]` eta_r.
 #[derive(Clone, Debug)]
 pub struct OutputMap {
     /// (n_out, m) shape rows, row-major.

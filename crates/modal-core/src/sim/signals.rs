@@ -169,7 +169,7 @@ impl Signal {
 }
 
 /// Seeded white noise added per sample to a vector of channels (sensor or
-/// actuator noise): channel c at sample k gets std[c] * normal.
+/// actuator noise): channel c at sample k gets `std[c]` * normal.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Noise {
     /// Standard deviation per channel (channel units).
