@@ -456,6 +456,7 @@ pub struct RobustSummary {
 }
 
 struct LoopRun {
+    shift: ShiftMargin,
     problem: RobustProblem,
     samples: Vec<Sample>,
 }
@@ -514,7 +515,11 @@ pub fn run(
             monte_carlo: MonteCarloJson::new(&mc),
             worst_case: wc.as_ref().map(WorstCaseJson::new),
         });
-        runs.push(LoopRun { problem: p, samples: s });
+        runs.push(LoopRun {
+            shift: m.frequency_shift,
+            problem: p,
+            samples: s,
+        });
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -557,7 +562,7 @@ pub fn run(
             let series: Vec<crate::plots::RobustSeries> = runs
                 .iter()
                 .zip(&summary.designs)
-                .map(|(r, d)| plot_series(&r.problem, &r.samples, &d.label, &built))
+                .map(|(r, d)| plot_series(r, &d.label, &built))
                 .collect::<Result<_, _>>()?;
             crate::plots::robustness(tmp, &series)
         })?;
@@ -601,14 +606,18 @@ fn residual_plant(
     Ok(Some(big.plant))
 }
 
-fn plot_series(
-    p: &RobustProblem,
-    samples: &[Sample],
-    label: &str,
-    built: &Built,
-) -> Result<crate::plots::RobustSeries, CliError> {
+fn plot_series(run: &LoopRun, label: &str, built: &Built) -> Result<crate::plots::RobustSeries, CliError> {
+    let (p, samples) = (&run.problem, &run.samples);
     let bound = p.uncertainty().frequency.bound;
-    let span = (3.0 * bound).max(0.05);
+    // Three times the frequency bound, and the margins found (within the
+    // search range) with a fifth more.
+    let (lo, hi) = p.options().shift_range;
+    let found = [run.shift.low, run.shift.high]
+        .into_iter()
+        .flatten()
+        .map(|f| 1.2 * (f - 1.0).abs())
+        .fold(0.0, f64::max);
+    let span = (3.0 * bound).max(0.05).max(found).min(1.0 - lo).min(hi - 1.0);
     let scales: Vec<f64> = (0..=200).map(|k| 1.0 - span + 2.0 * span * k as f64 / 200.0).collect();
     let curve = p
         .shift_curve(&scales)
