@@ -1048,3 +1048,10 @@ def test_sampled_loop_needs_an_observer_and_survives_pickling(thesis):
     a, b = prob.samples(1, 0, 20), back.samples(1, 0, 20)
     assert a["spectral_radius"].tobytes() == b["spectral_radius"].tobytes()
     assert np.isnan(ms.RobustProblem(p, thesis["imsc"], o).samples(1, 0, 2)["spectral_radius"]).all()
+    # The worst case's verdict is the sampled loop's, at the largest delay of the box.
+    r = ms.robustness(p, thesis["imsc"], o, uncertainty={"frequency": 0.02, "delay_s": 2e-4}, n_samples=50,
+                      reductions=False, sample_time_s=1e-4)
+    wc = r.worst_case
+    assert np.isfinite(wc["spectral_radius"]) and wc["stable"] == (wc["spectral_radius"] < 1)
+    assert wc["perturbation"]["delay_s"] == 2e-4
+    assert r.probability_unstable == np.mean(~r.samples["stable"])

@@ -418,8 +418,11 @@ impl MonteCarloJson {
 pub struct WorstCaseJson {
     /// Largest real part found (1/s).
     pub max_real_part: f64,
-    /// Stable there (with the delay bound).
+    /// Stable there (with the delay bound; the sampled loop's verdict when
+    /// there is one).
     pub stable: bool,
+    /// Spectral radius of the sampled loop there (null without one).
+    pub spectral_radius: Option<f64>,
     /// Relative frequency error per mode there.
     pub frequency: Vec<f64>,
     /// Relative damping error per mode there.
@@ -433,6 +436,7 @@ impl WorstCaseJson {
         Self {
             max_real_part: w.max_real_part,
             stable: w.stable,
+            spectral_radius: w.spectral_radius.is_finite().then_some(w.spectral_radius),
             frequency: w.perturbation.frequency.clone(),
             damping: w.perturbation.damping.clone(),
             evaluations: w.evaluations,

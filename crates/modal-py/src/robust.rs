@@ -379,6 +379,7 @@ impl PyRobustProblem {
         let d = PyDict::new(py);
         d.set_item("max_real_part", w.max_real_part)?;
         d.set_item("stable", w.stable)?;
+        d.set_item("spectral_radius", w.spectral_radius)?;
         d.set_item("delay_margin_s", opt(w.delay_margin_s))?;
         d.set_item("evaluations", w.evaluations)?;
         d.set_item("perturbation", perturbation_dict(py, &w.perturbation)?)?;

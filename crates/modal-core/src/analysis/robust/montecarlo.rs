@@ -109,8 +109,13 @@ pub struct WorstCase {
     pub max_real_part: f64,
     /// Delay margin there (s), when the delay-free loop is stable.
     pub delay_margin_s: Option<f64>,
-    /// Stable at that point with the largest delay of the box.
+    /// Stable at that point with the largest delay of the box (with a
+    /// sampled loop: its spectral radius there below 1; the search itself
+    /// maximises the analog loop's largest real part).
     pub stable: bool,
+    /// Spectral radius of the sampled loop there with the largest delay
+    /// (NaN without a sampled loop).
+    pub spectral_radius: f64,
     /// Closed-loop evaluations used.
     pub evaluations: usize,
 }
@@ -441,12 +446,18 @@ impl RobustProblem {
         } else {
             None
         };
-        let stable = best < 0.0 && delay_margin_s.map_or(true, |dm| perturbation.delay_s < dm);
+        let mut stable = best < 0.0 && delay_margin_s.map_or(true, |dm| perturbation.delay_s < dm);
+        let mut spectral_radius = f64::NAN;
+        if let Some(s) = &self.sampled {
+            spectral_radius = s.spectral_radius(&plant, perturbation.delay_s).unwrap_or(f64::NAN);
+            stable = spectral_radius < 1.0;
+        }
         WorstCase {
             perturbation,
             max_real_part: best,
             delay_margin_s,
             stable,
+            spectral_radius,
             evaluations: evals,
         }
     }
