@@ -315,3 +315,31 @@ fn sampled_loop_is_continuous_in_the_delay_and_refuses_bad_controllers() {
     assert!(SampledController::new(0.0, &d.ad, &d.bd, &d.ld, &d.cd, &d.dd, &d.k).is_err());
     assert!(SampledController::new(ts, &d.ad, &d.bd, &d.ld, &d.cd, &d.dd, &d.ld).is_err());
 }
+
+#[test]
+fn lean_closed_loop_entries_match_the_full_response() {
+    // The allocation-free (sensor, disturbance) entry behind the reductions
+    // against LoopAt::closed_yw, for the observer loop, true-state feedback
+    // and with a delay, over a band around the modes.
+    let (plant, k, l) = mode1_loop(2.0);
+    let freqs: Vec<f64> = (0..200).map(|q| 5.0 * 1.03f64.powi(q)).collect();
+    for obs in [Some(&l), None] {
+        let ctrl = LoopController::new(&plant, &[1], &k, obs, None).unwrap();
+        let p = problem(&plant, ctrl, Uncertainty::default());
+        let pos = p.controller().positions(p.nominal()).unwrap();
+        for delay in [0.0, 3e-4] {
+            let lean = p.response_db(p.nominal(), delay, &freqs, true);
+            let open = p.response_db(p.nominal(), delay, &freqs, false);
+            for (q, &f) in freqs.iter().enumerate() {
+                let at = p
+                    .controller()
+                    .response(p.nominal(), &pos, 2.0 * std::f64::consts::PI * f, delay);
+                let full = 20.0 * at.closed_yw()[(0, 0)].norm().log10();
+                let full_open = 20.0 * at.g_yw[(0, 0)].norm().log10();
+                // Measured: 1e-13 dB.
+                assert!((lean[q] - full).abs() < 1e-9, "{f} Hz: {} vs {full}", lean[q]);
+                assert!((open[q] - full_open).abs() < 1e-9, "{f} Hz open");
+            }
+        }
+    }
+}

@@ -186,6 +186,18 @@ impl PlantParameters {
         c64::new(om * om - w * w, 2.0 * z * om * w).inv()
     }
 
+    /// The open-loop response (sensor units per N) from disturbance `j` to
+    /// sensor `i` at `w` (rad/s).
+    pub(crate) fn open_entry(&self, i: usize, j: usize, w: f64) -> c64 {
+        let m = self.n_modes();
+        let q = self.quantity_factor(i, w);
+        let mut h = c64::new(0.0, 0.0);
+        for r in 0..m {
+            h += self.modal(r, w) * (self.phi_s[i * m + r] * self.phi_w[r * self.nw + j]);
+        }
+        h * q
+    }
+
     /// Sensor i's factor (jw)^k of its quantity.
     fn quantity_factor(&self, i: usize, w: f64) -> c64 {
         match self.quantities[i] {
@@ -486,6 +498,137 @@ impl LoopController {
                 }
             }
         }
+    }
+
+    /// The closed-loop response from disturbance `j` to sensor `i` at `w`
+    /// (rad/s) with an actuator delay `delay_s` (s): the (i, j) entry of
+    /// [`LoopAt::closed_yw`] without allocation, for the controllers with a
+    /// modal form (or true-state feedback) and at most 8 actuators and 16
+    /// sensors; `None` otherwise (use [`response`](Self::response)).
+    pub(crate) fn closed_entry(
+        &self,
+        p: &PlantParameters,
+        pos: &[usize],
+        w: f64,
+        delay_s: f64,
+        i: usize,
+        j: usize,
+    ) -> Option<c64> {
+        use super::roots::{NA_MAX, NS_MAX};
+        let (m, na, ns, nw) = (p.n_modes(), p.na, p.ns, p.nw);
+        if na > NA_MAX || ns > NS_MAX {
+            return None;
+        }
+        let zero = c64::new(0.0, 0.0);
+        let one = c64::new(1.0, 0.0);
+        // L (na x na) and the disturbance's path through the controller kw (na).
+        let mut l = [zero; NA_MAX * NA_MAX];
+        let mut kw = [zero; NA_MAX];
+        // G_yu row i and G_yw entry (i, j).
+        let mut gu_i = [zero; NA_MAX];
+        let mut gw_i = zero;
+        match &self.kind {
+            Kind::StateFeedback => {
+                let mo = pos.len();
+                let jw = c64::new(0.0, w);
+                for (q, &r) in pos.iter().enumerate() {
+                    let g = p.modal(r, w);
+                    for a in 0..na {
+                        let f = -((jw * self.k[(a, mo + q)] + self.k[(a, q)]) * g);
+                        for b in 0..na {
+                            l[a * na + b] += f * p.phi_a[r * na + b];
+                        }
+                        kw[a] += f * p.phi_w[r * nw + j];
+                    }
+                }
+                let qi = p.quantity_factor(i, w);
+                for r in 0..m {
+                    let f = p.modal(r, w) * qi * p.phi_s[i * m + r];
+                    for a in 0..na {
+                        gu_i[a] += f * p.phi_a[r * na + a];
+                    }
+                    gw_i += f * p.phi_w[r * nw + j];
+                }
+            }
+            Kind::Dynamic { .. } => {
+                let mc = self.modal.as_ref()?;
+                let mut kc = [zero; NA_MAX * NS_MAX];
+                let mut dkc = [zero; NA_MAX * NS_MAX];
+                mc.eval(c64::new(0.0, w), na, ns, &mut kc, &mut dkc);
+                let mut gu = [zero; NS_MAX * NA_MAX];
+                let mut gw = [zero; NS_MAX];
+                for s in 0..ns {
+                    let qs = p.quantity_factor(s, w);
+                    for r in 0..m {
+                        let f = p.modal(r, w) * qs * p.phi_s[s * m + r];
+                        for a in 0..na {
+                            gu[s * na + a] += f * p.phi_a[r * na + a];
+                        }
+                        gw[s] += f * p.phi_w[r * nw + j];
+                    }
+                }
+                for a in 0..na {
+                    for s in 0..ns {
+                        let k = kc[a * ns + s];
+                        for b in 0..na {
+                            l[a * na + b] += k * gu[s * na + b];
+                        }
+                        kw[a] += k * gw[s];
+                    }
+                }
+                gu_i[..na].copy_from_slice(&gu[i * na..(i + 1) * na]);
+                gw_i = gw[i];
+            }
+        }
+        if delay_s != 0.0 {
+            let e = c64::new((w * delay_s).cos(), -(w * delay_s).sin());
+            for v in l[..na * na].iter_mut().chain(kw[..na].iter_mut()) {
+                *v *= e;
+            }
+        }
+        // (I - L) x = kw by Gaussian elimination with partial pivoting.
+        let mut a = [zero; NA_MAX * NA_MAX];
+        for r in 0..na {
+            for c in 0..na {
+                a[r * na + c] = if r == c { one - l[r * na + c] } else { -l[r * na + c] };
+            }
+        }
+        let x = &mut kw[..na];
+        for col in 0..na {
+            let piv = (col..na).max_by(|&u, &v| a[u * na + col].norm_sqr().total_cmp(&a[v * na + col].norm_sqr()))?;
+            if piv != col {
+                for c in 0..na {
+                    a.swap(col * na + c, piv * na + c);
+                }
+                x.swap(col, piv);
+            }
+            let d = a[col * na + col];
+            if d == zero {
+                return None;
+            }
+            let d = d.inv();
+            for r in col + 1..na {
+                let f = a[r * na + col] * d;
+                for c in col..na {
+                    let t = a[col * na + c];
+                    a[r * na + c] -= f * t;
+                }
+                let t = x[col];
+                x[r] -= f * t;
+            }
+        }
+        for col in (0..na).rev() {
+            let mut v = x[col];
+            for c in col + 1..na {
+                v -= a[col * na + c] * x[c];
+            }
+            x[col] = v * a[col * na + col].inv();
+        }
+        let mut h = gw_i;
+        for c in 0..na {
+            h += gu_i[c] * x[c];
+        }
+        Some(h)
     }
 
     /// The loop's pieces at w (rad/s) for the structure `p` with an

@@ -339,13 +339,13 @@ impl RobustProblem {
         freqs_hz
             .iter()
             .map(|&f| {
-                let at = self
-                    .controller
-                    .response(p, &self.positions, 2.0 * core::f64::consts::PI * f, delay_s);
-                let h = if closed {
-                    at.closed_yw()[(i, j)]
+                let w = 2.0 * core::f64::consts::PI * f;
+                let h = if !closed {
+                    p.open_entry(i, j, w)
                 } else {
-                    at.g_yw[(i, j)]
+                    self.controller
+                        .closed_entry(p, &self.positions, w, delay_s, i, j)
+                        .unwrap_or_else(|| self.controller.response(p, &self.positions, w, delay_s).closed_yw()[(i, j)])
                 };
                 20.0 * h.norm().log10()
             })
@@ -373,13 +373,13 @@ impl RobustProblem {
                         hi = hi.min((o * w0).sqrt());
                     }
                 }
-                let open = |w: f64| {
-                    let at = self.controller.response(p, &self.positions, w, 0.0);
-                    at.g_yw[(i, j)].norm()
-                };
+                let open = |w: f64| p.open_entry(i, j, w).norm();
                 let closed = |w: f64| {
-                    let at = self.controller.response(p, &self.positions, w, delay_s);
-                    at.closed_yw()[(i, j)].norm()
+                    match self.controller.closed_entry(p, &self.positions, w, delay_s, i, j) {
+                        Some(h) => h,
+                        None => self.controller.response(p, &self.positions, w, delay_s).closed_yw()[(i, j)],
+                    }
+                    .norm()
                 };
                 let o = band_peak(&open, lo, hi);
                 let c = band_peak(&closed, lo, hi);

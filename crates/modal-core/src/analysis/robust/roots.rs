@@ -44,8 +44,8 @@ fn inv(z: c64) -> c64 {
 
 /// Largest numbers of actuators and sensors the fast path handles (stack
 /// arrays).
-const NA_MAX: usize = 8;
-const NS_MAX: usize = 16;
+pub(crate) const NA_MAX: usize = 8;
+pub(crate) const NS_MAX: usize = 16;
 /// Iterations before the fast path gives up.
 const MAX_ITER: usize = 30;
 /// Largest eigenvector condition number of the controller for its modal form.
