@@ -544,8 +544,8 @@ impl LoopController {
                 let qi = p.quantity_factor(i, w);
                 for r in 0..m {
                     let f = p.modal(r, w) * qi * p.phi_s[i * m + r];
-                    for a in 0..na {
-                        gu_i[a] += f * p.phi_a[r * na + a];
+                    for (g, &b) in gu_i[..na].iter_mut().zip(&p.phi_a[r * na..(r + 1) * na]) {
+                        *g += f * b;
                     }
                     gw_i += f * p.phi_w[r * nw + j];
                 }
