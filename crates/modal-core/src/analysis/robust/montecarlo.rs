@@ -141,15 +141,26 @@ impl RobustProblem {
     /// Largest real part of the closed loop on the structure of `w.plant`:
     /// the certified fast path of `roots`, else the dense eigenvalues.
     fn alpha(&self, w: &mut Work) -> f64 {
-        if let Some(fb) = self.controller.feedback(&self.positions) {
-            if supports(self.nominal.na, self.nominal.ns) {
-                let trace = self.controller.closed_trace(&w.plant, &self.positions);
-                if let Some(a) = track(&w.plant, &fb, &self.roots, trace, &mut w.roots) {
-                    return a;
-                }
-            }
+        self.tracked(w).unwrap_or_else(|| self.alpha_dense(w))
+    }
+
+    /// The largest real part on `w.plant` by the certified fast path (its
+    /// roots then in `w.roots`), or `None`.
+    fn tracked(&self, w: &mut Work) -> Option<f64> {
+        let fb = self.controller.feedback(&self.positions)?;
+        if !supports(self.nominal.na, self.nominal.ns) {
+            return None;
         }
-        self.alpha_dense(w)
+        let trace = self.controller.closed_trace(&w.plant, &self.positions);
+        track(&w.plant, &fb, &self.roots, trace, &mut w.roots)
+    }
+
+    /// A workspace holding the structure of the sample of seed `seed`.
+    fn work_for(&self, seed: u64) -> Work {
+        let mut w = self.work();
+        self.uncertainty.sample_into(seed, &mut w.perturbation);
+        self.nominal.perturb_into(&w.perturbation, &mut w.plant);
+        w
     }
 
     /// Largest real part on the structure `p`, tracked from the roots in
@@ -184,34 +195,19 @@ impl RobustProblem {
     /// the same path the samples take (so its largest real part is the
     /// sample's, bit for bit).
     pub fn sample_eigenvalues(&self, seed: u64) -> Result<Vec<faer::c64>, RobustError> {
-        let mut w = self.work();
-        self.uncertainty.sample_into(seed, &mut w.perturbation);
-        self.nominal.perturb_into(&w.perturbation, &mut w.plant);
-        if let Some(fb) = self.controller.feedback(&self.positions) {
-            if supports(self.nominal.na, self.nominal.ns) {
-                let trace = self.controller.closed_trace(&w.plant, &self.positions);
-                if track(&w.plant, &fb, &self.roots, trace, &mut w.roots).is_some() {
-                    return Ok(w.roots.roots());
-                }
-            }
+        let mut w = self.work_for(seed);
+        match self.tracked(&mut w) {
+            Some(_) => Ok(w.roots.roots()),
+            None => self.eigenvalues(&w.plant),
         }
-        self.eigenvalues(&w.plant)
     }
 
     /// Whether the sample of seed `seed` is served by the structured root
     /// tracker (certified; module `roots`) rather than the dense
     /// eigenvalue solver: a diagnostic of the fast path.
     pub fn sample_is_tracked(&self, seed: u64) -> bool {
-        let mut w = self.work();
-        self.uncertainty.sample_into(seed, &mut w.perturbation);
-        self.nominal.perturb_into(&w.perturbation, &mut w.plant);
-        match self.controller.feedback(&self.positions) {
-            Some(fb) if supports(self.nominal.na, self.nominal.ns) => {
-                let trace = self.controller.closed_trace(&w.plant, &self.positions);
-                track(&w.plant, &fb, &self.roots, trace, &mut w.roots).is_some()
-            }
-            _ => false,
-        }
+        let mut w = self.work_for(seed);
+        self.tracked(&mut w).is_some()
     }
 
     /// Largest real part from the dense eigenvalues of the assembled loop.
