@@ -1012,6 +1012,21 @@ def sampled_numpy(plant, design, obs, ts):
     return rho
 
 
+class Scaled:
+    """A modal plant's matrices with every natural frequency scaled by f (displacement sensors: B, C, D unchanged);
+    split() is the nominal plant's (the controller stays as designed)."""
+
+    def __init__(self, plant, f):
+        a = plant.A.copy()
+        m = a.shape[0] // 2
+        a[m:, :m] *= f**2
+        a[m:, m:] *= f
+        self.A, self.B, self.C, self.D, self._plant = a, plant.B, plant.C, plant.D, plant
+
+    def split(self, modes):
+        return self._plant.split(modes)
+
+
 @pytest.mark.parametrize("key", ["mode1_2x", "modes6_2x"])
 def test_sampled_loop_matches_an_independent_numpy_loop(thesis, key):
     p, o, ts = thesis["plant"], thesis["obs"][key], 1e-4
@@ -1033,6 +1048,12 @@ def test_sampled_loop_matches_an_independent_numpy_loop(thesis, key):
     assert rel(m["delay_s"], root) < 1e-6
     # It sits near the analog loop's (the sampled loop adds about half a sample of hold).
     assert abs(m["delay_s"] - r.margins["delay_s"]) < 2 * ts
+    # The sampled loop's frequency-shift margin: the numpy loop on the scaled structure straddles rho = 1 there.
+    for edge in m["frequency_shift"]:
+        if not np.isnan(edge):
+            inside, outside = (edge * (1 + 1e-7), edge * (1 - 1e-7)) if edge < 1 else (edge * (1 - 1e-7), edge * (1 + 1e-7))
+            assert sampled_numpy(Scaled(p, inside), thesis["imsc"], o, ts)(0.0) < 1
+            assert sampled_numpy(Scaled(p, outside), thesis["imsc"], o, ts)(0.0) >= 1
 
 
 def test_sampled_loop_needs_an_observer_and_survives_pickling(thesis):

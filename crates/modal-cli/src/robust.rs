@@ -119,6 +119,8 @@ pub struct SampledJson {
     /// Smallest destabilising actuator delay (s), exact; null if none
     /// within 200 samples.
     pub delay_s: Option<f64>,
+    /// Uniform frequency-shift margin of the sampled loop.
+    pub frequency_shift: ShiftJson,
 }
 
 impl From<&SampledMargins> for SampledJson {
@@ -128,6 +130,7 @@ impl From<&SampledMargins> for SampledJson {
             spectral_radius: s.spectral_radius,
             stable: s.stable,
             delay_s: s.delay_s,
+            frequency_shift: (&s.frequency_shift).into(),
         }
     }
 }
@@ -196,8 +199,9 @@ pub fn margin_line(m: &Margins, actuators: &[String]) -> String {
     let sampled = m.sampled.map_or(String::new(), |s| {
         if s.stable {
             format!(
-                "; sampled at {:.3e} s: delay {}",
+                "; sampled at {:.3e} s: frequency shift {}, delay {}",
                 s.sample_time_s,
+                shift_text(&s.frequency_shift),
                 s.delay_s.map_or("none".into(), |t| format!("{t:.3e} s"))
             )
         } else {

@@ -872,7 +872,9 @@ fn robust_reports_margins_monte_carlo_and_the_worst_case() {
     );
     let (code, out, err) = modalspace(&["check", p.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("sampled at 1.000e-4 s: delay 5.9"), "{out}");
+    // The runtime loop at 10 kHz keeps stability only from -10.5 % (the analog one from -44.9 %).
+    assert!(out.contains("sampled at 1.000e-4 s: frequency shift -10.4"), "{out}");
+    assert!(out.contains("delay 5.911e-3 s"), "{out}");
     let (code, out, err) = modalspace(&["robust", p.to_str().unwrap(), "--json"]);
     assert_eq!(code, 0, "{err}");
     let v = json(&out);

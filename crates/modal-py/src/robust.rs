@@ -322,6 +322,7 @@ impl PyRobustProblem {
                 x.set_item("spectral_radius", s.spectral_radius)?;
                 x.set_item("stable", s.stable)?;
                 x.set_item("delay_s", opt(s.delay_s))?;
+                x.set_item("frequency_shift", shift(py, &s.frequency_shift)?)?;
                 d.set_item("sampled", x)?;
             }
         }

@@ -122,6 +122,9 @@ pub struct SampledMargins {
     /// Smallest destabilising actuator delay (s), searched up to
     /// [`SAMPLED_DELAY_SEARCH`] samples; `None` if none there.
     pub delay_s: Option<f64>,
+    /// Uniform frequency-shift margin of the undelayed sampled loop (in the
+    /// problem's `shift_range`).
+    pub frequency_shift: ShiftMargin,
 }
 
 /// Samples of delay the sampled delay margin searches.
@@ -168,6 +171,11 @@ impl RobustProblem {
                     s.delay_margin(&self.nominal, SAMPLED_DELAY_SEARCH * s.ts)?
                 } else {
                     None
+                },
+                frequency_shift: if rho < 1.0 {
+                    s.shift_margin(&self.nominal, self.options.shift_range)?
+                } else {
+                    ShiftMargin { low: None, high: None }
                 },
             });
         }

@@ -19,6 +19,7 @@
 //! its spectral radius is below 1.
 
 use super::loops::PlantParameters;
+use super::margins::ShiftMargin;
 use super::RobustError;
 use crate::linalg::eig::eigenvalues;
 use crate::plant::{ModeTransition, Quantity};
@@ -190,6 +191,46 @@ impl SampledController {
         let z = self.loop_matrix(p, delay_s);
         let e = eigenvalues(z.as_ref()).ok_or(RobustError::NoConvergence("sampled-loop eigenvalue"))?;
         Ok(e.iter().map(|x| x.norm()).fold(0.0, f64::max))
+    }
+
+    /// The uniform frequency-shift margin of the undelayed sampled loop on
+    /// `p`: the largest scaling of every natural frequency below 1 and the
+    /// smallest above 1 with spectral radius >= 1, searched in `range`
+    /// (0 < low < 1 < high) on log steps of 2e-3 and bisected to 1e-12
+    /// relative (a window narrower than a step can be missed).
+    pub fn shift_margin(&self, p: &PlantParameters, range: (f64, f64)) -> Result<ShiftMargin, RobustError> {
+        let mut q = p.clone();
+        let mut unstable = |scale: f64| -> Result<bool, RobustError> {
+            for (w, &w0) in q.omega.iter_mut().zip(&p.omega) {
+                *w = w0 * scale;
+            }
+            Ok(self.spectral_radius(&q, 0.0)? >= 1.0)
+        };
+        let mut side = |end: f64| -> Result<Option<f64>, RobustError> {
+            let n = (end.ln().abs() / 2e-3).ceil().max(1.0) as usize;
+            let mut inside = 1.0;
+            for i in 1..=n {
+                let s = (end.ln() * i as f64 / n as f64).exp();
+                if unstable(s)? {
+                    let (mut a, mut b) = (inside, s);
+                    while (a - b).abs() > 1e-12 * a.abs().max(b.abs()) {
+                        let mid = 0.5 * (a + b);
+                        if unstable(mid)? {
+                            b = mid;
+                        } else {
+                            a = mid;
+                        }
+                    }
+                    return Ok(Some(b));
+                }
+                inside = s;
+            }
+            Ok(None)
+        };
+        Ok(ShiftMargin {
+            low: side(range.0)?,
+            high: side(range.1)?,
+        })
     }
 
     /// The smallest actuator delay (s) that destabilises the loop on `p`,
