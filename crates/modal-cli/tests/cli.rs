@@ -827,27 +827,21 @@ fn robust_reports_margins_monte_carlo_and_the_worst_case() {
         );
     }
     // The same seed gives the same numbers; another seed other samples.
-    let again = modalspace(&[
-        "robust",
-        "--example",
-        "ssb-mode1",
-        "--samples",
-        "200",
-        "--seed",
-        "7",
-        "--json",
-    ]);
+    let seeded = |seed: &str| {
+        modalspace(&[
+            "robust",
+            "--example",
+            "ssb-mode1",
+            "--samples",
+            "200",
+            "--seed",
+            seed,
+            "--json",
+        ])
+    };
+    let again = seeded("7");
     assert_eq!(json(&again.1), v);
-    let other = modalspace(&[
-        "robust",
-        "--example",
-        "ssb-mode1",
-        "--samples",
-        "200",
-        "--seed",
-        "8",
-        "--json",
-    ]);
+    let other = seeded("8");
     assert_ne!(
         json(&other.1)["designs"][0]["monte_carlo"],
         v["designs"][0]["monte_carlo"]

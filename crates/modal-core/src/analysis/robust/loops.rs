@@ -514,7 +514,7 @@ impl LoopController {
         i: usize,
         j: usize,
     ) -> Option<c64> {
-        use super::roots::{NA_MAX, NS_MAX};
+        use super::roots::{solve_small, NA_MAX, NS_MAX};
         let (m, na, ns, nw) = (p.n_modes(), p.na, p.ns, p.nw);
         if na > NA_MAX || ns > NS_MAX {
             return None;
@@ -586,7 +586,7 @@ impl LoopController {
                 *v *= e;
             }
         }
-        // (I - L) x = kw by Gaussian elimination with partial pivoting.
+        // (I - L) x = kw.
         let mut a = [zero; NA_MAX * NA_MAX];
         for r in 0..na {
             for c in 0..na {
@@ -594,35 +594,8 @@ impl LoopController {
             }
         }
         let x = &mut kw[..na];
-        for col in 0..na {
-            let piv = (col..na).max_by(|&u, &v| a[u * na + col].norm_sqr().total_cmp(&a[v * na + col].norm_sqr()))?;
-            if piv != col {
-                for c in 0..na {
-                    a.swap(col * na + c, piv * na + c);
-                }
-                x.swap(col, piv);
-            }
-            let d = a[col * na + col];
-            if d == zero {
-                return None;
-            }
-            let d = d.inv();
-            for r in col + 1..na {
-                let f = a[r * na + col] * d;
-                for c in col..na {
-                    let t = a[col * na + c];
-                    a[r * na + c] -= f * t;
-                }
-                let t = x[col];
-                x[r] -= f * t;
-            }
-        }
-        for col in (0..na).rev() {
-            let mut v = x[col];
-            for c in col + 1..na {
-                v -= a[col * na + c] * x[c];
-            }
-            x[col] = v * a[col * na + col].inv();
+        if !solve_small(&mut a[..na * na], x, na, 1) {
+            return None;
         }
         let mut h = gw_i;
         for c in 0..na {

@@ -301,8 +301,7 @@ pub(crate) fn log_derivative(p: &PlantParameters, fb: &Feedback<'_>, s: c64, sc:
     if na == 1 {
         return total - dl[0] * inv(one - l[0]);
     }
-    // tr((I - L)^-1 L'): solve (I - L) X = L' by Gaussian elimination with
-    // partial pivoting on the stack.
+    // tr((I - L)^-1 L'): solve (I - L) X = L' on the stack.
     let mut a = [zero; NA_MAX * NA_MAX];
     let a = &mut a[..na * na];
     for i in 0..na {
@@ -311,47 +310,61 @@ pub(crate) fn log_derivative(p: &PlantParameters, fb: &Feedback<'_>, s: c64, sc:
         }
     }
     let x = dl;
-    for col in 0..na {
-        let piv = (col..na)
-            .max_by(|&u, &v| a[u * na + col].norm_sqr().total_cmp(&a[v * na + col].norm_sqr()))
-            .unwrap_or(col);
-        if piv != col {
-            for j in 0..na {
-                a.swap(col * na + j, piv * na + j);
-                x.swap(col * na + j, piv * na + j);
-            }
-        }
-        let d = inv(a[col * na + col]);
-        for row in col + 1..na {
-            let f = a[row * na + col] * d;
-            if f == zero {
-                continue;
-            }
-            for j in col..na {
-                let t = a[col * na + j];
-                a[row * na + j] -= f * t;
-            }
-            for j in 0..na {
-                let t = x[col * na + j];
-                x[row * na + j] -= f * t;
-            }
-        }
-    }
-    for col in (0..na).rev() {
-        let d = inv(a[col * na + col]);
-        for j in 0..na {
-            let mut v = x[col * na + j];
-            for k in col + 1..na {
-                v -= a[col * na + k] * x[k * na + j];
-            }
-            x[col * na + j] = v * d;
-        }
-    }
+    solve_small(a, x, na, na);
     let mut tr = zero;
     for i in 0..na {
         tr += x[i * na + i];
     }
     total - tr
+}
+
+/// Solves A X = B in place for a small dense complex A (n x n, row-major,
+/// overwritten) and B (n x nrhs, row-major, becomes X), by Gaussian
+/// elimination with partial pivoting; `false` on an exactly zero pivot (X
+/// is then not finite).
+pub(crate) fn solve_small(a: &mut [c64], x: &mut [c64], n: usize, nrhs: usize) -> bool {
+    let zero = c64::new(0.0, 0.0);
+    let mut regular = true;
+    for col in 0..n {
+        let piv = (col..n)
+            .max_by(|&u, &v| a[u * n + col].norm_sqr().total_cmp(&a[v * n + col].norm_sqr()))
+            .unwrap_or(col);
+        if piv != col {
+            for j in 0..n {
+                a.swap(col * n + j, piv * n + j);
+            }
+            for j in 0..nrhs {
+                x.swap(col * nrhs + j, piv * nrhs + j);
+            }
+        }
+        regular &= a[col * n + col] != zero;
+        let d = inv(a[col * n + col]);
+        for row in col + 1..n {
+            let f = a[row * n + col] * d;
+            if f == zero {
+                continue;
+            }
+            for j in col..n {
+                let t = a[col * n + j];
+                a[row * n + j] -= f * t;
+            }
+            for j in 0..nrhs {
+                let t = x[col * nrhs + j];
+                x[row * nrhs + j] -= f * t;
+            }
+        }
+    }
+    for col in (0..n).rev() {
+        let d = inv(a[col * n + col]);
+        for j in 0..nrhs {
+            let mut v = x[col * nrhs + j];
+            for k in col + 1..n {
+                v -= a[col * n + k] * x[k * nrhs + j];
+            }
+            x[col * nrhs + j] = v * d;
+        }
+    }
+    regular
 }
 
 /// Whether the fast path can serve a plant of `na` actuators and `ns`
@@ -384,16 +397,12 @@ pub(crate) fn track(
     trace: f64,
     w: &mut RootWork,
 ) -> Option<f64> {
-    iterate(p, fb, start, trace, w)
-}
-
-fn iterate(p: &PlantParameters, fb: &Feedback<'_>, start: &NominalRoots, trace: f64, w: &mut RootWork) -> Option<f64> {
     w.scratch.prepare(p);
     w.upper.clear();
     w.upper.extend_from_slice(&start.upper);
     for (z, f) in w.upper.iter_mut().zip(&start.follow) {
         if let Some(r) = *f {
-            let (wn, zn) = (nominal_pole(start, r), p.omega[r]);
+            let (wn, zn) = (start.poles[r], p.omega[r]);
             let zeta = p.zeta[r];
             let moved = c64::new(-zeta * zn, zn * (1.0 - zeta * zeta).max(0.0).sqrt());
             *z += moved - wn;
@@ -493,10 +502,6 @@ fn iterate(p: &PlantParameters, fb: &Feedback<'_>, start: &NominalRoots, trace: 
         }
     }
     None
-}
-
-fn nominal_pole(start: &NominalRoots, r: usize) -> c64 {
-    start.poles[r]
 }
 
 impl RootWork {

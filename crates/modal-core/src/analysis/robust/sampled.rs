@@ -212,16 +212,7 @@ impl SampledController {
             for i in 1..=n {
                 let s = (end.ln() * i as f64 / n as f64).exp();
                 if unstable(s)? {
-                    let (mut a, mut b) = (inside, s);
-                    while (a - b).abs() > 1e-12 * a.abs().max(b.abs()) {
-                        let mid = 0.5 * (a + b);
-                        if unstable(mid)? {
-                            b = mid;
-                        } else {
-                            a = mid;
-                        }
-                    }
-                    return Ok(Some(b));
+                    return bisect(&mut unstable, inside, s).map(Some);
                 }
                 inside = s;
             }
@@ -239,7 +230,7 @@ impl SampledController {
     /// when no delay up to `max_delay_s` destabilises it (an instability
     /// window narrower than Ts / 2 can be missed).
     pub fn delay_margin(&self, p: &PlantParameters, max_delay_s: f64) -> Result<Option<f64>, RobustError> {
-        let unstable = |t: f64| self.spectral_radius(p, t).map(|r| r >= 1.0);
+        let mut unstable = |t: f64| self.spectral_radius(p, t).map(|r| r >= 1.0);
         if unstable(0.0)? {
             return Ok(Some(0.0));
         }
@@ -249,19 +240,28 @@ impl SampledController {
         for i in 1..=n {
             let t = (i as f64 * h).min(max_delay_s);
             if unstable(t)? {
-                let mut hi = t;
-                while hi - lo > 1e-12 * hi {
-                    let mid = 0.5 * (lo + hi);
-                    if unstable(mid)? {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-                return Ok(Some(hi));
+                return bisect(&mut unstable, lo, t).map(Some);
             }
             lo = t;
         }
         Ok(None)
     }
+}
+
+/// The boundary between `stable` (not `unstable`) and `unstable`, bisected
+/// to 1e-12 relative; returns the unstable end.
+fn bisect(
+    unstable: &mut impl FnMut(f64) -> Result<bool, RobustError>,
+    mut stable: f64,
+    mut unstable_at: f64,
+) -> Result<f64, RobustError> {
+    while (stable - unstable_at).abs() > 1e-12 * stable.abs().max(unstable_at.abs()) {
+        let mid = 0.5 * (stable + unstable_at);
+        if unstable(mid)? {
+            unstable_at = mid;
+        } else {
+            stable = mid;
+        }
+    }
+    Ok(unstable_at)
 }
