@@ -514,7 +514,8 @@ impl LoopController {
         i: usize,
         j: usize,
     ) -> Option<c64> {
-        use super::roots::{solve_small, NA_MAX, NS_MAX};
+        use super::roots::{NA_MAX, NS_MAX};
+        use crate::analysis::frf::lu_solve;
         let (m, na, ns, nw) = (p.n_modes(), p.na, p.ns, p.nw);
         if na > NA_MAX || ns > NS_MAX {
             return None;
@@ -594,7 +595,8 @@ impl LoopController {
             }
         }
         let x = &mut kw[..na];
-        if !solve_small(&mut a[..na * na], x, na, 1) {
+        lu_solve(&mut a[..na * na], x, na, 1);
+        if !x.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
             return None;
         }
         let mut h = gw_i;

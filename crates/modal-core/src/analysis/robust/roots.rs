@@ -32,6 +32,7 @@
 //! to 2e-12 of the spectral radius (tests/robust.rs).
 
 use super::loops::PlantParameters;
+use crate::analysis::frf::lu_solve;
 use crate::plant::Quantity;
 use faer::{c64, Mat};
 
@@ -310,61 +311,12 @@ pub(crate) fn log_derivative(p: &PlantParameters, fb: &Feedback<'_>, s: c64, sc:
         }
     }
     let x = dl;
-    solve_small(a, x, na, na);
+    lu_solve(a, x, na, na);
     let mut tr = zero;
     for i in 0..na {
         tr += x[i * na + i];
     }
     total - tr
-}
-
-/// Solves A X = B in place for a small dense complex A (n x n, row-major,
-/// overwritten) and B (n x nrhs, row-major, becomes X), by Gaussian
-/// elimination with partial pivoting; `false` on an exactly zero pivot (X
-/// is then not finite).
-pub(crate) fn solve_small(a: &mut [c64], x: &mut [c64], n: usize, nrhs: usize) -> bool {
-    let zero = c64::new(0.0, 0.0);
-    let mut regular = true;
-    for col in 0..n {
-        let piv = (col..n)
-            .max_by(|&u, &v| a[u * n + col].norm_sqr().total_cmp(&a[v * n + col].norm_sqr()))
-            .unwrap_or(col);
-        if piv != col {
-            for j in 0..n {
-                a.swap(col * n + j, piv * n + j);
-            }
-            for j in 0..nrhs {
-                x.swap(col * nrhs + j, piv * nrhs + j);
-            }
-        }
-        regular &= a[col * n + col] != zero;
-        let d = inv(a[col * n + col]);
-        for row in col + 1..n {
-            let f = a[row * n + col] * d;
-            if f == zero {
-                continue;
-            }
-            for j in col..n {
-                let t = a[col * n + j];
-                a[row * n + j] -= f * t;
-            }
-            for j in 0..nrhs {
-                let t = x[col * nrhs + j];
-                x[row * nrhs + j] -= f * t;
-            }
-        }
-    }
-    for col in (0..n).rev() {
-        let d = inv(a[col * n + col]);
-        for j in 0..nrhs {
-            let mut v = x[col * nrhs + j];
-            for k in col + 1..n {
-                v -= a[col * n + k] * x[k * nrhs + j];
-            }
-            x[col * nrhs + j] = v * d;
-        }
-    }
-    regular
 }
 
 /// Whether the fast path can serve a plant of `na` actuators and `ns`
