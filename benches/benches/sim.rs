@@ -5,10 +5,11 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use modal_benches::thesis_loop::{thesis_chirp, thesis_loop};
 use modal_core::design::place::PlaceOptions;
+use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
 use modal_core::runtime::ModalController;
 use modal_core::sim::{
-    simulate, simulate_outputs, simulate_outputs_into, Channels, Control, DiscreteDesign, DiscreteObserverGain,
-    Integrator, Method, Sample, Scenario, SimOptions, Sink,
+    simulate, simulate_outputs, simulate_outputs_into, Channels, Control, Integrator, Method, Sample, Scenario,
+    SimOptions, Sink,
 };
 
 /// Keeps the sensor signal only (what an FRF needs).

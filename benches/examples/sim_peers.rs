@@ -6,10 +6,10 @@
 use modal_benches::thesis_loop::{thesis_chirp, thesis_loop};
 use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::design::place::PlaceOptions;
+use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
 use modal_core::runtime::ModalController;
 use modal_core::sim::{
-    simulate, simulate_outputs_into, Channels, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Method,
-    Sample, Scenario, SimOptions, Sink,
+    simulate, simulate_outputs_into, Channels, Control, Integrator, Method, Sample, Scenario, SimOptions, Sink,
 };
 use std::io::Write;
 use std::time::Instant;

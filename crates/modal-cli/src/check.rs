@@ -4,7 +4,7 @@
 use crate::case::Case;
 use crate::designs::{design_all, observer_label};
 use crate::error::CliError;
-use crate::robust::{fragile_warning, margin_line, margins_all};
+use crate::margins::{fragile_warning, margin_line, margins_all};
 use modal_core::analysis::robust::Margins;
 use modal_core::plant::{ModalPlant, Quantity};
 use std::fmt::Write;

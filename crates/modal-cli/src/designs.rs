@@ -154,7 +154,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                 damping_max,
             } => {
                 let key = format!("control.controllers[{i}]");
-                let runs = crate::performance::runs(case, plant)?;
+                let runs = crate::runs::runs(case, plant)?;
                 let chosen = match run {
                     None => runs.first(),
                     Some(name) => runs.iter().find(|r| &r.name == name),
@@ -165,7 +165,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                         "a force-limited design needs a [simulation] run (with a disturbance and a sensor) by that name",
                     )
                 })?;
-                let (signals, options) = crate::performance::run_setup(case, plant, chosen)?;
+                let (signals, options) = crate::runs::run_setup(case, plant, chosen)?;
                 let allocation = Allocation::RequireExact;
                 let fam = match family.as_str() {
                     "imsc-optimal" => DesignFamily::ImscOptimal {

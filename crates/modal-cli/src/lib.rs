@@ -11,6 +11,7 @@ mod designs;
 mod error;
 mod examples;
 mod export;
+mod margins;
 mod modes;
 mod outdir;
 mod performance;
@@ -18,6 +19,8 @@ mod place;
 mod plots;
 mod report;
 mod robust;
+mod run;
+mod runs;
 mod ui;
 
 use case::Case;
@@ -225,7 +228,7 @@ fn load(arg: &CaseArg) -> Result<(Case, PathBuf), CliError> {
 fn run_case(arg: &CaseArg, output: &OutputArgs, work: Work) -> Result<(), CliError> {
     let (case, base) = load(arg)?;
     let ui = Ui::new(output.json, output.quiet);
-    report::run(&case, &base, &ui, output.out.as_deref(), work)
+    run::run(&case, &base, &ui, output.out.as_deref(), work)
 }
 
 fn execute(command: Command) -> Result<(), CliError> {

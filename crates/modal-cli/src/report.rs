@@ -1,18 +1,18 @@
-//! `modalspace run`: build a case, design its controllers, simulate and
-//! compute the FRFs, then report (terminal table, JSON summary, output
-//! folder).
+//! What `modalspace run` computes and reports: design every controller of a
+//! case, simulate and compute the FRFs (`compute`), the JSON summary and
+//! the terminal table (`print_run`).
 
 use crate::case::{Built, Case};
 use crate::check::check_report;
 use crate::designs::{design_all, observer_label, Loop};
 use crate::error::CliError;
-use crate::performance::{allocation_runs, reductions, runs, simulate_run, AllocationFigures, RunFigures};
-use crate::robust::MarginsJson;
+use crate::margins::MarginsJson;
+use crate::performance::{allocation_runs, reductions, simulate_run, AllocationFigures, RunFigures};
+use crate::runs::runs;
 use crate::ui::Ui;
 use modal_core::analysis::frf::{closed_loop_frf, logspace, plant_frf, ClosedLoopOutput, PlantInput, ResolventMethod};
 use modal_core::sim::Recorder;
 use serde::Serialize;
-use std::path::Path;
 
 /// One mode of the model.
 #[derive(Debug, Serialize)]
@@ -569,25 +569,4 @@ fn reduction_text(d: &Design, ui: &Ui) -> String {
         .band_peak_reduction_db
         .map_or(String::new(), |b| format!("  | band max {b:+.1}"));
     format!("{:>11.3} {damping:>9}  {red}{band}", d.max_real_part)
-}
-
-/// `modalspace run`.
-pub fn run(case: &Case, base: &Path, ui: &Ui, out_dir: Option<&Path>, work: Work) -> Result<(), CliError> {
-    let built = case.build(base)?;
-    let outcome = compute(case, &built, work, ui)?;
-    if let Some(dir) = out_dir {
-        crate::outdir::write(dir, case, &built, &outcome)?;
-    }
-    if ui.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&outcome.summary).map_err(|e| CliError::Computation(e.to_string()))?
-        );
-    } else if !ui.quiet {
-        print_run(case, &built, &outcome, ui);
-        if let Some(dir) = out_dir {
-            println!("wrote {}", dir.display());
-        }
-    }
-    Ok(())
 }

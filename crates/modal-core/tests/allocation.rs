@@ -5,13 +5,12 @@
 
 use faer::linalg::solvers::Solve;
 use faer::Mat;
+use modal_core::design::allocation::{AllocatingController, AllocationError, AllocationMethod, Allocator};
 use modal_core::design::imsc::{Allocation, ImscDesign};
+use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
 use modal_core::model::Dof;
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
-use modal_core::sim::allocation::{AllocatingController, AllocationError, AllocationMethod, Allocator};
-use modal_core::sim::{
-    simulate, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Recorder, Scenario, Signal, SimOptions,
-};
+use modal_core::sim::{simulate, Control, Integrator, Recorder, Scenario, Signal, SimOptions};
 use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 
 struct Lcg(u64);

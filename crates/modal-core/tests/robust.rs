@@ -283,7 +283,7 @@ fn sampled_loop_is_continuous_in_the_delay_and_refuses_bad_controllers() {
     // radius is continuous across whole samples (f -> 1 meets d + 1, f = 0)
     // and grows towards the delay margin, which the search brackets.
     use modal_core::analysis::robust::SampledController;
-    use modal_core::sim::{DiscreteDesign, DiscreteObserverGain};
+    use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
     let (plant, k, _) = mode1_loop(2.0);
     let (obs_plant, _) = plant.split(&[1]).unwrap();
     let ts = 1e-4;

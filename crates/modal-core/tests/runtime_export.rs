@@ -5,11 +5,11 @@
 use faer::Mat;
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::place::PlaceOptions;
+use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
 use modal_core::export::{c_header, rust_source, CScalar};
 use modal_core::model::Dof;
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
 use modal_core::runtime::ModalController;
-use modal_core::sim::{DiscreteDesign, DiscreteObserverGain};
 use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 use std::process::Command;
 

@@ -8,14 +8,12 @@ use faer::{c64, Mat};
 use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::design::observer::luenberger;
 use modal_core::design::place::PlaceOptions;
+use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
 use modal_core::linalg::eig::eigenvalues;
 use modal_core::model::ModalModel;
 use modal_core::plant::ModalPlant;
 use modal_core::runtime::{ControllerStep, ModalController};
-use modal_core::sim::{
-    simulate, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Method, Noise, Recorder, Scenario, Signal,
-    SimOptions,
-};
+use modal_core::sim::{simulate, Control, Integrator, Method, Noise, Recorder, Scenario, Signal, SimOptions};
 
 use common::ZETA_D;
 

@@ -328,11 +328,10 @@ fn low_pass_prefilter_removes_the_observation_spillover_instability() {
 /// displacement of mode 1, with the discrete 5.2.2.1 controller (Ts = 0.1 ms),
 /// with or without the 2nd-order 50 Hz digital prefilter.
 fn late_peak(filtered: bool) -> f64 {
+    use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
     use modal_core::runtime::ControllerStep;
     use modal_core::sim::prefilter::PrefilteredController;
-    use modal_core::sim::{
-        simulate, Control, DiscreteDesign, DiscreteObserverGain, Integrator, Recorder, Scenario, SimOptions,
-    };
+    use modal_core::sim::{simulate, Control, Integrator, Recorder, Scenario, SimOptions};
     let (plant, k, _) = case();
     let (ctrl, _) = plant.split(&[1]).unwrap();
     let ts = 1e-4;

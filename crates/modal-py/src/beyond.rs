@@ -4,10 +4,10 @@
 use crate::convert::{computation_error, f64_matrix, f64_vector, input_error, vector_to_numpy};
 use crate::model::PyModalModel;
 use modal_core::analysis::filters::{Butterworth, FilterError};
+use modal_core::design::allocation::{AllocationError, AllocationMethod, Allocator};
 use modal_core::design::placement::{Candidate, Criterion, PlacementError, PlacementProblem, PlacementSettings, Role};
 use modal_core::model::Dof;
 use modal_core::plant::Quantity;
-use modal_core::sim::allocation::{AllocationError, AllocationMethod, Allocator};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;

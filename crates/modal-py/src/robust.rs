@@ -12,7 +12,7 @@ use modal_core::analysis::robust::{
 };
 use modal_core::design::observer::widen_gain;
 use modal_core::design::place::PlaceOptions;
-use modal_core::sim::controller::{DiscreteDesign, DiscreteObserverGain};
+use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;

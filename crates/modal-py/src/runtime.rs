@@ -1,5 +1,5 @@
 //! `RuntimeController`: the firmware's discrete modal observer controller
-//! (modal-core `runtime::step_slices`, through `sim::DynController`), built
+//! (modal-core `runtime::step_slices`, through `design::DynController`), built
 //! from a design, for prototyping the exact rig loop in Python.
 
 use crate::convert::{f64_matrix, f64_vector, input_error, matrix_to_numpy, vector_to_numpy};
@@ -7,8 +7,9 @@ use crate::design::{gain_of, PyObserver};
 use crate::model::PyStateSpace;
 use faer::Mat;
 use modal_core::design::place::PlaceOptions;
+use modal_core::design::{DiscreteDesign, DiscreteObserverGain, DynController};
 use modal_core::runtime::ControllerStep;
-use modal_core::sim::{DiscreteDesign, DiscreteObserverGain, DynController, SimError};
+use modal_core::sim::SimError;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyTypeError;

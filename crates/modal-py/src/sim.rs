@@ -6,12 +6,13 @@ use crate::model::{parse_dof, parse_node, parse_quantity, tuple_items, PyModalMo
 use crate::runtime::{design_gain, sim_error, PyRuntimeController};
 use crate::signal::{sampled_signal, PySignal};
 use faer::Mat;
+use modal_core::design::DynController;
 use modal_core::runtime::ControllerStep;
 use modal_core::sim::lsim::{lsim as core_lsim, LsimMethod, Lti};
 use modal_core::sim::prefilter::PrefilteredController;
 use modal_core::sim::{
-    simulate as core_simulate, simulate_outputs_into, Channels, Control, DynController, Integrator, Method, Noise,
-    OutputRow, Recorder, Sample, Scenario, Signal, SimOptions, Sink,
+    simulate as core_simulate, simulate_outputs_into, Channels, Control, Integrator, Method, Noise, OutputRow,
+    Recorder, Sample, Scenario, Signal, SimOptions, Sink,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};

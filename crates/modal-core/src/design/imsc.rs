@@ -152,22 +152,6 @@ pub fn optimal_gain(omega: f64, zeta: f64, r: f64) -> Result<(f64, f64), DesignE
     Ok((g, h))
 }
 
-/// Moore-Penrose pseudo-inverse by SVD with the usual rank tolerance
-/// max(rows, cols) eps s_max. Returns (pinv, rank).
-pub(crate) fn pseudo_inverse(a: &Mat<f64>) -> Result<(Mat<f64>, usize), DesignError> {
-    let (m, n) = (a.nrows(), a.ncols());
-    let svd = a
-        .thin_svd()
-        .map_err(|_| DesignError::NoConvergence("singular value decomposition"))?;
-    let (u, s, v) = (svd.U(), svd.S(), svd.V());
-    let k = m.min(n);
-    let smax = if k > 0 { s[0] } else { 0.0 };
-    let tol = m.max(n) as f64 * f64::EPSILON * smax;
-    let rank = (0..k).filter(|&i| s[i] > tol).count();
-    let pinv = Mat::from_fn(n, m, |i, j| (0..rank).map(|q| v[(i, q)] * u[(j, q)] / s[q]).sum());
-    Ok((pinv, rank))
-}
-
 impl ImscDesign {
     fn from_modal_gains(
         plant: &ModalPlant,
@@ -201,7 +185,8 @@ impl ImscDesign {
                 0.0
             }
         });
-        let (pinv, rank) = pseudo_inverse(b_l)?;
+        let (pinv, rank) =
+            crate::linalg::pinv(b_l).map_err(|_| DesignError::NoConvergence("singular value decomposition"))?;
         let k = &pinv * &modal_gain;
         let realised = b_l * &k;
         let num = (0..m)

@@ -1,7 +1,10 @@
 //! Controller and observer design: Riccati equations (LQR, Kalman),
-//! pole placement, IMSC, coupled control, observers.
+//! pole placement, IMSC, coupled control, observers, the discrete observer
+//! controller for the runtime and constrained control allocation.
 
+pub mod allocation;
 pub mod coupled;
+pub mod discrete;
 pub mod doubling;
 mod error;
 pub mod force_limit;
@@ -12,4 +15,5 @@ pub mod place;
 pub mod placement;
 pub mod riccati;
 
+pub use discrete::{DiscreteDesign, DiscreteObserverGain, DynController};
 pub use error::DesignError;

@@ -7,7 +7,7 @@
 //! Every number is written with 17 significant digits (`{:.16e}`), which
 //! round-trips an `f64` exactly.
 
-use crate::sim::DiscreteDesign;
+use crate::design::DiscreteDesign;
 use core::fmt::Write;
 use faer::Mat;
 

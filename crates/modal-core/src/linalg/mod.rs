@@ -17,6 +17,7 @@
 //! * [`eig`]: eigenvalues of real matrices after exact balancing.
 //! * [`gen_sym_eigen`]: the symmetric-definite problem K v = lambda M v.
 //! * [`random`]: counter-based random numbers (SplitMix64, keyed deviates).
+//! * [`pinv()`]: the Moore-Penrose pseudo-inverse by faer's SVD.
 //!
 //! All functions take `faer::MatRef<'_, f64>` and return `faer::Mat<f64>`.
 
@@ -25,6 +26,7 @@ pub mod eig;
 pub mod expm;
 pub mod gen_sym_eigen;
 pub mod lyapunov;
+mod pinv;
 pub mod qz;
 pub mod qz_reorder;
 pub mod random;
@@ -34,6 +36,7 @@ mod small;
 
 pub use expm::expm;
 pub use lyapunov::{dlyap, lyap};
+pub use pinv::pinv;
 
 /// Errors of the dense kernels in this module.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -63,6 +66,9 @@ pub enum LinalgError {
     /// The QZ iteration did not converge (or produced non-finite values).
     #[error("QZ iteration did not converge")]
     NoConvergence,
+    /// The singular value decomposition did not converge.
+    #[error("singular value decomposition did not converge")]
+    SvdNoConvergence,
     /// Two adjacent diagonal blocks of a (generalized) Schur form could not
     /// be swapped stably (their eigenvalues are too close).
     #[error("Schur block swap at position {position} failed: eigenvalues too close")]

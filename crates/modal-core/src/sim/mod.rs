@@ -2,9 +2,7 @@
 //! input signals and the closed loop with spillover, driving the same
 //! [`runtime`](crate::runtime) controller object that runs on the rig.
 
-pub mod allocation;
 pub mod closed_loop_sim;
-pub mod controller;
 pub mod discretize;
 pub mod eigen;
 pub mod integrators;
@@ -16,7 +14,6 @@ pub mod signals;
 pub use closed_loop_sim::{
     simulate, Control, Integrator, NullSink, OutputRow, Recorder, Sample, Scenario, SimOptions, Sink,
 };
-pub use controller::{DiscreteDesign, DiscreteObserverGain, DynController};
 pub use eigen::{simulate_outputs, simulate_outputs_into, Channels, EigenStepper, SignalGrid};
 pub use integrators::{Method, OdeSystem, RungeKutta, Tableau};
 pub use signals::{ChirpKind, Noise, Signal};

@@ -23,7 +23,7 @@
 //! controller's K_c(jw) by a dense LU of (jw I - A_k) on its exactly
 //! balanced form (A_k is fixed, small: 2 m_o + filter states).
 
-use super::roots::{Feedback, ModalController};
+use super::modal_form::{Feedback, ModalController};
 use super::uncertainty::Perturbation;
 use super::RobustError;
 use crate::analysis::filters::AnalogFilter;
@@ -514,7 +514,7 @@ impl LoopController {
         i: usize,
         j: usize,
     ) -> Option<c64> {
-        use super::roots::{NA_MAX, NS_MAX};
+        use super::modal_form::{NA_MAX, NS_MAX};
         use crate::analysis::frf::lu_solve;
         let (m, na, ns, nw) = (p.n_modes(), p.na, p.ns, p.nw);
         if na > NA_MAX || ns > NS_MAX {

@@ -49,6 +49,7 @@
 
 mod loops;
 mod margins;
+mod modal_form;
 mod montecarlo;
 mod roots;
 mod sampled;

@@ -42,7 +42,7 @@ pub struct SampledController {
 }
 
 impl SampledController {
-    /// The controller of a discrete design (`sim::DiscreteDesign`'s
+    /// The controller of a discrete design (`design::DiscreteDesign`'s
     /// matrices): sample time `ts` (s), Ad, Bd (n_x, na), Ld (n_x, ns),
     /// Cd (ns, n_x), Dd (ns, na), K (na, n_x).
     #[allow(clippy::too_many_arguments)]

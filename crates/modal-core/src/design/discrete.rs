@@ -2,11 +2,11 @@
 //! observer-mode model and a discrete observer gain, ready for the
 //! [`runtime`](crate::runtime).
 
-use super::discretize::ModeTransition;
-use super::SimError;
-use crate::design::place::{place_observer_with, PlaceOptions};
+use super::place::{place_observer_with, PlaceOptions};
 use crate::plant::ModalPlant;
+use crate::plant::ModeTransition;
 use crate::runtime::{step_slices, ControllerStep, Float, ModalController};
+use crate::sim::SimError;
 use faer::{c64, Mat};
 
 /// How the discrete observer gain Ld is chosen.
@@ -111,7 +111,7 @@ impl DiscreteDesign {
             }
             DiscreteObserverGain::ContinuousPoles(s) => place(&ad, &cd, &z_poles(s), options)?,
             DiscreteObserverGain::PoleFactor(f) => {
-                let s: Vec<c64> = crate::design::observer::plant_poles(obs_plant)
+                let s: Vec<c64> = super::observer::plant_poles(obs_plant)
                     .into_iter()
                     .map(|p| p * f)
                     .collect();

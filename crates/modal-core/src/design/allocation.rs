@@ -19,8 +19,7 @@
 //! ||z*|| <= ||f / s|| / sqrt(eps) = 1e4, never bind and are capped there,
 //! so a 1e6 N limit next to a 0.02 N one does not spoil the scaling.
 
-use super::controller::DiscreteDesign;
-use crate::design::imsc::pseudo_inverse;
+use super::discrete::DiscreteDesign;
 use crate::runtime::{step_slices, ControllerStep};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT};
@@ -119,7 +118,7 @@ impl Allocator {
             return Err(AllocationError::NonFinite("B_L"));
         }
         let flat: Vec<f64> = (0..m).flat_map(|i| (0..n).map(move |j| b_l[(i, j)])).collect();
-        let (pinv, _) = pseudo_inverse(b_l).map_err(|e| AllocationError::Solver(e.to_string()))?;
+        let (pinv, _) = crate::linalg::pinv(b_l).map_err(|e| AllocationError::Solver(e.to_string()))?;
         let pinv: Vec<f64> = (0..n)
             .flat_map(|i| (0..m).map(move |j| (i, j)))
             .map(|(i, j)| pinv[(i, j)])
