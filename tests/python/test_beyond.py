@@ -10,34 +10,30 @@ import scipy.signal as sg
 import modalspace as ms
 
 
-def beam():
-    return ms.simply_supported_beam()
-
-
-def test_placement_score_vs_node_is_the_squared_mode_shape():
-    out = ms.placement(beam(), [1], k=1, spillover_weight=0.0)
+def test_placement_score_vs_node_is_the_squared_mode_shape(thesis_beam):
+    out = ms.placement(thesis_beam, [1], k=1, spillover_weight=0.0)
     x = (out["nodes"] - 1) * 0.05
     np.testing.assert_allclose(out["score"], np.sin(np.pi * x) ** 2, atol=1e-12)
     assert out["chosen_nodes"] == [11]
     assert out["upper_bound"] >= out["measure"] - 1e-9
 
 
-def test_placement_never_picks_node_11_for_mode_2():
+def test_placement_never_picks_node_11_for_mode_2(thesis_beam):
     for method in ["greedy", "relaxed"]:
-        out = ms.placement(beam(), [1, 2], k=2, method=method)
+        out = ms.placement(thesis_beam, [1, 2], k=2, method=method)
         assert 11 not in out["chosen_nodes"]
         assert out["score"][list(out["nodes"]).index(11)] <= 0.0
 
 
-def test_placement_errors_name_the_argument():
+def test_placement_errors_name_the_argument(thesis_beam):
     with pytest.raises(ms.InputError, match="k"):
-        ms.placement(beam(), [1], k=0)
+        ms.placement(thesis_beam, [1], k=0)
     with pytest.raises(ms.InputError, match="role"):
-        ms.placement(beam(), [1], role="motor")
+        ms.placement(thesis_beam, [1], role="motor")
     with pytest.raises(ms.InputError, match="spillover_weight"):
-        ms.placement(beam(), [1], spillover_weight=-1.0)
+        ms.placement(thesis_beam, [1], spillover_weight=-1.0)
     with pytest.raises(ValueError, match="candidates"):
-        ms.placement(beam(), [1], candidates=[(1, "q")])
+        ms.placement(thesis_beam, [1], candidates=[(1, "q")])
 
 
 @pytest.mark.parametrize("order,fc,fs", [(2, 100.0, 1000.0), (4, 50.0, 2000.0), (8, 300.0, 10000.0)])
@@ -155,18 +151,12 @@ def test_allocate_matches_brute_force_and_pinv():
         ms.allocate(b, f, 1.0, method="lp")
 
 
-def thesis_plant():
-    """Thesis 5.2.2.1: 6 modes, 1 % damping, disturbance node 6, sensor node 10, actuator node 11."""
-    b = ms.simply_supported_beam(n_modes=6, damping=0.01)
-    return b.state_space(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")])
-
-
-def test_force_limited_design_brackets_the_limit_with_the_public_simulator():
+def test_force_limited_design_brackets_the_limit_with_the_public_simulator(thesis_plant):
     # The found R, designed again and simulated by ms.simulate (an
     # independent path through the public API), peaks within the limit; a
     # design 1 % more aggressive (R 1 % smaller, beyond the 1e-3 bisection
     # tolerance) exceeds it.
-    plant = thesis_plant()
+    plant = thesis_plant
     limit, dt, dur = 0.6, 2e-4, 0.6
     step = [ms.Signal.step(1.0)]
     out = ms.force_limited_design(plant, [1], limit, disturbances=step, dt_s=dt, duration_s=dur, r_range=(1e-8, 1.0))
@@ -186,8 +176,8 @@ def test_force_limited_design_brackets_the_limit_with_the_public_simulator():
     assert peak(r * 0.99) > limit
 
 
-def test_force_limited_design_errors_name_the_argument():
-    plant = thesis_plant()
+def test_force_limited_design_errors_name_the_argument(thesis_plant):
+    plant = thesis_plant
     step = [ms.Signal.step(1.0)]
     kw = dict(disturbances=step, dt_s=2e-4, duration_s=0.2)
     with pytest.raises(ms.InputError, match="family"):
@@ -203,10 +193,8 @@ def test_force_limited_design_errors_name_the_argument():
         ms.force_limited_design(plant, [1], 0.6, disturbances=step, dt_s=-1.0, duration_s=0.2)
 
 
-def spillover_case():
-    """Thesis 5.2.2.1 with the observer on mode 1 only at 5x: observation spillover."""
-    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
-    plant = beam.state_space(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")])
+def spillover_case(plant):
+    """Thesis 5.2.2.1 (the `thesis_plant` fixture) with the observer on mode 1 only at 5x: observation spillover."""
     design = ms.imsc_pole_placement(plant, [1], damping=1 / np.sqrt(2))
     obs = ms.luenberger(plant, [1], factor=5.0)
     return plant, design, obs
@@ -229,8 +217,8 @@ def numpy_filtered_loop(plant, K, L, filt):
 @pytest.mark.parametrize(
     "order,cutoff,btype", [(2, 50.0, "lowpass"), (3, 40.0, "lowpass"), (1, (20.0, 200.0), "bandpass"), (2, (10.0, 120.0), "bandpass")]
 )
-def test_closed_loop_filtered_matches_a_numpy_assembly_with_scipy_analog_butter(order, cutoff, btype):
-    plant, design, obs = spillover_case()
+def test_closed_loop_filtered_matches_a_numpy_assembly_with_scipy_analog_butter(order, cutoff, btype, thesis_plant):
+    plant, design, obs = spillover_case(thesis_plant)
     wn = 2 * np.pi * np.atleast_1d(cutoff)
     filt = sg.tf2ss(*sg.butter(order, wn if btype == "bandpass" else wn[0], btype=btype, analog=True))
     want = np.linalg.eigvals(numpy_filtered_loop(plant, design.K, obs.L, filt))
@@ -243,13 +231,13 @@ def test_closed_loop_filtered_matches_a_numpy_assembly_with_scipy_analog_butter(
     assert abs(cl.max_real_part - want.real.max()) < 1e-7 * np.abs(want).max()
 
 
-def test_prefilter_removes_the_observation_spillover_instability():
-    plant, design, obs = spillover_case()
+def test_prefilter_removes_the_observation_spillover_instability(thesis_plant, thesis_beam):
+    plant, design, obs = spillover_case(thesis_plant)
     before = ms.closed_loop(plant, [1], design.K, obs.L).max_real_part
     after = ms.closed_loop_filtered(plant, [1], design.K, obs.L, order=2, cutoff_hz=50.0).max_real_part
     # The core test's figures: +23.81 1/s; with the filter the slowest pole
     # is the untouched mode 2 (node 11 is a node of it), -zeta_2 omega_2.
-    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
+    beam = thesis_beam
     mode2 = -0.01 * 2 * np.pi * beam.frequencies_hz[1]
     assert abs(before - 23.81) < 0.01, before
     assert abs(after - mode2) < 1e-6 * abs(mode2), (after, mode2)
@@ -259,8 +247,8 @@ def test_prefilter_removes_the_observation_spillover_instability():
         ms.closed_loop_filtered(plant, [1], design.K, obs.L, order=0, cutoff_hz=50.0)
 
 
-def test_simulate_with_a_digital_prefilter_on_the_runtime_controller():
-    plant, design, _ = spillover_case()
+def test_simulate_with_a_digital_prefilter_on_the_runtime_controller(thesis_plant):
+    plant, design, _ = spillover_case(thesis_plant)
     ts = 1e-4
     ctrl = ms.RuntimeController(plant, design, sample_time_s=ts, observer_factor=5.0)
     x0 = np.zeros(12)

@@ -75,15 +75,8 @@ def test_ctrb_obsv_match_python_control(seed):
     np.testing.assert_allclose(ms.obsv(a, c), control.obsv(a, c), rtol=1e-12, atol=1e-12)
 
 
-def thesis_plant(actuator=11):
-    beam = ms.simply_supported_beam()
-    return beam, beam.state_space(
-        actuators=[(actuator, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")]
-    )
-
-
-def test_imsc_optimal_equals_lqr_of_the_modal_2x2():
-    beam, plant = thesis_plant()
+def test_imsc_optimal_equals_lqr_of_the_modal_2x2(thesis_beam, thesis_plant):
+    beam, plant = thesis_beam, thesis_plant
     d = ms.imsc_optimal(plant, [1], R=1e-3)
     w, z = beam.omega[0], beam.damping[0]
     a = np.array([[0, 1], [-w * w, -2 * z * w]])
@@ -94,8 +87,8 @@ def test_imsc_optimal_equals_lqr_of_the_modal_2x2():
     assert d.exact
 
 
-def test_imsc_pole_placement_damping_and_node_11():
-    beam, plant = thesis_plant()
+def test_imsc_pole_placement_damping_and_node_11(thesis_beam, thesis_plant, thesis_io):
+    beam, plant = thesis_beam, thesis_plant
     d = ms.imsc_pole_placement(plant, [1], damping=ZD)
     assert d.g[0] == pytest.approx(0.0, abs=1e-9)
     assert d.h[0] == pytest.approx(2 * beam.omega[0] * (ZD - 0.01), rel=1e-12)
@@ -103,7 +96,7 @@ def test_imsc_pole_placement_damping_and_node_11():
     assert lit.g[0] == pytest.approx(ZD**2 * beam.omega[0] ** 2, rel=1e-12)
     with pytest.raises(ms.InputError, match="mode 2 is uncontrollable"):
         ms.imsc_pole_placement(plant, [1, 2], allow_inexact=True)
-    _, plant14 = thesis_plant(actuator=14)
+    plant14 = thesis_beam.state_space(**{**thesis_io, "actuators": [(14, "y")]})
     with pytest.raises(ms.InputError, match="cannot realise independent forces"):
         ms.imsc_pole_placement(plant14, [1, 2])
     assert not ms.imsc_pole_placement(plant14, [1, 2], allow_inexact=True).exact
@@ -111,8 +104,8 @@ def test_imsc_pole_placement_damping_and_node_11():
         ms.imsc_pole_placement(plant, [1], keep="both")
 
 
-def test_pbh_flags_mode_2_at_node_11():
-    _, plant = thesis_plant()
+def test_pbh_flags_mode_2_at_node_11(thesis_plant):
+    plant = thesis_plant
     c, _ = plant.split([1, 2])
     eig, measure = ms.pbh(c.A, c.B)
     # Sorted by |lambda|: entries 2 and 3 are mode 2.
@@ -128,8 +121,8 @@ def imsc_with_observer(plant, observer_modes, factor):
     return ms.closed_loop(plant, observer_modes, k, obs.L)
 
 
-def test_spillover_verdicts_of_thesis_5_2_2_1():
-    _, plant = thesis_plant()
+def test_spillover_verdicts_of_thesis_5_2_2_1(thesis_plant):
+    plant = thesis_plant
     bad = imsc_with_observer(plant, [1], 5.0)
     assert not bad.stable and 20 < bad.max_real_part < 28
     # Independent check of the verdict: numpy's eigenvalues of the same matrix.
@@ -138,8 +131,8 @@ def test_spillover_verdicts_of_thesis_5_2_2_1():
     assert imsc_with_observer(plant, [1, 2, 3, 4, 5, 6], 5.0).stable
 
 
-def test_observer_poles_and_refusal():
-    _, plant = thesis_plant()
+def test_observer_poles_and_refusal(thesis_plant):
+    plant = thesis_plant
     obs = ms.luenberger(plant, [1], factor=5.0)
     c, _ = plant.split([1])
     eig = np.linalg.eigvals(c.A - obs.L @ c.C)
@@ -149,7 +142,7 @@ def test_observer_poles_and_refusal():
         ms.luenberger(plant, [1, 2, 3, 4, 5, 6], factor=10.0)
 
 
-def test_bad_input_to_design_functions():
+def test_bad_input_to_design_functions(thesis_plant):
     with pytest.raises(ValueError, match="A"):
         ms.place(np.zeros((3, 2)), np.zeros((3, 1)), [-1, -2])
     with pytest.raises(TypeError, match="B"):
@@ -158,7 +151,7 @@ def test_bad_input_to_design_functions():
         ms.place(np.array([[np.nan, 0], [0, 1]]), np.ones((2, 1)), [-1, -2])
     with pytest.raises(ms.InputError, match="not controllable"):
         ms.place(np.diag([1.0, 2.0]), np.array([[1.0], [0.0]]), [-1, -2])
-    _, plant = thesis_plant()
+    plant = thesis_plant
     with pytest.raises(ms.InputError, match="unknown mode 9"):
         ms.imsc_optimal(plant, [9])
     with pytest.raises(ms.InputError, match="R = -1"):

@@ -125,8 +125,8 @@ def test_bad_input_names_the_offender(kwargs, exc, text):
         ms.ModalModel(**args)
 
 
-def test_bad_lookups_and_patterns():
-    beam = ms.simply_supported_beam()
+def test_bad_lookups_and_patterns(thesis_beam):
+    beam = thesis_beam
     with pytest.raises(ms.InputError, match="unknown node 99"):
         beam.mode_shape(99, "y")
     with pytest.raises(ms.InputError, match="unknown DOF z at node 3"):

@@ -7,19 +7,8 @@ import pytest
 
 import modalspace as ms
 
-ZD = 1 / np.sqrt(2)
-
-
-def case():
-    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
-    plant = beam.state_space(
-        actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")]
-    )
-    return plant, ms.imsc_pole_placement(plant, [1], damping=ZD), ms.luenberger(plant, [1], factor=2.0)
-
-
-def test_design_reports_to_dict():
-    plant, design, obs = case()
+def test_design_reports_to_dict(thesis_plant, thesis_design, thesis_observer):
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     d = design.to_dict()
     assert d["modes"] == [1] and d["exact"] is True
     np.testing.assert_allclose(np.array(d["K"]), design.K, rtol=0)
@@ -31,10 +20,10 @@ def test_design_reports_to_dict():
     assert fb["modes"] == [1, 2] and len(fb["poles"]) == 4
 
 
-def test_plot_helpers_with_agg():
+def test_plot_helpers_with_agg(thesis_plant, thesis_design, thesis_observer):
     matplotlib = pytest.importorskip("matplotlib")
     matplotlib.use("Agg")
-    plant, design, obs = case()
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     r = ms.simulate(plant, dt_s=1e-4, n_steps=500, disturbances=[ms.Signal.step()], controller=design, observer=obs)
     ax = r.plot()
     assert len(ax) == 2
@@ -45,10 +34,10 @@ def test_plot_helpers_with_agg():
     np.testing.assert_allclose(ax[0].lines[0].get_ydata(), h.magnitude_db[:, 0, 0])
 
 
-def test_plot_without_matplotlib_names_the_extra(monkeypatch):
+def test_plot_without_matplotlib_names_the_extra(monkeypatch, thesis_plant):
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     monkeypatch.setitem(sys.modules, "matplotlib.pyplot", None)
-    plant, _, _ = case()
+    plant = thesis_plant
     r = ms.simulate(plant, dt_s=1e-4, n_steps=5)
     with pytest.raises(ImportError, match=r"pip install modalspace\[plot\]"):
         r.plot()

@@ -138,8 +138,8 @@ def test_gram_and_lyap_match_scipy():
     np.testing.assert_allclose(ms.lyap(a, q), lyap(a, -q), rtol=1e-9, atol=1e-12)
 
 
-def test_modal_coupled_designs_and_kalman():
-    beam = ms.simply_supported_beam()
+def test_modal_coupled_designs_and_kalman(thesis_beam):
+    beam = thesis_beam
     plant = beam.state_space(actuators=[(14, "y")], disturbances=[(6, "y")], sensors=[(7, "y", "displacement")])
     c, _ = plant.split([1, 2])
     lq = ms.coupled_lqr(plant, [1, 2], R=1e-4)

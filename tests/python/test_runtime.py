@@ -18,15 +18,6 @@ ZD = 1 / np.sqrt(2)
 TS = 1e-4
 
 
-def thesis_case():
-    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
-    plant = beam.state_space(
-        actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")]
-    )
-    design = ms.imsc_pole_placement(plant, [1], damping=ZD)
-    return plant, design
-
-
 def numpy_predictor(ctrl, Y):
     """u = clip(-K x, lo, hi); e = y - Cd x - Dd u; x <- Ad x + Bd u + Ld e."""
     x = np.zeros(ctrl.n_states)
@@ -39,8 +30,8 @@ def numpy_predictor(ctrl, Y):
     return np.array(out)
 
 
-def test_python_stepping_reproduces_the_simulator_bit_for_bit():
-    plant, design = thesis_case()
+def test_python_stepping_reproduces_the_simulator_bit_for_bit(thesis_plant, thesis_design):
+    plant, design = thesis_plant, thesis_design
     ctrl = ms.RuntimeController(plant, design, sample_time_s=TS, observer_factor=2.0)
     r = ms.simulate(
         plant, dt_s=TS, n_steps=30001, disturbances=[ms.Signal.chirp(10.0, 40.0, 3.0)], controller=ctrl, solver="exact"
@@ -56,8 +47,8 @@ def test_python_stepping_reproduces_the_simulator_bit_for_bit():
     assert np.abs(ref - r.u).max() <= 1e-12 * np.abs(r.u).max()
 
 
-def test_matrices_against_scipy_discretisation():
-    plant, design = thesis_case()
+def test_matrices_against_scipy_discretisation(thesis_plant, thesis_design):
+    plant, design = thesis_plant, thesis_design
     ctrl = ms.RuntimeController(plant, design, sample_time_s=TS, observer_factor=2.0)
     sub, _ = plant.split([1])
     ad, bd, cd, dd, _ = scipy.signal.cont2discrete((sub.A, sub.B, sub.C, sub.D), TS, method="zoh")
@@ -72,8 +63,8 @@ def test_matrices_against_scipy_discretisation():
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(ctrl.Ad - ctrl.Ld @ ctrl.Cd)), z, rtol=1e-9)
 
 
-def test_observer_poles_route():
-    plant, design = thesis_case()
+def test_observer_poles_route(thesis_plant, thesis_design):
+    plant, design = thesis_plant, thesis_design
     obs = ms.luenberger(plant, [1], factor=5.0)
     ctrl = ms.RuntimeController(plant, design, sample_time_s=TS, observer=obs)
     z = np.sort_complex(np.exp(obs.poles * TS))
@@ -82,9 +73,9 @@ def test_observer_poles_route():
     np.testing.assert_array_equal(explicit.Ld, ctrl.Ld)
 
 
-def test_discrete_loop_against_a_numpy_sampled_data_loop():
+def test_discrete_loop_against_a_numpy_sampled_data_loop(thesis_plant, thesis_design):
     # Step disturbance (constant: hold and linear interpolation agree), controller every 2 steps.
-    plant, design = thesis_case()
+    plant, design = thesis_plant, thesis_design
     dt = TS / 2
     ctrl = ms.RuntimeController(plant, design, sample_time_s=TS, observer_factor=3.0)
     n = 4001
@@ -113,8 +104,8 @@ def test_discrete_loop_against_a_numpy_sampled_data_loop():
     assert np.abs(r.y - ys).max() < 1e-9 * np.abs(ys).max()
 
 
-def test_force_limits_and_reset():
-    plant, design = thesis_case()
+def test_force_limits_and_reset(thesis_plant, thesis_design):
+    plant, design = thesis_plant, thesis_design
     ctrl = ms.RuntimeController(plant, design, sample_time_s=TS, observer_factor=2.0, u_max_n=0.05)
     np.testing.assert_array_equal(ctrl.u_min_n, [-0.05])
     r = ms.simulate(plant, dt_s=TS, n_steps=5000, disturbances=[ms.Signal.sine(23.09, 5.0)], controller=ctrl, solver="exact")
@@ -130,8 +121,8 @@ def test_force_limits_and_reset():
     assert d["sample_time_s"] == TS and d["modes"] == [1] and len(d["Ad"]) == 2
 
 
-def test_runtime_bad_input():
-    plant, design = thesis_case()
+def test_runtime_bad_input(thesis_plant, thesis_design):
+    plant, design = thesis_plant, thesis_design
     ctrl = ms.RuntimeController(plant, design, sample_time_s=TS)
     with pytest.raises(ms.InputError, match="y"):
         ctrl.step([0.0, 1.0])

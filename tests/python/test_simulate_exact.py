@@ -11,7 +11,7 @@ import pytest
 import scipy.signal
 
 import modalspace as ms
-from test_simulate import numpy_closed_loop, thesis_case
+from test_simulate import numpy_closed_loop
 
 
 def chirp():
@@ -23,8 +23,8 @@ def err(a, ref):
 
 
 @pytest.mark.parametrize("with_observer", [True, False])
-def test_exact_matches_ode8_and_beats_rk4(with_observer):
-    _, plant, design, obs = thesis_case()
+def test_exact_matches_ode8_and_beats_rk4(with_observer, thesis_plant, thesis_design, thesis_observer):
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     dt, n = 1e-4, 20000
     kw = dict(disturbances=[chirp()], controller=design, observer=obs if with_observer else None)
     ref = ms.simulate(plant, dt_s=dt / 2, n_steps=2 * n, decimation=2, solver="ode8", **kw)
@@ -42,10 +42,10 @@ def test_exact_matches_ode8_and_beats_rk4(with_observer):
     assert err(r.y, ref.y) < 1e-3 * err(rk4.y, ref.y)
 
 
-def test_exact_against_scipy_lsim_with_sampled_input_and_decimation():
+def test_exact_against_scipy_lsim_with_sampled_input_and_decimation(thesis_plant, thesis_design, thesis_observer):
     # A sampled (linearly interpolated) input is within the quadratic hold,
     # so "exact" and lsim's FOH solve the same problem; both exact up to rounding.
-    _, plant, design, obs = thesis_case()
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     dt, n, dec = 1e-4, 10001, 4
     t = np.arange(n) * dt
     w = np.sin(2 * np.pi * (10 * t + 0.5 * (40 - 10) / 2.0 * t * t))
@@ -58,8 +58,8 @@ def test_exact_against_scipy_lsim_with_sampled_input_and_decimation():
     assert err(r.y[:, 0], y_ref[::dec]) < 1e-11  # measured 1.6e-14
 
 
-def test_exact_refuses_what_is_not_lti():
-    beam, plant, design, obs = thesis_case()
+def test_exact_refuses_what_is_not_lti(thesis_beam, thesis_plant, thesis_design, thesis_observer):
+    beam, plant, design, obs = thesis_beam, thesis_plant, thesis_design, thesis_observer
     base = dict(dt_s=1e-4, n_steps=10, controller=design, observer=obs, solver="exact")
     with pytest.raises(ms.InputError, match="actuator_noise_n"):
         ms.simulate(plant, actuator_noise_n=0.1, **base)
