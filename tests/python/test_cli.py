@@ -1,5 +1,6 @@
 """The modalspace command installed by `pip install .`."""
 
+import re
 import shutil
 import subprocess
 import sys
@@ -19,13 +20,19 @@ def test_run_prints_the_thesis_case():
     assert "actuator@11 cannot act on mode 2" in p.stdout
     perf = [l for l in p.stdout.splitlines() if l.strip().startswith("imsc-pole-placement") and "1: " in l]
     assert perf, p.stdout
-    assert float(perf[-1].split("1: ")[1].split()[0]) >= 30.0
+    # The thesis: > 30 dB. Measured +33.0 dB (chirp run, printed to 0.1 dB);
+    # bound 0.5 dB below (was 30).
+    assert float(perf[-1].split("1: ")[1].split()[0]) >= 32.5
 
 
 def test_check_reports_spillover_verdicts():
     p = run("check", "--example", "ssb-modes12")
     assert p.returncode == 0, p.stderr
-    assert "coupled-pole-placement" in p.stdout and "stable" in p.stdout
+    # The verdict word of each closed-loop line, exactly ("stable" in
+    # p.stdout would also accept "unstable").
+    verdicts = re.findall(r"^\s+(\S.*?)\s+(\S+)\s+largest real part", p.stdout, flags=re.M)
+    assert verdicts == [("coupled-pole-placement zeta=0.7071", "stable")], p.stdout
+    assert not re.search(r"\bunstable\b", p.stdout, flags=re.I), p.stdout
 
 
 def test_no_argument_runs_the_default_case():
@@ -52,7 +59,8 @@ def test_json_summary_and_output_folder(tmp_path):
     s = json.loads(p.stdout)
     assert s["all_stable"]
     red = {r["mode"]: r["reduction_db"] for r in s["designs"][0]["reductions"]}
-    assert red[1] >= 20.0 and red[2] >= 20.0
+    # Measured 34.40 and 23.95 dB; bounds about 0.4 dB below (were 20, 20).
+    assert red[1] >= 34.0 and red[2] >= 23.5
     assert json.loads((out / "summary.json").read_text()) == s
     import numpy as np
 

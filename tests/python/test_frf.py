@@ -15,14 +15,6 @@ ZD = 1 / np.sqrt(2)
 F = np.linspace(1.0, 1000.0, 1000)
 
 
-def thesis_case():
-    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
-    plant = beam.state_space(
-        actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")]
-    )
-    return plant
-
-
 def resolvent(a, b, c, d, f_hz):
     n = a.shape[0]
     return np.array([c @ np.linalg.solve(2j * np.pi * f * np.eye(n) - a, b) + d for f in f_hz])
@@ -42,22 +34,22 @@ def rel_err(h, ref):
     return float(np.max(np.abs(h - ref) / np.abs(ref)))
 
 
-def test_open_loop_against_the_resolvent():
-    p = thesis_case()
+def test_open_loop_against_the_resolvent(thesis_plant, thesis_beam):
+    p = thesis_plant
     for which, b, d in [("disturbance", p.B_w, p.D_w), ("control", p.B, p.D)]:
         h = ms.frf(p, F, input=which)
         assert h.response.shape == (1000, 1, 1) and h.response.dtype == np.complex128
         assert rel_err(h.response, resolvent(p.A, b, p.C, d, F)) < 1e-9
     # Acceleration sensors carry a feedthrough D.
-    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
+    beam = thesis_beam
     q = beam.state_space(actuators=[(11, "y")], sensors=[(10, "y", "acceleration"), (3, "y", "velocity")])
     h = ms.frf(q, F, input="control")
     assert h.response.shape == (1000, 2, 1)
     assert rel_err(h.response, resolvent(q.A, q.B, q.C, q.D, F)) < 1e-9
 
 
-def test_closed_loop_against_python_control():
-    p = thesis_case()
+def test_closed_loop_against_python_control(thesis_plant):
+    p = thesis_plant
     design = ms.imsc_pole_placement(p, [1], damping=ZD)
     obs = ms.luenberger(p, [1], factor=2.0)
     a, b, c = numpy_observer_loop(p, design.K, obs.L, [1])
@@ -75,8 +67,8 @@ def test_closed_loop_against_python_control():
     assert rel_err(ms.frf(p, F, controller=design, observer=obs, output="actuators").response[:, 0, 0], ref_u) < 1e-7
 
 
-def test_true_state_loop_from_the_control_input():
-    p = thesis_case()
+def test_true_state_loop_from_the_control_input(thesis_plant):
+    p = thesis_plant
     fb = ms.coupled_lqr(p, [1, 2], R=1e-3)
     k_full = np.zeros((1, 12))
     k_full[0, [0, 1, 6, 7]] = fb.K[0]
@@ -86,24 +78,27 @@ def test_true_state_loop_from_the_control_input():
     assert rel_err(h.response, ref) < 1e-9
 
 
-def test_thesis_5221_resonance_drops():
+def test_thesis_5221_resonance_drops(thesis_plant):
     # Mode 1 (23.09 Hz) drops > 30 dB with pole placement and > 20 dB with
     # optimal IMSC (R = 1e-3); mode 2 (92.35 Hz) unchanged.
-    p = thesis_case()
+    p = thesis_plant
     obs = ms.luenberger(p, [1], factor=2.0)
     f = np.array([23.088, 92.354])
     open_ = ms.frf(p, f).magnitude_db[:, 0, 0]
+    # Measured drops at 23.088 Hz: 36.03 dB and 23.64 dB; bounds about
+    # 0.5 dB below (were the thesis's 30 and 20). Mode 2 measured -0.24 and
+    # -0.01 dB, within the 0.5 dB kept.
     for design, need in [
-        (ms.imsc_pole_placement(p, [1], damping=ZD), 30.0),
-        (ms.imsc_optimal(p, [1], R=1e-3), 20.0),
+        (ms.imsc_pole_placement(p, [1], damping=ZD), 35.5),
+        (ms.imsc_optimal(p, [1], R=1e-3), 23.0),
     ]:
         closed = ms.frf(p, f, controller=design, observer=obs).magnitude_db[:, 0, 0]
-        assert open_[0] - closed[0] > need
+        assert open_[0] - closed[0] > need, open_[0] - closed[0]
         assert abs(open_[1] - closed[1]) < 0.5
 
 
-def test_magnitude_and_phase_match_python_control():
-    p = thesis_case()
+def test_magnitude_and_phase_match_python_control(thesis_plant):
+    p = thesis_plant
     h = ms.frf(p, F)
     sys = control.ss(p.A, p.B_w, p.C, p.D_w)
     resp = control.frequency_response(sys, 2 * np.pi * F)
@@ -115,8 +110,8 @@ def test_magnitude_and_phase_match_python_control():
     assert h.input_names == p.disturbance_names and h.output_names == p.sensor_names
 
 
-def test_frf_bad_input():
-    p = thesis_case()
+def test_frf_bad_input(thesis_plant):
+    p = thesis_plant
     design = ms.imsc_pole_placement(p, [1], damping=ZD)
     with pytest.raises(ms.InputError, match="frequencies_hz"):
         ms.frf(p, [])
@@ -156,8 +151,8 @@ def test_frf_bad_input():
         ms.frf((np.eye(2) * 1j, np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1))), F)
 
 
-def test_fortran_order_and_int_arrays_are_accepted():
-    p = thesis_case()
+def test_fortran_order_and_int_arrays_are_accepted(thesis_plant):
+    p = thesis_plant
     a, b, c, d = p.A, p.B_w, p.C, p.D_w
     h = ms.frf((a, b, c, d), F[:50]).response
     hf = ms.frf((np.asfortranarray(a), np.asfortranarray(b), np.asfortranarray(c), d.astype(int)), F[:50]).response

@@ -17,7 +17,10 @@ def test_lsim_matches_scipy_lsim_on_the_thesis_beam():
     t = np.arange(0, 0.2, 1e-4)
     u = np.sin(2 * np.pi * 50 * t)
     _, y_ref, _ = scipy.signal.lsim((p.A, p.B, p.C, p.D), u, t)
-    for method, tol in [("foh", 1e-9), ("ode8", 1e-9), ("rk4", 1e-6), ("ode5", 1e-7)]:
+    # Measured (relative to the peak): foh 8.1e-12, ode8 7.0e-14, rk4 2.7e-7,
+    # ode5 3.2e-9. Bounds about 10x those (were 1e-9, 1e-9, -, 1e-7; rk4's
+    # 1e-6 is within 4x already).
+    for method, tol in [("foh", 1e-10), ("ode8", 1e-12), ("rk4", 1e-6), ("ode5", 3e-8)]:
         y, x = ms.lsim(p.A, p.B, p.C, p.D, u, t, method=method)
         assert y.shape == (len(t), 1) and x.shape == (len(t), 10)
         err = np.abs(y[:, 0] - y_ref).max() / np.abs(y_ref).max()

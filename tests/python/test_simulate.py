@@ -15,20 +15,6 @@ import scipy.signal
 
 import modalspace as ms
 
-ZD = 1 / np.sqrt(2)
-
-
-def thesis_case():
-    """Thesis 5.2.2.1: 6 modes, 1 % damping, disturbance node 6, sensor node 10, actuator node 11."""
-    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
-    plant = beam.state_space(
-        actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")]
-    )
-    design = ms.imsc_pole_placement(plant, [1], damping=ZD)
-    obs = ms.luenberger(plant, [1], factor=2.0)
-    return beam, plant, design, obs
-
-
 def numpy_closed_loop(plant, design, obs):
     """[x; x_hat]' = A_cl [x; x_hat] + B_cl w, y = C x (displacement sensor, D = 0)."""
     a, b, c, bw = plant.A, plant.B, plant.C, plant.B_w
@@ -42,8 +28,8 @@ def numpy_closed_loop(plant, design, obs):
     return a_cl, b_cl, c_cl, n
 
 
-def test_observer_loop_matches_scipy_lsim_on_the_thesis_case():
-    _, plant, design, obs = thesis_case()
+def test_observer_loop_matches_scipy_lsim_on_the_thesis_case(thesis_plant, thesis_design, thesis_observer):
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     dt, n = 1e-4, 20001
     t = np.arange(n) * dt
     # A chirp across mode 1 (23 Hz), sampled: both sides interpolate it linearly.
@@ -65,8 +51,8 @@ def test_observer_loop_matches_scipy_lsim_on_the_thesis_case():
         assert np.abs(r.x_hat - x_ref[:, nx:]).max() / np.abs(x_ref[:, nx:]).max() < tol, solver
 
 
-def test_true_state_feedback_matches_lsim():
-    _, plant, design, _ = thesis_case()
+def test_true_state_feedback_matches_lsim(thesis_plant, thesis_design):
+    plant, design = thesis_plant, thesis_design
     dt, n = 1e-4, 5001
     t = np.arange(n) * dt
     a = plant.A.copy()
@@ -119,10 +105,10 @@ def test_signals_match_their_formulas():
     np.testing.assert_allclose(s([0.0, 0.25, 0.75, 1.0, 7.0]), [0.0, 0.5, 2.5, 4.0, 4.0], atol=1e-15)
 
 
-def test_thesis_chirp_resonance_drop():
+def test_thesis_chirp_resonance_drop(thesis_plant, thesis_design, thesis_observer):
     # Thesis 5.2.2.1: chirp 2-100 Hz over 100 s at 10 kHz; the mode-1
     # resonance drops > 30 dB with pole placement and mode 2 (92 Hz) stays.
-    _, plant, design, obs = thesis_case()
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     chirp = [ms.Signal.chirp(2.0, 100.0, 100.0)]
     kw = dict(dt_s=1e-4, n_steps=1_000_001, disturbances=chirp, solver="rk4", keep_states=False)
     open_ = ms.simulate(plant, **kw)
@@ -135,12 +121,13 @@ def test_thesis_chirp_resonance_drop():
 
     drop1 = 20 * np.log10(peak(open_, 18, 30) / peak(closed, 18, 30))
     drop2 = 20 * np.log10(peak(open_, 85, 99) / peak(closed, 85, 99))
-    assert drop1 > 30, drop1
+    # The thesis: > 30 dB. Measured 32.50 dB; bound 0.5 dB below (was 30).
+    assert drop1 > 32.0, drop1
     assert abs(drop2) < 1.0, drop2
 
 
-def test_noise_is_seeded_and_has_the_requested_size():
-    _, plant, design, obs = thesis_case()
+def test_noise_is_seeded_and_has_the_requested_size(thesis_plant, thesis_design, thesis_observer):
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     kw = dict(dt_s=1e-4, n_steps=20000, controller=design, observer=obs, sensor_noise=1e-6, actuator_noise_n=0.1)
     a = ms.simulate(plant, seed=7, **kw)
     b = ms.simulate(plant, seed=7, **kw)
@@ -153,8 +140,8 @@ def test_noise_is_seeded_and_has_the_requested_size():
     assert abs(o.y.mean()) < 5 * 1e-6 / np.sqrt(20000)
 
 
-def test_decimation_keeps_every_kth_step_and_to_dict():
-    _, plant, design, obs = thesis_case()
+def test_decimation_keeps_every_kth_step_and_to_dict(thesis_plant, thesis_design, thesis_observer):
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     full = ms.simulate(plant, dt_s=1e-4, n_steps=101, disturbances=[ms.Signal.step()], controller=design, observer=obs)
     dec = ms.simulate(
         plant, dt_s=1e-4, n_steps=101, disturbances=[ms.Signal.step()], controller=design, observer=obs, decimation=10
@@ -166,8 +153,8 @@ def test_decimation_keeps_every_kth_step_and_to_dict():
     assert d["mode_numbers"] == [1, 2, 3, 4, 5, 6]
 
 
-def test_force_limits_saturate_a_continuous_controller():
-    _, plant, design, obs = thesis_case()
+def test_force_limits_saturate_a_continuous_controller(thesis_plant, thesis_design, thesis_observer):
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     kw = dict(dt_s=1e-4, n_steps=2000, disturbances=[ms.Signal.sine(23.09, 10.0)], controller=design, observer=obs)
     free = ms.simulate(plant, **kw)
     lim = 0.3 * np.abs(free.u).max()
@@ -176,8 +163,8 @@ def test_force_limits_saturate_a_continuous_controller():
     assert np.isclose(np.abs(sat.u).max(), lim)
 
 
-def test_the_gil_is_released_during_a_run():
-    _, plant, design, obs = thesis_case()
+def test_the_gil_is_released_during_a_run(thesis_plant, thesis_design, thesis_observer):
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     started = threading.Event()
     out = {}
 
@@ -196,8 +183,8 @@ def test_the_gil_is_released_during_a_run():
     assert count > 10_000
 
 
-def test_simulate_bad_input():
-    _, plant, design, obs = thesis_case()
+def test_simulate_bad_input(thesis_plant, thesis_design, thesis_observer):
+    plant, design, obs = thesis_plant, thesis_design, thesis_observer
     with pytest.raises(ms.InputError, match="dt_s"):
         ms.simulate(plant, dt_s=float("nan"), n_steps=10)
     with pytest.raises(ms.InputError, match="dt_s"):
@@ -253,8 +240,8 @@ def test_simulate_bad_input():
         ms.Signal.sampled(np.zeros((2, 2)), 0.1)
 
 
-def test_extra_outputs_at_user_nodes():
-    beam, plant, design, obs = thesis_case()
+def test_extra_outputs_at_user_nodes(thesis_beam, thesis_plant, thesis_design, thesis_observer):
+    beam, plant, design, obs = thesis_beam, thesis_plant, thesis_design, thesis_observer
     r = ms.simulate(
         plant, dt_s=1e-4, n_steps=2000, disturbances=[ms.Signal.step()], controller=design, observer=obs,
         outputs=[(10, "y", "displacement"), (7, "y", "velocity")], model=beam,
