@@ -32,15 +32,8 @@ fn nodes() -> usize {
 }
 
 fn model(n: usize) -> ModalModel {
-    let mut x: u64 = 0x2545_f491_4f6c_dd1d;
-    let shapes = (0..n * DOFS * MODES)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        })
-        .collect();
+    let mut rng = modal_benches::rng::XorShift64(0x2545_f491_4f6c_dd1d);
+    let shapes = (0..n * DOFS * MODES).map(|_| rng.symmetric()).collect();
     ModalModel::new(ModalData {
         frequencies_hz: (1..=MODES).map(|j| 3.7 * j as f64 * j as f64).collect(),
         damping: vec![0.01],

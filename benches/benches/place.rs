@@ -10,25 +10,15 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use faer::{c64, Mat};
 use modal_core::design::place::place;
+use modal_benches::rng::Lcg;
 use std::hint::black_box;
 
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-}
 
 fn system(n: usize, m: usize, seed: u64) -> (Mat<f64>, Mat<f64>, Vec<c64>) {
     let mut rng = Lcg(seed);
     let scale = 1.0 / (n as f64).sqrt();
-    let a = Mat::from_fn(n, n, |_, _| rng.next() * scale);
-    let b = Mat::from_fn(n, m, |_, _| rng.next());
+    let a = Mat::from_fn(n, n, |_, _| rng.symmetric() * scale);
+    let b = Mat::from_fn(n, m, |_, _| rng.symmetric());
     let poles = a
         .eigenvalues()
         .expect("eigenvalues of a finite matrix")

@@ -9,15 +9,8 @@ use std::hint::black_box;
 
 fn big_model() -> ModalModel {
     let (n_nodes, m) = (100_000usize, 50usize);
-    let mut state = 0x2545f4914f6cdd1du64;
-    let shapes = (0..n_nodes * 6 * m)
-        .map(|_| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        })
-        .collect();
+    let mut rng = modal_benches::rng::XorShift64(0x2545f4914f6cdd1d);
+    let shapes = (0..n_nodes * 6 * m).map(|_| rng.centred()).collect();
     ModalModel::new(ModalData {
         frequencies_hz: (1..=m).map(|r| 10.0 * r as f64).collect(),
         damping: vec![0.02],

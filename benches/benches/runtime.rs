@@ -7,13 +7,8 @@ use std::hint::black_box;
 
 /// A stable, dense controller with deterministic entries.
 fn controller<T: Float, const NX: usize, const NY: usize, const NU: usize>() -> ModalController<T, NX, NY, NU> {
-    let mut s = 0x9e3779b97f4a7c15u64;
-    let mut r = move || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rng = modal_benches::rng::XorShift64(0x9e3779b97f4a7c15);
+    let mut r = move || rng.centred();
     let ad = core::array::from_fn(|i| {
         core::array::from_fn(|j| T::from_f64(if i == j { 0.9 } else { 0.1 * r() / NX as f64 }))
     });

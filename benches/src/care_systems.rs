@@ -27,17 +27,12 @@ pub fn modal_system(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
     (a, b, q, r)
 }
 
-/// Random system: `A = M / sqrt(n) - 1.5 I` with `M` from a fixed LCG in
-/// [-1, 1), `B` n x 3 from the same stream, `Q = I`, `R = I` (same generator
-/// as `benches/scipy_care.py`).
+/// Random system: `A = M / sqrt(n) - 1.5 I` with `M` from the shared LCG
+/// ([`crate::rng::Lcg`], seed 12345) in [-1, 1), `B` n x 3 from the same
+/// stream, `Q = I`, `R = I` (same generator as `benches/scipy_care.py`).
 pub fn random_system(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
-    let mut state: u64 = 12345;
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
+    let mut rng = crate::rng::Lcg(12345);
+    let mut next = move || rng.symmetric();
     let sc = 1.0 / (n as f64).sqrt();
     let a = Mat::from_fn(n, n, |i, j| next() * sc - if i == j { 1.5 } else { 0.0 });
     let b = Mat::from_fn(n, 3, |_, _| next());

@@ -14,16 +14,9 @@ use modal_core::sim::{
 };
 use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-}
+mod common;
+use common::rng::Lcg;
+
 
 fn objective(b: &Mat<f64>, x: &[f64], f: &[f64]) -> f64 {
     (0..b.nrows())
@@ -74,9 +67,9 @@ fn qp_matches_the_exhaustive_active_set_solution() {
     let mut worst: f64 = 0.0;
     for &(m, n) in &[(3usize, 2usize), (4, 3), (2, 2), (5, 3)] {
         for _ in 0..20 {
-            let b = Mat::from_fn(m, n, |_, _| rng.next());
-            let f: Vec<f64> = (0..m).map(|_| 3.0 * rng.next()).collect();
-            let lim: Vec<f64> = (0..n).map(|_| 0.2 + rng.next().abs()).collect();
+            let b = Mat::from_fn(m, n, |_, _| rng.symmetric());
+            let f: Vec<f64> = (0..m).map(|_| 3.0 * rng.symmetric()).collect();
+            let lim: Vec<f64> = (0..n).map(|_| 0.2 + rng.symmetric().abs()).collect();
             let mut qp = Allocator::new(&b, &lim, AllocationMethod::ConstrainedQp).unwrap();
             let mut x = vec![0.0; n];
             qp.allocate(&f, &mut x).unwrap();
@@ -147,8 +140,8 @@ fn loose_limits_give_the_pseudo_inverse() {
     let mut rng = Lcg(11);
     // Over- and under-actuated (minimum-norm) cases.
     for &(m, n) in &[(3usize, 2usize), (2, 4), (3, 3)] {
-        let b = Mat::from_fn(m, n, |_, _| rng.next());
-        let f: Vec<f64> = (0..m).map(|_| rng.next()).collect();
+        let b = Mat::from_fn(m, n, |_, _| rng.symmetric());
+        let f: Vec<f64> = (0..m).map(|_| rng.symmetric()).collect();
         let mut qp = Allocator::new(&b, &[1e6], AllocationMethod::ConstrainedQp).unwrap();
         let mut ps = Allocator::new(&b, &[1e6], AllocationMethod::PseudoInverseSaturation).unwrap();
         let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);

@@ -8,19 +8,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use modal_core::io::{csv, json, npz, uff};
 use modal_core::model::{Dof, ModalData, ModalModel};
 
-struct Rng(u64);
+mod common;
+use common::rng::XorShift64;
 
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
 
 const TOKENS: [&[u8]; 12] = [
     b"    -1\n",
@@ -37,7 +27,7 @@ const TOKENS: [&[u8]; 12] = [
     b"'shape': (99999999999, 99999999999)",
 ];
 
-fn mutate(rng: &mut Rng, input: &[u8]) -> Vec<u8> {
+fn mutate(rng: &mut XorShift64, input: &[u8]) -> Vec<u8> {
     let mut v = input.to_vec();
     for _ in 0..1 + rng.below(4) {
         let n = v.len();
@@ -48,7 +38,7 @@ fn mutate(rng: &mut Rng, input: &[u8]) -> Vec<u8> {
             }
             1 => {
                 let i = rng.below(n + 1);
-                v.insert(i, rng.next() as u8);
+                v.insert(i, rng.next_u64() as u8);
             }
             2 if n > 0 => {
                 let i = rng.below(n);
@@ -134,7 +124,7 @@ fn seeds() -> Vec<Vec<u8>> {
 #[test]
 fn mutated_files_never_panic_any_reader() {
     let seeds = seeds();
-    let mut rng = Rng(0x5eed_1234_abcd_ef01);
+    let mut rng = XorShift64(0x5eed_1234_abcd_ef01);
     let mut runs = 0;
     for round in 0..1000 {
         for (s, seed) in seeds.iter().enumerate() {
@@ -162,7 +152,7 @@ fn mutated_npy_members_never_panic() {
         std::io::Read::read_to_end(&mut f, &mut b).unwrap();
         members.push((f.name().to_string(), b));
     }
-    let mut rng = Rng(0xfeed_beef_0bad_cafe);
+    let mut rng = XorShift64(0xfeed_beef_0bad_cafe);
     for round in 0..1500 {
         let victim = rng.below(members.len());
         let mut out = zip::ZipWriter::new(Cursor::new(Vec::new()));

@@ -21,6 +21,9 @@ use modal_core::io::read_model;
 use modal_core::io::uff::{read_uff, write_uff};
 use modal_core::model::{Dof, ModalData, ModalModel};
 
+mod common;
+use common::rng::XorShift64;
+
 struct Counting;
 
 static LIVE: AtomicUsize = AtomicUsize::new(0);
@@ -78,15 +81,8 @@ fn file(n: usize) -> PathBuf {
     if path.exists() {
         return path;
     }
-    let mut x: u64 = 0x2545_f491_4f6c_dd1d;
-    let shapes = (0..n * DOFS * MODES)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        })
-        .collect();
+    let mut rng = XorShift64(0x2545_f491_4f6c_dd1d);
+    let shapes = (0..n * DOFS * MODES).map(|_| rng.symmetric()).collect();
     let model = ModalModel::new(ModalData {
         frequencies_hz: (1..=MODES).map(|j| 3.7 * (j * j) as f64).collect(),
         damping: vec![0.01],

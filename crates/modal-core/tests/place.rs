@@ -10,6 +10,9 @@ use modal_core::design::place::{
 };
 use std::f64::consts::PI;
 
+mod common;
+use common::rng::Lcg;
+
 fn c(re: f64, im: f64) -> c64 {
     c64::new(re, im)
 }
@@ -18,27 +21,24 @@ fn real(poles: &[f64]) -> Vec<c64> {
     poles.iter().map(|&p| c(p, 0.0)).collect()
 }
 
-/// Minimal 64-bit LCG (Knuth's MMIX constants), uniform in [-1, 1).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-    fn mat(&mut self, rows: usize, cols: usize) -> Mat<f64> {
-        Mat::from_fn(rows, cols, |_, _| self.next())
-    }
+/// Random systems from the shared test LCG (Knuth's MMIX constants,
+/// uniform in [-1, 1)): the same streams as this file's former own copy.
+trait RandomSystem {
+    fn mat(&mut self, rows: usize, cols: usize) -> Mat<f64>;
     /// `n` stable poles, about half of them in complex pairs.
+    fn poles(&mut self, n: usize) -> Vec<c64>;
+}
+
+impl RandomSystem for Lcg {
+    fn mat(&mut self, rows: usize, cols: usize) -> Mat<f64> {
+        Mat::from_fn(rows, cols, |_, _| self.symmetric())
+    }
     fn poles(&mut self, n: usize) -> Vec<c64> {
         let mut out = Vec::with_capacity(n);
         while out.len() < n {
-            let re = -0.5 - 2.5 * (self.next() + 1.0) / 2.0;
-            if n - out.len() >= 2 && self.next() > 0.0 {
-                let im = 0.5 + 2.5 * (self.next() + 1.0) / 2.0;
+            let re = -0.5 - 2.5 * (self.symmetric() + 1.0) / 2.0;
+            if n - out.len() >= 2 && self.symmetric() > 0.0 {
+                let im = 0.5 + 2.5 * (self.symmetric() + 1.0) / 2.0;
                 out.push(c(re, im));
                 out.push(c(re, -im));
             } else {

@@ -5,6 +5,9 @@
 // Each test crate uses a subset of these helpers.
 #![allow(dead_code)]
 
+/// The one test random generator (also used by the benchmarks).
+pub mod rng;
+
 use faer::Mat;
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::observer::luenberger;
