@@ -2,10 +2,9 @@
 
 The matrices are the ones modalspace assembles (IMSC pole placement of mode 1
 of the simply supported beam, Luenberger observer on all 6 modes at 5x,
-24 states), dumped by the Rust test
-`dump_the_thesis_closed_loop_for_the_python_peers` (crates/modal-core/tests/frf.rs):
+24 states), written by the example `frf_dump` (benches/examples/frf_dump.rs):
 
-    cargo test -p modal-core --test frf dump
+    cargo run --release -p modal-benches --example frf_dump   # writes target/tmp/frf_5221_closed_loop.txt
     python3 benches/frf_peers.py [target/tmp/frf_5221_closed_loop.txt]
 
 Prints the median time of `control.frequency_response(sys, omega)` at 1000

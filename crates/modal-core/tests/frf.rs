@@ -462,26 +462,6 @@ fn closed_loop_frf_to_actuators_and_magnitude() {
     assert_eq!(y.magnitude_db(0, 0)[1], magnitude_db(y.at(1)[(0, 0)]));
 }
 
-/// Writes the 5.2.2.1 closed loop (a, b_w, c_y, d_y) to
-/// `target/tmp/frf_5221_closed_loop.txt` for `benches/frf_peers.py`: per
-/// matrix a line `name rows cols` then its rows, full precision.
-#[test]
-fn dump_the_thesis_closed_loop_for_the_python_peers() {
-    let model = beam();
-    let plant = plant_5221(&model);
-    let cl = closed_loop_5221(&plant);
-    let mut out = String::new();
-    for (name, m) in [("a", &cl.a), ("b_w", &cl.b_w), ("c_y", &cl.c_y), ("d_y", &cl.d_y)] {
-        out += &format!("{name} {} {}\n", m.nrows(), m.ncols());
-        for i in 0..m.nrows() {
-            let row: Vec<String> = (0..m.ncols()).map(|j| format!("{:.17e}", m[(i, j)])).collect();
-            out += &(row.join(" ") + "\n");
-        }
-    }
-    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("frf_5221_closed_loop.txt");
-    std::fs::write(&path, out).unwrap();
-}
-
 #[test]
 fn structured_loop_frf_matches_the_dense_resolvent() {
     let model = beam();
