@@ -2,15 +2,16 @@
 //! model of a three-panel aluminium bracket (tests/fixtures/bracket). The
 //! modal response computed here from the frd modes (all 10, 2 % damping)
 //! must reproduce CalculiX's own *MODAL DYNAMIC time histories at the two
-//! sensor nodes within 0.5 % of each signal's peak, for a 1 N step and a
-//! 1 N 10 Hz sine.
+//! sensor nodes, for a 1 N step and a 1 N 10 Hz sine, within about 10x the
+//! measured error of each signal's peak (0.003 % for the step, 0.02 % for
+//! the sine; see the tests).
 //!
 //! Two computations of ours: the project's state-space plant
 //! ([`ModalPlant`], force at the load node as actuator, displacement
 //! sensors) run by [`lsim`] (first-order hold, at CalculiX's 0.1 ms step),
 //! and, per mode r with p_r = F phi_f,r, eta'' + 2 zeta w eta' + w^2 eta =
-//! p_r u(t) from rest in closed form, y = sum_r phi_s,r eta_r. Both must
-//! be within 0.5 % of the CalculiX peak.
+//! p_r u(t) from rest in closed form, y = sum_r phi_s,r eta_r. Both are
+//! held to the same bound.
 
 use faer::Mat;
 use modal_core::io::calculix;
@@ -211,7 +212,9 @@ fn step_response_matches_calculix_modal_dynamic() {
         "step: max error of plant + lsim {:.5} % (FLANGE_TIP y), {:.5} % (UPRIGHT_MID x) of peak; closed form {:.5} %, {:.5} %",
         e[0], e[1], e[2], e[3]
     );
-    assert!(e.iter().all(|&x| x < 0.5), "{e:?}");
+    // Measured: 0.00004 %, 0.00026 %, 0.00004 %, 0.00026 % of the peak
+    // (largest 0.00026 %); the bound 0.003 % is about 10x that (was 0.5 %).
+    assert!(e.iter().all(|&x| x < 0.003), "{e:?}");
 }
 
 #[test]
@@ -230,5 +233,7 @@ fn sine_response_matches_calculix_modal_dynamic() {
         "10 Hz sine: max error of plant + lsim {:.5} % (FLANGE_TIP y), {:.5} % (UPRIGHT_MID x) of peak; closed form {:.5} %, {:.5} %",
         e[0], e[1], e[2], e[3]
     );
-    assert!(e.iter().all(|&x| x < 0.5), "{e:?}");
+    // Measured: 0.00158 %, 0.00120 %, 0.00189 %, 0.00153 % of the peak
+    // (largest 0.00189 %); the bound 0.02 % is about 10x that (was 0.5 %).
+    assert!(e.iter().all(|&x| x < 0.02), "{e:?}");
 }

@@ -419,7 +419,8 @@ fn chirp_fft_estimate_matches_the_exact_frf_away_from_resonances() {
     assert_eq!(est.n_segments, 1);
     let (err, at) = max_db_error(&plant, &est.frequencies_hz, &est.h1_db());
     println!("single FFT: max error {err:.4} dB at {at:.2} Hz");
-    assert!(err < 1.0, "single FFT: {err} dB at {at} Hz");
+    // Measured 0.0252 dB (at 83.10 Hz); 0.25 dB is about 10x (was 1 dB).
+    assert!(err < 0.25, "single FFT: {err} dB at {at} Hz");
     // Welch: 4 s Hann segments, 50 % overlap.
     let opts = WelchOptions {
         segment_len: Some(8000),
@@ -475,9 +476,11 @@ fn structured_loop_frf_matches_the_dense_resolvent() {
     k6[(0, 6)] = design.k[(0, 1)];
     let freqs = logspace(1.0, 1000.0, 41);
     let modes6 = [1, 2, 3, 4, 5, 6];
-    for (name, modes, k, l) in [
-        ("observer on 6 modes", &modes6[..], &k6, Some(&obs.l)),
-        ("true-state mode 1", &modes6[..1], &design.k, None),
+    // Bounds about 10x the measured worst of the four responses (both were
+    // 1e-7): observer loop 6.0e-9, true-state loop 1.4e-13.
+    for (name, modes, k, l, tol) in [
+        ("observer on 6 modes", &modes6[..], &k6, Some(&obs.l), 6e-8),
+        ("true-state mode 1", &modes6[..1], &design.k, None, 1.5e-12),
     ] {
         let cl = closed_loop(&plant, modes, k, l).unwrap();
         let lf = LoopFrf::new(&plant, modes, k, l, &cl).unwrap();
@@ -511,7 +514,7 @@ fn structured_loop_frf_matches_the_dense_resolvent() {
             "{name}: y_w {:.1e} y_v {:.1e} u_w {:.1e} u_v {:.1e}",
             worst[0], worst[1], worst[2], worst[3]
         );
-        assert!(worst.iter().all(|&e| e < 1e-7), "{name}: {worst:?}");
+        assert!(worst.iter().all(|&e| e < tol), "{name}: {worst:?}");
     }
 }
 
@@ -600,6 +603,8 @@ fn structured_loop_frf_matches_the_dense_resolvent_mimo() {
             }
         }
         println!("MIMO {name}: worst {worst:.1e}");
-        assert!(worst < 1e-7, "MIMO {name}: {worst:e}");
+        // Measured 3.4e-13 (observer) and 8.3e-14 (true state); 3e-12 is
+        // about 10x the larger (was 1e-7).
+        assert!(worst < 3e-12, "MIMO {name}: {worst:e}");
     }
 }

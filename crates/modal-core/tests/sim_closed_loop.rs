@@ -122,13 +122,18 @@ fn identified_mode_1_damping_equals_the_design_with_a_continuous_observer() {
         let cl = closed_loop(&plant, modes, &k, Some(&obs.l)).unwrap();
         let near = cl.nearest_pole(c64::new(-ZETA_D * omega1, ZETA_D * omega1)).unwrap();
         println!(
-            "observer on {modes:?} at {factor}x: identified mode-1 damping {zeta:.6}, analysis {:.6}, design {ZETA_D:.6}",
-            near.damping
+            "observer on {modes:?} at {factor}x: identified mode-1 damping {zeta:.6}, analysis {:.6} (rel. {:.2e}), design {ZETA_D:.6} (rel. {:.2e})",
+            near.damping,
+            zeta / near.damping - 1.0,
+            zeta / ZETA_D - 1.0
         );
-        assert!((zeta / near.damping - 1.0).abs() < 1e-3, "{zeta} vs {}", near.damping);
+        // Measured relative differences 4.0e-6 (6 modes, 5x) and 8.8e-6
+        // (mode 1, 2x); 1e-4 is about 10x the larger (was 1e-3).
+        assert!((zeta / near.damping - 1.0).abs() < 1e-4, "{zeta} vs {}", near.damping);
         if modes.len() == 6 {
-            // No observation spillover: the design's damping, to 1 %.
-            assert!((zeta / ZETA_D - 1.0).abs() < 0.01, "{zeta}");
+            // No observation spillover: the design's damping. Measured 4.0e-6
+            // relative; 5e-5 is about 10x (was 1 %).
+            assert!((zeta / ZETA_D - 1.0).abs() < 5e-5, "{zeta}");
         }
     }
 }

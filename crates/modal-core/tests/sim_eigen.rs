@@ -81,7 +81,9 @@ fn chirp_and_sine_match_ode8_for_every_linear_law() {
             let e_ours = max_err_over_peak(&y, &reference);
             let e_rk4 = max_err_over_peak(&rk4, &reference);
             println!("signal {:?} law {which}: eigen {e_ours:.2e}, rk4 {e_rk4:.2e}", sig[0]);
-            assert!(e_ours < 1e-7, "law {which}: {e_ours:e}");
+            // Measured: chirp 1.9e-13 to 2.0e-13, 50 Hz sine 5.0e-10 to
+            // 9.6e-10 (largest); 1e-8 is about 10x that (was 1e-7).
+            assert!(e_ours < 1e-8, "law {which}: {e_ours:e}");
             assert!(e_ours < e_rk4, "law {which}: eigen {e_ours:e} vs rk4 {e_rk4:e}");
         }
     }
@@ -191,12 +193,14 @@ fn buffers_with_forces_and_states_match_ode8() {
             .flat_map(|r| r[off..off + m].to_vec())
             .collect()
     };
+    // Bounds about 10x the measured errors (were 1e-9, and 1e-10 for w):
+    // y 1.08e-12, u 1.22e-13, x 5.68e-12, x_hat 1.22e-13, w 2.09e-14.
     for (what, ours, reference, tol) in [
-        ("y", col(0, 1), rec.y.clone(), 1e-9),
-        ("u", col(1, nu), rec.u.clone(), 1e-9),
-        ("x", col(1 + nu, nz), rec.x.clone(), 1e-9),
-        ("x_hat", col(1 + nu + nz, 2), rec.x_hat.clone(), 1e-9),
-        ("w", w.clone(), rec.w.clone(), 1e-10),
+        ("y", col(0, 1), rec.y.clone(), 1e-11),
+        ("u", col(1, nu), rec.u.clone(), 1.2e-12),
+        ("x", col(1 + nu, nz), rec.x.clone(), 6e-11),
+        ("x_hat", col(1 + nu + nz, 2), rec.x_hat.clone(), 1.2e-12),
+        ("w", w.clone(), rec.w.clone(), 2e-13),
     ] {
         let e = max_err_over_peak(&ours, &reference);
         println!("{what}: {e:.2e}");

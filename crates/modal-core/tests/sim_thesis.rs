@@ -1,5 +1,6 @@
 //! Thesis 2.9-2.10 on the analytic simply supported beam: 5 modes, 5 %
-//! damping, force at x = 0.3 m (node 7), response at x = 0.5 m (node 11).
+//! damping, force at x = 0.3 m (node 7), response at x = 0.5 m (node 11)
+//! (tests/fixtures/thesis-figures.md section 1).
 
 use modal_core::model::{Dof, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
@@ -95,7 +96,10 @@ fn sine_response_matches_the_analytic_modal_solution() {
         let ode8 = sine_error(Method::DormandPrince8, f);
         println!("{f} Hz: RK4 {rk4:.2e}, ode8 {ode8:.2e} (relative to peak)");
         assert!(rk4 < 1e-6, "RK4 at {f} Hz: {rk4:e}");
-        assert!(ode8 < 1e-10, "ode8 at {f} Hz: {ode8:e}");
+        // ode8 measured 5.2e-15 (10 Hz) and 1.15e-14 (50 Hz): 1e-13 is
+        // about 10x the larger (was 1e-10). RK4 (measured 2.5e-8, 2.7e-7)
+        // keeps its 1e-6, already within 4x.
+        assert!(ode8 < 1e-13, "ode8 at {f} Hz: {ode8:e}");
     }
 }
 
