@@ -1,6 +1,6 @@
 """The Python first cut of the foundation: ModalModel, beams, state space.
 
-Oracles: the thesis figures (shared/reference/thesis-figures.md), closed
+Oracles: the thesis figures (tests/fixtures/thesis-figures.md), closed
 forms, and SciPy (scipy.signal) for the state-space interop.
 """
 

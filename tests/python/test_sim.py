@@ -1,4 +1,4 @@
-"""lsim against scipy.signal.lsim (oracle) and the thesis 2.9 closed form."""
+"""lsim against scipy.signal.lsim (oracle) and the thesis 2.9 closed form (tests/fixtures/thesis-figures.md section 1)."""
 
 import numpy as np
 import pytest

@@ -68,8 +68,9 @@ def test_true_state_feedback_matches_lsim(thesis_plant, thesis_design):
 
 
 def test_static_deflection_of_the_thesis_beam():
-    # Reference figures 1: 1 N step at x = 0.3 m (node 7), response at 0.5 m
-    # (node 11), 5 modes: modal sum 2.82849e-5 m; analytic -2.8286e-5 m.
+    # Reference figures section 1 (tests/fixtures/thesis-figures.md): 1 N
+    # step at x = 0.3 m (node 7), response at 0.5 m (node 11), 5 modes:
+    # modal sum 2.82849e-5 m; analytic -2.8286e-5 m.
     beam = ms.simply_supported_beam(n_modes=5, damping=0.05)
     p = beam.state_space(disturbances=[(7, "y")], sensors=[(11, "y", "displacement")])
     r = ms.simulate(p, dt_s=1e-4, duration_s=3.0, disturbances=[ms.Signal.step(1.0)], solver="exact")

@@ -1,5 +1,5 @@
 //! IMSC, observers and the closed loop with spillover on the thesis beam
-//! (thesis ch. 4-5; shared/reference/thesis-figures.md sections 3-4).
+//! (thesis ch. 4-5; tests/fixtures/thesis-figures.md sections 3-4).
 
 use faer::c64;
 use modal_core::analysis::closed_loop::closed_loop;

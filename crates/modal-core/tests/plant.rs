@@ -1,5 +1,6 @@
 //! Modal state-space assembly against thesis section 3.6 and the static
-//! deflection of a simply supported beam (thesis-figures.md sections 1-2).
+//! deflection of a simply supported beam (tests/fixtures/thesis-figures.md
+//! sections 1-2).
 
 use faer::Mat;
 use modal_core::model::{Dof, ModalData, ModalModel, ModelError};

@@ -1,5 +1,5 @@
 //! Built-in beams against the thesis tables and closed forms
-//! (reference: shared/reference/thesis-figures.md section 1).
+//! (reference: tests/fixtures/thesis-figures.md section 1).
 
 use modal_core::model::Dof;
 use modal_core::structures::*;
