@@ -9,10 +9,9 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use faer::{c64, Mat};
-use modal_core::design::place::place;
 use modal_benches::rng::Lcg;
+use modal_core::design::place::place;
 use std::hint::black_box;
-
 
 fn system(n: usize, m: usize, seed: u64) -> (Mat<f64>, Mat<f64>, Vec<c64>) {
     let mut rng = Lcg(seed);

@@ -17,7 +17,6 @@ use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 mod common;
 use common::rng::Lcg;
 
-
 fn objective(b: &Mat<f64>, x: &[f64], f: &[f64]) -> f64 {
     (0..b.nrows())
         .map(|i| ((0..b.ncols()).map(|j| b[(i, j)] * x[j]).sum::<f64>() - f[i]).powi(2))

@@ -11,7 +11,6 @@ use modal_core::model::{Dof, ModalData, ModalModel};
 mod common;
 use common::rng::XorShift64;
 
-
 const TOKENS: [&[u8]; 12] = [
     b"    -1\n",
     b"nan",
