@@ -26,6 +26,36 @@ fn reduction(stdout: &str, controller: &str, mode: u32) -> f64 {
     line[at..].split_whitespace().next().unwrap().parse().unwrap()
 }
 
+/// Whether `word` occurs in `text` as a whole word (delimited by anything
+/// but letters, digits and `_`): "stable" is not found in "unstable".
+fn has_word(text: &str, word: &str) -> bool {
+    text.split(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .any(|w| w == word)
+}
+
+/// The closed-loop verdicts of `modalspace check`, one per line
+/// "  LABEL  VERDICT  largest real part ...": (label, verdict word).
+fn verdicts(stdout: &str) -> Vec<(String, String)> {
+    stdout
+        .lines()
+        .filter_map(|l| {
+            let (head, _) = l.split_once(" largest real part ")?;
+            let mut words: Vec<&str> = head.split_whitespace().collect();
+            let verdict = words.pop()?.to_string();
+            Some((words.join(" "), verdict))
+        })
+        .collect()
+}
+
+/// Asserts that every closed loop `modalspace check` lists is exactly
+/// "stable" (and that there are `n` of them), with no "unstable" anywhere.
+fn assert_all_stable(stdout: &str, n: usize) {
+    let v = verdicts(stdout);
+    assert_eq!(v.len(), n, "{v:?}\n{stdout}");
+    assert!(v.iter().all(|(_, w)| w == "stable"), "{v:?}");
+    assert!(!has_word(&stdout.to_lowercase(), "unstable"), "{stdout}");
+}
+
 fn write_case(name: &str, text: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("modalspace-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -64,8 +94,11 @@ type = "imsc-pole-placement"
 fn default_run_reproduces_thesis_5_2_2_1() {
     let (code, out, err) = modalspace(&["run"]);
     assert_eq!(code, 0, "{err}");
-    assert!(reduction(&out, "imsc-pole-placement", 1) >= 30.0, "{out}");
-    assert!(reduction(&out, "imsc-optimal", 1) >= 20.0, "{out}");
+    // The thesis: > 30 dB (pole placement) and > 20 dB (optimal). Measured
+    // (chirp run, printed to 0.1 dB): +33.0 and +23.0 dB; bounds 0.5 dB
+    // below those (were 30 and 20).
+    assert!(reduction(&out, "imsc-pole-placement", 1) >= 32.5, "{out}");
+    assert!(reduction(&out, "imsc-optimal", 1) >= 22.5, "{out}");
     assert!(reduction(&out, "imsc-pole-placement", 2).abs() <= 1.0);
     assert!(reduction(&out, "imsc-optimal", 2).abs() <= 1.0);
     assert!(out.contains("cannot act on mode 2"));
@@ -77,9 +110,16 @@ fn default_run_reproduces_thesis_5_2_2_1() {
 fn ssb_modes12_controls_both_resonances() {
     let (code, out, err) = modalspace(&["run", "--example", "ssb-modes12"]);
     assert_eq!(code, 0, "{err}");
-    assert!(reduction(&out, "coupled-pole-placement", 1) >= 20.0, "{out}");
-    assert!(reduction(&out, "coupled-pole-placement", 2) >= 20.0, "{out}");
-    assert!(!out.contains("UNSTABLE"));
+    // Measured +34.4 dB (mode 1) and +23.9 dB (mode 2); bounds 0.4-0.5 dB
+    // below (were 20 and 20; the thesis reports > 30 dB at both).
+    assert!(reduction(&out, "coupled-pole-placement", 1) >= 34.0, "{out}");
+    assert!(reduction(&out, "coupled-pole-placement", 2) >= 23.5, "{out}");
+    // The run's closed-loop line says exactly "stable" (its notes do
+    // mention rejected designs that go unstable, so no blanket word check).
+    let v = verdicts(&out);
+    assert_eq!(v.len(), 1, "{out}");
+    assert_eq!(v[0].1, "stable", "{v:?}");
+    assert!(!out.contains("UNSTABLE"), "{out}");
 }
 
 #[test]
@@ -92,7 +132,9 @@ fn examples_and_check() {
     assert!(out.contains("[model]"));
     let (code, out, _) = modalspace(&["check", "--example", "ssb-mode1"]);
     assert_eq!(code, 0);
-    assert!(out.contains("stable") && out.contains("actuator actuator@11 cannot act on mode 2"));
+    // Both loops (pole placement, optimal) exactly "stable", not "unstable".
+    assert_all_stable(&out, 2);
+    assert!(out.contains("actuator actuator@11 cannot act on mode 2"));
     let p = write_case("good.toml", GOOD);
     let (code, out, err) = modalspace(&["check", p.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
@@ -213,8 +255,10 @@ fn run_out_writes_the_folder_and_json_is_alone_on_stdout() {
     let s = json(&out);
     let designs = s["designs"].as_array().unwrap();
     assert_eq!(designs.len(), 2);
-    assert!(reduction_db(&designs[0], 1) >= 30.0);
-    assert!(reduction_db(&designs[1], 1) >= 20.0);
+    // Measured 32.986 and 22.986 dB (thesis: > 30 and > 20); bounds 0.5 dB
+    // below (were 30 and 20).
+    assert!(reduction_db(&designs[0], 1) >= 32.5);
+    assert!(reduction_db(&designs[1], 1) >= 22.5);
     assert!(reduction_db(&designs[0], 2).abs() <= 1.0 && reduction_db(&designs[1], 2).abs() <= 1.0);
     assert!(s["all_stable"].as_bool().unwrap());
     assert!(designs[0]["max_real_part"].as_f64().unwrap() < 0.0);
@@ -304,7 +348,8 @@ fn simulate_frf_modes_and_export() {
     assert_eq!(code, 0);
     let s = json(&out);
     assert!(s["open_loop"].as_array().unwrap().is_empty(), "no simulation in frf");
-    assert!(s["designs"][0]["band_peak_reduction_db"].as_f64().unwrap() >= 20.0);
+    // Measured 34.34 dB; bound 0.3 dB below (was 20).
+    assert!(s["designs"][0]["band_peak_reduction_db"].as_f64().unwrap() >= 34.0);
     // modes: the FE beam's first frequency (thesis 23.085 Hz) and its
     // mass-normalisation check.
     let (code, out, _) = modalspace(&["modes", "fe-beam", "--json"]);
@@ -324,7 +369,19 @@ fn simulate_frf_modes_and_export() {
     // ssb-mode1 controller (6 observer modes: NX = 12, one sensor, one actuator).
     let (code, out, err) = modalspace(&["export-controller", "--lang", "rust"]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("pub const NX: usize = 12;") && out.contains("stable"));
+    assert!(out.contains("pub const NX: usize = 12;"));
+    // The header's verdict is exactly "stable" ("closed loop stable with
+    // margin ..."), not "UNSTABLE".
+    let header = out
+        .lines()
+        .find(|l| l.starts_with("// controller 0:"))
+        .unwrap_or_else(|| panic!("no controller header:\n{out}"));
+    let verdict = header
+        .split("closed loop ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next());
+    assert_eq!(verdict, Some("stable"), "{header}");
+    assert!(!has_word(&header.to_lowercase(), "unstable"), "{header}");
     let (code, out, _) = modalspace(&["export-controller", "--lang", "c", "--controller", "1"]);
     assert_eq!(code, 0);
     assert!(out.contains("imsc-optimal") && out.contains("modal_step"));
@@ -354,19 +411,24 @@ fn bracket_examples_are_stable_and_reduce_their_modes() {
         assert_eq!(code, 0, "{name}: {err}");
         json(&out)
     };
+    // Bounds about 0.5 dB below the measured reductions (were 20, 20/15,
+    // 15 and 10 dB).
     let s = get("bracket-mode1");
     assert!(s["all_stable"].as_bool().unwrap());
-    assert!(reduction_db(&s["designs"][0], 1) >= 20.0);
+    // Measured 26.63 dB.
+    assert!(reduction_db(&s["designs"][0], 1) >= 26.0);
     let s = get("bracket-modes12");
     assert!(s["all_stable"].as_bool().unwrap());
     for d in s["designs"].as_array().unwrap() {
-        assert!(reduction_db(d, 1) >= 20.0 && reduction_db(d, 2) >= 15.0, "{d}");
+        // Measured: pole placement 27.12 / 17.66 dB, coupled LQR 33.19 / 19.73 dB.
+        assert!(reduction_db(d, 1) >= 26.5 && reduction_db(d, 2) >= 17.0, "{d}");
     }
     let s = get("bracket-local");
     assert!(s["all_stable"].as_bool().unwrap());
     let d = &s["designs"][0];
-    assert!(reduction_db(d, 5) >= 15.0);
-    assert!(reduction_db(d, 4) >= 10.0, "mode 4 drops with the local mode");
+    // Measured 17.95 dB (mode 5) and 14.57 dB (mode 4).
+    assert!(reduction_db(d, 5) >= 17.5);
+    assert!(reduction_db(d, 4) >= 14.0, "mode 4 drops with the local mode");
 }
 
 /// The bracket-mode1 notes' single-sensor figures: each sensor alone as
@@ -598,6 +660,9 @@ fn prefilter_example_is_unstable_without_and_stable_with_the_filter() {
         out.contains("stable    largest real part -5.8028 1/s (with the prefilter)"),
         "{out}"
     );
+    // The exact verdict words of the two lines, in order.
+    let words: Vec<String> = verdicts(&out).into_iter().map(|(_, w)| w).collect();
+    assert_eq!(words, ["UNSTABLE", "stable"], "{out}");
 }
 
 #[test]
@@ -892,7 +957,9 @@ fn fragile_loops_are_flagged_and_bad_robustness_sections_exit_2() {
     let (code, out, err) = modalspace(&["check", p.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let text = format!("{out}{err}");
-    assert!(text.contains("stable on the exact model only"), "{text}");
+    // "LABEL: stable on the exact model only": the word after ": " is
+    // exactly "stable" (a substring test would also accept "unstable").
+    assert!(text.contains(": stable on the exact model only"), "{text}");
     let (_, out, _) = modalspace(&["robust", p.to_str().unwrap(), "--samples", "50", "--json"]);
     let v = json(&out);
     assert_eq!(v["designs"][0]["margins"]["fragile"], true, "{out}");
