@@ -1,6 +1,6 @@
 """The Python first cut of the foundation: ModalModel, beams, state space.
 
-Oracles: the thesis figures (shared/reference/thesis-figures.md), closed
+Oracles: the thesis figures (tests/fixtures/thesis-figures.md), closed
 forms, and SciPy (scipy.signal) for the state-space interop.
 """
 
@@ -125,8 +125,8 @@ def test_bad_input_names_the_offender(kwargs, exc, text):
         ms.ModalModel(**args)
 
 
-def test_bad_lookups_and_patterns():
-    beam = ms.simply_supported_beam()
+def test_bad_lookups_and_patterns(thesis_beam):
+    beam = thesis_beam
     with pytest.raises(ms.InputError, match="unknown node 99"):
         beam.mode_shape(99, "y")
     with pytest.raises(ms.InputError, match="unknown DOF z at node 3"):

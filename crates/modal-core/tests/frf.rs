@@ -419,7 +419,8 @@ fn chirp_fft_estimate_matches_the_exact_frf_away_from_resonances() {
     assert_eq!(est.n_segments, 1);
     let (err, at) = max_db_error(&plant, &est.frequencies_hz, &est.h1_db());
     println!("single FFT: max error {err:.4} dB at {at:.2} Hz");
-    assert!(err < 1.0, "single FFT: {err} dB at {at} Hz");
+    // Measured 0.0252 dB (at 83.10 Hz); 0.25 dB is about 10x (was 1 dB).
+    assert!(err < 0.25, "single FFT: {err} dB at {at} Hz");
     // Welch: 4 s Hann segments, 50 % overlap.
     let opts = WelchOptions {
         segment_len: Some(8000),
@@ -462,26 +463,6 @@ fn closed_loop_frf_to_actuators_and_magnitude() {
     assert_eq!(y.magnitude_db(0, 0)[1], magnitude_db(y.at(1)[(0, 0)]));
 }
 
-/// Writes the 5.2.2.1 closed loop (a, b_w, c_y, d_y) to
-/// `target/tmp/frf_5221_closed_loop.txt` for `benches/frf_peers.py`: per
-/// matrix a line `name rows cols` then its rows, full precision.
-#[test]
-fn dump_the_thesis_closed_loop_for_the_python_peers() {
-    let model = beam();
-    let plant = plant_5221(&model);
-    let cl = closed_loop_5221(&plant);
-    let mut out = String::new();
-    for (name, m) in [("a", &cl.a), ("b_w", &cl.b_w), ("c_y", &cl.c_y), ("d_y", &cl.d_y)] {
-        out += &format!("{name} {} {}\n", m.nrows(), m.ncols());
-        for i in 0..m.nrows() {
-            let row: Vec<String> = (0..m.ncols()).map(|j| format!("{:.17e}", m[(i, j)])).collect();
-            out += &(row.join(" ") + "\n");
-        }
-    }
-    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("frf_5221_closed_loop.txt");
-    std::fs::write(&path, out).unwrap();
-}
-
 #[test]
 fn structured_loop_frf_matches_the_dense_resolvent() {
     let model = beam();
@@ -495,9 +476,11 @@ fn structured_loop_frf_matches_the_dense_resolvent() {
     k6[(0, 6)] = design.k[(0, 1)];
     let freqs = logspace(1.0, 1000.0, 41);
     let modes6 = [1, 2, 3, 4, 5, 6];
-    for (name, modes, k, l) in [
-        ("observer on 6 modes", &modes6[..], &k6, Some(&obs.l)),
-        ("true-state mode 1", &modes6[..1], &design.k, None),
+    // Bounds about 10x the measured worst of the four responses (both were
+    // 1e-7): observer loop 6.0e-9, true-state loop 1.4e-13.
+    for (name, modes, k, l, tol) in [
+        ("observer on 6 modes", &modes6[..], &k6, Some(&obs.l), 6e-8),
+        ("true-state mode 1", &modes6[..1], &design.k, None, 1.5e-12),
     ] {
         let cl = closed_loop(&plant, modes, k, l).unwrap();
         let lf = LoopFrf::new(&plant, modes, k, l, &cl).unwrap();
@@ -531,7 +514,7 @@ fn structured_loop_frf_matches_the_dense_resolvent() {
             "{name}: y_w {:.1e} y_v {:.1e} u_w {:.1e} u_v {:.1e}",
             worst[0], worst[1], worst[2], worst[3]
         );
-        assert!(worst.iter().all(|&e| e < 1e-7), "{name}: {worst:?}");
+        assert!(worst.iter().all(|&e| e < tol), "{name}: {worst:?}");
     }
 }
 
@@ -620,6 +603,8 @@ fn structured_loop_frf_matches_the_dense_resolvent_mimo() {
             }
         }
         println!("MIMO {name}: worst {worst:.1e}");
-        assert!(worst < 1e-7, "MIMO {name}: {worst:e}");
+        // Measured 3.4e-13 (observer) and 8.3e-14 (true state); 3e-12 is
+        // about 10x the larger (was 1e-7).
+        assert!(worst < 3e-12, "MIMO {name}: {worst:e}");
     }
 }
