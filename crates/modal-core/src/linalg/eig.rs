@@ -5,60 +5,19 @@
 //! omega^2 ~ 1e7 and gains ~ 1e13) that costs whole digits. Balancing by
 //! powers of two is exact, so it changes no eigenvalue, only their accuracy.
 
+use super::balance::Balancing;
 use faer::{c64, Mat, MatRef};
 
 /// Balance a square matrix by a diagonal similarity of powers of two
-/// (Parlett-Reinsch / EISPACK `balanc` without permutations).
+/// (Parlett-Reinsch / EISPACK `balanc` without permutations,
+/// [`Balancing::of_matrix`]).
 ///
 /// Returns `(D^-1 A D, d)` with `D = diag(d)`. The transformation is exact in
 /// floating point, so the eigenvalues are unchanged; their computed accuracy
 /// improves for badly scaled matrices.
 pub fn balance(a: MatRef<'_, f64>) -> (Mat<f64>, Vec<f64>) {
-    const RADIX: f64 = 2.0;
-    const MAX_SWEEPS: usize = 200;
-    let n = a.nrows();
-    let mut m = a.to_owned();
-    let mut d = vec![1.0; n];
-    for _ in 0..MAX_SWEEPS {
-        let mut converged = true;
-        for i in 0..n {
-            let mut c = 0.0;
-            let mut r = 0.0;
-            for j in 0..n {
-                if j != i {
-                    c += m[(j, i)].abs();
-                    r += m[(i, j)].abs();
-                }
-            }
-            if c == 0.0 || r == 0.0 {
-                continue;
-            }
-            let s = c + r;
-            let mut f = 1.0;
-            let mut g = r / RADIX;
-            while c < g && f < 1e150 {
-                f *= RADIX;
-                c *= RADIX * RADIX;
-            }
-            g = r * RADIX;
-            while c >= g && f > 1e-150 {
-                f /= RADIX;
-                c /= RADIX * RADIX;
-            }
-            if (c + r) / f < 0.95 * s {
-                converged = false;
-                d[i] *= f;
-                for j in 0..n {
-                    m[(i, j)] /= f;
-                    m[(j, i)] *= f;
-                }
-            }
-        }
-        if converged {
-            break;
-        }
-    }
-    (m, d)
+    let (m, bal) = Balancing::of_matrix(a);
+    (m, bal.into_d())
 }
 
 /// Eigenvalues of a square real matrix after [`balance`]; `None` when the

@@ -9,12 +9,14 @@
 //!   Francis double-shift QR, written here).
 //! * [`schur_reorder`]: reordering of a real Schur form by adjacent block
 //!   swaps (Bai and Demmel 1993, the algorithm of LAPACK `dtrexc`/`dlaexc`).
-//! * [`balance`]: symplectic (Hamiltonian-structure preserving) balancing.
+//! * [`balance`]: exact balancing by powers of two (one Parlett-Reinsch
+//!   loop for a matrix and for a Hamiltonian, symplectic).
 //! * [`lyapunov`]: continuous and discrete Lyapunov equations
 //!   (Bartels-Stewart on the real Schur form, plus an eigenvector-based
 //!   solver used for defect correction at large sizes).
 //! * [`expm()`]: matrix exponential by scaling and squaring (Higham 2005).
 //! * [`eig`]: eigenvalues of real matrices after exact balancing.
+//! * [`eigenbasis`]: the balanced conjugate eigenbasis of a real matrix.
 //! * [`gen_sym_eigen`]: the symmetric-definite problem K v = lambda M v.
 //! * [`random`]: counter-based random numbers (SplitMix64, keyed deviates).
 //!
@@ -22,6 +24,7 @@
 
 pub mod balance;
 pub mod eig;
+pub mod eigenbasis;
 pub mod expm;
 pub mod gen_sym_eigen;
 pub mod lyapunov;

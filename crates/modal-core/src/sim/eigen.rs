@@ -20,14 +20,14 @@ use super::closed_loop_sim::{Control, Integrator, Scenario, SimOptions};
 use super::signals::{ChirpKind, Signal};
 use super::SimError;
 use crate::analysis::closed_loop::{closed_loop, ClosedLoopError};
-use crate::linalg::eig::balance;
+use crate::linalg::eigenbasis::{ConjugateEigenbasis, EigenbasisError, Kept};
 use crate::plant::ModalPlant;
-use faer::linalg::solvers::DenseSolveCore;
 use faer::{c64, Mat, MatRef};
 
-/// Largest accepted condition number ||V||_F ||V^-1||_F of the (balanced)
-/// eigenvector basis (at least eight of sixteen digits left).
-pub const MAX_BASIS_CONDITION: f64 = 1e8;
+/// Largest accepted eigenvalue condition number of the (balanced)
+/// eigenvector basis: the one threshold of
+/// [`ConjugateEigenbasis`](crate::linalg::eigenbasis::ConjugateEigenbasis).
+pub use crate::linalg::eigenbasis::MAX_CONDITION as MAX_BASIS_CONDITION;
 
 /// phi_1, phi_2, phi_3 of z: phi_j(z) = sum_k z^k / (k + j)!, so that
 /// int_0^h e^(lambda (h - s)) (s / h)^j ds = h j! phi_(j+1)(lambda h).
@@ -136,68 +136,22 @@ impl EigenStepper {
         }
         // Balance first (exact, powers of two): the modal A spans 1 to
         // omega^2 ~ 1e7, and unbalanced eigenvalues of the slow modes lose
-        // digits that show as phase drift over long runs. A = D A_b D^-1,
-        // V = D V_b.
-        let (ab, dsc) = balance(a);
-        let evd = ab
-            .eigen()
-            .map_err(|_| SimError::Invalid("eigenvalues of the loop did not converge".into()))?;
-        let (u, s) = (evd.U(), evd.S());
-        // Kept coordinates: real eigenvalues (factor 1) and the upper member
-        // of each conjugate pair (factor 2); the full V pairs each kept
-        // vector with its exact conjugate so that xi stays conjugate-symmetric.
-        let mut keep: Vec<(c64, usize, bool)> = Vec::new();
-        let (mut n_up, mut n_down) = (0, 0);
-        for i in 0..n {
-            let l = s[i];
-            if l.im > 0.0 {
-                keep.push((l, i, true));
-                n_up += 1;
-            } else if l.im < 0.0 {
-                n_down += 1;
-            } else {
-                keep.push((l, i, false));
-            }
-        }
-        if n_up != n_down {
-            return Err(SimError::Invalid(
-                "eigenvalues of the loop are not in conjugate pairs".into(),
-            ));
-        }
-        let mut v = Mat::<c64>::zeros(n, n);
-        let mut col = 0;
-        for &(_, i, _) in &keep {
-            for r in 0..n {
-                v[(r, col)] = u[(r, i)];
-            }
-            col += 1;
-        }
-        for &(_, i, pair) in &keep {
-            if pair {
-                for r in 0..n {
-                    v[(r, col)] = u[(r, i)].conj();
-                }
-                col += 1;
-            }
-        }
-        let vinv = v.partial_piv_lu().inverse();
-        // Condition of the (balanced) eigenvector basis: a step loses about log10(cond)
-        // digits, and a (nearly) defective A has no usable basis.
-        let cond = v.norm_l2() * vinv.norm_l2();
-        if cond.is_nan() || cond >= MAX_BASIS_CONDITION {
-            return Err(SimError::Invalid(format!(
-                "the loop matrix is not diagonalisable to working accuracy (eigenvector condition {cond:.1e}); \
-                 use a Runge-Kutta integrator"
-            )));
-        }
+        // digits that show as phase drift over long runs. A step loses
+        // about log10(cond) digits, and a (nearly) defective A has no
+        // usable basis.
+        let basis = ConjugateEigenbasis::new(a).map_err(|e| {
+            SimError::Invalid(match e {
+                EigenbasisError::IllConditioned { .. } => format!("the loop: {e}; use a Runge-Kutta integrator"),
+                _ => format!("the loop: {e}"),
+            })
+        })?;
+        let keep = basis.kept();
         let nk = keep.len();
         let groups = nk.div_ceil(LANES);
         let stride = 2 + 4 * n_w;
         // With v, vinv of A_b: V^-1 B = vinv (D^-1 B), C V = (C D) v.
-        let bc = Mat::<c64>::from_fn(n, n_w, |i, j| c64::new(b[(i, j)] / dsc[i], 0.0));
-        let vib = &vinv * &bc;
-        let cc = Mat::<c64>::from_fn(n_y, n, |i, j| c64::new(c[(i, j)] * dsc[j], 0.0));
-        let cv = &cc * &v;
+        let vib = basis.input(b);
+        let cv = basis.output(c);
         let mut st = Self {
             n_w,
             n_y,
@@ -212,7 +166,7 @@ impl EigenStepper {
             eta_re: vec![[0.0; LANES]; groups],
             eta_im: vec![[0.0; LANES]; groups],
         };
-        for (q, &(l, _, pair)) in keep.iter().enumerate() {
+        for (q, &Kept { lambda: l, pair }) in keep.iter().enumerate() {
             let (grp, lane) = (q / LANES, q % LANES);
             let z = l * dt;
             let e = c64::new(z.re.exp() * z.im.cos(), z.re.exp() * z.im.sin());
@@ -247,8 +201,9 @@ impl EigenStepper {
                 st.c[at + 1][lane] = factor * cv[(i, q)].im;
             }
             for j in 0..n {
-                st.vinv_re[q * n + j] = vinv[(q, j)].re / dsc[j];
-                st.vinv_im[q * n + j] = vinv[(q, j)].im / dsc[j];
+                let w = basis.coordinate(q, j);
+                st.vinv_re[q * n + j] = w.re;
+                st.vinv_im[q * n + j] = w.im;
             }
         }
         Ok(st)

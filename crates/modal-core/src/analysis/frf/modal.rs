@@ -1,0 +1,66 @@
+//! Open loop: the modal pole-residue sum (module docs of [`super`]).
+
+use super::{check_frequencies, Frf, FrfError};
+use crate::plant::{ModalPlant, Quantity};
+use faer::c64;
+use std::f64::consts::PI;
+
+/// Which plant input an open-loop FRF starts from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantInput {
+    /// The actuators u (B = [0; Phi_a^T], D).
+    Control,
+    /// The disturbances w (B_w = [0; Phi_w^T], D_w).
+    Disturbance,
+}
+
+/// Exact open-loop FRF (n_sensors, n_inputs) of `plant` from `input` to its
+/// sensors at `freqs_hz` (Hz) by the modal sum (module docs). Sensor
+/// quantities give m/N, m/s/N or m/s^2/N (per unit modal participation).
+/// Undamped modes (zeta = 0) are allowed and give inf at their exact
+/// resonance; negative damping is refused as unstable.
+pub fn plant_frf(plant: &ModalPlant, input: PlantInput, freqs_hz: &[f64]) -> Result<Frf, FrfError> {
+    check_frequencies(freqs_hz)?;
+    let (omega, zeta) = (plant.omega(), plant.damping());
+    if let Some(r) = zeta.iter().position(|&z| z < 0.0) {
+        return Err(FrfError::Unstable {
+            max_real_part: -zeta[r] * omega[r],
+        });
+    }
+    let b = match input {
+        PlantInput::Control => plant.modal_input(),
+        PlantInput::Disturbance => plant.modal_disturbance(),
+    };
+    let phi_s = plant.modal_output();
+    let (ns, ni, m) = (phi_s.nrows(), b.ncols(), plant.n_modes());
+    // Residue products phi_s[i, r] b[r, j], (i, j, r) contiguous in r.
+    let res: Vec<f64> = (0..ns)
+        .flat_map(|i| (0..ni).flat_map(move |j| (0..m).map(move |r| phi_s[(i, r)] * b[(r, j)])))
+        .collect();
+    let mut data = Vec::with_capacity(freqs_hz.len() * ns * ni);
+    let mut g = vec![c64::new(0.0, 0.0); m];
+    for &f in freqs_hz {
+        let w = 2.0 * PI * f;
+        for r in 0..m {
+            g[r] = c64::new(omega[r] * omega[r] - w * w, 2.0 * zeta[r] * omega[r] * w).inv();
+        }
+        for i in 0..ns {
+            let q = match plant.quantities()[i] {
+                Quantity::Displacement => c64::new(1.0, 0.0),
+                Quantity::Velocity => c64::new(0.0, w),
+                Quantity::Acceleration => c64::new(-w * w, 0.0),
+            };
+            for j in 0..ni {
+                let row = &res[(i * ni + j) * m..(i * ni + j + 1) * m];
+                let h: c64 = row.iter().zip(&g).map(|(&p, &gr)| gr * p).sum();
+                data.push(h * q);
+            }
+        }
+    }
+    Ok(Frf {
+        frequencies_hz: freqs_hz.to_vec(),
+        n_outputs: ns,
+        n_inputs: ni,
+        data,
+    })
+}
