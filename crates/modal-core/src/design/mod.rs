@@ -2,7 +2,6 @@
 //! pole placement, IMSC, coupled control, observers.
 
 pub mod coupled;
-pub mod doubling;
 mod error;
 pub mod force_limit;
 pub mod imsc;
@@ -13,3 +12,5 @@ pub mod placement;
 pub mod riccati;
 
 pub use error::DesignError;
+/// The structured doubling algorithm, now [`riccati::doubling`].
+pub use riccati::doubling;

@@ -87,10 +87,11 @@
 //! `||A||_1 ||A^-1||_1` of `shift` is at most [`DOUBLING_MAX_SPREAD`]
 //! (random n = 400: 13; modal n = 400: 3.9e5), else EigenNewton.
 //!
-//! [`CareMethod::Doubling`]: super::riccati::CareMethod::Doubling
-//! [`hamiltonian`]: super::riccati
+//! [`CareMethod::Doubling`]: super::CareMethod::Doubling
+//! [`hamiltonian`]: super#methods
 
-use super::riccati::{hamiltonian, scale, unscale, Data, RiccatiError};
+use super::data::{hamiltonian, scale, unscale, Data};
+use super::error::RiccatiError;
 use crate::linalg::{is_finite, norm_1};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
@@ -120,8 +121,8 @@ pub const SHIFT_FACTOR: f64 = 2.0;
 /// random (spread 13, 6 steps, doubling 0.55x the time of EigenNewton) and
 /// modal (spread 3.9e5, 21 steps, 1.18x).
 ///
-/// [`CareMethod::Auto`]: super::riccati::CareMethod::Auto
-/// [`DOUBLING_MAX_N`]: super::riccati::DOUBLING_MAX_N
+/// [`CareMethod::Auto`]: super::CareMethod::Auto
+/// [`DOUBLING_MAX_N`]: super::DOUBLING_MAX_N
 pub const DOUBLING_MAX_SPREAD: f64 = 1e3;
 
 /// Smallest accepted ratio `min |u_ii| / max |u_ii|` of the LU pivots of

@@ -1,0 +1,60 @@
+//! The errors of the Riccati solvers.
+
+use crate::linalg::LinalgError;
+
+/// Errors of the Riccati solvers.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RiccatiError {
+    /// `R` is not (numerically) positive definite.
+    #[error("argument `{arg}` is not positive definite")]
+    NotPositiveDefinite {
+        /// Name of the offending argument.
+        arg: &'static str,
+    },
+    /// The Hamiltonian (symplectic) pencil has eigenvalues on or
+    /// numerically near the imaginary axis (unit circle): no stabilising
+    /// solution exists, or it cannot be computed reliably.
+    #[error("eigenvalues on or near the stability boundary (relative distance {distance:e})")]
+    EigenvaluesOnBoundary {
+        /// Distance to the boundary relative to the tolerance (`<= 1`; see
+        /// [`BOUNDARY_TOL`] and [`SUSPECT_REL`]).
+        distance: f64,
+    },
+    /// The pencil does not have exactly `n` stable eigenvalues.
+    #[error("no stabilising solution: {stable} stable eigenvalues, expected {expected}")]
+    NoStabilizingSolution {
+        /// Number of stable eigenvalues found.
+        stable: usize,
+        /// Required number (`n`).
+        expected: usize,
+    },
+    /// `U11` of the stable deflating subspace is singular: `(A, B)` is not
+    /// stabilisable (or the solution is unbounded).
+    #[error("no stabilising solution: U11 is singular (rcond {rcond:e}); (A, B) not stabilisable?")]
+    NotStabilizable {
+        /// Reciprocal 1-norm condition number of `U11`.
+        rcond: f64,
+    },
+    /// The computed `X` does not stabilise `A - B K`.
+    #[error("the computed solution is not stabilising (closed-loop margin {margin:e})")]
+    NotStabilizing {
+        /// Largest real part (continuous) or modulus minus one (discrete)
+        /// of the closed-loop eigenvalues.
+        margin: f64,
+    },
+    /// Bad input shared with the dense kernels (wrong shape, NaN or
+    /// infinite entries, `Q` or `R` not symmetric; the argument is named),
+    /// or a dense kernel failed (QR/QZ non-convergence, rejected swap).
+    #[error(transparent)]
+    Linalg(#[from] LinalgError),
+    /// The structured doubling algorithm ([`CareMethod::Doubling`]) broke
+    /// down (singular `A - gamma I` or `I + G_k H_k`, non-finite iterate),
+    /// did not converge, or converged to a closed loop with eigenvalues
+    /// within [`SUSPECT_REL`] of the imaginary axis, which this path cannot
+    /// certify (use [`CareMethod::Schur`]).
+    #[error("doubling algorithm broke down, did not converge or is uncertain at step {iteration}")]
+    DoublingBreakdown {
+        /// Doubling step at which it happened (0: the Cayley transform).
+        iteration: usize,
+    },
+}

@@ -1,0 +1,253 @@
+//! Continuous and discrete algebraic Riccati equations.
+//!
+//! * [`care`]: `A^T X + X A - (X B + S) R^-1 (B^T X + S^T) + Q = 0`
+//!   (python-control `care` / SciPy `solve_continuous_are` semantics);
+//! * [`dare`]: `A^T X A - X - (A^T X B + S) (R + B^T X B)^-1 (B^T X A + S^T)
+//!   + Q = 0` (SciPy `solve_discrete_are` semantics).
+//!
+//! Shapes: `A` is `n x n`, `B` is `n x m`, `Q` is `n x n` symmetric, `R` is
+//! `m x m` symmetric positive definite, `S` (optional, zero if `None`) is
+//! `n x m`. The stabilising solution `X` (`n x n`, symmetric) is returned in
+//! a [`RiccatiSolution`] together with the gain `K = R^-1 (B^T X + S^T)`
+//! (continuous) or `K = (R + B^T X B)^-1 (B^T X A + S^T)` (discrete), a
+//! relative residual, a condition estimate and the closed-loop eigenvalues
+//! `eig(A - B K)`.
+//!
+//! # Methods
+//!
+//! [`CareMethod::Schur`] (Laub's Schur method): symplectic balancing
+//! ([`Balancing::symplectic`](crate::linalg::balance::Balancing::symplectic)) and a scalar scaling of `Q` and `G`, then the
+//! real Schur form of the balanced Hamiltonian `[[A, -G], [-Q, -A^T]]` by
+//! this crate's Hessenberg / Francis QR ([`schur_in_place`](crate::linalg::schur::schur_in_place)) when `R` is
+//! well conditioned (`cond(R) <=` [`HAMILTONIAN_MAX_COND_R`]); otherwise
+//! (or if that fails) the QZ form ([`qz`](crate::linalg::qz::qz)) of the extended `(2n+m)` pencil
+//! compressed to `2n x 2n` by a QR factorisation of its last `m` columns
+//! (Van Dooren / Arnold-Laub, as SLICOT `sb02od` and SciPy; no inverse of
+//! `R` is formed). Then reordering of the stable eigenvalues to the top by
+//! block swaps (standard swaps, [`schur_reorder::reorder`](crate::linalg::schur_reorder::reorder), on the Schur
+//! form of the Hamiltonian; generalized swaps, [`reorder`](crate::linalg::qz_reorder::reorder), on the QZ form),
+//! `X = U21 U11^-1` by LU, symmetrisation, and
+//! up to [`RiccatiSettings::refine_steps`] Newton-Kleinman
+//! defect-correction steps (each a Bartels-Stewart Lyapunov solve, accepted
+//! only if it lowers the residual).
+//!
+//! [`CareMethod::EigenNewton`]: an orthonormal basis of the stable
+//! invariant subspace of the balanced Hamiltonian from its eigenvectors
+//! (faer's `eigen()`, multishift QR, much faster than faer's QZ at large
+//! sizes), `X0 = U21 U11^-1`, then Newton-Kleinman defect correction to
+//! convergence; each correction solves a Lyapunov equation with the
+//! closed-loop matrix through its eigendecomposition. The correction is
+//! small, so the eigenvector conditioning only slows convergence; the final
+//! residual is at machine precision as for the Schur path.
+//!
+//! [`CareMethod::Doubling`]: the structured doubling algorithm
+//! ([`doubling`]: Cayley transform, then the SDA recursion on
+//! `n x n` matrices with LU solves and products only, blocked SIMD kernels
+//! of faer), then the same Newton-Kleinman refinement. Converged results
+//! whose closed loop has eigenvalues within [`SUSPECT_REL`] of the axis
+//! are refused ([`RiccatiError::DoublingBreakdown`]): this path has no
+//! eigenvalue test of the Hamiltonian.
+//!
+//! [`CareMethod::Auto`] (default) uses `Doubling` for
+//! `n < `[`DOUBLING_MAX_N`], and above it if the spectral spread estimated
+//! from norms of `A` and `A^-1` is at most
+//! [`doubling::DOUBLING_MAX_SPREAD`], else `EigenNewton`; if a path fails or
+//! does not reach a relative residual of [`AUTO_FALLBACK_RESIDUAL`], it
+//! falls back to `EigenNewton` (for `n >= `[`EIGEN_NEWTON_MIN_N`], once)
+//! and then to `Schur`, whose eigenvalue tests give the typed error when no
+//! stabilising solution exists. A result that passes is the stabilising
+//! solution: backward error below `1e-12` and a stable closed loop away
+//! from the axis. The thresholds were chosen by measurement on this
+//! project's 2-core benchmark machine (`docs/benchmarks-riccati.md`,
+//! section "Doubling"): Doubling is the fastest path at n = 10, 20 and 100
+//! on the modal and the random systems (0.5x-0.75x of Schur, 0.4x-0.8x of
+//! EigenNewton) and at n = 400 on the random one (0.55x), but at n = 400
+//! on the modal one it needs 21 doubling steps and takes 1.2x the time of
+//! EigenNewton; the modal crossover lies between n = 200 and 300.
+//!
+//! [`dare`] always uses the Schur method on the extended symplectic pencil.
+//!
+//! # Errors
+//!
+//! Inputs are validated (shapes, finiteness, symmetry of `Q` and `R`,
+//! positive definiteness of `R`); a missing stabilising solution is
+//! reported as [`RiccatiError::EigenvaluesOnBoundary`] (eigenvalues within
+//! [`BOUNDARY_TOL`] `* ||H||` of the imaginary axis / unit circle),
+//! [`RiccatiError::NoStabilizingSolution`] (wrong number of stable
+//! eigenvalues), [`RiccatiError::NotStabilizable`] (singular `U11`) or
+//! [`RiccatiError::NotStabilizing`] (the final closed loop is not stable).
+//! No function in this module panics on bad input.
+//!
+//! # Layout
+//!
+//! This module holds the public entries and the `Auto` policy; by concern:
+//! `settings` (method, settings and solution types), `error`, `data`
+//! (validation, scaling, the Hamiltonian), `subspace` (boundary tests,
+//! stable-subspace selection, `X = U21 U11^-1`), `schur` and `eigen` (the
+//! two invariant-subspace routes), [`doubling`] (the SDA route) and
+//! `refine` (residuals, Newton defect correction, final checks). The
+//! dependencies run one way: `error` <- `data` <- `subspace` <- the routes
+//! <- this module, with `refine` after `settings`.
+
+mod data;
+pub mod doubling;
+mod eigen;
+mod error;
+mod refine;
+mod schur;
+mod settings;
+mod subspace;
+#[cfg(test)]
+mod tests;
+
+pub use error::RiccatiError;
+pub use schur::HAMILTONIAN_MAX_COND_R;
+pub use settings::{CareMethod, RiccatiSettings, RiccatiSolution};
+pub use subspace::{BOUNDARY_TOL, SUSPECT_REL};
+
+use data::{care_boundary_norm, validate, Data};
+use eigen::care_eigen_initial;
+use faer::MatRef;
+use refine::{finish, refine};
+use schur::{care_schur_initial, dare_schur_initial};
+use subspace::near_axis;
+
+/// State dimension from which [`CareMethod::EigenNewton`] is the
+/// fallback of [`CareMethod::Doubling`] under [`CareMethod::Auto`] (below,
+/// [`CareMethod::Schur`] is), and from which the Newton steps of the
+/// doubling path use eigendecomposition Lyapunov solves.
+pub const EIGEN_NEWTON_MIN_N: usize = 30;
+
+/// State dimension from which [`CareMethod::Auto`] uses
+/// [`CareMethod::Doubling`] only if the estimated spectral spread is at
+/// most [`doubling::DOUBLING_MAX_SPREAD`], else
+/// [`CareMethod::EigenNewton`] (measured crossover on the modal benchmark
+/// systems between n = 200 and n = 300, `docs/benchmarks-riccati.md`).
+pub const DOUBLING_MAX_N: usize = 256;
+
+/// Relative residual that [`CareMethod::Doubling`] and
+/// [`CareMethod::EigenNewton`] must reach under [`CareMethod::Auto`],
+/// otherwise the next method is used.
+pub const AUTO_FALLBACK_RESIDUAL: f64 = 1e-12;
+
+fn care_schur(d: &Data<'_>, st: &RiccatiSettings) -> Result<RiccatiSolution, RiccatiError> {
+    let x0 = care_schur_initial(d, st.balance)?;
+    let refined = refine(d, x0, st.refine_steps, false, false)?;
+    finish(d, refined, CareMethod::Schur, care_boundary_norm(d), false)
+}
+
+fn care_eigen_newton(d: &Data<'_>, st: &RiccatiSettings) -> Result<RiccatiSolution, RiccatiError> {
+    let x0 = care_eigen_initial(d, st.balance)?;
+    let refined = refine(d, x0, st.newton_max_iter, true, false)?;
+    finish(d, refined, CareMethod::EigenNewton, care_boundary_norm(d), false)
+}
+
+/// The doubling path; it declines (an error) when the estimated spectral
+/// spread exceeds `max_spread` (see [`doubling::DOUBLING_MAX_SPREAD`]).
+fn care_doubling(d: &Data<'_>, st: &RiccatiSettings, max_spread: f64) -> Result<RiccatiSolution, RiccatiError> {
+    let (x0, sda_steps) = doubling::care_doubling_initial(d, st.balance, max_spread)?;
+    let refined = refine(d, x0, st.refine_steps, d.n >= EIGEN_NEWTON_MIN_N, false)?;
+    let sol = finish(d, refined, CareMethod::Doubling, care_boundary_norm(d), false)?;
+    // No eigenvalue test of the Hamiltonian on this path: a closed loop
+    // with eigenvalues near the axis cannot be certified (CAREX 2.5 with
+    // eps = 0, no stabilising solution, converges to -1.7e-8 +- i).
+    if !near_axis(&sol.closed_loop_eigs).is_empty() {
+        return Err(RiccatiError::DoublingBreakdown { iteration: sda_steps });
+    }
+    Ok(sol)
+}
+
+/// Solves the continuous-time algebraic Riccati equation
+/// `A^T X + X A - (X B + S) R^-1 (B^T X + S^T) + Q = 0` for the stabilising
+/// `X` with default [`RiccatiSettings`] (see the module documentation).
+///
+/// Shapes: `a` `n x n`, `b` `n x m`, `q` `n x n`, `r` `m x m`, `s` `n x m`.
+///
+/// # Errors
+/// See [`RiccatiError`].
+pub fn care(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: Option<MatRef<'_, f64>>,
+) -> Result<RiccatiSolution, RiccatiError> {
+    care_with(a, b, q, r, s, &RiccatiSettings::default())
+}
+
+/// [`care`] with explicit settings (method, balancing, refinement).
+///
+/// # Errors
+/// See [`RiccatiError`].
+pub fn care_with(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: Option<MatRef<'_, f64>>,
+    settings: &RiccatiSettings,
+) -> Result<RiccatiSolution, RiccatiError> {
+    let d = validate(a, b, q, r, s)?;
+    match settings.method {
+        CareMethod::Schur => care_schur(&d, settings),
+        CareMethod::EigenNewton => care_eigen_newton(&d, settings),
+        CareMethod::Doubling => care_doubling(&d, settings, f64::INFINITY),
+        CareMethod::Auto => {
+            let accept =
+                |r: Result<RiccatiSolution, RiccatiError>| r.ok().filter(|s| s.residual <= AUTO_FALLBACK_RESIDUAL);
+            let spread = if d.n < DOUBLING_MAX_N {
+                f64::INFINITY
+            } else {
+                doubling::DOUBLING_MAX_SPREAD
+            };
+            let first = accept(care_doubling(&d, settings, spread));
+            match first {
+                Some(sol) => Ok(sol),
+                None if d.n >= EIGEN_NEWTON_MIN_N => match accept(care_eigen_newton(&d, settings)) {
+                    Some(sol) => Ok(sol),
+                    None => care_schur(&d, settings),
+                },
+                None => care_schur(&d, settings),
+            }
+        }
+    }
+}
+
+/// Solves the discrete-time algebraic Riccati equation
+/// `A^T X A - X - (A^T X B + S) (R + B^T X B)^-1 (B^T X A + S^T) + Q = 0`
+/// for the stabilising `X` (closed loop `A - B K` inside the unit circle),
+/// with default settings.
+///
+/// Shapes: `a` `n x n`, `b` `n x m`, `q` `n x n`, `r` `m x m` (positive
+/// definite), `s` `n x m`.
+///
+/// # Errors
+/// See [`RiccatiError`].
+pub fn dare(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: Option<MatRef<'_, f64>>,
+) -> Result<RiccatiSolution, RiccatiError> {
+    dare_with(a, b, q, r, s, &RiccatiSettings::default())
+}
+
+/// [`dare`] with explicit settings (`method` is ignored: the Schur method
+/// on the extended symplectic pencil is always used).
+///
+/// # Errors
+/// See [`RiccatiError`].
+pub fn dare_with(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: Option<MatRef<'_, f64>>,
+    settings: &RiccatiSettings,
+) -> Result<RiccatiSolution, RiccatiError> {
+    let d = validate(a, b, q, r, s)?;
+    let (x0, hnorm) = dare_schur_initial(&d, settings.balance)?;
+    let refined = refine(&d, x0, settings.refine_steps, false, true)?;
+    finish(&d, refined, CareMethod::Schur, hnorm, true)
+}

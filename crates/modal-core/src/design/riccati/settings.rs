@@ -1,0 +1,74 @@
+//! The method choice, the settings and the solution of the Riccati solvers.
+
+use faer::{c64, Mat};
+
+/// Algorithm selection for [`care_with`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CareMethod {
+    /// `Doubling` for `n < DOUBLING_MAX_N` or a small spectral spread,
+    /// else `EigenNewton`; a failed
+    /// path (error, or relative residual above `AUTO_FALLBACK_RESIDUAL`)
+    /// falls back to `EigenNewton` (`n >= EIGEN_NEWTON_MIN_N`, if not yet
+    /// tried) and then to `Schur`.
+    Auto,
+    /// Extended-pencil QZ + reordering + Newton refinement.
+    Schur,
+    /// Eigenvector basis of the stable subspace + Newton-Kleinman.
+    EigenNewton,
+    /// Structured doubling algorithm (SDA, [`super::doubling`]) +
+    /// Newton-Kleinman refinement.
+    Doubling,
+}
+
+/// Settings of [`care_with`] and [`dare_with`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RiccatiSettings {
+    /// Algorithm (ignored by [`dare_with`], which always uses Schur).
+    pub method: CareMethod,
+    /// Apply symplectic balancing before the eigenvalue computation.
+    pub balance: bool,
+    /// Maximum number of Newton refinement steps after the Schur and the
+    /// doubling methods.
+    pub refine_steps: usize,
+    /// Maximum number of Newton steps of [`CareMethod::EigenNewton`].
+    pub newton_max_iter: usize,
+}
+
+impl Default for RiccatiSettings {
+    fn default() -> Self {
+        Self {
+            method: CareMethod::Auto,
+            balance: true,
+            refine_steps: 2,
+            newton_max_iter: 12,
+        }
+    }
+}
+
+/// Solution of an algebraic Riccati equation.
+#[derive(Clone, Debug)]
+pub struct RiccatiSolution {
+    /// Stabilising solution `X` (`n x n`, symmetric).
+    pub x: Mat<f64>,
+    /// Feedback gain `K` (`m x n`), closed loop `A - B K`.
+    pub gain: Mat<f64>,
+    /// Relative residual `||Res(X)||_F / (||Q||_F + 2 ||A^T X||_F +
+    /// ||(XB+S) K||_F)` (continuous) or `||Res(X)||_F / (||Q||_F +
+    /// ||A^T X A||_F + ||X||_F + ||(A^T X B + S) K||_F)` (discrete): a
+    /// backward-error measure.
+    pub residual: f64,
+    /// Reciprocal of an estimate of the relative condition number of the
+    /// equation (Byers / Kenney-Hewer bound
+    /// `||Omega^-1|| (||Q|| + 2||A|| ||X|| + ||G|| ||X||^2) / ||X||` with
+    /// `||Omega^-1|| ~ ||P||_F`, `P` the solution of the closed-loop Lyapunov
+    /// (Stein) equation with identity right-hand side, for the closed loop
+    /// of the last Newton iterate before `X`; discrete: `||A||`
+    /// replaced by `||A||^2`). In `[0, 1]`; small means ill-conditioned.
+    pub rcond: f64,
+    /// Eigenvalues of `A - B K` (`n` values).
+    pub closed_loop_eigs: Vec<c64>,
+    /// Method actually used.
+    pub method: CareMethod,
+    /// Newton steps applied (refinement or iteration).
+    pub newton_steps: usize,
+}
