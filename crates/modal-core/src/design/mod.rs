@@ -5,7 +5,6 @@
 pub mod allocation;
 pub mod coupled;
 pub mod discrete;
-pub mod doubling;
 mod error;
 pub mod force_limit;
 pub mod imsc;
@@ -17,3 +16,5 @@ pub mod riccati;
 
 pub use discrete::{DiscreteDesign, DiscreteObserverGain, DynController};
 pub use error::DesignError;
+/// The structured doubling algorithm, now [`riccati::doubling`].
+pub use riccati::doubling;
