@@ -760,6 +760,13 @@ impl Case {
         CliError::Input(self.message(key, msg))
     }
 
+    /// A modal-core error about `key`, located like [`Case::err`]: bad input
+    /// (exit 2) or a failed computation (exit 1) as its
+    /// [`kind`](modal_core::error::Classify::kind) says.
+    pub fn core_err(&self, key: &str, e: &impl modal_core::error::Classify) -> CliError {
+        CliError::from_kind(e.kind(), self.message(key, e))
+    }
+
     /// The located message of [`Case::err`].
     pub fn message(&self, key: &str, msg: impl std::fmt::Display) -> String {
         match self.line_of_key(key) {

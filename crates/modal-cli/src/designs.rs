@@ -12,6 +12,7 @@ use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::lqr::{coupled_lqr, kalman_observer};
 use modal_core::design::observer::{luenberger, widen_gain, ObserverDesign};
 use modal_core::design::place::PlaceOptions;
+use modal_core::design::DesignError;
 use modal_core::plant::ModalPlant;
 
 /// One designed loop.
@@ -48,14 +49,14 @@ pub fn observer(case: &Case, plant: &ModalPlant, controlled: &[u32]) -> Result<O
     match spec {
         ObserverSpec::Luenberger { factor, .. } => luenberger(&obs_plant, *factor, &PlaceOptions::default())
             .map(Some)
-            .map_err(|e| CliError::Computation(format!("observer (Luenberger, factor {factor}): {e}"))),
+            .map_err(|e| case.core_err(&format!("control.observer (Luenberger, factor {factor})"), &e)),
         ObserverSpec::Kalman {
             process_noise,
             sensor_noise,
             ..
         } => {
             let sol = kalman_observer(&obs_plant, &process_noise.values(), &sensor_noise.values())
-                .map_err(|e| case.err("control.observer", e))?;
+                .map_err(|e| case.core_err("control.observer", &e))?;
             Ok(Some(ObserverDesign {
                 modes,
                 l: sol.gain,
@@ -120,7 +121,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
     };
     let mut loops = Vec::new();
     for (i, spec) in ctrl.controllers.iter().enumerate() {
-        let what = |e: &dyn std::fmt::Display| case.err(&format!("control.controllers[{i}]"), e);
+        let what = |e: &DesignError| case.core_err(&format!("control.controllers[{i}]"), e);
         let designs: Vec<(String, Mat<f64>)> = match spec {
             ControllerSpec::ImscPolePlacement { damping, keep } => {
                 let t = targets(damping, keep).map_err(|e| case.err(&format!("control.controllers[{i}].keep"), e))?;
@@ -137,7 +138,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                 })
                 .collect::<Result<_, _>>()?,
             ControllerSpec::CoupledPolePlacement { damping } => {
-                let t = targets(damping, "natural").map_err(|e| what(&e))?;
+                let t = targets(damping, "natural").map_err(|e| case.err(&format!("control.controllers[{i}]"), e))?;
                 let d = coupled_pole_placement(&cplant, &t, &PlaceOptions::default()).map_err(|e| what(&e))?;
                 vec![(
                     format!("coupled-pole-placement zeta={}", fmt_list(&damping.values())),
@@ -200,10 +201,8 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                     family: fam,
                 };
                 let sol = problem.solve(&ForceLimitSettings::default()).map_err(|e| match e {
-                    ForceLimitError::Sim(_) | ForceLimitError::ClosedLoop(_) => {
-                        CliError::Computation(format!("{key}: {e}"))
-                    }
-                    _ => case.err(&format!("{key}.limit_n"), e),
+                    ForceLimitError::Sim(_) | ForceLimitError::ClosedLoop(_) => CliError::core(&key, &e),
+                    _ => case.core_err(&format!("{key}.limit_n"), &e),
                 })?;
                 let what = if family == "imsc-pole-placement" { "zeta" } else { "R" };
                 vec![(
@@ -221,17 +220,17 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
         };
         for (label, k_c) in designs {
             let regulator = closed_loop(&cplant, &controlled, &k_c, None)
-                .map_err(|e| CliError::Computation(format!("{label}: regulator: {e}")))?;
+                .map_err(|e| CliError::core(&format!("{label}: regulator"), &e))?;
             // The observer holds every controlled mode (checked in `observer`).
             let k = widen_gain(&k_c, &controlled, &state_modes)
                 .ok_or_else(|| CliError::Computation(format!("{label}: gain does not fit the observer state")))?;
             let closed = closed_loop(plant, &state_modes, &k, obs.as_ref().map(|o| &o.l))
-                .map_err(|e| CliError::Computation(format!("{label}: closed loop: {e}")))?;
+                .map_err(|e| CliError::core(&format!("{label}: closed loop"), &e))?;
             let (closed, unfiltered) = match &prefilter {
                 None => (closed, None),
                 Some((filter, l)) => (
                     closed_loop_filtered(plant, &state_modes, &k, l, filter)
-                        .map_err(|e| CliError::Computation(format!("{label}: filtered closed loop: {e}")))?,
+                        .map_err(|e| CliError::core(&format!("{label}: filtered closed loop"), &e))?,
                     Some(closed),
                 ),
             };

@@ -12,6 +12,20 @@ pub enum CliError {
 }
 
 impl CliError {
+    /// Input (exit 2) or computation (exit 1) as `kind` says.
+    pub fn from_kind(kind: modal_core::error::ErrorKind, msg: String) -> Self {
+        match kind {
+            modal_core::error::ErrorKind::Input => CliError::Input(msg),
+            modal_core::error::ErrorKind::Computation => CliError::Computation(msg),
+        }
+    }
+
+    /// A modal-core error with what failed before its message, classified by
+    /// its [`kind`](modal_core::error::Classify::kind).
+    pub fn core(context: &str, e: &impl modal_core::error::Classify) -> Self {
+        Self::from_kind(e.kind(), format!("{context}: {e}"))
+    }
+
     /// 2 for bad input, 1 for a failed computation.
     pub fn exit_code(&self) -> i32 {
         match self {

@@ -10,6 +10,7 @@ use modal_core::analysis::robust::{
     ShiftMargin, Uncertainty,
 };
 use modal_core::design::observer::ObserverDesign;
+use modal_core::error::Classify;
 use modal_core::plant::ModalPlant;
 use serde::Serialize;
 

@@ -13,6 +13,8 @@ pub mod analysis;
 #[cfg(feature = "std")]
 pub mod design;
 #[cfg(feature = "std")]
+pub mod error;
+#[cfg(feature = "std")]
 pub mod export;
 #[cfg(feature = "std")]
 pub mod io;

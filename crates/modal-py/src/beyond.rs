@@ -2,6 +2,7 @@
 //! design and constrained control allocation. Conversions only.
 
 use crate::convert::{computation_error, f64_matrix, f64_vector, input_error, vector_to_numpy};
+use crate::convert::{core_error, core_error_at};
 use crate::model::PyModalModel;
 use modal_core::analysis::filters::{Butterworth, FilterError};
 use modal_core::design::allocation::{AllocationError, AllocationMethod, Allocator};
@@ -20,9 +21,9 @@ fn placement_error(py: Python<'_>, e: PlacementError) -> PyErr {
         PlacementError::BadCount { .. } => "k",
         PlacementError::InvalidParameter { name, .. } => name,
         PlacementError::Undamped(_) | PlacementError::Model(_) => "model",
-        PlacementError::Solver(_) => return computation_error(py, e.to_string()),
+        PlacementError::Solver(_) => return core_error(py, &e),
     };
-    input_error(py, format!("{arg}: {e}"))
+    core_error_at(py, arg, &e)
 }
 
 /// placement(model, targets, *, k=1, residual=None, candidates=None,
@@ -205,7 +206,6 @@ pub fn closed_loop_filtered(
     cutoff_hz: &Bound<'_, PyAny>,
     btype: &str,
 ) -> PyResult<crate::design::PyClosedLoop> {
-    use modal_core::analysis::closed_loop::ClosedLoopError;
     let k = f64_matrix(K, "K")?;
     let l = f64_matrix(L, "L")?;
     let filter = butterworth(py, order, cutoff_hz, btype)?
@@ -213,10 +213,7 @@ pub fn closed_loop_filtered(
         .map_err(|e| filter_error(py, e))?;
     let inner = py
         .detach(|| modal_core::analysis::filters::closed_loop_filtered(&plant.plant, &modes, &k, &l, &filter))
-        .map_err(|e| match e {
-            ClosedLoopError::NoConvergence => computation_error(py, e.to_string()),
-            _ => input_error(py, e.to_string()),
-        })?;
+        .map_err(|e| core_error(py, &e))?;
     Ok(crate::design::PyClosedLoop { inner })
 }
 
@@ -227,7 +224,7 @@ pub(crate) fn filter_error(py: Python<'_>, e: FilterError) -> PyErr {
         FilterError::Frequency { name: "fs_hz", .. } => "fs_hz",
         _ => "cutoff_hz",
     };
-    input_error(py, format!("{arg}: {e}"))
+    core_error_at(py, arg, &e)
 }
 
 fn sos_to_numpy<'py>(py: Python<'py>, rows: &[[f64; 6]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -272,9 +269,9 @@ pub fn allocate<'py>(
             AllocationError::Shape { .. } => "f",
             AllocationError::NonFinite(w) if *w == "B_L" => "B_L",
             AllocationError::NonFinite(_) => "f",
-            AllocationError::Solver(_) => return computation_error(py, e.to_string()),
+            AllocationError::Solver(_) => return core_error(py, &e),
         };
-        input_error(py, format!("{arg}: {e}"))
+        core_error_at(py, arg, &e)
     };
     let mut alloc = Allocator::new(&b, &limits, method).map_err(err)?;
     let mut out = vec![0.0; b.ncols()];

@@ -1,6 +1,7 @@
 //! numpy <-> core conversions and error mapping. No numerics here.
 
 use faer::Mat;
+use modal_core::error::{Classify, ErrorKind};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -10,6 +11,25 @@ use pyo3::types::PyAny;
 /// The `modalspace.errors` exception classes.
 fn error_class<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
     py.import("modalspace.errors")?.getattr(name)
+}
+
+/// The one conversion of a modal-core error: an `InputError` or a
+/// `ComputationError` as its [`Classify::kind`] says, with its message.
+pub fn core_error(py: Python<'_>, e: &impl Classify) -> PyErr {
+    classified(py, e.kind(), e.to_string())
+}
+
+/// [`core_error`] with the message prefixed by `context` (the Python
+/// argument the error concerns, or what failed).
+pub fn core_error_at(py: Python<'_>, context: &str, e: &impl Classify) -> PyErr {
+    classified(py, e.kind(), format!("{context}: {e}"))
+}
+
+fn classified(py: Python<'_>, kind: ErrorKind, msg: String) -> PyErr {
+    match kind {
+        ErrorKind::Input => input_error(py, msg),
+        ErrorKind::Computation => computation_error(py, msg),
+    }
 }
 
 /// An `InputError` (subclass of `ModalSpaceError` and `ValueError`).

@@ -1,10 +1,11 @@
 //! Design and analysis functions for Python: python-control names for the
 //! low-level ones (`place`, `ctrb`, `obsv`), modal ones on a `StateSpace`.
 
-use crate::convert::{computation_error, f64_matrix, f64_vector, input_error, matrix_to_numpy};
+use crate::convert::{core_error, core_error_at};
+use crate::convert::{f64_matrix, f64_vector, matrix_to_numpy};
 use crate::model::PyStateSpace;
 use faer::{c64, MatRef};
-use modal_core::analysis::closed_loop::{closed_loop as core_closed_loop, ClosedLoop, ClosedLoopError};
+use modal_core::analysis::closed_loop::{closed_loop as core_closed_loop, ClosedLoop};
 use modal_core::analysis::gramian::{gram as core_gram, GramKind};
 use modal_core::analysis::kalman as kalman_matrices;
 use modal_core::design::coupled::coupled_pole_placement as core_coupled;
@@ -14,35 +15,25 @@ use modal_core::design::observer::{luenberger as core_luenberger, luenberger_at,
 use modal_core::design::place::{place_observer_with, place_with, PlaceError, PlaceOptions};
 use modal_core::design::riccati::{self, RiccatiError};
 use modal_core::design::DesignError;
-use modal_core::linalg::LinalgError;
+use modal_core::error::{Classify, ErrorKind};
 use numpy::PyArray2;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
 
 fn place_error(py: Python<'_>, e: PlaceError) -> PyErr {
-    match e {
-        PlaceError::SingularEigenvectors { .. } | PlaceError::Inaccurate { .. } | PlaceError::NoConvergence(_) => {
-            computation_error(py, e.to_string())
-        }
-        _ => input_error(py, e.to_string()),
-    }
+    core_error(py, &e)
 }
 
 pub(crate) fn design_error(py: Python<'_>, e: DesignError) -> PyErr {
     match e {
-        DesignError::Place(p) => place_error(py, p),
         DesignError::Riccati(r) => riccati_error(py, r),
-        DesignError::NoConvergence(_) => computation_error(py, e.to_string()),
-        _ => input_error(py, e.to_string()),
+        _ => core_error(py, &e),
     }
 }
 
 fn analysis_error(py: Python<'_>, e: kalman_matrices::AnalysisError) -> PyErr {
-    match e {
-        kalman_matrices::AnalysisError::NoConvergence(_) => computation_error(py, e.to_string()),
-        _ => input_error(py, e.to_string()),
-    }
+    core_error(py, &e)
 }
 
 /// A (n,) complex array-like as c64 values.
@@ -238,11 +229,7 @@ impl PyImscDesign {
 }
 
 fn controlled(py: Python<'_>, plant: &PyStateSpace, modes: &[u32]) -> PyResult<modal_core::plant::ModalPlant> {
-    plant
-        .plant
-        .split(modes)
-        .map(|(c, _)| c)
-        .map_err(|e| input_error(py, e.to_string()))
+    plant.plant.split(modes).map(|(c, _)| c).map_err(|e| core_error(py, &e))
 }
 
 pub(crate) fn allocation(allow_inexact: bool) -> Allocation {
@@ -508,20 +495,14 @@ pub fn closed_loop(
     let l = L.map(|l| f64_matrix(l, "L")).transpose()?;
     let inner = py
         .detach(|| core_closed_loop(&plant.plant, &modes, &k, l.as_ref()))
-        .map_err(|e| match e {
-            ClosedLoopError::NoConvergence => computation_error(py, e.to_string()),
-            _ => input_error(py, e.to_string()),
-        })?;
+        .map_err(|e| core_error(py, &e))?;
     Ok(PyClosedLoop { inner })
 }
 
 fn riccati_error(py: Python<'_>, e: RiccatiError) -> PyErr {
-    match e {
-        RiccatiError::Linalg(
-            LinalgError::Shape { .. } | LinalgError::NonFinite { .. } | LinalgError::NotSymmetric { .. },
-        )
-        | RiccatiError::NotPositiveDefinite { .. } => input_error(py, e.to_string()),
-        _ => computation_error(py, format!("no stabilising solution: {e}")),
+    match e.kind() {
+        ErrorKind::Input => core_error(py, &e),
+        ErrorKind::Computation => core_error_at(py, "no stabilising solution", &e),
     }
 }
 
@@ -692,7 +673,7 @@ pub fn dlqe<'py>(
 #[allow(non_snake_case)]
 pub fn lyap<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, Q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let (a, q) = (f64_matrix(A, "A")?, f64_matrix(Q, "Q")?);
-    let x = modal_core::linalg::lyap(a.as_ref(), q.as_ref()).map_err(|e| input_error(py, e.to_string()))?;
+    let x = modal_core::linalg::lyap(a.as_ref(), q.as_ref()).map_err(|e| core_error(py, &e))?;
     Ok(matrix_to_numpy(py, &x))
 }
 
@@ -717,7 +698,7 @@ pub fn gram<'py>(
         }
     };
     let (a, bc) = (f64_matrix(A, "A")?, f64_matrix(BC, "BC")?);
-    let w = core_gram(a.as_ref(), bc.as_ref(), kind).map_err(|e| input_error(py, e.to_string()))?;
+    let w = core_gram(a.as_ref(), bc.as_ref(), kind).map_err(|e| core_error(py, &e))?;
     Ok(matrix_to_numpy(py, &w))
 }
 

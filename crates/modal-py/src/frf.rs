@@ -1,6 +1,7 @@
 //! `frf`: open- and closed-loop frequency responses at given frequencies (Hz).
 
-use crate::convert::{computation_error, f64_matrix, f64_vector, input_error};
+use crate::convert::{core_error, core_error_at};
+use crate::convert::{f64_matrix, f64_vector, input_error};
 use crate::design::{PyClosedLoop, PyObserver};
 use crate::model::PyStateSpace;
 use crate::runtime::design_gain;
@@ -16,9 +17,8 @@ use pyo3::types::{PyAny, PyDict, PyTuple};
 
 fn frf_error(py: Python<'_>, e: FrfError) -> PyErr {
     match e {
-        FrfError::NoConvergence => computation_error(py, e.to_string()),
-        FrfError::BadFrequency { .. } => input_error(py, format!("frequencies_hz: {e}")),
-        _ => input_error(py, e.to_string()),
+        FrfError::BadFrequency { .. } => core_error_at(py, "frequencies_hz", &e),
+        _ => core_error(py, &e),
     }
 }
 

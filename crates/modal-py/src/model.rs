@@ -1,5 +1,6 @@
 //! `ModalModel` and `StateSpace` for Python.
 
+use crate::convert::core_error;
 use crate::convert::{computation_error, f64_array, f64_vector, input_error, matrix_to_numpy, vector_to_numpy};
 use modal_core::model::{Dof, ModalData, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PatternEntry, PlantSpec, Quantity, Sensor};
@@ -31,10 +32,7 @@ pub(crate) fn parse_node(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
 }
 
 fn structure_error(py: Python<'_>, e: StructureError) -> PyErr {
-    match e {
-        StructureError::Eigen(_) => computation_error(py, e.to_string()),
-        _ => input_error(py, e.to_string()),
-    }
+    core_error(py, &e)
 }
 
 /// Modal data of a structure: natural frequencies, damping ratios and
@@ -114,7 +112,7 @@ impl PyModalModel {
             coordinates,
             mode_numbers,
         })
-        .map_err(|e| input_error(py, e.to_string()))?;
+        .map_err(|e| core_error(py, &e))?;
         Ok(Self { inner })
     }
 
@@ -293,10 +291,7 @@ impl PyModalModel {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let node = parse_node(node, "node")?;
         let dof = parse_dof(dof, "dof")?;
-        let v = self
-            .inner
-            .mode_shape(node, dof)
-            .map_err(|e| input_error(py, e.to_string()))?;
+        let v = self.inner.mode_shape(node, dof).map_err(|e| core_error(py, &e))?;
         Ok(vector_to_numpy(py, v))
     }
 
@@ -305,7 +300,7 @@ impl PyModalModel {
         self.inner
             .select_modes(&modes)
             .map(|inner| Self { inner })
-            .map_err(|e| input_error(py, e.to_string()))
+            .map_err(|e| core_error(py, &e))
     }
 
     /// truncate(n) -> ModalModel with the first n modes.
@@ -313,7 +308,7 @@ impl PyModalModel {
         self.inner
             .truncate(n)
             .map(|inner| Self { inner })
-            .map_err(|e| input_error(py, e.to_string()))
+            .map_err(|e| core_error(py, &e))
     }
 
     /// Mode numbers of rigid-body modes (below 1e-3 Hz).
@@ -330,7 +325,7 @@ impl PyModalModel {
             Some(n) => inner.set_damping(n, damping),
             None => inner.set_damping_all(damping),
         }
-        .map_err(|e| input_error(py, e.to_string()))?;
+        .map_err(|e| core_error(py, &e))?;
         Ok(Self { inner })
     }
 
@@ -363,7 +358,7 @@ impl PyModalModel {
         };
         ModalPlant::new(&self.inner, &spec)
             .map(|plant| PyStateSpace { plant })
-            .map_err(|e| input_error(py, e.to_string()))
+            .map_err(|e| core_error(py, &e))
     }
 
     fn __repr__(&self) -> String {
@@ -586,10 +581,7 @@ impl PyStateSpace {
     ///
     /// Thesis 4.4: the plant of the controlled modes and of the rest.
     fn split(&self, py: Python<'_>, controlled: Vec<u32>) -> PyResult<(PyStateSpace, Option<PyStateSpace>)> {
-        let (c, r) = self
-            .plant
-            .split(&controlled)
-            .map_err(|e| input_error(py, e.to_string()))?;
+        let (c, r) = self.plant.split(&controlled).map_err(|e| core_error(py, &e))?;
         Ok((PyStateSpace { plant: c }, r.map(|plant| PyStateSpace { plant })))
     }
 

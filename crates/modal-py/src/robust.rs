@@ -3,6 +3,7 @@
 //! `python/modalspace/robust.py`; every sample is computed here, by index.
 
 use crate::beyond::butterworth;
+use crate::convert::core_error;
 use crate::convert::{computation_error, input_error, vector_to_numpy};
 use crate::design::{gain_of, PyObserver};
 use crate::model::PyStateSpace;
@@ -19,11 +20,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyBytes, PyDict, PyList, PyTuple};
 
 pub(crate) fn robust_error(py: Python<'_>, e: RobustError) -> PyErr {
-    if e.is_input() {
-        input_error(py, e.to_string())
-    } else {
-        computation_error(py, e.to_string())
-    }
+    core_error(py, &e)
 }
 
 /// One kind of error: a bound (uniform), or a dict {"bound", "distribution",
@@ -115,7 +112,7 @@ fn uncertainty(
         };
         *slot = param(py, &key, &v)?;
     }
-    u.validate().map_err(|e| input_error(py, e.to_string()))?;
+    u.validate().map_err(|e| core_error(py, &e))?;
     Ok((u, residual))
 }
 

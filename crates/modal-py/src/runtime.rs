@@ -2,6 +2,7 @@
 //! (modal-core `runtime::step_slices`, through `design::DynController`), built
 //! from a design, for prototyping the exact rig loop in Python.
 
+use crate::convert::core_error;
 use crate::convert::{f64_matrix, f64_vector, input_error, matrix_to_numpy, vector_to_numpy};
 use crate::design::{gain_of, PyObserver};
 use crate::model::PyStateSpace;
@@ -17,7 +18,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
 
 pub(crate) fn sim_error(py: Python<'_>, e: SimError) -> PyErr {
-    input_error(py, e.to_string())
+    core_error(py, &e)
 }
 
 /// The K (n_actuators, 2 m) and mode numbers of a design argument.

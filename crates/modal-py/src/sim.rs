@@ -1,5 +1,6 @@
 //! Simulation functions for Python.
 
+use crate::convert::core_error;
 use crate::convert::{f64_array, f64_matrix, f64_vector, input_error, matrix_to_numpy};
 use crate::design::PyObserver;
 use crate::model::{parse_dof, parse_node, parse_quantity, tuple_items, PyModalModel, PyStateSpace};
@@ -73,7 +74,7 @@ pub fn lsim<'py>(
     };
     let (y, x) = py
         .detach(|| core_lsim(sys, u.as_ref(), &t, x0.as_deref(), meth))
-        .map_err(|e| input_error(py, e.to_string()))?;
+        .map_err(|e| core_error(py, &e))?;
     Ok((matrix_to_numpy(py, &y), matrix_to_numpy(py, &x)))
 }
 

@@ -45,6 +45,17 @@ pub enum ClosedLoopError {
     NoConvergence,
 }
 
+impl crate::error::Classify for ClosedLoopError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::NoConvergence => ErrorKind::Computation,
+            Self::Plant(e) => crate::error::Classify::kind(e),
+            _ => ErrorKind::Input,
+        }
+    }
+}
+
 /// One closed-loop eigenvalue pair (or real eigenvalue) with its natural
 /// frequency and damping ratio.
 #[derive(Clone, Copy, Debug, PartialEq)]

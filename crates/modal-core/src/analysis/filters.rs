@@ -56,6 +56,13 @@ pub enum FilterError {
     },
 }
 
+impl crate::error::Classify for FilterError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        ErrorKind::Input
+    }
+}
+
 /// The pass band of a Butterworth filter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Band {

@@ -56,6 +56,16 @@ pub enum AnalysisError {
     NoConvergence(&'static str),
 }
 
+impl crate::error::Classify for AnalysisError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::NoConvergence(_) => ErrorKind::Computation,
+            _ => ErrorKind::Input,
+        }
+    }
+}
+
 /// PBH measure of one eigenvalue of `A`, see [`pbh_controllable_modes`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PbhMode {

@@ -49,6 +49,16 @@ pub enum MetricsError {
     NotOscillatory(&'static str),
 }
 
+impl crate::error::Classify for MetricsError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::Frf(e) => crate::error::Classify::kind(e),
+            _ => ErrorKind::Input,
+        }
+    }
+}
+
 /// A figure of a closed loop, or the reason there is none.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Verdict<T> {

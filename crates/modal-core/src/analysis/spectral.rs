@@ -66,6 +66,13 @@ pub enum SpectralError {
     NonFinite(&'static str),
 }
 
+impl crate::error::Classify for SpectralError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        ErrorKind::Input
+    }
+}
+
 /// Data window applied to each segment (periodic, "DFT-even" forms, as for
 /// spectral estimation).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -63,6 +63,16 @@ pub enum AllocationError {
     Solver(String),
 }
 
+impl crate::error::Classify for AllocationError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::Solver(_) => ErrorKind::Computation,
+            _ => ErrorKind::Input,
+        }
+    }
+}
+
 /// Allocates modal force demands to limited actuators; holds its solver
 /// and scratch, so [`Allocator::allocate`] does not allocate for the
 /// pseudo-inverse and reuses the factorised QP structure.

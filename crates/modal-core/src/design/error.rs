@@ -78,3 +78,16 @@ pub enum DesignError {
     #[error("{0} did not converge")]
     NoConvergence(&'static str),
 }
+
+impl crate::error::Classify for DesignError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::Place(e) => crate::error::Classify::kind(e),
+            Self::Plant(e) => crate::error::Classify::kind(e),
+            Self::Riccati(e) => crate::error::Classify::kind(e),
+            Self::NoConvergence(_) => ErrorKind::Computation,
+            _ => ErrorKind::Input,
+        }
+    }
+}

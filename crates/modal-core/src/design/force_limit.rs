@@ -123,6 +123,18 @@ pub enum ForceLimitError {
     ClosedLoop(#[from] ClosedLoopError),
 }
 
+impl crate::error::Classify for ForceLimitError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::InvalidParameter { .. } | Self::Infeasible { .. } => ErrorKind::Input,
+            Self::Design(e) => crate::error::Classify::kind(e),
+            Self::Sim(e) => crate::error::Classify::kind(e),
+            Self::ClosedLoop(e) => crate::error::Classify::kind(e),
+        }
+    }
+}
+
 /// The design found, with its metrics.
 #[derive(Clone, Debug)]
 pub struct ForceLimitSolution {

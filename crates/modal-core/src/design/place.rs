@@ -200,6 +200,18 @@ pub enum PlaceError {
     NoConvergence(&'static str),
 }
 
+impl crate::error::Classify for PlaceError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::SingularEigenvectors { .. } | Self::Inaccurate { .. } | Self::NoConvergence(_) => {
+                ErrorKind::Computation
+            }
+            _ => ErrorKind::Input,
+        }
+    }
+}
+
 impl From<AnalysisError> for PlaceError {
     fn from(e: AnalysisError) -> Self {
         match e {

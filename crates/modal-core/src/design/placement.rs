@@ -91,6 +91,18 @@ pub enum PlacementError {
     Solver(String),
 }
 
+impl crate::error::Classify for PlacementError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::Model(e) => crate::error::Classify::kind(e),
+            Self::Plant(e) => crate::error::Classify::kind(e),
+            Self::Solver(_) => ErrorKind::Computation,
+            _ => ErrorKind::Input,
+        }
+    }
+}
+
 /// What is being placed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {

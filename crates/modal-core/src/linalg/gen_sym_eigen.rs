@@ -25,6 +25,16 @@ pub enum GenEigenError {
     NoConvergence,
 }
 
+impl crate::error::Classify for GenEigenError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::Shape { .. } | Self::MassNotPositiveDefinite => ErrorKind::Input,
+            Self::NoConvergence => ErrorKind::Computation,
+        }
+    }
+}
+
 /// Eigenpairs of K v = lambda M v for symmetric K and symmetric positive
 /// definite M.
 ///

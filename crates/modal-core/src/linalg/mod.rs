@@ -90,6 +90,16 @@ pub enum LinalgError {
     },
 }
 
+impl crate::error::Classify for LinalgError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::Shape { .. } | Self::NonFinite { .. } | Self::NotSymmetric { .. } => ErrorKind::Input,
+            _ => ErrorKind::Computation,
+        }
+    }
+}
+
 /// Checks that `m` is `rows x cols` and finite.
 pub(crate) fn check_matrix(
     m: faer::MatRef<'_, f64>,

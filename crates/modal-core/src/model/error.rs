@@ -90,3 +90,10 @@ pub enum ModelError {
         available: String,
     },
 }
+
+impl crate::error::Classify for ModelError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        ErrorKind::Input
+    }
+}

@@ -56,6 +56,13 @@ pub enum PlantError {
     Modes(#[from] ModelError),
 }
 
+impl crate::error::Classify for PlantError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        ErrorKind::Input
+    }
+}
+
 /// Which modes, inputs and outputs make up a plant.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PlantSpec<'a> {

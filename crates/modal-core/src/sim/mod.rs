@@ -41,3 +41,14 @@ pub enum SimError {
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
 }
+
+impl crate::error::Classify for SimError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::Plant(e) => crate::error::Classify::kind(e),
+            Self::Model(e) => crate::error::Classify::kind(e),
+            Self::Shape { .. } | Self::Invalid(_) => ErrorKind::Input,
+        }
+    }
+}

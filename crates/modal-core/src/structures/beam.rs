@@ -99,6 +99,17 @@ pub enum StructureError {
     Model(#[from] crate::model::ModelError),
 }
 
+impl crate::error::Classify for StructureError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::Eigen(_) => ErrorKind::Computation,
+            Self::Model(e) => crate::error::Classify::kind(e),
+            _ => ErrorKind::Input,
+        }
+    }
+}
+
 pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64, StructureError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)

@@ -128,6 +128,16 @@ pub enum FrfError {
     NoConvergence,
 }
 
+impl crate::error::Classify for FrfError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::NoConvergence => ErrorKind::Computation,
+            _ => ErrorKind::Input,
+        }
+    }
+}
+
 pub(crate) fn check_frequencies(freqs_hz: &[f64]) -> Result<(), FrfError> {
     match freqs_hz.iter().position(|f| !f.is_finite()) {
         Some(index) => Err(FrfError::BadFrequency {

@@ -254,7 +254,6 @@ impl StateSpaceFrf {
         }
         data
     }
-
 }
 
 /// Where a closed-loop FRF ends.

@@ -82,14 +82,14 @@ pub enum RobustError {
     Data(String),
 }
 
-impl RobustError {
-    /// Whether the error is the caller's input (rather than a failed
-    /// computation).
-    pub fn is_input(&self) -> bool {
-        matches!(
-            self,
-            RobustError::Input(_) | RobustError::Uncertainty(_) | RobustError::Data(_)
-        )
+impl crate::error::Classify for RobustError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        match self {
+            RobustError::Input(_) | RobustError::Uncertainty(_) | RobustError::Data(_) => {
+                crate::error::ErrorKind::Input
+            }
+            RobustError::NoConvergence(_) => crate::error::ErrorKind::Computation,
+        }
     }
 }
 

@@ -123,6 +123,12 @@ pub struct UncertaintyError {
     pub why: String,
 }
 
+impl crate::error::Classify for UncertaintyError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        crate::error::ErrorKind::Input
+    }
+}
+
 /// The model error of a structure, kind by kind (module docs). Modes
 /// that the design left out are added through
 /// [`RobustProblem::new`](super::RobustProblem::new)'s residual plant.

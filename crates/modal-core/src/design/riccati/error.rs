@@ -58,3 +58,14 @@ pub enum RiccatiError {
         iteration: usize,
     },
 }
+
+impl crate::error::Classify for RiccatiError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::NotPositiveDefinite { .. } => ErrorKind::Input,
+            Self::Linalg(e) => crate::error::Classify::kind(e),
+            _ => ErrorKind::Computation,
+        }
+    }
+}

@@ -1,0 +1,115 @@
+//! The one error vocabulary of the crate: every error says whether it is the
+//! caller's ([`ErrorKind::Input`]: bad arguments, an impossible request) or
+//! the computation's ([`ErrorKind::Computation`]: an iteration that did not
+//! converge, a result refused as inaccurate), through [`Classify`], and a
+//! bad argument is an [`ArgumentError`] that carries the argument's name.
+//!
+//! The front ends derive what the user sees from [`Classify::kind`] alone:
+//! the Python package raises `InputError` or `ComputationError`, the CLI
+//! exits with 2 or 1. So one bad input is classified the same everywhere.
+//!
+//! # Examples
+//!
+//! ```
+//! use modal_core::error::{ArgumentError, Classify, ErrorKind};
+//! let e = ArgumentError::NonFinite { arg: "q".into() };
+//! assert_eq!(e.kind(), ErrorKind::Input);
+//! assert_eq!(e.arg(), "q");
+//! assert_eq!(e.to_string(), "`q` contains NaN or infinite entries");
+//! ```
+
+use std::borrow::Cow;
+
+/// Whose fault an error is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ErrorKind {
+    /// Bad input: a wrong shape, a non-finite or out-of-range value, an
+    /// unknown name, an uncontrollable mode, a request that cannot be met.
+    /// The caller changes the request. (Python `InputError`, CLI exit 2.)
+    Input,
+    /// The computation failed on a valid request: no convergence, a result
+    /// refused as inaccurate, no stabilising solution found numerically.
+    /// (Python `ComputationError`, CLI exit 1.)
+    Computation,
+}
+
+/// What every error of the crate answers: whose fault it is.
+pub trait Classify: core::fmt::Display {
+    /// Input or computation.
+    fn kind(&self) -> ErrorKind;
+
+    /// `true` for [`ErrorKind::Input`].
+    fn is_input(&self) -> bool {
+        self.kind() == ErrorKind::Input
+    }
+}
+
+/// An argument name: a `&'static str` for a function's own parameters, a
+/// `String` for one built at run time (`"actuators[2]"`).
+pub type ArgName = Cow<'static, str>;
+
+/// A bad argument, always named as the user wrote it.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ArgumentError {
+    /// The argument has the wrong shape or length.
+    #[error("`{arg}` has shape {found}, expected {expected}")]
+    Shape {
+        /// The argument.
+        arg: ArgName,
+        /// The required shape, e.g. `"(4, 4)"` or `"length 3"`.
+        expected: String,
+        /// The shape that came.
+        found: String,
+    },
+    /// The argument holds NaN or infinity.
+    #[error("`{arg}` contains NaN or infinite entries")]
+    NonFinite {
+        /// The argument.
+        arg: ArgName,
+    },
+    /// A matrix that must be symmetric is not.
+    #[error("`{arg}` is not symmetric")]
+    NotSymmetric {
+        /// The argument.
+        arg: ArgName,
+    },
+    /// A value outside its range.
+    #[error("`{arg}` = {value} is out of range: expected {expected}")]
+    OutOfRange {
+        /// The argument.
+        arg: ArgName,
+        /// The value that came, as text.
+        value: String,
+        /// The range, in words (`"finite and > 0"`).
+        expected: String,
+    },
+    /// A name (method, solver, mode, node) the argument does not know.
+    #[error("`{arg}`: unknown {name:?}, expected {expected}")]
+    UnknownName {
+        /// The argument.
+        arg: ArgName,
+        /// The name that came.
+        name: String,
+        /// The names it knows, in words.
+        expected: String,
+    },
+}
+
+impl ArgumentError {
+    /// The argument's name.
+    pub fn arg(&self) -> &str {
+        match self {
+            Self::Shape { arg, .. }
+            | Self::NonFinite { arg }
+            | Self::NotSymmetric { arg }
+            | Self::OutOfRange { arg, .. }
+            | Self::UnknownName { arg, .. } => arg,
+        }
+    }
+}
+
+impl Classify for ArgumentError {
+    fn kind(&self) -> ErrorKind {
+        ErrorKind::Input
+    }
+}
