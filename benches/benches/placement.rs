@@ -11,7 +11,7 @@ use std::hint::black_box;
 use std::io::Cursor;
 
 fn bracket() -> ModalModel {
-    let dir = format!("{}/../tests/fixtures/bracket", env!("CARGO_MANIFEST_DIR"));
+    let dir = format!("{}/../crates/modal-cli/data", env!("CARGO_MANIFEST_DIR"));
     let read = |n: &str| std::fs::read(format!("{dir}/{n}")).expect("bracket fixture");
     let (mut m, _) = calculix::read_frd_with_dat(Cursor::new(read("bracket.frd")), Cursor::new(read("bracket.dat")))
         .expect("bracket model");

@@ -31,7 +31,7 @@ def test_nastran_f06_is_rescaled_to_unit_generalised_mass():
 
 
 def test_calculix_bracket_and_from_file():
-    m = ms.ModalModel.from_file(FIX / "bracket" / "bracket.frd")
+    m = ms.ModalModel.from_file(FIX.parents[1] / "crates" / "modal-cli" / "data" / "bracket.frd")
     assert len(m.node_ids) == 1430 and m.n_modes == 10
     assert m.frequencies_hz[0] == pytest.approx(37.037, rel=1e-4)
     plant = m.state_space(actuators=[(625, "y")], sensors=[(1425, "y", "acceleration")])

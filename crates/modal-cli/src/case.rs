@@ -908,11 +908,12 @@ fn damped(mut model: ModalModel, damping: &OneOrMany) -> Result<ModalModel, Stri
     Ok(model)
 }
 
-/// The built-in CalculiX bracket (tests/fixtures/bracket): 1430 nodes,
+/// The built-in CalculiX bracket (`data/bracket.frd`/`.dat`, decks in
+/// tests/fixtures/bracket): 1430 nodes,
 /// U1-U3, 10 mass-normalised modes.
 pub fn bracket_model() -> Result<(ModalModel, Vec<String>), String> {
-    const FRD: &[u8] = include_bytes!("../../../tests/fixtures/bracket/bracket.frd");
-    const DAT: &[u8] = include_bytes!("../../../tests/fixtures/bracket/bracket.dat");
+    const FRD: &[u8] = include_bytes!("../data/bracket.frd");
+    const DAT: &[u8] = include_bytes!("../data/bracket.dat");
     modal_core::io::calculix::read_frd_with_dat(FRD, DAT)
         .map(|r| (r.0, vec![]))
         .map_err(|e| e.to_string())

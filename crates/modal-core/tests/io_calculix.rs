@@ -1,5 +1,6 @@
 //! CalculiX frd/dat reader against files written by ccx 2.20 (decks in
-//! tests/fixtures/calculix and tests/fixtures/bracket) and broken variants.
+//! tests/fixtures/calculix and tests/fixtures/bracket; the bracket's results are
+//! in crates/modal-cli/data, which embeds them) and broken variants.
 
 use modal_core::io::calculix::{self, FeReadError, MassNormalisation};
 use modal_core::model::Dof;
@@ -52,8 +53,8 @@ fn cantilever_frd_and_dat() {
 #[test]
 fn bracket_frd_and_dat() {
     let (m, rep) = calculix::read_frd_with_dat(
-        Cursor::new(fixture("bracket/bracket.frd")),
-        Cursor::new(fixture("bracket/bracket.dat")),
+        Cursor::new(fixture("../crates/modal-cli/data/bracket.frd")),
+        Cursor::new(fixture("../crates/modal-cli/data/bracket.dat")),
     )
     .unwrap();
     assert_eq!((m.n_nodes(), m.dofs().len(), m.n_modes()), (1430, 3, 10));
@@ -74,7 +75,7 @@ fn bracket_frd_and_dat() {
 
 #[test]
 fn frd_detection() {
-    for f in ["calculix/cantilever.frd", "bracket/bracket.frd"] {
+    for f in ["calculix/cantilever.frd", "../crates/modal-cli/data/bracket.frd"] {
         assert!(calculix::looks_like_frd(&fixture(f)[..4096]), "{f}");
     }
     for f in [
@@ -178,7 +179,7 @@ fn broken_frd_files() {
 fn dat_cross_checks() {
     let frd = fixture("calculix/cantilever.frd");
     // Another run's .dat: different number of modes.
-    let err = calculix::read_frd_with_dat(Cursor::new(&frd), Cursor::new(fixture("bracket/bracket.dat"))).unwrap_err();
+    let err = calculix::read_frd_with_dat(Cursor::new(&frd), Cursor::new(fixture("../crates/modal-cli/data/bracket.dat"))).unwrap_err();
     assert!(matches!(err, FeReadError::Invalid { .. }), "{err}");
     // Effective mass inconsistent with mass-normalised vectors.
     let dat = text("calculix/cantilever.dat");

@@ -269,7 +269,7 @@ fn placement_errors_name_the_problem() {
 }
 
 fn bracket() -> ModalModel {
-    let dir = format!("{}/../../tests/fixtures/bracket", env!("CARGO_MANIFEST_DIR"));
+    let dir = format!("{}/../modal-cli/data", env!("CARGO_MANIFEST_DIR"));
     let read = |n: &str| std::fs::read(format!("{dir}/{n}")).unwrap();
     let (mut m, _) =
         calculix::read_frd_with_dat(Cursor::new(read("bracket.frd")), Cursor::new(read("bracket.dat"))).unwrap();
