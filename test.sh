@@ -33,6 +33,12 @@ cargo build -p modal-core --no-default-features
 echo "== cargo test"
 cargo test --workspace
 
+echo "== the Rust quick start (crates/modal-core/examples/quickstart.rs)"
+cargo run -q -p modal-core --example quickstart
+
+echo "== cargo package (the published crates; modal-cli verified against the packaged modal-core)"
+cargo package -p modal-core -p modal-cli --allow-dirty
+
 echo "== pip install . (the Python package and the modalspace command)"
 python3 -m pip install -q .
 

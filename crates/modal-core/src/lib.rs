@@ -6,6 +6,86 @@
 //! gains; [`sim`] simulates the closed loop with spillover; [`runtime`] is
 //! the `no_std` controller that runs on the rig, and [`export`] writes it
 //! out as Rust or C source.
+//!
+//! ## Features
+//!
+//! | feature | default | enables |
+//! |---|---|---|
+//! | `std` | yes | every module: `model`, `structures`, `io` (UFF, Nastran, CalculiX, NPZ, JSON, CSV), `plant`, `design`, `analysis`, `sim`, `export`, `linalg`; pulls in faer, clarabel, rustfft, zip, serde/serde_json, fast-float2, libm and `thiserror/std` |
+//! | none (`default-features = false`) | | the `no_std` runtime only: [`runtime`] (the allocation-free [`runtime::ModalController`] step and second-order sections, generic over `f32`/`f64`), no `alloc`; depends on `thiserror` (no std) alone |
+//!
+//! Design on a workstation with `std`, then run the same [`runtime`] code on
+//! the rig with `modal-core = { version = "0.1", default-features = false }`
+//! (or paste the source that [`export`] writes).
+//!
+//! ## Quick start
+//!
+//! The thesis beam (1 m of simply supported aluminium, 6 modes at 1 %
+//! damping), an actuator at mid-span (node 11), a disturbance at node 6 and a
+//! displacement sensor at node 10 (thesis 5.2.2.1); IMSC pole placement puts
+//! mode 1 at 70.7 % damping; the loop on all 6 modes (spillover included) is
+//! stable, cuts the mode-1 resonance by 36.1 dB and the RMS of the sensor's
+//! impulse response over 0.5 s to 0.156 of the open loop's. `cargo run -p
+//! modal-core --example quickstart` prints more.
+//!
+//! ```
+//! use modal_core::analysis::closed_loop::closed_loop;
+//! use modal_core::analysis::metrics::{peak_reductions, signal_stats, PeakSearch};
+//! use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+//! use modal_core::model::Dof;
+//! use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+//! use modal_core::sim::{simulate, Control, Integrator, Method, Recorder, Scenario, Signal, SimOptions};
+//! use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+//!
+//! // The model: 6 modes, 21 nodes 0.05 m apart, DOF y.
+//! let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default())?;
+//! assert!((beam.frequencies_hz()[0] - 23.0885).abs() < 1e-3);
+//!
+//! // The plant: x = [eta; eta'], 12 states.
+//! let plant = ModalPlant::new(
+//!     &beam,
+//!     &PlantSpec {
+//!         modes: None,
+//!         actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
+//!         disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
+//!         sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
+//!     },
+//! )?;
+//!
+//! // IMSC on mode 1, designed on the controlled plant only.
+//! let (mode1, _) = plant.split(&[1])?;
+//! let imsc = ImscDesign::pole_placement(&mode1, &[ImscTarget::Damping(0.707)], Allocation::RequireExact)?;
+//!
+//! // The closed loop on the full plant, and the resonance peak reduction.
+//! let cl = closed_loop(&plant, &[1], &imsc.k, None)?;
+//! assert!(cl.is_stable(0.0));
+//! let peaks = peak_reductions(&plant, &cl, 0, 0, &PeakSearch::default())?.stable().unwrap();
+//! assert!((peaks[0].reduction_db - 36.14).abs() < 0.05, "{} dB", peaks[0].reduction_db);
+//!
+//! // A 1 mN s impulse at the disturbance, 0.5 s, RK4 at 10 kHz.
+//! let impulse = [Signal::Impulse { area: 1e-3, t0: 0.0 }];
+//! let scenario = Scenario { disturbances: &impulse, ..Default::default() };
+//! let opts = SimOptions::new(1e-4, 5000, Integrator::RungeKutta(Method::Rk4));
+//! let (mut open, mut closed) = (Recorder::default(), Recorder::default());
+//! simulate(&plant, &[], &scenario, &opts, Control::Open, &mut open)?;
+//! let control = Control::StateFeedback { modes: &[1], k: &imsc.k };
+//! simulate(&plant, &[], &scenario, &opts, control, &mut closed)?;
+//! let (rms_open, rms_closed) = (signal_stats(&open.y, 1e-4)?.rms, signal_stats(&closed.y, 1e-4)?.rms);
+//! assert!((rms_closed / rms_open - 0.156).abs() < 0.005, "RMS ratio {}", rms_closed / rms_open);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Each main entry point has an example of its own: [`model::ModalModel::new`],
+//! [`structures::simply_supported_beam`], [`io::read_model`],
+//! [`io::uff::read_uff`], [`plant::ModalPlant::new`],
+//! [`design::imsc::ImscDesign::pole_placement`], [`design::lqr::lqr`],
+//! [`design::lqr::coupled_lqr`], [`design::place::place`],
+//! [`analysis::closed_loop::closed_loop`], [`analysis::frf::plant_frf`],
+//! [`analysis::metrics::peak_reductions`], [`sim::simulate`].
+//!
+//! ## Module graph
+//!
+//! (written by the layering change)
 #![cfg_attr(not(feature = "std"), no_std)]
 
 #[cfg(feature = "std")]

@@ -25,7 +25,11 @@ const ZETA: f64 = 0.02;
 
 fn fixture(name: &str) -> Vec<u8> {
     // The ccx results live in modal-cli (it embeds them); the decks in tests/fixtures/bracket.
-    let dir = if name.starts_with("bracket.") { "crates/modal-cli/data" } else { "tests/fixtures/bracket" };
+    let dir = if name.starts_with("bracket.") {
+        "crates/modal-cli/data"
+    } else {
+        "tests/fixtures/bracket"
+    };
     let p = format!("{}/../../{dir}/{name}", env!("CARGO_MANIFEST_DIR"));
     std::fs::read(&p).unwrap_or_else(|e| panic!("{p}: {e}"))
 }

@@ -179,7 +179,11 @@ fn broken_frd_files() {
 fn dat_cross_checks() {
     let frd = fixture("calculix/cantilever.frd");
     // Another run's .dat: different number of modes.
-    let err = calculix::read_frd_with_dat(Cursor::new(&frd), Cursor::new(fixture("../crates/modal-cli/data/bracket.dat"))).unwrap_err();
+    let err = calculix::read_frd_with_dat(
+        Cursor::new(&frd),
+        Cursor::new(fixture("../crates/modal-cli/data/bracket.dat")),
+    )
+    .unwrap_err();
     assert!(matches!(err, FeReadError::Invalid { .. }), "{err}");
     // Effective mass inconsistent with mass-normalised vectors.
     let dat = text("calculix/cantilever.dat");

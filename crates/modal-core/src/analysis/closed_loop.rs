@@ -127,6 +127,38 @@ fn state_positions(plant: &ModalPlant, modes: &[u32]) -> Vec<usize> {
 /// state-feedback gain `k` (n_actuators, 2 m_o) on the modes `modes`, and
 /// optionally the observer gain `l` (2 m_o, n_sensors) on the same modes.
 /// Without `l`, the gain acts on the true modal states.
+///
+/// # Examples
+///
+/// IMSC on mode 1 of the thesis beam (plant as in [`ModalPlant::new`]) with
+/// a Luenberger observer on mode 1 at 2x the plant poles: the loop on all 6
+/// modes has 12 + 2 states and observation spillover from modes 2-6.
+///
+/// ```
+/// # use modal_core::model::Dof;
+/// # use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+/// # use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+/// # let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default())?;
+/// # let plant = ModalPlant::new(&beam, &PlantSpec {
+/// #     modes: None,
+/// #     actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
+/// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
+/// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
+/// # })?;
+/// use modal_core::analysis::closed_loop::closed_loop;
+/// use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+/// use modal_core::design::observer::luenberger;
+/// use modal_core::design::place::PlaceOptions;
+///
+/// let (mode1, _) = plant.split(&[1])?;
+/// let imsc = ImscDesign::pole_placement(&mode1, &[ImscTarget::Damping(0.707)], Allocation::RequireExact)?;
+/// let obs = luenberger(&mode1, 2.0, &PlaceOptions::default())?;
+/// let cl = closed_loop(&plant, &[1], &imsc.k, Some(&obs.l))?;
+/// assert_eq!(cl.a.nrows(), 14);
+/// assert_eq!(cl.observation_spillover.ncols(), 10);
+/// assert_eq!(cl.is_stable(0.0), cl.max_real_part < 0.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn closed_loop(
     plant: &ModalPlant,
     modes: &[u32],

@@ -225,6 +225,37 @@ pub enum PlantInput {
 /// quantities give m/N, m/s/N or m/s^2/N (per unit modal participation).
 /// Undamped modes (zeta = 0) are allowed and give inf at their exact
 /// resonance; negative damping is refused as unstable.
+///
+/// # Examples
+///
+/// From the disturbance to the sensor of the thesis beam (plant as in
+/// [`ModalPlant::new`]): at 0 Hz the static compliance
+/// sum_r phi_s,r phi_w,r / omega_r^2, and the largest peak at mode 1.
+///
+/// ```
+/// # use modal_core::model::Dof;
+/// # use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+/// # use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+/// # let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default())?;
+/// # let plant = ModalPlant::new(&beam, &PlantSpec {
+/// #     modes: None,
+/// #     actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
+/// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
+/// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
+/// # })?;
+/// use modal_core::analysis::frf::{linspace, plant_frf, PlantInput};
+///
+/// let h0 = plant_frf(&plant, PlantInput::Disturbance, &[0.0])?.response(0, 0)[0];
+/// let (phi_s, phi_w) = (beam.mode_shape(10, Dof::Y)?, beam.mode_shape(6, Dof::Y)?);
+/// let stat: f64 = (0..6).map(|r| phi_s[r] * phi_w[r] / beam.omega()[r].powi(2)).sum();
+/// assert!((h0.re / stat - 1.0).abs() < 1e-12 && h0.im.abs() < 1e-12 * stat.abs());
+///
+/// let f = linspace(5.0, 300.0, 2951); // 0.1 Hz apart
+/// let db = plant_frf(&plant, PlantInput::Disturbance, &f)?.magnitude_db(0, 0);
+/// let k = (0..f.len()).max_by(|&i, &j| db[i].total_cmp(&db[j])).unwrap();
+/// assert!((f[k] - beam.frequencies_hz()[0]).abs() < 0.1, "peak at {} Hz", f[k]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn plant_frf(plant: &ModalPlant, input: PlantInput, freqs_hz: &[f64]) -> Result<Frf, FrfError> {
     check_frequencies(freqs_hz)?;
     let (omega, zeta) = (plant.omega(), plant.damping());

@@ -124,6 +124,37 @@ pub struct ModePeak {
 /// Where the controller removes the peak, the closed-loop figure is the
 /// largest magnitude left in the band. An unstable loop gives
 /// [`Verdict::Unstable`].
+///
+/// # Examples
+///
+/// IMSC at 70.7 % damping on mode 1 of the thesis beam (plant as in
+/// [`ModalPlant::new`]), true-state feedback: the mode-1 resonance drops by
+/// about 20 log10(0.707 / 0.01) = 37 dB, the others hardly move.
+///
+/// ```
+/// # use modal_core::model::Dof;
+/// # use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+/// # use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+/// # let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default())?;
+/// # let plant = ModalPlant::new(&beam, &PlantSpec {
+/// #     modes: None,
+/// #     actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
+/// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
+/// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
+/// # })?;
+/// use modal_core::analysis::closed_loop::closed_loop;
+/// use modal_core::analysis::metrics::{peak_reductions, PeakSearch};
+/// use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+///
+/// let (mode1, _) = plant.split(&[1])?;
+/// let imsc = ImscDesign::pole_placement(&mode1, &[ImscTarget::Damping(0.707)], Allocation::RequireExact)?;
+/// let cl = closed_loop(&plant, &[1], &imsc.k, None)?;
+/// let peaks = peak_reductions(&plant, &cl, 0, 0, &PeakSearch::default())?.stable().unwrap();
+/// assert_eq!(peaks.len(), 6);
+/// assert!(peaks[0].reduction_db > 30.0, "{:?}", peaks[0]);
+/// assert!(peaks[2].reduction_db.abs() < 1.0, "{:?}", peaks[2]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn peak_reductions(
     plant: &ModalPlant,
     cl: &ClosedLoop,
@@ -274,6 +305,20 @@ pub enum SettlingReference {
 /// criterion) of its reference, i.e. the time of the first sample after the
 /// last one outside the band; 0 when no sample is outside. `None` when the
 /// last sample is still outside: the record does not show it settling.
+///
+/// # Examples
+///
+/// exp(-t) enters the 2 % band around 0 at t = ln 50 = 3.912 s:
+///
+/// ```
+/// use modal_core::analysis::metrics::{settling_time, SettlingReference};
+///
+/// let dt = 1e-3;
+/// let s: Vec<f64> = (0..10_000).map(|k| (-(k as f64) * dt).exp()).collect();
+/// let ts = settling_time(&s, dt, 0.02, SettlingReference::Peak)?.unwrap();
+/// assert!((ts - 50f64.ln()).abs() <= dt, "{ts}");
+/// # Ok::<(), modal_core::analysis::metrics::MetricsError>(())
+/// ```
 pub fn settling_time(
     s: &[f64],
     dt: f64,

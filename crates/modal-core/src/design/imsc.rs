@@ -140,6 +140,18 @@ fn check_damping_target(zd: f64) -> Result<(), DesignError> {
 ///
 /// g = -omega^2 + omega sqrt(omega^2 + 1/r),
 /// h = -2 zeta omega + sqrt(4 zeta^2 omega^2 + 1/r - 2 omega^2 + 2 omega sqrt(omega^2 + 1/r)).
+///
+/// # Examples
+///
+/// The thesis's mode 1 (23.086 Hz, 1 % damping) with R = 1e-3:
+///
+/// ```
+/// use modal_core::design::imsc::optimal_gain;
+///
+/// let (g, h) = optimal_gain(2.0 * std::f64::consts::PI * 23.086, 0.01, 1e-3)?;
+/// assert!((g - 494.196).abs() < 5e-4 && (h - 41.785).abs() < 5e-4, "g = {g}, h = {h}");
+/// # Ok::<(), modal_core::design::DesignError>(())
+/// ```
 pub fn optimal_gain(omega: f64, zeta: f64, r: f64) -> Result<(f64, f64), DesignError> {
     let r = check_finite_positive("R", r)?;
     // With s = sqrt(omega^2 + 1/r) and d = s - omega = (1/r) / (s + omega)
@@ -230,6 +242,40 @@ impl ImscDesign {
 
     /// IMSC pole placement on every mode of `plant` (the controlled plant):
     /// `targets` has one entry per mode, or one for all.
+    ///
+    /// # Examples
+    ///
+    /// Mode 1 of the thesis beam (plant as in [`ModalPlant::new`]) to 70.7 %
+    /// damping at its undamped frequency; the closed loop of the full 6-mode
+    /// plant has that pole:
+    ///
+    /// ```
+    /// # use modal_core::model::Dof;
+    /// # use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+    /// # use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+    /// # let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default())?;
+    /// # let plant = ModalPlant::new(&beam, &PlantSpec {
+    /// #     modes: None,
+    /// #     actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
+    /// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
+    /// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
+    /// # })?;
+    /// use modal_core::analysis::closed_loop::closed_loop;
+    /// use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+    ///
+    /// let (mode1, _) = plant.split(&[1])?; // the controlled plant
+    /// let imsc = ImscDesign::pole_placement(&mode1, &[ImscTarget::Damping(0.707)], Allocation::RequireExact)?;
+    /// let (w1, z1) = (plant.omega()[0], plant.damping()[0]);
+    /// assert_eq!(imsc.gains[0].g, 0.0);
+    /// assert!((imsc.gains[0].h - 2.0 * w1 * (0.707 - z1)).abs() < 1e-9);
+    /// assert!(imsc.is_exact());
+    ///
+    /// let cl = closed_loop(&plant, &[1], &imsc.k, None)?;
+    /// assert!(cl.is_stable(0.0));
+    /// let p = cl.nearest_pole(faer::c64::new(-0.707 * w1, 0.707 * w1)).unwrap();
+    /// assert!((p.damping - 0.707).abs() < 1e-9);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn pole_placement(
         plant: &ModalPlant,
         targets: &[ImscTarget],

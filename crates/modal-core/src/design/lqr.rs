@@ -47,6 +47,25 @@ fn from_dual(sol: RiccatiSolution) -> GainSolution {
 
 /// `lqr(A, B, Q, R, N)`: u = -K x minimising the integral of
 /// x'Qx + u'Ru + 2x'Nu; K = R^-1 (B'X + N').
+///
+/// # Examples
+///
+/// The double integrator with Q = I, R = 1: K = [1, sqrt 3].
+///
+/// ```
+/// use faer::Mat;
+/// use modal_core::design::lqr::lqr;
+///
+/// let a = Mat::from_fn(2, 2, |i, j| if (i, j) == (0, 1) { 1.0 } else { 0.0 });
+/// let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 1.0 } else { 0.0 });
+/// let q = Mat::<f64>::identity(2, 2);
+/// let r = Mat::<f64>::identity(1, 1);
+/// let sol = lqr(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None)?;
+/// assert!((sol.gain[(0, 0)] - 1.0).abs() < 1e-10);
+/// assert!((sol.gain[(0, 1)] - 3f64.sqrt()).abs() < 1e-10);
+/// assert!(sol.eigenvalues.iter().all(|z| z.re < 0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn lqr(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
@@ -160,6 +179,35 @@ pub fn energy_weighting(plant: &ModalPlant) -> Mat<f64> {
 /// Coupled LQR on every mode of `plant` (the controlled plant) with the
 /// energy weighting and R = r I (one weight for all actuators) or
 /// diag(r) (one per actuator).
+///
+/// # Examples
+///
+/// Modes 1 and 2 of the thesis beam (plant as in [`ModalPlant::new`], but
+/// with the actuator at node 8, off the mid-span node of mode 2), R = 1e-4;
+/// the loop on the full 6-mode plant is stable:
+///
+/// ```
+/// # use modal_core::model::Dof;
+/// # use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+/// # use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+/// # let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default())?;
+/// # let plant = ModalPlant::new(&beam, &PlantSpec {
+/// #     modes: None,
+/// #     actuators: &[LoadPattern::point("actuator", 8, Dof::Y)],
+/// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
+/// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
+/// # })?;
+/// use modal_core::analysis::closed_loop::closed_loop;
+/// use modal_core::design::lqr::coupled_lqr;
+///
+/// let (modes12, _) = plant.split(&[1, 2])?;
+/// let lqr = coupled_lqr(&modes12, &[1e-4])?;
+/// assert_eq!((lqr.gain.nrows(), lqr.gain.ncols()), (1, 4));
+/// assert!(lqr.eigenvalues.iter().all(|z| z.re < 0.0));
+/// let cl = closed_loop(&plant, &[1, 2], &lqr.gain, None)?;
+/// assert!(cl.is_stable(0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn coupled_lqr(plant: &ModalPlant, r: &[f64]) -> Result<GainSolution, DesignError> {
     let na = plant.actuator_names().len();
     if na == 0 {

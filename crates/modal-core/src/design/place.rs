@@ -225,6 +225,23 @@ impl From<AnalysisError> for PlaceError {
 /// `a`: `n x n`, `b`: `n x m`, `poles`: `n` values closed under conjugation,
 /// each repeated at most `rank(B)` times. Returns `K` (`m x n`) with the
 /// achieved poles; see [`place_with`].
+///
+/// # Examples
+///
+/// The double integrator to poles -1 and -2: s^2 + k2 s + k1 = (s + 1)(s + 2),
+/// so K = [2, 3].
+///
+/// ```
+/// use faer::{c64, Mat};
+/// use modal_core::design::place::place;
+///
+/// let a = Mat::from_fn(2, 2, |i, j| if (i, j) == (0, 1) { 1.0 } else { 0.0 });
+/// let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 1.0 } else { 0.0 });
+/// let res = place(a.as_ref(), b.as_ref(), &[c64::new(-1.0, 0.0), c64::new(-2.0, 0.0)])?;
+/// assert!((res.k[(0, 0)] - 2.0).abs() < 1e-10 && (res.k[(0, 1)] - 3.0).abs() < 1e-10);
+/// assert!(res.max_rel_error < 1e-10);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn place(a: MatRef<'_, f64>, b: MatRef<'_, f64>, poles: &[c64]) -> Result<PlaceResult, PlaceError> {
     place_with(a, b, poles, &PlaceOptions::default())
 }

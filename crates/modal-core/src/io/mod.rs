@@ -279,6 +279,27 @@ pub fn detect_format(head: &[u8]) -> Format {
 
 /// Reads a modal model from a file of any supported format, detected from
 /// its content (see [`detect_format`]).
+///
+/// # Examples
+///
+/// Writes the thesis beam as NPZ ([`write_model`] picks the format from the
+/// extension), reads it back and compares:
+///
+/// ```
+/// use modal_core::io::{read_model, write_model, Format};
+/// use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+///
+/// let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default())?;
+/// let path = std::env::temp_dir().join(format!("modal-core-doc-{}.npz", std::process::id()));
+/// write_model(&beam, &path)?;
+/// let (back, report) = read_model(&path)?;
+/// std::fs::remove_file(&path)?;
+/// assert_eq!(report.format, Format::Npz);
+/// assert_eq!(back.node_ids(), beam.node_ids());
+/// assert_eq!(back.frequencies_hz(), beam.frequencies_hz());
+/// assert_eq!(back.shapes(), beam.shapes());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn read_model(path: impl AsRef<Path>) -> Result<(ModalModel, ReadReport), IoError> {
     let mut file = File::open(path.as_ref())?;
     let mut head = Vec::with_capacity(8192);

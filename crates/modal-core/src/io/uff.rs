@@ -225,6 +225,30 @@ impl State {
 }
 
 /// Reads the normal modes of a UFF file (see the [module docs](self)).
+///
+/// # Examples
+///
+/// A UFF built in memory (datasets 2411 + 55 by [`write_uff`]) and read
+/// back; the file states unit modal masses and keeps six significant digits
+/// (`E13.5`) of each shape value:
+///
+/// ```
+/// use modal_core::io::uff::{read_uff, write_uff};
+/// use modal_core::io::{Format, MassNormalisation};
+/// use modal_core::model::Dof;
+/// use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+///
+/// let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default())?;
+/// let mut file = Vec::new();
+/// write_uff(&beam, &mut file)?;
+/// let (back, report) = read_uff(file.as_slice())?;
+/// assert_eq!(report.format, Format::Uff);
+/// assert_eq!(report.mass_normalisation, MassNormalisation::Stated);
+/// assert_eq!(back.n_modes(), 6);
+/// let (a, b) = (beam.mode_shape(10, Dof::Y)?, back.mode_shape(10, Dof::Y)?);
+/// assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 5e-6 * x.abs()));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn read_uff<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoError> {
     read(reader, None)
 }

@@ -104,6 +104,41 @@ impl ModalModel {
     /// Errors name the offender: non-finite values, negative frequencies,
     /// damping outside [0, 1), duplicate node ids / DOFs / mode numbers, and
     /// arrays whose lengths disagree.
+    ///
+    /// # Examples
+    ///
+    /// Two nodes carrying `y`, two modes; `shapes` is row-major (node, DOF,
+    /// mode):
+    ///
+    /// ```
+    /// use modal_core::model::{Dof, ModalData, ModalModel};
+    ///
+    /// let model = ModalModel::new(ModalData {
+    ///     frequencies_hz: vec![10.0, 40.0],
+    ///     damping: vec![0.02], // one value for every mode
+    ///     node_ids: vec![1, 2],
+    ///     dofs: vec![Dof::Y],
+    ///     shapes: vec![0.5, 0.8, 0.9, -0.3],
+    ///     ..Default::default()
+    /// })?;
+    /// assert_eq!((model.n_modes(), model.n_nodes()), (2, 2));
+    /// assert_eq!(model.mode_numbers(), &[1, 2]);
+    /// assert_eq!(model.damping(), &[0.02, 0.02]);
+    /// assert!((model.omega()[1] - 2.0 * std::f64::consts::PI * 40.0).abs() < 1e-12);
+    /// assert_eq!(model.mode_shape(2, Dof::Y)?, &[0.9, -0.3]);
+    ///
+    /// // Bad input is refused, naming the offender.
+    /// let bad = ModalModel::new(ModalData {
+    ///     frequencies_hz: vec![10.0],
+    ///     damping: vec![0.02],
+    ///     node_ids: vec![7, 7],
+    ///     dofs: vec![Dof::Y],
+    ///     shapes: vec![1.0, 1.0],
+    ///     ..Default::default()
+    /// });
+    /// assert!(bad.is_err());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(data: ModalData) -> Result<Self, ModelError> {
         let ModalData {
             frequencies_hz,

@@ -154,6 +154,38 @@ fn pattern_row(
 
 impl ModalPlant {
     /// Assembles the plant of `model` described by `spec`.
+    ///
+    /// # Examples
+    ///
+    /// Thesis 5.2.2.1: the beam with an actuator at node 11 (mid-span), a
+    /// disturbance at node 6 and a displacement sensor at node 10:
+    ///
+    /// ```
+    /// use modal_core::model::Dof;
+    /// use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+    /// use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+    ///
+    /// let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default())?;
+    /// let plant = ModalPlant::new(
+    ///     &beam,
+    ///     &PlantSpec {
+    ///         modes: None, // every mode of the model
+    ///         actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
+    ///         disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
+    ///         sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
+    ///     },
+    /// )?;
+    /// assert_eq!((plant.n_modes(), plant.n_states()), (6, 12));
+    /// // x = [eta; eta']: A = [[0, I], [-Omega^2, -2 Z Omega]], B = [0; Phi_a^T].
+    /// let (a, b) = (plant.a(), plant.b());
+    /// let w1 = beam.omega()[0];
+    /// assert_eq!(a[(0, 6)], 1.0);
+    /// assert_eq!(a[(6, 0)], -w1 * w1);
+    /// assert_eq!(b[(6, 0)], beam.mode_shape(11, Dof::Y)?[0]);
+    /// // Mid-span is a node of mode 2: the actuator cannot reach it.
+    /// assert!(b[(7, 0)].abs() < 1e-12);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(model: &ModalModel, spec: &PlantSpec<'_>) -> Result<Self, PlantError> {
         let cols: Vec<usize> = match spec.modes {
             None => (0..model.n_modes()).collect(),

@@ -402,6 +402,40 @@ fn shape(what: &'static str, m: &Mat<f64>, rows: usize, cols: usize) -> Result<(
 /// Runs the closed loop of `plant` (every modelled mode) under `control`,
 /// handing samples to `sink`. Extra physical outputs are `extra` rows.
 /// Deterministic: the same arguments give the same samples to the bit.
+///
+/// # Examples
+///
+/// A 1 N step at the disturbance of the thesis beam (plant as in
+/// [`ModalPlant::new`], here 5 % damping), 3 s in steps of 0.1 ms with the
+/// exact integrator: the sensor settles on the static deflection
+/// sum_r phi_s,r phi_w,r / omega_r^2.
+///
+/// ```
+/// use modal_core::model::Dof;
+/// use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+/// use modal_core::sim::{simulate, Control, Integrator, Recorder, Scenario, Signal, SimOptions};
+/// use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+///
+/// let opts = AnalyticBeamOptions { damping: 0.05, ..Default::default() };
+/// let beam = simply_supported_beam(&Beam::THESIS, &opts)?;
+/// let plant = ModalPlant::new(&beam, &PlantSpec {
+///     modes: None,
+///     actuators: &[],
+///     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
+///     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
+/// })?;
+/// let step = [Signal::Step { amplitude: 1.0, t0: 0.0 }];
+/// let scenario = Scenario { disturbances: &step, ..Default::default() };
+/// let mut rec = Recorder::default();
+/// simulate(&plant, &[], &scenario, &SimOptions::new(1e-4, 30_000, Integrator::Exact), Control::Open, &mut rec)?;
+///
+/// let (phi_s, phi_w) = (beam.mode_shape(10, Dof::Y)?, beam.mode_shape(6, Dof::Y)?);
+/// let stat: f64 = (0..6).map(|r| phi_s[r] * phi_w[r] / beam.omega()[r].powi(2)).sum();
+/// let last = *rec.y.last().unwrap();
+/// assert_eq!(rec.t.len(), 30_000);
+/// assert!((last / stat - 1.0).abs() < 1e-3, "{last} vs {stat}");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn simulate(
     plant: &ModalPlant,
     extra: &[OutputRow],

@@ -46,6 +46,22 @@ pub fn simply_supported_phi(beam: &Beam, r: usize, x_m: f64) -> f64 {
 
 /// The analytic modes of a simply supported beam sampled at equally spaced
 /// nodes (ids 1..=n_nodes, x from 0 to L, coordinates set).
+///
+/// # Examples
+///
+/// The thesis beam: 1 m of 100 x 10 mm aluminium, 6 modes at 1 % damping on
+/// 21 nodes; f_r = r^2 f_1.
+///
+/// ```
+/// use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+///
+/// let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default())?;
+/// let f = beam.frequencies_hz();
+/// assert_eq!((beam.n_modes(), beam.n_nodes()), (6, 21));
+/// assert!((f[0] - 23.0885).abs() < 1e-3, "f1 = {}", f[0]);
+/// assert!((f[1] / f[0] - 4.0).abs() < 1e-12);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn simply_supported_beam(beam: &Beam, opts: &AnalyticBeamOptions) -> Result<ModalModel, StructureError> {
     beam.validate()?;
     if opts.n_modes < 1 {
