@@ -53,8 +53,8 @@ fn cantilever_frd_and_dat() {
 #[test]
 fn bracket_frd_and_dat() {
     let (m, rep) = calculix::read_frd_with_dat(
-        Cursor::new(fixture("../crates/modal-cli/data/bracket.frd")),
-        Cursor::new(fixture("../crates/modal-cli/data/bracket.dat")),
+        Cursor::new(fixture("../../crates/modal-cli/data/bracket.frd")),
+        Cursor::new(fixture("../../crates/modal-cli/data/bracket.dat")),
     )
     .unwrap();
     assert_eq!((m.n_nodes(), m.dofs().len(), m.n_modes()), (1430, 3, 10));
@@ -75,7 +75,7 @@ fn bracket_frd_and_dat() {
 
 #[test]
 fn frd_detection() {
-    for f in ["calculix/cantilever.frd", "../crates/modal-cli/data/bracket.frd"] {
+    for f in ["calculix/cantilever.frd", "../../crates/modal-cli/data/bracket.frd"] {
         assert!(calculix::looks_like_frd(&fixture(f)[..4096]), "{f}");
     }
     for f in [
@@ -181,7 +181,7 @@ fn dat_cross_checks() {
     // Another run's .dat: different number of modes.
     let err = calculix::read_frd_with_dat(
         Cursor::new(&frd),
-        Cursor::new(fixture("../crates/modal-cli/data/bracket.dat")),
+        Cursor::new(fixture("../../crates/modal-cli/data/bracket.dat")),
     )
     .unwrap_err();
     assert!(matches!(err, FeReadError::Invalid { .. }), "{err}");
