@@ -15,8 +15,8 @@ CORE = ROOT / "crates" / "modal-core" / "src"
 CLI = ROOT / "crates" / "modal-cli" / "src"
 
 # modal-core's layers, lowest first: a module may use only modules of a lower layer
-# (and its own). `runtime` is the no_std kernel and uses nothing.
-LAYERS = [["runtime"], ["linalg"], ["model"], ["structures"], ["io"], ["plant"], ["analysis"], ["sim"], ["design"], ["export"]]
+# (and its own). `runtime` (the no_std kernel) and `error` (the error vocabulary) use nothing.
+LAYERS = [["runtime", "error"], ["linalg"], ["model"], ["structures"], ["io"], ["plant"], ["analysis"], ["sim"], ["design"], ["export"]]
 RANK = {m: i for i, layer in enumerate(LAYERS) for m in layer}
 
 
@@ -190,7 +190,7 @@ def test_the_crate_docs_show_the_graph_as_it_is():
     assert m, "modal-core's lib.rs has a `## Module graph` section"
     written = set()
     for line in m.group(1).splitlines():
-        g = re.match(r"//!\s*\|\s*`(\w+)`\s*\|\s*(.*?)\s*\|", line)
+        g = re.match(r"//!\s*\|\s*`(\w+)`\s*\|\s*([^|]*?)\s*\|", line)
         if g:
             written |= {(g.group(1), u) for u in re.findall(r"`(\w+)`", g.group(2))}
     assert written == top_level(graph(CORE))

@@ -85,7 +85,25 @@
 //!
 //! ## Module graph
 //!
-//! (written by the layering change)
+//! Layers, lowest first; a module uses only modules of lower layers (never
+//! one above it) and no two modules import each other, down to files. The
+//! table is the graph as the code has it: `tests/test_layers.py` reads the
+//! imports from the source and fails when they and this table differ, when
+//! a module imports one above it, or when any import cycle appears.
+//!
+//! | module | uses | holds |
+//! |---|---|---|
+//! | `runtime` | (nothing: no_std, no allocation) | the controller step the rig runs |
+//! | `error` | (nothing) | [`error::ErrorKind`], [`error::Classify`], [`error::ArgumentError`] |
+//! | `linalg` | `error` | Schur/QZ, Lyapunov, balancing, `pinv`, eigenbases, random numbers |
+//! | `model` | `error` | [`model::ModalModel`]: frequencies, damping, shapes at user node ids |
+//! | `structures` | `error`, `linalg`, `model` | analytic and FE beams |
+//! | `io` | `model` | UFF, Nastran, CalculiX, NPZ, JSON, CSV readers |
+//! | `plant` | `error`, `model` | the modal state space, actuators, sensors |
+//! | `analysis` | `error`, `linalg`, `plant` | closed loops, FRFs, metrics, filters, robustness |
+//! | `sim` | `runtime`, `error`, `linalg`, `model`, `plant`, `analysis` | integrators, signals, the closed-loop simulation |
+//! | `design` | `runtime`, `error`, `linalg`, `model`, `plant`, `analysis`, `sim` | Riccati, pole placement, IMSC, LQR, observers, the discrete design, allocation, force-limited design |
+//! | `export` | `design` | generated Rust and C controllers |
 #![cfg_attr(not(feature = "std"), no_std)]
 
 #[cfg(feature = "std")]
