@@ -127,7 +127,7 @@ fn broken_frd_files() {
     let mut v: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
     v[row] = lines[row][..37].to_string();
     match read(&v.join("\n")).unwrap_err() {
-        FeReadError::Syntax { line, expected, .. } => {
+        FeReadError::Parse { line, expected, .. } => {
             assert_eq!(line, row + 1);
             assert!(expected.contains("12-column"), "{expected}");
         }
@@ -171,7 +171,7 @@ fn broken_frd_files() {
     v[n1] = lines[n1 - 1];
     assert!(matches!(read(&join(&v)), Err(FeReadError::Invalid { line, .. }) if line == n1 + 1));
     // Not an frd.
-    assert!(matches!(read("hello\n"), Err(FeReadError::Syntax { line: 1, .. })));
+    assert!(matches!(read("hello\n"), Err(FeReadError::Parse { line: 1, .. })));
 }
 
 #[test]

@@ -310,7 +310,7 @@ fn nan_wrong_columns_duplicates_and_missing_modes() {
     // Wrong columns: a row with 5 components.
     let bad = edit(row, &lines[row].replace("-6.512418E-04", ""));
     match read_str(&bad).unwrap_err() {
-        FeReadError::Syntax { line, expected, .. } => {
+        FeReadError::Parse { line, expected, .. } => {
             assert_eq!(line, row + 1);
             assert!(expected.contains("6 components"), "{expected}");
         }
@@ -432,7 +432,7 @@ fn bad_pch_files() {
     let mut v = lines.clone();
     v.remove(first_g + 1);
     match nastran::read_pch(Cursor::new(v.join("\n"))).unwrap_err() {
-        FeReadError::Syntax { line, expected, .. } => {
+        FeReadError::Parse { line, expected, .. } => {
             assert_eq!(line, first_g + 2);
             assert!(expected.contains("-CONT-"), "{expected}");
         }

@@ -25,18 +25,12 @@
 
 use std::io::{BufRead, Write};
 
+use super::assemble::{assemble, Post};
+use super::error::perr;
 use super::lines::Lines;
 use super::numfmt::parse_f64;
 use super::{show, Format, IoError, ReadReport};
 use crate::model::{Dof, ModalData, ModalModel};
-
-fn perr(line: usize, expected: impl Into<String>, found: impl Into<String>) -> IoError {
-    IoError::Parse {
-        line,
-        expected: expected.into(),
-        found: found.into(),
-    }
-}
 
 fn values(fields: &[&str], m: usize, line: usize, what: &str) -> Result<Vec<f64>, IoError> {
     if fields.len() != 2 + m {
@@ -190,7 +184,7 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
             }
         }
     }
-    let model = ModalModel::new(ModalData {
+    let data = ModalData {
         frequencies_hz: freqs,
         damping,
         node_ids,
@@ -198,8 +192,8 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
         shapes,
         coordinates: None,
         mode_numbers: Some(nums),
-    })?;
-    Ok((model, report))
+    };
+    assemble(data, Post::default(), report)
 }
 
 /// Writes the model as a CSV table (see the [module docs](self));

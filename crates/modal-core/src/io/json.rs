@@ -27,6 +27,7 @@ use std::io::{Read, Write};
 
 use serde::{Deserialize, Serialize};
 
+use super::assemble::{assemble, Post};
 use super::{Format, IoError, ReadReport};
 use crate::model::{Dof, ModalData, ModalModel};
 
@@ -118,7 +119,7 @@ pub fn read_json<R: Read>(reader: R) -> Result<(ModalModel, ReadReport), IoError
             .notes
             .push("no mode_numbers: modes numbered 1, 2, ...".to_string());
     }
-    let model = ModalModel::new(ModalData {
+    let data = ModalData {
         frequencies_hz: j.freqs_hz,
         damping: j.damping,
         node_ids: j.node_ids,
@@ -126,8 +127,8 @@ pub fn read_json<R: Read>(reader: R) -> Result<(ModalModel, ReadReport), IoError
         shapes,
         coordinates: j.coords,
         mode_numbers: j.mode_numbers,
-    })?;
-    Ok((model, report))
+    };
+    assemble(data, Post::default(), report)
 }
 
 /// Writes the model as JSON (see the [module docs](self)).

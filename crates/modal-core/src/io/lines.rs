@@ -1,5 +1,7 @@
-//! A streaming line reader that counts lines (1-based) and reuses one buffer.
+//! The one streaming line reader of the text formats (UFF, CSV, Nastran,
+//! CalculiX): it counts lines (1-based) and reuses one buffer.
 
+use std::borrow::Cow;
 use std::io::BufRead;
 
 use super::IoError;
@@ -34,9 +36,14 @@ impl<R: BufRead> Lines<R> {
     }
 
     /// The next line, without its end-of-line bytes; `None` at end of file.
+    /// A read failure is an [`IoError::Io`] of the same kind whose message
+    /// names the last line read.
     pub(crate) fn next_line(&mut self) -> Result<Option<&[u8]>, IoError> {
         self.buf.clear();
-        let n = self.inner.read_until(b'\n', &mut self.buf)?;
+        let n = self
+            .inner
+            .read_until(b'\n', &mut self.buf)
+            .map_err(|e| std::io::Error::new(e.kind(), format!("read error after line {}: {e}", self.line)))?;
         if n == 0 {
             return Ok(None);
         }
@@ -50,6 +57,28 @@ impl<R: BufRead> Lines<R> {
         }
         Ok(Some(&self.buf))
     }
+
+    /// The next line as text (invalid UTF-8 becomes U+FFFD), without any
+    /// trailing `\r`; `None` at end of file.
+    pub(crate) fn next_text(&mut self) -> Result<Option<Cow<'_, str>>, IoError> {
+        let Some(mut l) = self.next_line()? else {
+            return Ok(None);
+        };
+        while let [rest @ .., b'\r'] = l {
+            l = rest;
+        }
+        Ok(Some(String::from_utf8_lossy(l)))
+    }
+}
+
+/// Characters `from..to` (0-based byte columns, end exclusive) of `s`, clipped
+/// to its length; empty if out of range or not at character boundaries.
+pub(crate) fn cols(s: &str, from: usize, to: usize) -> &str {
+    let to = to.min(s.len());
+    if from >= to || !s.is_char_boundary(from) || !s.is_char_boundary(to) {
+        return "";
+    }
+    &s[from..to]
 }
 
 /// True for a UFF dataset delimiter: `    -1` in columns 1-6 and nothing but
@@ -77,6 +106,12 @@ mod tests {
         assert_eq!(l.line_no(), 4);
         assert_eq!(l.bytes_read(), 8);
         assert_eq!(l.next_line().unwrap(), None);
+        let mut t = Lines::new(&b"x\r\r\n\xffy"[..]);
+        assert_eq!(t.next_text().unwrap().as_deref(), Some("x"));
+        assert_eq!(t.next_text().unwrap().as_deref(), Some("\u{fffd}y"));
+        assert_eq!(t.line_no(), 2);
+        assert_eq!(cols("abc", 1, 10), "bc");
+        assert_eq!(cols("abc", 5, 10), "");
     }
 
     #[test]

@@ -23,17 +23,19 @@ pub mod nastran;
 pub mod npz;
 pub mod uff;
 
-mod fe_error;
-pub use fe_error::{CdHandling, FeReadError, LocalCdGrid};
-
+mod assemble;
+mod error;
 mod lines;
 mod numfmt;
+
+pub(crate) use error::show;
+pub use error::{FeReadError, IoError};
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::Path;
 
-use crate::model::{ModalModel, ModelError};
+use crate::model::ModalModel;
 
 /// A modal-data file format, as told by [`detect_format`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -98,6 +100,32 @@ pub enum CoordinateSystems {
     },
 }
 
+/// What a reader did with a grid whose vector components are given in a
+/// local output coordinate system (Nastran GRID field CD != 0).
+#[derive(Clone, Debug, PartialEq)]
+pub enum CdHandling {
+    /// The system is defined in the file (CORD2R chain): T1..T3 and R1..R3
+    /// were rotated to the basic system.
+    RotatedToBasic,
+    /// The system cannot be resolved from the file: the grid was left out
+    /// of the model so that local and global components never mix.
+    Excluded {
+        /// Why the system could not be resolved.
+        reason: String,
+    },
+}
+
+/// One grid with a local output coordinate system.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LocalCdGrid {
+    /// Grid id.
+    pub grid: u64,
+    /// Output coordinate system id (CD).
+    pub cd: u32,
+    /// What the reader did about it.
+    pub handling: CdHandling,
+}
+
 /// What a reader did to produce the model, returned beside it by every
 /// reader (UFF, NPZ, JSON, CSV, Nastran, CalculiX).
 #[derive(Clone, Debug, PartialEq)]
@@ -149,64 +177,6 @@ impl ReadReport {
         }
         self.local_cd_grids.push(g);
     }
-}
-
-/// Why a file could not be read or written.
-#[derive(Debug, thiserror::Error)]
-pub enum IoError {
-    /// The operating system failed to read or write.
-    #[error("I/O error: {0}")]
-    Io(#[from] std::io::Error),
-    /// A text file (UFF, CSV, JSON) holds something other than what the
-    /// format requires at this line (1-based).
-    #[error("line {line}: expected {expected}, found {found}")]
-    Parse {
-        /// 1-based line number.
-        line: usize,
-        /// What the format requires here.
-        expected: String,
-        /// What the file holds (shortened).
-        found: String,
-    },
-    /// An array of a binary file (NPZ) has the wrong type, shape or content.
-    #[error("array {array}: expected {expected}, found {found}")]
-    Array {
-        /// The array (NPZ entry) name.
-        array: String,
-        /// What the format requires.
-        expected: String,
-        /// What the file holds.
-        found: String,
-    },
-    /// The file parsed, but its data do not make a valid modal model.
-    #[error("invalid modal data: {0}")]
-    Model(#[from] ModelError),
-    /// A Nastran or CalculiX file failed to parse (the error names the line).
-    #[error(transparent)]
-    Fe(#[from] FeReadError),
-    /// A format this build recognises but cannot read.
-    #[error("{format:?} files are not supported here: {reason}")]
-    Unsupported {
-        /// The detected format.
-        format: Format,
-        /// Why, and what to do instead.
-        reason: String,
-    },
-}
-
-/// Shortens what a file holds for an error message (at most 60 characters,
-/// non-printable bytes escaped).
-pub(crate) fn show(bytes: &[u8]) -> String {
-    let s = String::from_utf8_lossy(bytes);
-    let t = s.trim_end();
-    if t.is_empty() {
-        return "an empty line".to_string();
-    }
-    let mut out: String = t.chars().take(60).collect();
-    if t.chars().count() > 60 {
-        out.push_str("...");
-    }
-    format!("{out:?}")
 }
 
 /// Tells the format of a file from its first bytes (8 KiB are plenty).
@@ -293,17 +263,17 @@ pub fn read_model(path: impl AsRef<Path>) -> Result<(ModalModel, ReadReport), Io
         Format::Npz => npz::read_npz(BufReader::new(file)),
         Format::Json => json::read_json(BufReader::new(file)),
         Format::Csv => csv::read_csv(BufReader::new(file)),
-        Format::NastranF06 => Ok(nastran::read_f06(BufReader::new(file))?),
-        Format::NastranPunch => Ok(nastran::read_pch(BufReader::new(file))?),
+        Format::NastranF06 => nastran::read_f06(BufReader::new(file)),
+        Format::NastranPunch => nastran::read_pch(BufReader::new(file)),
         Format::CalculixFrd => {
             // A `.dat` beside the `.frd` carries the eigenvalue table and
             // the generalised masses.
             let dat = path.as_ref().with_extension("dat");
             let frd = BufReader::new(file);
-            Ok(match File::open(&dat) {
-                Ok(d) => calculix::read_frd_with_dat(frd, BufReader::new(d))?,
-                Err(_) => calculix::read_frd(frd)?,
-            })
+            match File::open(&dat) {
+                Ok(d) => calculix::read_frd_with_dat(frd, BufReader::new(d)),
+                Err(_) => calculix::read_frd(frd),
+            }
         }
         Format::Unknown => Err(IoError::Unsupported {
             format,
@@ -370,12 +340,5 @@ mod tests {
         assert_eq!(detect_format(b"hello"), Format::Unknown);
         assert_eq!(detect_format(b""), Format::Unknown);
         assert_eq!(detect_format(&[0xff, 0xfe, 0x00]), Format::Unknown);
-    }
-
-    #[test]
-    fn shown_text_is_short() {
-        assert_eq!(show(b"   "), "an empty line");
-        assert_eq!(show(b"abc  "), "\"abc\"");
-        assert!(show(&[b'x'; 200]).len() < 70);
     }
 }

@@ -38,9 +38,13 @@
 //! Units: Nastran files carry none; frequencies are in Hz, coordinates and
 //! shapes are in the model's own units (SI if the model was built in SI).
 
-use super::fe_error::{cols, note_rigid_body_modes, parse_real, shorten, split_reals, Lines};
-pub use super::fe_error::{CdHandling, FeReadError, LocalCdGrid};
-pub use super::{Format, MassNormalisation, ReadReport};
+use super::assemble::{
+    assemble, check_gen_mass, mass_scale, note_rigid_body_modes, rotate, MassScale, Post, Rescale, Rotation, NO_DAMPING,
+};
+use super::error::{invalid, perr, syntax};
+use super::lines::{cols, Lines};
+use super::numfmt::{parse_fortran, split_reals};
+pub use super::{CdHandling, FeReadError, Format, LocalCdGrid, MassNormalisation, ReadReport};
 use crate::model::{Dof, ModalData, ModalModel};
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::io::BufRead;
@@ -93,29 +97,28 @@ struct Cord2r {
     c: [f64; 3],
 }
 
-/// A resolved rectangular system: origin and unit axes (columns) in basic.
+/// A resolved rectangular system: origin in basic, and the rotation from
+/// its components to basic ones (its unit axes are the columns).
 #[derive(Clone, Copy)]
 struct Frame {
     origin: [f64; 3],
-    axes: [[f64; 3]; 3],
+    rot: Rotation,
 }
 
 impl Frame {
     const BASIC: Frame = Frame {
         origin: [0.0; 3],
-        axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        rot: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
     };
-    fn rotate(&self, v: [f64; 3]) -> [f64; 3] {
-        let mut out = [0.0; 3];
-        for (k, axis) in self.axes.iter().enumerate() {
-            for i in 0..3 {
-                out[i] += axis[i] * v[k];
-            }
+    /// The system with unit axes `x`, `y`, `z` (in basic) at `origin`.
+    fn new(origin: [f64; 3], [x, y, z]: [[f64; 3]; 3]) -> Frame {
+        Frame {
+            origin,
+            rot: [0, 1, 2].map(|i| [x[i], y[i], z[i]]),
         }
-        out
     }
     fn point(&self, p: [f64; 3]) -> [f64; 3] {
-        let r = self.rotate(p);
+        let r = rotate(&self.rot, &p);
         [r[0] + self.origin[0], r[1] + self.origin[1], r[2] + self.origin[2]]
     }
 }
@@ -171,10 +174,7 @@ impl Systems {
         let xv = sub(ac, [z[0] * dot(ac, z), z[1] * dot(ac, z), z[2] * dot(ac, z)]);
         let x = unit(xv).ok_or_else(bad)?;
         let y = cross(z, x);
-        Ok(Frame {
-            origin: a,
-            axes: [x, y, z],
-        })
+        Ok(Frame::new(a, [x, y, z]))
     }
 }
 
@@ -243,10 +243,9 @@ impl Bulk {
             if s.is_empty() {
                 return Ok(0);
             }
-            s.parse().map_err(|_| FeReadError::Syntax {
-                line: card.line,
-                expected: format!("an integer in field {} of {}", i + 2, card.name),
-                found: s.to_string(),
+            s.parse().map_err(|_| {
+                let expected = format!("an integer in field {} of {}", i + 2, card.name);
+                perr(card.line, expected, format!("{s:?}"))
             })
         };
         let real = |i: usize| -> Result<f64, FeReadError> {
@@ -254,13 +253,12 @@ impl Bulk {
             if s.is_empty() {
                 return Ok(0.0);
             }
-            match parse_real(s) {
+            match parse_fortran(s) {
                 Some(v) if v.is_finite() => Ok(v),
-                _ => Err(FeReadError::Syntax {
-                    line: card.line,
-                    expected: format!("a finite real in field {} of {}", i + 2, card.name),
-                    found: s.to_string(),
-                }),
+                _ => {
+                    let expected = format!("a finite real in field {} of {}", i + 2, card.name);
+                    Err(perr(card.line, expected, format!("{s:?}")))
+                }
             }
         };
         match name.as_str() {
@@ -321,10 +319,18 @@ struct Vector {
     grids: Vec<(u64, [f64; 6], usize)>,
 }
 
+#[derive(Clone, Copy, Default)]
 enum State {
+    #[default]
     Other,
-    EigTable { rows_started: bool, skip: bool },
-    Vector { mode: u32, header_seen: bool },
+    EigTable {
+        rows_started: bool,
+        skip: bool,
+    },
+    Vector {
+        mode: u32,
+        header_seen: bool,
+    },
 }
 
 fn is_eig_row(line: &str) -> Option<(u32, [f64; 5])> {
@@ -336,7 +342,7 @@ fn is_eig_row(line: &str) -> Option<(u32, [f64; 5])> {
     t[1].parse::<u32>().ok()?;
     let mut v = [0.0; 5];
     for (k, s) in t[2..].iter().enumerate() {
-        v[k] = parse_real(s)?;
+        v[k] = parse_fortran(s)?;
     }
     Some((mode, v))
 }
@@ -365,7 +371,7 @@ fn buckling_card(line: &str) -> Option<&'static str> {
 
 fn value_after(line: &str, key: &str) -> Option<f64> {
     let p = line.find(key)? + key.len();
-    parse_real(line[p..].split_whitespace().next()?)
+    parse_fortran(line[p..].split_whitespace().next()?)
 }
 
 /// Reads real normal modes from a Nastran `.f06` (see the [module docs](self)).
@@ -374,46 +380,103 @@ fn value_after(line: &str, key: &str) -> Option<f64> {
 /// `CYCLES` column, zero damping, the file's mode numbers, and coordinates
 /// when the file echoes GRID cards for every grid.
 pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), FeReadError> {
-    let mut lines = Lines::new(reader);
     let mut report = ReadReport::new(Format::NastranF06);
-    let mut bulk = Bulk::default();
-    let mut pending: Option<Card> = None;
-    let mut eig: BTreeMap<u32, EigRow> = BTreeMap::new();
-    let mut eig_tables = 0usize;
-    let mut extra_tables = 0usize;
-    let mut vectors: BTreeMap<u32, Vector> = BTreeMap::new();
-    let mut state = State::Other;
-    let mut last_eigenvalue: Option<f64> = None;
-    let mut subcase: Option<String> = None;
-    let mut first_subcase: Option<String> = None;
-    let mut scalar_points = HashSet::new();
-    let mut buckling: Option<(usize, &'static str)> = None;
-    let mut last_title_mode: Option<u32> = None;
+    let (f, n_lines) = scan_f06(reader)?;
+    f.note_skipped(&mut report);
+    let modes = f.modes(n_lines)?;
+    let vectors = &f.vectors;
+    let grid_ids = common_grids(&modes, vectors, n_lines, F06_WORDS, |v| {
+        v.grids.last().map(|g| g.2).unwrap_or(v.line) + 1 >= n_lines
+    })?;
+    let freqs = f.frequencies(&modes, &mut report)?;
+    note_rigid_body_modes(&mut report, &modes, &freqs);
+    let mass = f.normalisation(&modes, &mut report)?;
+    report.mass_normalisation = mass.normalisation.clone();
+    let grids = f.bulk.resolve(&grid_ids, &mut report);
+    if grids.keep.is_empty() {
+        return Err(invalid(
+            vectors[&modes[0]].line,
+            "every grid has an unresolved output coordinate system",
+        ));
+    }
+    report.notes.push(NO_DAMPING.into());
+    report
+        .notes
+        .push("units are the model's own (Nastran files state none); frequencies in Hz".into());
+    let data = ModalData {
+        frequencies_hz: freqs,
+        damping: vec![0.0],
+        shapes: raw_shapes(&modes, vectors, &grids.keep),
+        node_ids: grids.keep,
+        dofs: Dof::ALL.to_vec(),
+        coordinates: grids.coordinates,
+        mode_numbers: Some(modes),
+    };
+    let post = Post {
+        rotations: grids.rotations,
+        ..Post::scaled(mass)
+    };
+    assemble(data, post, report)
+}
 
-    while let Some(line) = lines.next_line()? {
-        let ln = lines.line;
-        // Bulk echo cards (with continuations).
-        if let Some(image) = echo_card(&line) {
-            let (name, fields) = card_fields(image);
-            let is_cont = name.is_empty() || name.starts_with('+') || name.starts_with('*');
-            match (&mut pending, is_cont) {
-                (Some(card), true) => card.fields.extend(fields),
-                (_, true) => {}
-                (p, false) => {
-                    if let Some(done) = p.take() {
-                        bulk.add(done)?;
-                    }
-                    *p = Some(Card { line: ln, name, fields });
-                }
-            }
-            continue;
-        } else if let Some(done) = pending.take() {
-            bulk.add(done)?;
+/// What the scan of an f06 gathered, and where it is.
+#[derive(Default)]
+struct F06 {
+    bulk: Bulk,
+    /// The echo card being read (continuations follow).
+    pending: Option<Card>,
+    eig: BTreeMap<u32, EigRow>,
+    eig_tables: usize,
+    extra_tables: usize,
+    vectors: BTreeMap<u32, Vector>,
+    state: State,
+    last_eigenvalue: Option<f64>,
+    subcase: Option<String>,
+    first_subcase: Option<String>,
+    scalar_points: HashSet<u64>,
+    buckling: Option<(usize, &'static str)>,
+    last_title_mode: Option<u32>,
+}
+
+const EIG_TITLE: &str = "R E A L   E I G E N V A L U E S";
+const VECTOR_TITLE: &str = "R E A L   E I G E N V E C T O R   N O .";
+
+/// Reads an f06 to its end: the scan and the number of lines.
+fn scan_f06<R: BufRead>(reader: R) -> Result<(F06, usize), FeReadError> {
+    let mut lines = Lines::new(reader);
+    let mut f = F06::default();
+    loop {
+        let ln = lines.line_no() + 1;
+        let Some(line) = lines.next_text()? else { break };
+        f.line(&line, ln)?;
+    }
+    if let Some(done) = f.pending.take() {
+        f.bulk.add(done)?;
+    }
+    let n_lines = lines.line_no();
+    if let Some((l, why)) = f.buckling {
+        return Err(FeReadError::NotNormalModes {
+            line: l,
+            reason: why.to_string(),
+        });
+    }
+    if f.vectors.is_empty() {
+        return Err(FeReadError::NoModes {
+            lines: n_lines,
+            expected: format!("`{VECTOR_TITLE} n` tables"),
+        });
+    }
+    Ok((f, n_lines))
+}
+
+impl F06 {
+    /// One line of the f06.
+    fn line(&mut self, line: &str, ln: usize) -> Result<(), FeReadError> {
+        if self.echo(line, ln)? {
+            return Ok(());
         }
-        if buckling.is_none() {
-            if let Some(why) = buckling_card(&line) {
-                buckling = Some((ln, why));
-            }
+        if self.buckling.is_none() {
+            self.buckling = buckling_card(line).map(|why| (ln, why));
         }
         let trimmed = line.trim();
         if let Some(rest) = trimmed.strip_prefix("SUBCASE ").or_else(|| {
@@ -423,463 +486,500 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), FeRea
                 .map(|p| &trimmed[p + 8..])
         }) {
             if rest.trim().parse::<u64>().is_ok() {
-                subcase = Some(rest.trim().to_string());
+                self.subcase = Some(rest.trim().to_string());
             }
         }
-        if line.contains("R E A L   E I G E N V A L U E S") {
-            if let Some((l, why)) = buckling {
-                return Err(FeReadError::NotNormalModes {
-                    line: l,
-                    reason: why.to_string(),
-                });
-            }
-            let continuation = matches!(state, State::EigTable { .. }) || (eig_tables > 0 && vectors.is_empty());
-            if !continuation {
-                if eig_tables == 0 {
-                    first_subcase = subcase.clone();
-                } else {
-                    extra_tables += 1;
-                }
-                eig_tables += 1;
-            }
-            state = State::EigTable {
-                rows_started: false,
-                skip: extra_tables > 0,
-            };
-            continue;
+        if line.contains(EIG_TITLE) {
+            return self.eig_title();
         }
-        if line.contains("R E A L   E I G E N V E C T O R   N O .") {
-            let mode: u32 = line
-                .split_whitespace()
-                .last()
-                .and_then(|s| s.parse().ok())
-                .ok_or_else(|| FeReadError::Syntax {
-                    line: ln,
-                    expected: "a mode number after `R E A L   E I G E N V E C T O R   N O .`".into(),
-                    found: shorten(&line),
-                })?;
-            if extra_tables > 0 {
-                state = State::Other;
-                continue;
-            }
-            let cycles = value_after(&line, "CYCLES =");
-            match vectors.entry(mode) {
-                // The same title again: a page break inside the table, unless
-                // another vector came in between.
-                std::collections::btree_map::Entry::Occupied(_) => {
-                    if last_title_mode != Some(mode) {
-                        return Err(FeReadError::Invalid {
-                            line: ln,
-                            message: format!("eigenvector {mode} printed twice"),
-                        });
-                    }
-                }
-                std::collections::btree_map::Entry::Vacant(e) => {
-                    e.insert(Vector {
-                        line: ln,
-                        eigenvalue: last_eigenvalue,
-                        cycles,
-                        grids: Vec::new(),
-                    });
-                }
-            }
-            last_title_mode = Some(mode);
-            state = State::Vector {
-                mode,
-                header_seen: false,
-            };
-            continue;
+        if line.contains(VECTOR_TITLE) {
+            return self.vector_title(line, ln);
         }
         if trimmed.starts_with("EIGENVALUE =") {
-            last_eigenvalue = value_after(trimmed, "EIGENVALUE =");
+            self.last_eigenvalue = value_after(trimmed, "EIGENVALUE =");
         }
-        match &mut state {
-            State::Other => {}
+        match self.state {
+            State::Other => Ok(()),
             State::EigTable { rows_started, skip } => {
-                if let Some((mode, v)) = is_eig_row(&line) {
-                    *rows_started = true;
-                    if *skip {
-                        continue;
-                    }
-                    if v.iter().any(|x| !x.is_finite()) {
-                        return Err(FeReadError::Invalid {
-                            line: ln,
-                            message: format!("mode {mode}: non-finite value in the eigenvalue table"),
-                        });
-                    }
-                    if eig.contains_key(&mode) {
-                        return Err(FeReadError::Invalid {
-                            line: ln,
-                            message: format!("mode {mode} appears twice in the eigenvalue table"),
-                        });
-                    }
-                    eig.insert(
-                        mode,
-                        EigRow {
-                            line: ln,
-                            eigenvalue: v[0],
-                            cycles: v[2],
-                            gen_mass: v[3],
-                        },
-                    );
-                } else if *rows_started && !trimmed.is_empty() {
-                    state = State::Other;
+                if !self.eig_row(line, ln, skip)? && rows_started && !trimmed.is_empty() {
+                    self.state = State::Other;
                 }
+                Ok(())
             }
-            State::Vector { mode, header_seen } => {
-                if trimmed.starts_with("POINT ID.") {
-                    *header_seen = true;
-                    continue;
-                }
-                if trimmed.is_empty() || trimmed.starts_with("EIGENVALUE =") {
-                    continue;
-                }
-                // Rows start with a blank (Fortran carriage control); a line
-                // starting with `1` or `0` is a page header or a new section.
-                let toks: Vec<&str> = trimmed.split_whitespace().collect();
-                let id = toks.first().and_then(|s| s.parse::<u64>().ok());
-                let kind = toks.get(1).copied().filter(|k| matches!(*k, "G" | "S" | "E" | "H"));
-                let (Some(id), Some(kind), true, true) = (id, kind, *header_seen, line.starts_with(' ')) else {
-                    state = State::Other;
-                    continue;
-                };
-                let rest = trimmed.split_once(kind).map(|(_, r)| r).unwrap_or("");
-                let values = split_reals(rest).ok_or_else(|| FeReadError::Syntax {
-                    line: ln,
-                    expected: "six reals T1 T2 T3 R1 R2 R3 after the point id and type".into(),
-                    found: shorten(&line),
-                })?;
-                match kind {
-                    "G" => {
-                        if values.len() != 6 {
-                            return Err(FeReadError::Syntax {
-                                line: ln,
-                                expected: format!("6 components (T1..R3) for grid {id}, found {}", values.len()),
-                                found: shorten(&line),
-                            });
-                        }
-                        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-                            return Err(FeReadError::Invalid {
-                                line: ln,
-                                message: format!("grid {id}, mode {mode}: non-finite component {v}"),
-                            });
-                        }
-                        let vec = vectors.get_mut(mode).expect("vector inserted at its title");
-                        if vec.grids.iter().any(|g| g.0 == id) {
-                            return Err(FeReadError::Invalid {
-                                line: ln,
-                                message: format!("grid {id} appears twice in eigenvector {mode}"),
-                            });
-                        }
-                        let mut a = [0.0; 6];
-                        a.copy_from_slice(&values);
-                        vec.grids.push((id, a, ln));
-                    }
-                    // S, E, H: scalar / extra points (one value).
-                    _ => {
-                        scalar_points.insert(id);
-                    }
-                }
-            }
+            State::Vector { mode, header_seen } => self.vector_row(line, trimmed, ln, mode, header_seen),
         }
-    }
-    if let Some(done) = pending.take() {
-        bulk.add(done)?;
-    }
-    let n_lines = lines.line;
-    if let Some((l, why)) = buckling {
-        return Err(FeReadError::NotNormalModes {
-            line: l,
-            reason: why.to_string(),
-        });
-    }
-    if vectors.is_empty() {
-        return Err(FeReadError::NoModes {
-            lines: n_lines,
-            expected: "`R E A L   E I G E N V E C T O R   N O . n` tables".into(),
-        });
-    }
-    if extra_tables > 0 {
-        report.notes.push(format!(
-            "{} real-eigenvalue tables (subcases) in the file: read the first{}, skipped {extra_tables}",
-            extra_tables + 1,
-            first_subcase
-                .as_deref()
-                .map(|s| format!(" (SUBCASE {s})"))
-                .unwrap_or_default()
-        ));
-    }
-    if !scalar_points.is_empty() {
-        report.notes.push(format!(
-            "{} scalar/extra points not included (one value each; the model holds grids with 6 DOF)",
-            scalar_points.len()
-        ));
     }
 
-    // Modes: the eigenvalue table, when there is one, is the reference.
-    let modes: Vec<u32> = if eig.is_empty() {
-        vectors.keys().copied().collect()
-    } else {
-        for (m, v) in &vectors {
-            if !eig.contains_key(m) {
-                return Err(FeReadError::Invalid {
-                    line: v.line,
-                    message: format!("eigenvector {m} has no row in the real-eigenvalue table"),
+    /// A bulk-data echo line (a card or its continuation): `true` if it was one.
+    fn echo(&mut self, line: &str, ln: usize) -> Result<bool, FeReadError> {
+        let Some(image) = echo_card(line) else {
+            if let Some(done) = self.pending.take() {
+                self.bulk.add(done)?;
+            }
+            return Ok(false);
+        };
+        let (name, fields) = card_fields(image);
+        let is_cont = name.is_empty() || name.starts_with('+') || name.starts_with('*');
+        match (&mut self.pending, is_cont) {
+            (Some(card), true) => card.fields.extend(fields),
+            (_, true) => {}
+            (p, false) => {
+                if let Some(done) = p.take() {
+                    self.bulk.add(done)?;
+                }
+                self.pending = Some(Card { line: ln, name, fields });
+            }
+        }
+        Ok(true)
+    }
+
+    /// The title of a real-eigenvalue table (or its repetition after a page
+    /// break).
+    fn eig_title(&mut self) -> Result<(), FeReadError> {
+        if let Some((l, why)) = self.buckling {
+            return Err(FeReadError::NotNormalModes {
+                line: l,
+                reason: why.to_string(),
+            });
+        }
+        let continuation =
+            matches!(self.state, State::EigTable { .. }) || (self.eig_tables > 0 && self.vectors.is_empty());
+        if !continuation {
+            if self.eig_tables == 0 {
+                self.first_subcase = self.subcase.clone();
+            } else {
+                self.extra_tables += 1;
+            }
+            self.eig_tables += 1;
+        }
+        self.state = State::EigTable {
+            rows_started: false,
+            skip: self.extra_tables > 0,
+        };
+        Ok(())
+    }
+
+    /// The title of an eigenvector table (or its repetition after a page
+    /// break).
+    fn vector_title(&mut self, line: &str, ln: usize) -> Result<(), FeReadError> {
+        let mode: u32 = line
+            .split_whitespace()
+            .last()
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| syntax(ln, format!("a mode number after `{VECTOR_TITLE}`"), line))?;
+        if self.extra_tables > 0 {
+            self.state = State::Other;
+            return Ok(());
+        }
+        let cycles = value_after(line, "CYCLES =");
+        match self.vectors.entry(mode) {
+            // The same title again: a page break inside the table, unless
+            // another vector came in between.
+            std::collections::btree_map::Entry::Occupied(_) => {
+                if self.last_title_mode != Some(mode) {
+                    return Err(invalid(ln, format!("eigenvector {mode} printed twice")));
+                }
+            }
+            std::collections::btree_map::Entry::Vacant(e) => {
+                e.insert(Vector {
+                    line: ln,
+                    eigenvalue: self.last_eigenvalue,
+                    cycles,
+                    grids: Vec::new(),
                 });
             }
         }
-        for (m, row) in &eig {
-            if !vectors.contains_key(m) {
-                let last = vectors.keys().next_back().copied().unwrap_or(0);
-                return if *m > last {
-                    Err(FeReadError::Truncated {
-                        line: n_lines,
-                        expected: format!("the eigenvector of mode {m} (listed at line {})", row.line),
-                    })
-                } else {
-                    Err(FeReadError::Invalid {
-                        line: row.line,
-                        message: format!("mode {m} is in the eigenvalue table but its eigenvector is missing"),
-                    })
+        self.last_title_mode = Some(mode);
+        self.state = State::Vector {
+            mode,
+            header_seen: false,
+        };
+        Ok(())
+    }
+
+    /// A line inside a real-eigenvalue table: `true` if it is a row, which
+    /// is kept (unless the table is skipped) and marks the rows as started.
+    fn eig_row(&mut self, line: &str, ln: usize, skip: bool) -> Result<bool, FeReadError> {
+        let Some((mode, v)) = is_eig_row(line) else {
+            return Ok(false);
+        };
+        self.state = State::EigTable {
+            rows_started: true,
+            skip,
+        };
+        if skip {
+            return Ok(true);
+        }
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(invalid(
+                ln,
+                format!("mode {mode}: non-finite value in the eigenvalue table"),
+            ));
+        }
+        if self.eig.contains_key(&mode) {
+            return Err(invalid(
+                ln,
+                format!("mode {mode} appears twice in the eigenvalue table"),
+            ));
+        }
+        let row = EigRow {
+            line: ln,
+            eigenvalue: v[0],
+            cycles: v[2],
+            gen_mass: v[3],
+        };
+        self.eig.insert(mode, row);
+        Ok(true)
+    }
+
+    /// A line inside eigenvector table `mode`: after the column header, a
+    /// grid row (T1..R3) or a scalar point; anything else ends the table.
+    fn vector_row(
+        &mut self,
+        line: &str,
+        trimmed: &str,
+        ln: usize,
+        mode: u32,
+        header_seen: bool,
+    ) -> Result<(), FeReadError> {
+        if trimmed.starts_with("POINT ID.") {
+            self.state = State::Vector {
+                mode,
+                header_seen: true,
+            };
+            return Ok(());
+        }
+        if trimmed.is_empty() || trimmed.starts_with("EIGENVALUE =") {
+            return Ok(());
+        }
+        // Rows start with a blank (Fortran carriage control); a line
+        // starting with `1` or `0` is a page header or a new section.
+        let toks: Vec<&str> = trimmed.split_whitespace().collect();
+        let id = toks.first().and_then(|s| s.parse::<u64>().ok());
+        let kind = toks.get(1).copied().filter(|k| matches!(*k, "G" | "S" | "E" | "H"));
+        let (Some(id), Some(kind), true, true) = (id, kind, header_seen, line.starts_with(' ')) else {
+            self.state = State::Other;
+            return Ok(());
+        };
+        let rest = trimmed.split_once(kind).map(|(_, r)| r).unwrap_or("");
+        let values = split_reals(rest)
+            .ok_or_else(|| syntax(ln, "six reals T1 T2 T3 R1 R2 R3 after the point id and type", line))?;
+        if kind != "G" {
+            // S, E, H: scalar / extra points (one value).
+            self.scalar_points.insert(id);
+            return Ok(());
+        }
+        if values.len() != 6 {
+            return Err(syntax(
+                ln,
+                format!("6 components (T1..R3) for grid {id}, found {}", values.len()),
+                line,
+            ));
+        }
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(invalid(ln, format!("grid {id}, mode {mode}: non-finite component {v}")));
+        }
+        let vec = self.vectors.get_mut(&mode).expect("vector inserted at its title");
+        if vec.grids.iter().any(|g| g.0 == id) {
+            return Err(invalid(ln, format!("grid {id} appears twice in eigenvector {mode}")));
+        }
+        let mut a = [0.0; 6];
+        a.copy_from_slice(&values);
+        vec.grids.push((id, a, ln));
+        Ok(())
+    }
+
+    /// Notes on what the model leaves out: other subcases, scalar points.
+    fn note_skipped(&self, report: &mut ReadReport) {
+        if self.extra_tables > 0 {
+            report.notes.push(format!(
+                "{} real-eigenvalue tables (subcases) in the file: read the first{}, skipped {}",
+                self.extra_tables + 1,
+                self.first_subcase
+                    .as_deref()
+                    .map(|s| format!(" (SUBCASE {s})"))
+                    .unwrap_or_default(),
+                self.extra_tables
+            ));
+        }
+        if !self.scalar_points.is_empty() {
+            report.notes.push(format!(
+                "{} scalar/extra points not included (one value each; the model holds grids with 6 DOF)",
+                self.scalar_points.len()
+            ));
+        }
+    }
+
+    /// The modes: those of the eigenvalue table, when there is one (every
+    /// vector must have a row and every row a vector), else the vectors'.
+    fn modes(&self, n_lines: usize) -> Result<Vec<u32>, FeReadError> {
+        let (eig, vectors) = (&self.eig, &self.vectors);
+        if eig.is_empty() {
+            return Ok(vectors.keys().copied().collect());
+        }
+        if let Some((m, v)) = vectors.iter().find(|(m, _)| !eig.contains_key(m)) {
+            return Err(invalid(
+                v.line,
+                format!("eigenvector {m} has no row in the real-eigenvalue table"),
+            ));
+        }
+        if let Some((m, row)) = eig.iter().find(|(m, _)| !vectors.contains_key(m)) {
+            let last = vectors.keys().next_back().copied().unwrap_or(0);
+            return Err(if *m > last {
+                FeReadError::Truncated {
+                    line: n_lines,
+                    expected: format!("the eigenvector of mode {m} (listed at line {})", row.line),
+                }
+            } else {
+                invalid(
+                    row.line,
+                    format!("mode {m} is in the eigenvalue table but its eigenvector is missing"),
+                )
+            });
+        }
+        Ok(eig.keys().copied().collect())
+    }
+
+    /// Frequencies: the table's CYCLES, else from the eigenvalue.
+    fn frequencies(&self, modes: &[u32], report: &mut ReadReport) -> Result<Vec<f64>, FeReadError> {
+        let (eig, vectors) = (&self.eig, &self.vectors);
+        let max_eig = modes
+            .iter()
+            .map(|m| {
+                eig.get(m)
+                    .map(|r| r.eigenvalue)
+                    .or(vectors[m].eigenvalue)
+                    .unwrap_or(0.0)
+            })
+            .fold(0.0f64, f64::max);
+        let mut freqs = Vec::with_capacity(modes.len());
+        for m in modes {
+            let (lam, cycles, line) = match eig.get(m) {
+                Some(r) => (r.eigenvalue, Some(r.cycles), r.line),
+                None => {
+                    let v = &vectors[m];
+                    let lam = v
+                        .eigenvalue
+                        .ok_or_else(|| syntax(v.line, format!("an `EIGENVALUE =` line before eigenvector {m}"), ""))?;
+                    (lam, v.cycles, v.line)
+                }
+            };
+            freqs.push(frequency(*m, lam, cycles, max_eig, line, report)?);
+        }
+        Ok(freqs)
+    }
+
+    /// Mass normalisation from the generalised masses of the eigenvalue
+    /// table; unknown without one.
+    fn normalisation(&self, modes: &[u32], report: &mut ReadReport) -> Result<MassScale, FeReadError> {
+        if self.eig.is_empty() {
+            report
+                .notes
+                .push("mass normalisation unknown: no REAL EIGENVALUES table, so no generalised mass".into());
+            return Ok(mass_scale(&vec![None; modes.len()], Rescale::AllUnlessWithin(GM_TOL)));
+        }
+        let mut masses = Vec::with_capacity(modes.len());
+        for m in modes {
+            let row = &self.eig[m];
+            check_gen_mass(*m, row.gen_mass, row.line)?;
+            masses.push(Some(row.gen_mass));
+        }
+        let mass = mass_scale(&masses, Rescale::AllUnlessWithin(GM_TOL));
+        if !mass.rescaled.is_empty() {
+            report.notes.push(
+                "generalised masses are not 1: shapes rescaled by 1/sqrt(generalised mass) to mass-normalise them"
+                    .into(),
+            );
+        }
+        Ok(mass)
+    }
+}
+
+/// The grids of the model, with the rotation of each to basic and the
+/// coordinates (basic system) if known for all.
+struct Grids {
+    keep: Vec<u64>,
+    rotations: Vec<Option<Rotation>>,
+    coordinates: Option<Vec<[f64; 3]>>,
+}
+
+impl Bulk {
+    /// Resolves the output (CD) and location (CP) systems of `grid_ids`: a
+    /// grid whose CD cannot be resolved is left out (and reported).
+    fn resolve(&self, grid_ids: &[u64], report: &mut ReadReport) -> Grids {
+        let mut g = Grids {
+            keep: Vec::with_capacity(grid_ids.len()),
+            rotations: Vec::with_capacity(grid_ids.len()),
+            coordinates: Some(Vec::with_capacity(grid_ids.len())),
+        };
+        let echo = self.seen_echo && !self.grids.is_empty();
+        let mut coord_problem: Option<String> = None;
+        if !echo {
+            report.notes.push(
+                "no GRID cards in the file (no bulk-data echo): coordinates and output coordinate systems (CD) \
+                 unknown; components taken as printed"
+                    .into(),
+            );
+        } else if self.ougcord_global {
+            report
+                .notes
+                .push("PARAM OUGCORD GLOBAL/BASIC: components are printed in the basic system".into());
+        }
+        for &id in grid_ids {
+            let card = self.grids.get(&id);
+            let mut rotation = None;
+            if let Some(c) = card.filter(|c| c.cd != 0 && !self.ougcord_global) {
+                let handling = match self.systems.frame(c.cd) {
+                    Ok(f) => {
+                        rotation = Some(f.rot);
+                        CdHandling::RotatedToBasic
+                    }
+                    Err(reason) => CdHandling::Excluded { reason },
                 };
+                let excluded = matches!(handling, CdHandling::Excluded { .. });
+                report.push_local_cd_grid(LocalCdGrid {
+                    grid: id,
+                    cd: c.cd,
+                    handling,
+                });
+                if excluded {
+                    continue;
+                }
+            }
+            g.keep.push(id);
+            g.rotations.push(rotation);
+            let Some(coords) = g.coordinates.as_mut() else {
+                continue;
+            };
+            match card.map(|c| self.systems.frame(c.cp).map(|f| f.point(c.xyz))) {
+                Some(Ok(p)) => coords.push(p),
+                Some(Err(e)) => {
+                    coord_problem.get_or_insert(format!("grid {id}: {e}"));
+                    g.coordinates = None;
+                }
+                None => {
+                    if echo {
+                        coord_problem.get_or_insert(format!("grid {id} has no GRID card in the echo"));
+                    }
+                    g.coordinates = None;
+                }
             }
         }
-        eig.keys().copied().collect()
-    };
+        if let Some(p) = coord_problem {
+            report.notes.push(format!("coordinates not given: {p}"));
+        }
+        g
+    }
+}
 
-    // Grid set: that of the first vector; every vector must match it.
+/// How [`common_grids`] names grid records: (none in a vector, counted).
+type GridWords = (&'static str, &'static str);
+const F06_WORDS: GridWords = ("grid rows", "grid rows");
+const PCH_WORDS: GridWords = ("grid records", "grids");
+
+/// The grid set of the first mode's vector, which every other vector must
+/// give too. A last vector short of grids whose end `ends_file` is reported
+/// as truncated.
+fn common_grids(
+    modes: &[u32],
+    vectors: &BTreeMap<u32, Vector>,
+    n_lines: usize,
+    words: GridWords,
+    ends_file: impl Fn(&Vector) -> bool,
+) -> Result<Vec<u64>, FeReadError> {
     let first = &vectors[&modes[0]];
     if first.grids.is_empty() {
-        return Err(FeReadError::Invalid {
-            line: first.line,
-            message: format!("eigenvector {} has no grid rows", modes[0]),
-        });
+        return Err(invalid(
+            first.line,
+            format!("eigenvector {} has no {}", modes[0], words.0),
+        ));
     }
     let grid_ids: Vec<u64> = first.grids.iter().map(|g| g.0).collect();
     for m in &modes[1..] {
         let v = &vectors[m];
         if v.grids.len() != grid_ids.len() {
-            let end = v.grids.last().map(|g| g.2).unwrap_or(v.line);
             let is_last = Some(m) == modes.last();
-            return Err(if is_last && v.grids.len() < grid_ids.len() && end + 1 >= n_lines {
+            return Err(if is_last && v.grids.len() < grid_ids.len() && ends_file(v) {
                 FeReadError::Truncated {
                     line: n_lines,
                     expected: format!(
-                        "{} grid rows in eigenvector {m} (as in eigenvector {}), found {}",
+                        "{} {} in eigenvector {m} (as in eigenvector {}), found {}",
                         grid_ids.len(),
+                        words.1,
                         modes[0],
                         v.grids.len()
                     ),
                 }
             } else {
-                FeReadError::Invalid {
-                    line: v.line,
-                    message: format!(
+                invalid(
+                    v.line,
+                    format!(
                         "eigenvector {m} has {} grids, expected {} as in eigenvector {}",
                         v.grids.len(),
                         grid_ids.len(),
                         modes[0]
                     ),
-                }
+                )
             });
         }
         for (k, g) in v.grids.iter().enumerate() {
             if g.0 != grid_ids[k] && !grid_ids.contains(&g.0) {
-                return Err(FeReadError::Invalid {
-                    line: g.2,
-                    message: format!("grid {} of eigenvector {m} is not in eigenvector {}", g.0, modes[0]),
-                });
+                return Err(invalid(
+                    g.2,
+                    format!("grid {} of eigenvector {m} is not in eigenvector {}", g.0, modes[0]),
+                ));
             }
         }
     }
+    Ok(grid_ids)
+}
 
-    // Frequencies and eigenvalue clamping.
-    let max_eig = modes
-        .iter()
-        .map(|m| {
-            eig.get(m)
-                .map(|r| r.eigenvalue)
-                .or(vectors[m].eigenvalue)
-                .unwrap_or(0.0)
-        })
-        .fold(0.0f64, f64::max);
-    let mut freqs = Vec::with_capacity(modes.len());
-    for m in &modes {
-        let (lam, cycles, line) = match eig.get(m) {
-            Some(r) => (r.eigenvalue, Some(r.cycles), r.line),
-            None => {
-                let v = &vectors[m];
-                let lam = v.eigenvalue.ok_or_else(|| FeReadError::Syntax {
-                    line: v.line,
-                    expected: format!("an `EIGENVALUE =` line before eigenvector {m}"),
-                    found: String::new(),
-                })?;
-                (lam, v.cycles, v.line)
-            }
-        };
-        if !lam.is_finite() {
-            return Err(FeReadError::Invalid {
-                line,
-                message: format!("mode {m}: non-finite eigenvalue"),
-            });
-        }
-        let f = if lam < 0.0 {
-            if -lam <= NEG_EIG_TOL * max_eig.max(1.0) {
-                report
-                    .notes
-                    .push(format!("mode {m}: eigenvalue {lam:e} (slightly negative) clamped to 0"));
-                0.0
-            } else {
-                return Err(FeReadError::Invalid {
-                    line,
-                    message: format!("mode {m}: eigenvalue {lam:e} is negative beyond round-off"),
-                });
-            }
-        } else {
-            match cycles {
-                Some(c) if c.is_finite() && c >= 0.0 => c,
-                _ => lam.sqrt() / TWO_PI,
-            }
-        };
-        freqs.push(f);
+/// The frequency (Hz) of mode `m` from its eigenvalue `lam` (omega^2), or
+/// the printed `cycles`; an eigenvalue negative by round-off (relative to
+/// `max_eig`) is clamped to 0 with a note.
+fn frequency(
+    m: u32,
+    lam: f64,
+    cycles: Option<f64>,
+    max_eig: f64,
+    line: usize,
+    report: &mut ReadReport,
+) -> Result<f64, FeReadError> {
+    if !lam.is_finite() {
+        return Err(invalid(line, format!("mode {m}: non-finite eigenvalue")));
     }
-    note_rigid_body_modes(&mut report, &modes, &freqs);
-
-    // Normalisation.
-    let scale: Vec<f64> = if eig.is_empty() {
-        report.mass_normalisation = MassNormalisation::Unknown;
-        report
-            .notes
-            .push("mass normalisation unknown: no REAL EIGENVALUES table, so no generalised mass".into());
-        vec![1.0; modes.len()]
-    } else {
-        let gm: Vec<f64> = modes.iter().map(|m| eig[m].gen_mass).collect();
-        for (m, g) in modes.iter().zip(&gm) {
-            if !(g.is_finite() && *g > 0.0) {
-                return Err(FeReadError::Invalid {
-                    line: eig[m].line,
-                    message: format!("mode {m}: generalised mass {g} is not positive"),
-                });
-            }
-        }
-        if gm.iter().all(|g| (g - 1.0).abs() <= GM_TOL) {
-            report.mass_normalisation = MassNormalisation::Stated;
-            vec![1.0; modes.len()]
-        } else {
-            report.notes.push(
-                "generalised masses are not 1: shapes rescaled by 1/sqrt(generalised mass) to mass-normalise them"
-                    .into(),
-            );
-            let s = gm.iter().map(|g| 1.0 / g.sqrt()).collect();
-            report.mass_normalisation = MassNormalisation::Rescaled { modal_masses: gm };
-            s
-        }
-    };
-
-    // Coordinate systems.
-    let mut keep = Vec::with_capacity(grid_ids.len());
-    let mut frames: Vec<Option<Frame>> = Vec::with_capacity(grid_ids.len());
-    let mut coords: Option<Vec<[f64; 3]>> = Some(Vec::with_capacity(grid_ids.len()));
-    let mut coord_problem: Option<String> = None;
-    if !bulk.seen_echo || bulk.grids.is_empty() {
-        report.notes.push(
-            "no GRID cards in the file (no bulk-data echo): coordinates and output coordinate systems (CD) \
-             unknown; components taken as printed"
-                .into(),
-        );
-    } else if bulk.ougcord_global {
-        report
-            .notes
-            .push("PARAM OUGCORD GLOBAL/BASIC: components are printed in the basic system".into());
-    }
-    for &id in &grid_ids {
-        let card = bulk.grids.get(&id);
-        let mut frame = None;
-        let mut excluded = false;
-        if let Some(g) = card {
-            if g.cd != 0 && !bulk.ougcord_global {
-                match bulk.systems.frame(g.cd) {
-                    Ok(f) => {
-                        frame = Some(f);
-                        report.push_local_cd_grid(LocalCdGrid {
-                            grid: id,
-                            cd: g.cd,
-                            handling: CdHandling::RotatedToBasic,
-                        });
-                    }
-                    Err(reason) => {
-                        excluded = true;
-                        report.push_local_cd_grid(LocalCdGrid {
-                            grid: id,
-                            cd: g.cd,
-                            handling: CdHandling::Excluded { reason },
-                        });
-                    }
-                }
-            }
-        }
-        if excluded {
-            continue;
-        }
-        keep.push(id);
-        frames.push(frame);
-        if let Some(c) = coords.as_mut() {
-            match card.map(|g| bulk.systems.frame(g.cp).map(|f| f.point(g.xyz))) {
-                Some(Ok(p)) => c.push(p),
-                Some(Err(e)) => {
-                    coord_problem.get_or_insert(format!("grid {id}: {e}"));
-                    coords = None;
-                }
-                None => {
-                    if bulk.seen_echo && !bulk.grids.is_empty() {
-                        coord_problem.get_or_insert(format!("grid {id} has no GRID card in the echo"));
-                    }
-                    coords = None;
-                }
-            }
-        }
-    }
-    if let Some(p) = coord_problem {
-        report.notes.push(format!("coordinates not given: {p}"));
-    }
-    if keep.is_empty() {
-        return Err(FeReadError::Invalid {
-            line: first.line,
-            message: "every grid has an unresolved output coordinate system".into(),
+    if lam >= 0.0 {
+        return Ok(match cycles {
+            Some(c) if c.is_finite() && c >= 0.0 => c,
+            _ => lam.sqrt() / TWO_PI,
         });
     }
-    report.notes.push("damping not in the file: set to 0".into());
-    report
-        .notes
-        .push("units are the model's own (Nastran files state none); frequencies in Hz".into());
+    if -lam <= NEG_EIG_TOL * max_eig.max(1.0) {
+        report
+            .notes
+            .push(format!("mode {m}: eigenvalue {lam:e} (slightly negative) clamped to 0"));
+        Ok(0.0)
+    } else {
+        Err(invalid(
+            line,
+            format!("mode {m}: eigenvalue {lam:e} is negative beyond round-off"),
+        ))
+    }
+}
 
-    // Shapes (n_nodes, 6, n_modes).
+/// The (grid, T1..R3, mode) array of `grids` as printed.
+fn raw_shapes(modes: &[u32], vectors: &BTreeMap<u32, Vector>, grids: &[u64]) -> Vec<f64> {
     let n_modes = modes.len();
-    let mut shapes = vec![0.0; keep.len() * 6 * n_modes];
+    let mut shapes = vec![0.0; grids.len() * 6 * n_modes];
     for (j, m) in modes.iter().enumerate() {
         let lookup: HashMap<u64, &[f64; 6]> = vectors[m].grids.iter().map(|g| (g.0, &g.1)).collect();
-        for (i, (id, frame)) in keep.iter().zip(&frames).enumerate() {
-            let v = lookup[id];
-            let (t, r) = match frame {
-                Some(f) => (f.rotate([v[0], v[1], v[2]]), f.rotate([v[3], v[4], v[5]])),
-                None => ([v[0], v[1], v[2]], [v[3], v[4], v[5]]),
-            };
-            for k in 0..3 {
-                shapes[(i * 6 + k) * n_modes + j] = t[k] * scale[j];
-                shapes[(i * 6 + 3 + k) * n_modes + j] = r[k] * scale[j];
+        for (i, id) in grids.iter().enumerate() {
+            for (k, v) in lookup[id].iter().enumerate() {
+                shapes[(i * 6 + k) * n_modes + j] = *v;
             }
         }
     }
-    let model = ModalModel::new(ModalData {
-        frequencies_hz: freqs,
-        damping: vec![0.0],
-        node_ids: keep,
-        dofs: Dof::ALL.to_vec(),
-        shapes,
-        coordinates: coords,
-        mode_numbers: Some(modes),
-    })?;
-    Ok((model, report))
+    shapes
 }
 
 /// Reads real eigenvectors from a Nastran punch file (SORT1, see the
@@ -890,165 +990,105 @@ pub fn read_f06<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), FeRea
 /// [`MassNormalisation::Unknown`]: a punch file does not state the generalised
 /// mass. Only the first subcase with eigenvectors is read.
 pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), FeReadError> {
-    let mut lines = Lines::new(reader);
     let mut report = ReadReport::new(Format::NastranPunch);
-    // Block state from the `$` headers.
-    let mut block = String::new();
-    let mut real = true;
-    let mut subcase: Option<u64> = None;
-    let mut first_subcase: Option<u64> = None;
-    let mut other_subcases: Vec<u64> = Vec::new();
-    let mut complex_blocks = 0usize;
-    let mut current: Option<u32> = None;
-    let mut vectors: BTreeMap<u32, Vector> = BTreeMap::new();
-    let mut order: Vec<u32> = Vec::new();
-    let mut pending: Option<(u64, [f64; 3], usize)> = None;
-    let mut scalar_points = HashSet::new();
+    let (p, n_lines) = scan_pch(reader)?;
+    p.note_skipped(&mut report);
+    let modes = &p.order;
+    let grid_ids = common_grids(modes, &p.vectors, n_lines, PCH_WORDS, |_| true)?;
+    let max_eig = modes
+        .iter()
+        .filter_map(|m| p.vectors[m].eigenvalue)
+        .fold(0.0f64, f64::max);
+    let mut freqs = Vec::with_capacity(modes.len());
+    for m in modes {
+        let v = &p.vectors[m];
+        freqs.push(frequency(
+            *m,
+            v.eigenvalue.unwrap_or(0.0),
+            None,
+            max_eig,
+            v.line,
+            &mut report,
+        )?);
+    }
+    note_rigid_body_modes(&mut report, modes, &freqs);
+    report.mass_normalisation = MassNormalisation::Unknown;
+    report.notes.push(
+        "mass normalisation unknown: a punch file does not state the generalised mass; shapes used as punched".into(),
+    );
+    report.notes.push(
+        "punch files carry no coordinates and no output coordinate systems (CD): components taken as punched".into(),
+    );
+    report.notes.push(NO_DAMPING.into());
+    let data = ModalData {
+        frequencies_hz: freqs,
+        damping: vec![0.0],
+        shapes: raw_shapes(modes, &p.vectors, &grid_ids),
+        node_ids: grid_ids,
+        dofs: Dof::ALL.to_vec(),
+        coordinates: None,
+        mode_numbers: Some(p.order),
+    };
+    assemble(data, Post::default(), report)
+}
 
-    while let Some(raw) = lines.next_line()? {
-        let ln = lines.line;
+/// What the scan of a punch file gathered, and where it is.
+struct Pch {
+    /// Block state from the `$` headers.
+    block: String,
+    real: bool,
+    subcase: Option<u64>,
+    first_subcase: Option<u64>,
+    other_subcases: Vec<u64>,
+    complex_blocks: usize,
+    /// The eigenvector being read.
+    current: Option<u32>,
+    vectors: BTreeMap<u32, Vector>,
+    order: Vec<u32>,
+    /// A grid record waiting for its -CONT- record: (id, T1..T3, line).
+    pending: Option<(u64, [f64; 3], usize)>,
+    scalar_points: HashSet<u64>,
+}
+
+/// Reads a punch file to its end: the scan and the number of lines.
+fn scan_pch<R: BufRead>(reader: R) -> Result<(Pch, usize), FeReadError> {
+    let mut lines = Lines::new(reader);
+    let mut p = Pch {
+        block: String::new(),
+        real: true,
+        subcase: None,
+        first_subcase: None,
+        other_subcases: Vec::new(),
+        complex_blocks: 0,
+        current: None,
+        vectors: BTreeMap::new(),
+        order: Vec::new(),
+        pending: None,
+        scalar_points: HashSet::new(),
+    };
+    loop {
+        let ln = lines.line_no() + 1;
+        let Some(raw) = lines.next_text()? else { break };
         let line = cols(&raw, 0, 72);
         if line.trim().is_empty() {
             continue;
         }
         if let Some(head) = line.strip_prefix('$') {
-            if let Some((id, _, l)) = pending.take() {
-                return Err(FeReadError::Syntax {
-                    line: ln,
-                    expected: format!("the -CONT- record of grid {id} (line {l})"),
-                    found: shorten(line),
-                });
-            }
-            let h = head.trim();
-            if let Some(rest) = h.strip_prefix("EIGENVALUE =") {
-                current = None;
-                if block != "EIGENVECTOR" {
-                    continue;
-                }
-                if !real {
-                    continue;
-                }
-                if first_subcase.is_some() && subcase != first_subcase {
-                    continue;
-                }
-                first_subcase = subcase;
-                let lam = rest.split_whitespace().next().and_then(parse_real);
-                let mode = rest
-                    .split_once("MODE =")
-                    .and_then(|(_, m)| m.split_whitespace().next())
-                    .and_then(|m| m.parse::<u32>().ok());
-                let (Some(lam), Some(mode)) = (lam, mode) else {
-                    return Err(FeReadError::Syntax {
-                        line: ln,
-                        expected: "`$EIGENVALUE = <real>  MODE = <integer>`".into(),
-                        found: shorten(line),
-                    });
-                };
-                if vectors.contains_key(&mode) {
-                    return Err(FeReadError::Invalid {
-                        line: ln,
-                        message: format!("eigenvector {mode} appears twice in subcase {}", subcase.unwrap_or(0)),
-                    });
-                }
-                vectors.insert(
-                    mode,
-                    Vector {
-                        line: ln,
-                        eigenvalue: Some(lam),
-                        cycles: None,
-                        grids: Vec::new(),
-                    },
-                );
-                order.push(mode);
-                current = Some(mode);
-            } else if let Some(rest) = h.strip_prefix("SUBCASE ID =") {
-                let id = rest.trim().parse::<u64>().map_err(|_| FeReadError::Syntax {
-                    line: ln,
-                    expected: "`$SUBCASE ID = <integer>`".into(),
-                    found: shorten(line),
-                })?;
-                subcase = Some(id);
-                if block == "EIGENVECTOR" && first_subcase.is_some_and(|f| f != id) && !other_subcases.contains(&id) {
-                    other_subcases.push(id);
-                }
-            } else if h.starts_with("REAL OUTPUT") {
-                real = true;
-            } else if h.starts_with("REAL-IMAGINARY OUTPUT") || h.starts_with("MAGNITUDE-PHASE OUTPUT") {
-                real = false;
-                if block == "EIGENVECTOR" {
-                    complex_blocks += 1;
-                }
-            } else if h.starts_with("TITLE") || h.starts_with("SUBTITLE") || h.starts_with("LABEL") {
-                current = None;
-            } else if !h.contains('=') {
-                // A block name: EIGENVECTOR, ELEMENT FORCES, DISPLACEMENTS, ...
-                block = h.to_string();
-                current = None;
-                real = true;
-            }
-            continue;
-        }
-        let Some(mode) = current else {
-            continue;
-        };
-        if let Some(rest) = line.strip_prefix("-CONT-") {
-            let Some((id, t, l)) = pending.take() else {
-                return Err(FeReadError::Syntax {
-                    line: ln,
-                    expected: "a grid record (id, G, T1 T2 T3) before -CONT-".into(),
-                    found: shorten(line),
-                });
-            };
-            let r = fixed3(rest, 12, ln, line)?;
-            let vec = vectors.get_mut(&mode).expect("current vector exists");
-            if vec.grids.iter().any(|g| g.0 == id) {
-                return Err(FeReadError::Invalid {
-                    line: l,
-                    message: format!("grid {id} appears twice in eigenvector {mode}"),
-                });
-            }
-            vec.grids.push((id, [t[0], t[1], t[2], r[0], r[1], r[2]], l));
-            continue;
-        }
-        if let Some((id, _, l)) = pending.take() {
-            return Err(FeReadError::Syntax {
-                line: ln,
-                expected: format!("the -CONT- record of grid {id} (line {l})"),
-                found: shorten(line),
-            });
-        }
-        let id = cols(line, 0, 10)
-            .trim()
-            .parse::<u64>()
-            .map_err(|_| FeReadError::Syntax {
-                line: ln,
-                expected: "a point id in columns 1-10".into(),
-                found: shorten(line),
-            })?;
-        match cols(line, 10, 18).trim() {
-            "G" => pending = Some((id, fixed3(cols(line, 18, 72), 0, ln, line)?, ln)),
-            "S" | "E" | "H" => {
-                scalar_points.insert(id);
-            }
-            other => {
-                return Err(FeReadError::Syntax {
-                    line: ln,
-                    expected: "point type G, S, E or H in columns 11-18".into(),
-                    found: other.to_string(),
-                })
-            }
+            p.header(head.trim(), line, ln)?;
+        } else if let Some(mode) = p.current {
+            p.record(line, ln, mode)?;
         }
     }
-    let n_lines = lines.line;
-    if let Some((id, _, _)) = pending {
+    let n_lines = lines.line_no();
+    if let Some((id, _, _)) = p.pending {
         return Err(FeReadError::Truncated {
             line: n_lines,
             expected: format!("the -CONT- record (R1 R2 R3) of grid {id}"),
         });
     }
-    if vectors.is_empty() {
-        let why = if complex_blocks > 0 {
-            format!("real $EIGENVECTOR blocks (found {complex_blocks} complex ones)")
+    if p.vectors.is_empty() {
+        let why = if p.complex_blocks > 0 {
+            format!("real $EIGENVECTOR blocks (found {} complex ones)", p.complex_blocks)
         } else {
             "$EIGENVECTOR blocks with $REAL OUTPUT".into()
         };
@@ -1057,144 +1097,159 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), FeRea
             expected: why,
         });
     }
-    if !other_subcases.is_empty() {
-        report.notes.push(format!(
-            "eigenvectors of subcase {} read; subcases {other_subcases:?} skipped",
-            first_subcase.unwrap_or(0)
-        ));
-    }
-    if complex_blocks > 0 {
-        report
-            .notes
-            .push(format!("{complex_blocks} complex eigenvector blocks skipped"));
-    }
-    if !scalar_points.is_empty() {
-        report
-            .notes
-            .push(format!("{} scalar/extra points not included", scalar_points.len()));
-    }
-    let modes: Vec<u32> = order;
-    let first = &vectors[&modes[0]];
-    if first.grids.is_empty() {
-        return Err(FeReadError::Invalid {
-            line: first.line,
-            message: format!("eigenvector {} has no grid records", modes[0]),
-        });
-    }
-    let grid_ids: Vec<u64> = first.grids.iter().map(|g| g.0).collect();
-    for (k, m) in modes.iter().enumerate().skip(1) {
-        let v = &vectors[m];
-        if v.grids.len() != grid_ids.len() {
-            return Err(if k + 1 == modes.len() && v.grids.len() < grid_ids.len() {
-                FeReadError::Truncated {
-                    line: n_lines,
-                    expected: format!(
-                        "{} grids in eigenvector {m} (as in eigenvector {}), found {}",
-                        grid_ids.len(),
-                        modes[0],
-                        v.grids.len()
-                    ),
-                }
-            } else {
-                FeReadError::Invalid {
-                    line: v.line,
-                    message: format!(
-                        "eigenvector {m} has {} grids, expected {} as in eigenvector {}",
-                        v.grids.len(),
-                        grid_ids.len(),
-                        modes[0]
-                    ),
-                }
-            });
-        }
-        if let Some(g) = v.grids.iter().find(|g| !grid_ids.contains(&g.0)) {
-            return Err(FeReadError::Invalid {
-                line: g.2,
-                message: format!("grid {} of eigenvector {m} is not in eigenvector {}", g.0, modes[0]),
-            });
+    Ok((p, n_lines))
+}
+
+impl Pch {
+    /// The error of a grid record whose -CONT- record is missing at `ln`.
+    fn check_no_pending(&mut self, line: &str, ln: usize) -> Result<(), FeReadError> {
+        match self.pending.take() {
+            Some((id, _, l)) => Err(syntax(ln, format!("the -CONT- record of grid {id} (line {l})"), line)),
+            None => Ok(()),
         }
     }
-    let max_eig = modes
-        .iter()
-        .filter_map(|m| vectors[m].eigenvalue)
-        .fold(0.0f64, f64::max);
-    let mut freqs = Vec::with_capacity(modes.len());
-    for m in &modes {
-        let v = &vectors[m];
-        let lam = v.eigenvalue.unwrap_or(0.0);
-        if !lam.is_finite() {
-            return Err(FeReadError::Invalid {
-                line: v.line,
-                message: format!("mode {m}: non-finite eigenvalue"),
-            });
-        }
-        if lam < 0.0 {
-            if -lam <= NEG_EIG_TOL * max_eig.max(1.0) {
-                report
-                    .notes
-                    .push(format!("mode {m}: eigenvalue {lam:e} (slightly negative) clamped to 0"));
-                freqs.push(0.0);
-            } else {
-                return Err(FeReadError::Invalid {
-                    line: v.line,
-                    message: format!("mode {m}: eigenvalue {lam:e} is negative beyond round-off"),
-                });
+
+    /// A `$` header record `h` (trimmed, without the `$`).
+    fn header(&mut self, h: &str, line: &str, ln: usize) -> Result<(), FeReadError> {
+        self.check_no_pending(line, ln)?;
+        if let Some(rest) = h.strip_prefix("EIGENVALUE =") {
+            self.current = None;
+            if self.block != "EIGENVECTOR" || !self.real {
+                return Ok(());
             }
-        } else {
-            freqs.push(lam.sqrt() / TWO_PI);
-        }
-    }
-    note_rigid_body_modes(&mut report, &modes, &freqs);
-    report.mass_normalisation = MassNormalisation::Unknown;
-    report.notes.push(
-        "mass normalisation unknown: a punch file does not state the generalised mass; shapes used as punched".into(),
-    );
-    report.notes.push(
-        "punch files carry no coordinates and no output coordinate systems (CD): components taken as punched".into(),
-    );
-    report.notes.push("damping not in the file: set to 0".into());
-    let n_modes = modes.len();
-    let mut shapes = vec![0.0; grid_ids.len() * 6 * n_modes];
-    for (j, m) in modes.iter().enumerate() {
-        let lookup: HashMap<u64, &[f64; 6]> = vectors[m].grids.iter().map(|g| (g.0, &g.1)).collect();
-        for (i, id) in grid_ids.iter().enumerate() {
-            for (k, v) in lookup[id].iter().enumerate() {
-                shapes[(i * 6 + k) * n_modes + j] = *v;
+            if self.first_subcase.is_some() && self.subcase != self.first_subcase {
+                return Ok(());
             }
+            self.first_subcase = self.subcase;
+            return self.eigenvector_header(rest, line, ln);
+        }
+        if let Some(rest) = h.strip_prefix("SUBCASE ID =") {
+            let id = rest
+                .trim()
+                .parse::<u64>()
+                .map_err(|_| syntax(ln, "`$SUBCASE ID = <integer>`", line))?;
+            self.subcase = Some(id);
+            if self.block == "EIGENVECTOR"
+                && self.first_subcase.is_some_and(|f| f != id)
+                && !self.other_subcases.contains(&id)
+            {
+                self.other_subcases.push(id);
+            }
+        } else if h.starts_with("REAL OUTPUT") {
+            self.real = true;
+        } else if h.starts_with("REAL-IMAGINARY OUTPUT") || h.starts_with("MAGNITUDE-PHASE OUTPUT") {
+            self.real = false;
+            if self.block == "EIGENVECTOR" {
+                self.complex_blocks += 1;
+            }
+        } else if h.starts_with("TITLE") || h.starts_with("SUBTITLE") || h.starts_with("LABEL") {
+            self.current = None;
+        } else if !h.contains('=') {
+            // A block name: EIGENVECTOR, ELEMENT FORCES, DISPLACEMENTS, ...
+            self.block = h.to_string();
+            self.current = None;
+            self.real = true;
+        }
+        Ok(())
+    }
+
+    /// `$EIGENVALUE = x  MODE = n` of a read block: a new eigenvector.
+    fn eigenvector_header(&mut self, rest: &str, line: &str, ln: usize) -> Result<(), FeReadError> {
+        let lam = rest.split_whitespace().next().and_then(parse_fortran);
+        let mode = rest
+            .split_once("MODE =")
+            .and_then(|(_, m)| m.split_whitespace().next())
+            .and_then(|m| m.parse::<u32>().ok());
+        let (Some(lam), Some(mode)) = (lam, mode) else {
+            return Err(syntax(ln, "`$EIGENVALUE = <real>  MODE = <integer>`", line));
+        };
+        if self.vectors.contains_key(&mode) {
+            return Err(invalid(
+                ln,
+                format!(
+                    "eigenvector {mode} appears twice in subcase {}",
+                    self.subcase.unwrap_or(0)
+                ),
+            ));
+        }
+        let v = Vector {
+            line: ln,
+            eigenvalue: Some(lam),
+            cycles: None,
+            grids: Vec::new(),
+        };
+        self.vectors.insert(mode, v);
+        self.order.push(mode);
+        self.current = Some(mode);
+        Ok(())
+    }
+
+    /// A data record of eigenvector `mode`: a grid record (id, type,
+    /// T1 T2 T3) or its -CONT- record (R1 R2 R3).
+    fn record(&mut self, line: &str, ln: usize, mode: u32) -> Result<(), FeReadError> {
+        if let Some(rest) = line.strip_prefix("-CONT-") {
+            let Some((id, t, l)) = self.pending.take() else {
+                return Err(syntax(ln, "a grid record (id, G, T1 T2 T3) before -CONT-", line));
+            };
+            let r = fixed3(rest, 12, ln, line)?;
+            let vec = self.vectors.get_mut(&mode).expect("current vector exists");
+            if vec.grids.iter().any(|g| g.0 == id) {
+                return Err(invalid(l, format!("grid {id} appears twice in eigenvector {mode}")));
+            }
+            vec.grids.push((id, [t[0], t[1], t[2], r[0], r[1], r[2]], l));
+            return Ok(());
+        }
+        self.check_no_pending(line, ln)?;
+        let id = cols(line, 0, 10)
+            .trim()
+            .parse::<u64>()
+            .map_err(|_| syntax(ln, "a point id in columns 1-10", line))?;
+        match cols(line, 10, 18).trim() {
+            "G" => self.pending = Some((id, fixed3(cols(line, 18, 72), 0, ln, line)?, ln)),
+            "S" | "E" | "H" => {
+                self.scalar_points.insert(id);
+            }
+            other => return Err(syntax(ln, "point type G, S, E or H in columns 11-18", other)),
+        }
+        Ok(())
+    }
+
+    /// Notes on what the model leaves out: other subcases, complex blocks,
+    /// scalar points.
+    fn note_skipped(&self, report: &mut ReadReport) {
+        if !self.other_subcases.is_empty() {
+            report.notes.push(format!(
+                "eigenvectors of subcase {} read; subcases {:?} skipped",
+                self.first_subcase.unwrap_or(0),
+                self.other_subcases
+            ));
+        }
+        if self.complex_blocks > 0 {
+            report
+                .notes
+                .push(format!("{} complex eigenvector blocks skipped", self.complex_blocks));
+        }
+        if !self.scalar_points.is_empty() {
+            report
+                .notes
+                .push(format!("{} scalar/extra points not included", self.scalar_points.len()));
         }
     }
-    let model = ModalModel::new(ModalData {
-        frequencies_hz: freqs,
-        damping: vec![0.0],
-        node_ids: grid_ids,
-        dofs: Dof::ALL.to_vec(),
-        shapes,
-        coordinates: None,
-        mode_numbers: Some(modes),
-    })?;
-    Ok((model, report))
 }
 
 /// Three reals in 18-column fields starting at `offset` of `s` (the punch
 /// record layout), with a whitespace fallback; all must be finite.
 fn fixed3(s: &str, offset: usize, line: usize, whole: &str) -> Result<[f64; 3], FeReadError> {
     let s = cols(s, offset.min(s.len()), s.len());
-    let fixed: Option<Vec<f64>> = (0..3).map(|k| parse_real(cols(s, k * 18, (k + 1) * 18))).collect();
+    let fixed: Option<Vec<f64>> = (0..3).map(|k| parse_fortran(cols(s, k * 18, (k + 1) * 18))).collect();
     let vals = match fixed {
         Some(v) => v,
         None => split_reals(s)
             .filter(|v| v.len() == 3)
-            .ok_or_else(|| FeReadError::Syntax {
-                line,
-                expected: "three reals in 18-column fields (columns 19-72)".into(),
-                found: shorten(whole),
-            })?,
+            .ok_or_else(|| syntax(line, "three reals in 18-column fields (columns 19-72)", whole))?,
     };
     if let Some(v) = vals.iter().find(|v| !v.is_finite()) {
-        return Err(FeReadError::Invalid {
-            line,
-            message: format!("non-finite component {v}"),
-        });
+        return Err(invalid(line, format!("non-finite component {v}")));
     }
     Ok([vals[0], vals[1], vals[2]])
 }

@@ -26,6 +26,7 @@
 
 use std::io::{Read, Seek, Write};
 
+use super::assemble::{assemble, Post};
 use super::{Format, IoError, ReadReport};
 use crate::model::{Dof, ModalData, ModalModel};
 
@@ -397,7 +398,7 @@ pub fn read_npz<R: Read + Seek>(reader: R) -> Result<(ModalModel, ReadReport), I
             None
         }
     };
-    let model = ModalModel::new(ModalData {
+    let data = ModalData {
         frequencies_hz: freqs.floats("freqs_hz")?,
         damping: damping.floats("damping")?,
         node_ids,
@@ -405,8 +406,8 @@ pub fn read_npz<R: Read + Seek>(reader: R) -> Result<(ModalModel, ReadReport), I
         shapes: shapes.floats("shapes")?,
         coordinates,
         mode_numbers,
-    })?;
-    Ok((model, report))
+    };
+    assemble(data, Post::default(), report)
 }
 
 /// One `.npy` file: version 1.0 header padded to a multiple of 64 bytes;

@@ -1,8 +1,10 @@
-//! Number parsing and Fortran-style formatting for the text formats.
+//! The one number parser of the text formats, and Fortran-style formatting.
 //!
 //! Parsing uses `fast-float2` (correctly rounded, like `str::parse`) and
-//! accepts the Fortran `D` exponent (`1.0D+00`). Formatting writes Fortran
-//! `Ew.d` fields: `-1.23457E-01`, exponent sign and at least two digits.
+//! accepts the Fortran `D` exponent (`1.0D+00`); [`parse_fortran`] also takes
+//! the Nastran short forms without the exponent letter (`2.59-3`). Formatting
+//! writes Fortran `Ew.d` fields: `-1.23457E-01`, exponent sign and at least
+//! two digits.
 
 use core::fmt::Write as _;
 
@@ -15,17 +17,55 @@ pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
 /// is not a number; NaN and infinities are returned as parsed (the caller
 /// rejects them with its own message).
 pub(crate) fn parse_f64(tok: &[u8]) -> Option<f64> {
-    if let Ok(v) = fast_float2::parse::<f64, _>(tok) {
-        return Some(v);
+    match fast_float2::parse::<f64, _>(tok) {
+        Ok(v) => Some(v),
+        Err(_) => parse_rewritten(tok, false),
     }
-    if tok.len() <= 64 && tok.iter().any(|&b| b == b'D' || b == b'd') {
-        let mut buf = [0u8; 64];
-        for (o, &b) in buf.iter_mut().zip(tok) {
-            *o = if b == b'D' || b == b'd' { b'E' } else { b };
+}
+
+/// Parses a Fortran real as FE solvers print it: [`parse_f64`] of the text
+/// without surrounding blanks, and also the Nastran short forms with an
+/// exponent sign but no letter (`2.59-3` = 2.59e-3, `1.+5`).
+pub(crate) fn parse_fortran(s: &str) -> Option<f64> {
+    let t = s.trim().as_bytes();
+    match fast_float2::parse::<f64, _>(t) {
+        Ok(v) => Some(v),
+        Err(_) => parse_rewritten(t, true),
+    }
+}
+
+/// The slow path of both: `D`/`d` become `E` and, with `bare_exponent`, an
+/// `E` goes before the first sign that follows neither the start nor an
+/// exponent letter; then the text is parsed again. `None` if nothing was to
+/// rewrite (the fast parse already said no).
+fn parse_rewritten(tok: &[u8], bare_exponent: bool) -> Option<f64> {
+    let is_d = |b: &u8| *b == b'D' || *b == b'd';
+    let sign_at = if bare_exponent {
+        (1..tok.len()).find(|&i| matches!(tok[i], b'+' | b'-') && !matches!(tok[i - 1], b'E' | b'e' | b'D' | b'd'))
+    } else {
+        None
+    };
+    if sign_at.is_none() && !tok.iter().any(is_d) {
+        return None;
+    }
+    let mut stack = [0u8; 72];
+    let mut heap = Vec::new();
+    let buf: &mut [u8] = if tok.len() < stack.len() {
+        &mut stack[..tok.len() + usize::from(sign_at.is_some())]
+    } else {
+        heap.resize(tok.len() + 1, 0);
+        &mut heap[..]
+    };
+    let mut o = 0;
+    for (i, b) in tok.iter().enumerate() {
+        if sign_at == Some(i) {
+            buf[o] = b'E';
+            o += 1;
         }
-        return fast_float2::parse::<f64, _>(&buf[..tok.len()]).ok();
+        buf[o] = if is_d(b) { b'E' } else { *b };
+        o += 1;
     }
-    None
+    fast_float2::parse::<f64, _>(&buf[..o]).ok()
 }
 
 /// Parses a (signed) integer.
@@ -96,6 +136,34 @@ pub(crate) fn parse_ints<'a>(line: &'a [u8], width: usize, out: &mut Vec<i64>) -
     Ok(())
 }
 
+/// Splits blank-separated Fortran reals ([`parse_fortran`]), also where
+/// E-format values run together (`-1.23456E-01-2.34567E+00`): a token that
+/// is not a number is cut before each sign that follows a digit, where the
+/// piece before holds an exponent letter. `None` if any piece is not a
+/// number.
+pub(crate) fn split_reals(s: &str) -> Option<Vec<f64>> {
+    let mut out = Vec::new();
+    for tok in s.split_whitespace() {
+        if let Some(v) = parse_fortran(tok) {
+            out.push(v);
+            continue;
+        }
+        let b = tok.as_bytes();
+        let mut start = 0;
+        for i in 1..b.len() {
+            if (b[i] == b'-' || b[i] == b'+') && b[i - 1].is_ascii_digit() && i > start {
+                let piece = &tok[start..i];
+                if piece.contains(['E', 'e', 'D', 'd']) {
+                    out.push(parse_fortran(piece)?);
+                    start = i;
+                }
+            }
+        }
+        out.push(parse_fortran(&tok[start..])?);
+    }
+    Some(out)
+}
+
 /// Strips blanks at both ends.
 pub(crate) fn trim(b: &[u8]) -> &[u8] {
     let s = b.iter().position(|c| !c.is_ascii_whitespace()).unwrap_or(b.len());
@@ -159,6 +227,32 @@ mod tests {
         assert!(parse_f64(b"abc").is_none());
         assert!(parse_f64(b"1.0E").is_none());
         assert!(parse_f64(b"nan").unwrap().is_nan());
+        assert!(parse_f64(b"2.59-3").is_none(), "the short form is Nastran's only");
+    }
+
+    #[test]
+    fn fortran_reals() {
+        assert_eq!(parse_fortran("2.5900-3"), Some(2.59e-3));
+        assert_eq!(parse_fortran("+30."), Some(30.0));
+        assert_eq!(parse_fortran("-3.6-05"), Some(-3.6e-5));
+        assert_eq!(parse_fortran("1.+5"), Some(1e5));
+        assert_eq!(parse_fortran("1.0D+00"), Some(1.0));
+        assert_eq!(parse_fortran("2.5d-3"), Some(2.5e-3));
+        assert_eq!(parse_fortran(" -1.5E+01 "), Some(-15.0));
+        assert_eq!(parse_fortran("1.0E+03-3.0E+03"), None);
+        assert_eq!(parse_fortran("G"), None);
+        assert_eq!(parse_fortran("-"), None);
+        assert_eq!(parse_fortran(""), None);
+        assert!(parse_fortran("NaN").unwrap().is_nan());
+        assert_eq!(parse_fortran("-Infinity"), Some(f64::NEG_INFINITY));
+        let long = format!("1.{}D+00", "0".repeat(80));
+        assert_eq!(parse_fortran(&long), Some(1.0));
+        assert_eq!(parse_fortran(&format!("1.{}-3", "0".repeat(80))), Some(1e-3));
+        assert_eq!(
+            split_reals("-1.23456E-01-2.34567E+00 3.0").unwrap(),
+            vec![-0.123456, -2.34567, 3.0]
+        );
+        assert_eq!(split_reals("1.0E+00x"), None);
     }
 
     #[test]

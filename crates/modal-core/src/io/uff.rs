@@ -37,8 +37,8 @@
 //!   leave out all-zero nodes, but that cannot be told apart from a truncated
 //!   file, so a missing node is an error.
 //! - Modal mass m_r other than 1 (and not 0): shapes are divided by
-//!   sqrt(m_r) ([`MassNormalisation::Rescaled`]); 0 means "not stated"
-//!   ([`MassNormalisation::Unknown`]).
+//!   sqrt(m_r) ([`MassNormalisation::Rescaled`](super::MassNormalisation::Rescaled));
+//!   0 means "not stated" ([`MassNormalisation::Unknown`](super::MassNormalisation::Unknown)).
 //! - Damping: the viscous ratio of the record; else half the hysteretic
 //!   ratio (the equivalent viscous ratio at resonance); else 0. Each is noted.
 //! - Mode numbers are kept; if any is 0 (not stated) all modes are numbered
@@ -78,18 +78,12 @@ use std::fs::File;
 use std::io::{BufRead, BufWriter, Write};
 use std::path::Path;
 
+use super::assemble::{assemble, mass_scale, rotate, MassScale, Post, Rescale, Rotation, Units};
+use super::error::perr;
 use super::lines::{is_blank, is_delimiter, Lines};
 use super::numfmt::{fmt_e, parse_ints, parse_reals, trim};
-use super::{show, CoordinateSystems, Format, IoError, MassNormalisation, ReadReport};
+use super::{show, CoordinateSystems, Format, IoError, ReadReport};
 use crate::model::{Dof, ModalData, ModalModel};
-
-fn perr(line: usize, expected: impl Into<String>, found: impl Into<String>) -> IoError {
-    IoError::Parse {
-        line,
-        expected: expected.into(),
-        found: found.into(),
-    }
-}
 
 /// A node of dataset 15 or 2411.
 #[derive(Clone, Copy)]
@@ -199,6 +193,22 @@ impl State {
             }
         }
         self.staged_from = upto;
+    }
+
+    /// Puts the values of node `i` in mode `j` (not the first) in the stage,
+    /// or straight into the shape array.
+    #[inline]
+    fn put(&mut self, i: usize, j: usize, vals: &[f64]) {
+        let ndv = self.ndv;
+        if self.group > 1 {
+            let at = (j - self.staged_from) * self.node_ids.len() * ndv + i * ndv;
+            self.stage[at..at + ndv].copy_from_slice(vals);
+        } else {
+            let cap = self.cap;
+            for (k, &v) in vals.iter().enumerate() {
+                self.shapes[(i * ndv + k) * cap + j] = v;
+            }
+        }
     }
 
     /// Gives the shape array exactly `m` modes per row.
@@ -744,8 +754,6 @@ fn read_values<R: BufRead>(
     start: usize,
     complex: bool,
 ) -> Result<(), IoError> {
-    let ndv = st.ndv;
-    let per_node = if complex { 2 * ndv } else { ndv };
     let j = st.modes.len();
     let first = j == 0;
     if first {
@@ -761,7 +769,6 @@ fn read_values<R: BufRead>(
     let stamp = j as u32 + 1;
     let mut pos = 0usize;
     let mut seen = 0usize;
-    let mut vals = [0.0f64; 12];
     loop {
         let no = lines.line_no() + 1;
         let Some(l) = lines.next_line()? else {
@@ -774,8 +781,7 @@ fn read_values<R: BufRead>(
         if is_delimiter(l) {
             break;
         }
-        let t = trim(l);
-        let node = match super::numfmt::parse_i64(t) {
+        let node = match super::numfmt::parse_i64(trim(l)) {
             Some(v) if v > 0 => v as u64,
             _ => {
                 return Err(perr(
@@ -785,97 +791,117 @@ fn read_values<R: BufRead>(
                 ))
             }
         };
-        // The values, over one or more lines (6 per line in the standard).
-        st.reals.clear();
-        while st.reals.len() < per_node {
-            let vno = lines.line_no() + 1;
-            let l = match lines.next_line()? {
-                Some(l) if !is_delimiter(l) => l,
-                other => {
-                    let found = if other.is_some() {
-                        "'    -1' (end of dataset)".to_string()
-                    } else {
-                        "end of file".to_string()
-                    };
-                    return Err(perr(
-                        vno,
-                        format!("{per_node} values for node {node} (have {})", st.reals.len()),
-                        found,
-                    ));
-                }
-            };
-            if let Err(bad) = parse_reals(l, 13, &mut st.reals) {
-                return Err(perr(vno, format!("{per_node} real values for node {node}"), show(bad)));
-            }
-            if st.reals.len() > per_node {
-                return Err(perr(
-                    vno,
-                    format!("{per_node} values for node {node}"),
-                    format!("{} values ({})", st.reals.len(), show(l)),
-                ));
-            }
-            if let Some(v) = st.reals.iter().find(|v| !v.is_finite()) {
-                return Err(perr(vno, format!("finite values for node {node}"), v.to_string()));
-            }
-        }
-        if complex {
-            for (v, pair) in vals[..ndv].iter_mut().zip(st.reals.chunks_exact(2)) {
-                *v = pair[0];
-                st.max_imag = st.max_imag.max(pair[1].abs());
-            }
-        } else {
-            vals[..ndv].copy_from_slice(&st.reals[..ndv]);
-        }
+        let vals = node_values(lines, st, node, complex)?;
+        let repeated = || {
+            perr(
+                no,
+                format!("each node once per mode (node {node} is repeated in dataset {n} begun at line {start})"),
+                node.to_string(),
+            )
+        };
         if first {
-            let i = st.node_ids.len();
-            if st.node_index.insert(node, i).is_some() {
-                return Err(perr(
-                    no,
-                    format!("each node once per mode (node {node} is repeated in dataset {n} begun at line {start})"),
-                    node.to_string(),
-                ));
+            if st.node_index.insert(node, st.node_ids.len()).is_some() {
+                return Err(repeated());
             }
             st.node_ids.push(node);
             st.stamp.push(stamp);
-            st.shapes.extend_from_slice(&vals[..ndv]);
+            st.shapes.extend_from_slice(&vals[..st.ndv]);
+            continue;
+        }
+        let i = if st.node_ids.get(pos) == Some(&node) {
+            pos
         } else {
-            let i = if st.node_ids.get(pos) == Some(&node) {
-                pos
-            } else {
-                match st.node_index.get(&node) {
-                    Some(&i) => i,
-                    None => {
-                        return Err(perr(
-                            no,
-                            format!("a node of the first mode (dataset at line {})", st.modes[0].line),
-                            format!("node {node}, not in the first mode"),
-                        ))
-                    }
+            match st.node_index.get(&node) {
+                Some(&i) => i,
+                None => {
+                    return Err(perr(
+                        no,
+                        format!("a node of the first mode (dataset at line {})", st.modes[0].line),
+                        format!("node {node}, not in the first mode"),
+                    ))
                 }
-            };
-            if st.stamp[i] == stamp {
+            }
+        };
+        if st.stamp[i] == stamp {
+            return Err(repeated());
+        }
+        st.stamp[i] = stamp;
+        seen += 1;
+        pos = i + 1;
+        st.put(i, j, &vals[..st.ndv]);
+    }
+    close_mode(lines, st, head, n, start, seen)
+}
+
+/// The values of `node` in one mode, over one or more lines (6 per line in
+/// the standard); of complex values the real parts (the largest imaginary
+/// part is kept in `st`).
+fn node_values<R: BufRead>(
+    lines: &mut Lines<R>,
+    st: &mut State,
+    node: u64,
+    complex: bool,
+) -> Result<[f64; 12], IoError> {
+    let ndv = st.ndv;
+    let per_node = if complex { 2 * ndv } else { ndv };
+    st.reals.clear();
+    while st.reals.len() < per_node {
+        let vno = lines.line_no() + 1;
+        let l = match lines.next_line()? {
+            Some(l) if !is_delimiter(l) => l,
+            other => {
+                let found = if other.is_some() {
+                    "'    -1' (end of dataset)".to_string()
+                } else {
+                    "end of file".to_string()
+                };
                 return Err(perr(
-                    no,
-                    format!("each node once per mode (node {node} is repeated in dataset {n} begun at line {start})"),
-                    node.to_string(),
+                    vno,
+                    format!("{per_node} values for node {node} (have {})", st.reals.len()),
+                    found,
                 ));
             }
-            st.stamp[i] = stamp;
-            seen += 1;
-            pos = i + 1;
-            if st.group > 1 {
-                let at = (j - st.staged_from) * st.node_ids.len() * ndv + i * ndv;
-                st.stage[at..at + ndv].copy_from_slice(&vals[..ndv]);
-            } else {
-                let cap = st.cap;
-                for (k, &v) in vals[..ndv].iter().enumerate() {
-                    st.shapes[(i * ndv + k) * cap + j] = v;
-                }
-            }
+        };
+        if let Err(bad) = parse_reals(l, 13, &mut st.reals) {
+            return Err(perr(vno, format!("{per_node} real values for node {node}"), show(bad)));
+        }
+        if st.reals.len() > per_node {
+            return Err(perr(
+                vno,
+                format!("{per_node} values for node {node}"),
+                format!("{} values ({})", st.reals.len(), show(l)),
+            ));
+        }
+        if let Some(v) = st.reals.iter().find(|v| !v.is_finite()) {
+            return Err(perr(vno, format!("finite values for node {node}"), v.to_string()));
         }
     }
+    let mut vals = [0.0f64; 12];
+    if complex {
+        for (v, pair) in vals[..ndv].iter_mut().zip(st.reals.chunks_exact(2)) {
+            *v = pair[0];
+            st.max_imag = st.max_imag.max(pair[1].abs());
+        }
+    } else {
+        vals[..ndv].copy_from_slice(&st.reals[..ndv]);
+    }
+    Ok(vals)
+}
+
+/// Ends mode `st.modes.len()` at its closing delimiter: after the first
+/// mode, sizes the shape array from the estimate; after a later one, checks
+/// that it gave every node (`seen` of them).
+fn close_mode<R: BufRead>(
+    lines: &Lines<R>,
+    st: &mut State,
+    head: ModeHead,
+    n: u32,
+    start: usize,
+    seen: usize,
+) -> Result<(), IoError> {
+    let j = st.modes.len();
     let end = lines.line_no();
-    if first {
+    if j == 0 {
         if st.node_ids.is_empty() {
             return Err(perr(
                 end,
@@ -897,6 +923,7 @@ fn read_values<R: BufRead>(
         }
         st.staged_from = 1;
     } else if seen != st.node_ids.len() {
+        let stamp = j as u32 + 1;
         let missing = st.stamp.iter().position(|&s| s != stamp).map_or(0, |i| st.node_ids[i]);
         return Err(perr(
             end,
@@ -919,52 +946,98 @@ fn read_values<R: BufRead>(
 fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), IoError> {
     let mut report = ReadReport::new(Format::Uff);
     if st.modes.is_empty() {
-        let found = if st.skipped.is_empty() {
-            "none".to_string()
-        } else {
-            st.skipped
-                .iter()
-                .map(|(w, c)| format!("{c} x {w}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        return Err(perr(
-            last_line,
-            "at least one normal-mode dataset (55 or 2414, analysis type 2, displacement at nodes)",
-            found,
-        ));
+        return Err(no_modes(&st, last_line));
     }
     let m = st.modes.len();
-    let ndv = st.ndv;
-    let n_nodes = st.node_ids.len();
     let notes = &mut report.notes;
     for (w, c) in &st.skipped {
         notes.push(format!("skipped {c} x {w}"));
     }
-
-    // Mode numbers.
-    let mut numbers: Vec<u32> = Vec::with_capacity(m);
-    if st.modes.iter().any(|h| h.number <= 0) {
-        notes.push("mode numbers not stated (0) in the file: modes numbered 1, 2, ... in file order".to_string());
-        numbers.extend(1..=m as u32);
-    } else {
-        for h in &st.modes {
-            let n =
-                u32::try_from(h.number).map_err(|_| perr(h.line, "a mode number below 2^32", h.number.to_string()))?;
-            if numbers.contains(&n) {
-                return Err(perr(
-                    h.line,
-                    format!("a new mode number (mode {n} was given before)"),
-                    n.to_string(),
-                ));
-            }
-            numbers.push(n);
-        }
+    let numbers = mode_numbers(&st.modes, notes)?;
+    let freqs = frequencies(&st.modes, &numbers, notes)?;
+    let damping = damping(&st.modes, &numbers, notes)?;
+    let mass = normalisation(&st.modes, &numbers, notes)?;
+    report.mass_normalisation = mass.normalisation.clone();
+    let units = units(&st.units, &mut report.notes);
+    let (coordinates, rotations, systems) = geometry(&st, &mut report.notes);
+    report.coordinate_systems = systems;
+    if st.max_imag > 0.0 {
+        report.notes.push(format!(
+            "complex data: imaginary parts up to {:e} dropped (real parts kept)",
+            st.max_imag
+        ));
     }
 
-    // Frequencies.
-    let mut freqs = Vec::with_capacity(m);
-    for (h, &n) in st.modes.iter().zip(&numbers) {
+    // Shapes: drop the spare mode capacity; assembly scales and rotates in place.
+    drop(std::mem::take(&mut st.geom));
+    drop(std::mem::take(&mut st.node_index));
+    if st.group > 1 {
+        st.flush(m);
+        st.stage = Vec::new();
+    }
+    st.trim(m);
+    let data = ModalData {
+        frequencies_hz: freqs,
+        damping,
+        node_ids: st.node_ids,
+        dofs: Dof::ALL[..st.ndv].to_vec(),
+        shapes: st.shapes,
+        coordinates,
+        mode_numbers: Some(numbers),
+    };
+    let post = Post {
+        rotations,
+        units: Some(units),
+        ..Post::scaled(mass)
+    };
+    assemble(data, post, report)
+}
+
+/// The error of a file without normal modes: what it held instead.
+fn no_modes(st: &State, last_line: usize) -> IoError {
+    let found = if st.skipped.is_empty() {
+        "none".to_string()
+    } else {
+        st.skipped
+            .iter()
+            .map(|(w, c)| format!("{c} x {w}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    perr(
+        last_line,
+        "at least one normal-mode dataset (55 or 2414, analysis type 2, displacement at nodes)",
+        found,
+    )
+}
+
+/// The file's mode numbers, all different; 1, 2, ... if any is 0.
+fn mode_numbers(modes: &[ModeHead], notes: &mut Vec<String>) -> Result<Vec<u32>, IoError> {
+    let mut numbers: Vec<u32> = Vec::with_capacity(modes.len());
+    if modes.iter().any(|h| h.number <= 0) {
+        notes.push("mode numbers not stated (0) in the file: modes numbered 1, 2, ... in file order".to_string());
+        numbers.extend(1..=modes.len() as u32);
+        return Ok(numbers);
+    }
+    for h in modes {
+        let n = u32::try_from(h.number).map_err(|_| perr(h.line, "a mode number below 2^32", h.number.to_string()))?;
+        if numbers.contains(&n) {
+            return Err(perr(
+                h.line,
+                format!("a new mode number (mode {n} was given before)"),
+                n.to_string(),
+            ));
+        }
+        numbers.push(n);
+    }
+    Ok(numbers)
+}
+
+/// Frequencies (Hz): from the eigenvalue where the frequency is 0, slightly
+/// negative ones clamped to 0.
+fn frequencies(modes: &[ModeHead], numbers: &[u32], notes: &mut Vec<String>) -> Result<Vec<f64>, IoError> {
+    let mut freqs = Vec::with_capacity(modes.len());
+    for (h, &n) in modes.iter().zip(numbers) {
         let mut f = h.freq_hz;
         if f == 0.0 && h.eigenvalue > 0.0 {
             f = h.eigenvalue.sqrt() / (2.0 * core::f64::consts::PI);
@@ -987,11 +1060,14 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         }
         freqs.push(f);
     }
+    Ok(freqs)
+}
 
-    // Damping.
-    let mut damping = Vec::with_capacity(m);
+/// Damping ratios: viscous, else half the hysteretic, else 0.
+fn damping(modes: &[ModeHead], numbers: &[u32], notes: &mut Vec<String>) -> Result<Vec<f64>, IoError> {
+    let mut damping = Vec::with_capacity(modes.len());
     let (mut from_hyst, mut none) = (Vec::new(), Vec::new());
-    for (h, &n) in st.modes.iter().zip(&numbers) {
+    for (h, &n) in modes.iter().zip(numbers) {
         let z = if h.viscous != 0.0 {
             h.viscous
         } else if h.hysteretic != 0.0 {
@@ -1022,75 +1098,65 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
             list(&none)
         ));
     }
+    Ok(damping)
+}
 
-    // Mass normalisation: per-mode factor 1/sqrt(modal mass).
-    let mut scale = vec![1.0; m];
-    let (mut rescaled, mut unknown) = (Vec::new(), Vec::new());
-    for (j, h) in st.modes.iter().enumerate() {
+/// Mass normalisation: each mode divided by sqrt(modal mass) unless it is 1;
+/// a modal mass of 0 means not stated.
+fn normalisation(modes: &[ModeHead], numbers: &[u32], notes: &mut Vec<String>) -> Result<MassScale, IoError> {
+    let mut masses = Vec::with_capacity(modes.len());
+    for (h, &n) in modes.iter().zip(numbers) {
         let mm = h.modal_mass;
-        if mm == 0.0 {
-            unknown.push(numbers[j]);
-        } else if mm < 0.0 {
+        if mm < 0.0 {
             return Err(perr(
                 h.line,
-                format!("a positive modal mass for mode {}", numbers[j]),
+                format!("a positive modal mass for mode {n}"),
                 mm.to_string(),
             ));
-        } else if (mm - 1.0).abs() > 1e-6 {
-            scale[j] = 1.0 / mm.sqrt();
-            rescaled.push(numbers[j]);
         }
+        masses.push((mm != 0.0).then_some(mm));
     }
-    if !rescaled.is_empty() {
+    let mass = mass_scale(&masses, Rescale::EachBeyond(1e-6));
+    let listed = |idx: &[usize]| list(&idx.iter().map(|&j| numbers[j]).collect::<Vec<_>>());
+    if !mass.rescaled.is_empty() {
         notes.push(format!(
             "modes {}: modal mass other than 1; shapes divided by sqrt(modal mass)",
-            list(&rescaled)
+            listed(&mass.rescaled)
         ));
     }
-    report.mass_normalisation = if !unknown.is_empty() {
+    if !mass.unknown.is_empty() {
         notes.push(format!(
             "modes {}: no modal mass in the file (0): mass normalisation unknown, shapes kept as written",
-            list(&unknown)
+            listed(&mass.unknown)
         ));
-        MassNormalisation::Unknown
-    } else if rescaled.is_empty() {
-        MassNormalisation::Stated
-    } else {
-        MassNormalisation::Rescaled {
-            modal_masses: st.modes.iter().map(|h| h.modal_mass).collect(),
-        }
-    };
+    }
+    Ok(mass)
+}
 
-    // Units: (length factor, mass factor) from file units to SI.
-    let (lf, mf) = match &st.units {
-        Some((desc, lf, ff)) => {
-            let mf = ff / lf;
-            if *lf != 1.0 || mf != 1.0 {
-                notes.push(format!(
-                    "units (dataset 164) {desc:?}: length factor {lf}, mass factor {mf}: coordinates divided by {lf}; mass-normalised translations multiplied by {}, rotations by {}",
-                    mf.sqrt(),
-                    lf * mf.sqrt()
-                ));
-            }
-            (*lf, mf)
-        }
-        None => {
-            notes.push("no units dataset (164): SI units assumed".to_string());
-            (1.0, 1.0)
-        }
+/// Units from dataset 164 (file unit = SI x factor); SI without it.
+fn units(units: &Option<(String, f64, f64)>, notes: &mut Vec<String>) -> Units {
+    let Some((desc, lf, ff)) = units else {
+        notes.push("no units dataset (164): SI units assumed".to_string());
+        return Units::SI;
     };
-    let known = |j: usize| st.modes[j].modal_mass != 0.0;
-    let trans_scale: Vec<f64> = (0..m)
-        .map(|j| scale[j] * if known(j) { mf.sqrt() } else { 1.0 })
-        .collect();
-    let rot_scale: Vec<f64> = (0..m)
-        .map(|j| scale[j] * if known(j) { lf * mf.sqrt() } else { 1.0 })
-        .collect();
+    let mf = ff / lf;
+    if *lf != 1.0 || mf != 1.0 {
+        notes.push(format!(
+            "units (dataset 164) {desc:?}: length factor {lf}, mass factor {mf}: coordinates divided by {lf}; mass-normalised translations multiplied by {}, rotations by {}",
+            mf.sqrt(),
+            lf * mf.sqrt()
+        ));
+    }
+    Units { length: *lf, mass: mf }
+}
 
-    // Geometry and coordinate systems.
+/// Coordinates in the global system (file length unit), the rotation of
+/// each node's values to global, and what the report says about systems.
+fn geometry(st: &State, notes: &mut Vec<String>) -> (Option<Vec<[f64; 3]>>, Vec<Option<Rotation>>, CoordinateSystems) {
+    let n_nodes = st.node_ids.len();
     let mut transformed = Vec::new();
     let mut local = Vec::new();
-    let mut disp_rot: Vec<Option<[[f64; 3]; 3]>> = vec![None; n_nodes];
+    let mut disp_rot: Vec<Option<Rotation>> = vec![None; n_nodes];
     let mut coords = Vec::with_capacity(if st.geom.is_empty() { 0 } else { n_nodes });
     let mut no_geom = 0usize;
     let cartesian = |cs: i64| st.systems.get(&cs).filter(|s| s.kind == 0);
@@ -1105,7 +1171,7 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         if g.def_cs != 0 {
             match cartesian(g.def_cs) {
                 Some(s) => {
-                    xyz = add(mat_vec(&s.rot, &xyz), s.origin);
+                    xyz = add(rotate(&s.rot, &xyz), s.origin);
                     is_transformed = true;
                 }
                 None => is_local = true,
@@ -1120,7 +1186,7 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
                 None => is_local = true,
             }
         }
-        coords.push([xyz[0] / lf, xyz[1] / lf, xyz[2] / lf]);
+        coords.push(xyz);
         if is_local {
             local.push(*id);
         } else if is_transformed {
@@ -1150,7 +1216,7 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
             transformed.len()
         ));
     }
-    report.coordinate_systems = if !local.is_empty() {
+    let systems = if !local.is_empty() {
         notes.push(format!(
             "nodes {}: in a coordinate system the file does not define as Cartesian (2420): their values are LOCAL, not global",
             list(&local)
@@ -1161,54 +1227,7 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
     } else {
         CoordinateSystems::Global
     };
-    if st.max_imag > 0.0 {
-        notes.push(format!(
-            "complex data: imaginary parts up to {:e} dropped (real parts kept)",
-            st.max_imag
-        ));
-    }
-
-    // Shapes: drop the spare mode capacity; then scale and rotate in place.
-    drop(std::mem::take(&mut st.geom));
-    drop(std::mem::take(&mut st.node_index));
-    if st.group > 1 {
-        st.flush(m);
-        st.stage = Vec::new();
-    }
-    st.trim(m);
-    let dofs: Vec<Dof> = Dof::ALL[..ndv].to_vec();
-    let mut shapes = std::mem::take(&mut st.shapes);
-    for (i, node) in shapes.chunks_exact_mut(ndv * m).enumerate() {
-        for j in 0..m {
-            let mut v = [0.0; 6];
-            for (k, x) in v[..ndv].iter_mut().enumerate() {
-                *x = node[k * m + j];
-            }
-            if let Some(r) = &disp_rot[i] {
-                for g in (0..ndv).step_by(3) {
-                    let w = mat_vec(r, &[v[g], v[g + 1], v[g + 2]]);
-                    v[g..g + 3].copy_from_slice(&w);
-                }
-            }
-            for (k, x) in v[..ndv].iter().enumerate() {
-                node[k * m + j] = x * if k < 3 { trans_scale[j] } else { rot_scale[j] };
-            }
-        }
-    }
-    let model = ModalModel::new(ModalData {
-        frequencies_hz: freqs,
-        damping,
-        node_ids: st.node_ids,
-        dofs,
-        shapes,
-        coordinates,
-        mode_numbers: Some(numbers),
-    })?;
-    Ok((model, report))
-}
-
-fn mat_vec(r: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
+    (coordinates, disp_rot, systems)
 }
 
 fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -1301,6 +1320,7 @@ pub fn write_uff_file(model: &ModalModel, path: impl AsRef<Path>) -> Result<(), 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::MassNormalisation;
 
     fn model() -> ModalModel {
         ModalModel::new(ModalData {
