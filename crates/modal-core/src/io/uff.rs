@@ -959,8 +959,8 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
     let mass = normalisation(&st.modes, &numbers, notes)?;
     report.mass_normalisation = mass.normalisation.clone();
     let units = units(&st.units, &mut report.notes);
-    let (coordinates, rotations, systems) = geometry(&st, &mut report.notes);
-    report.coordinate_systems = systems;
+    let geometry = geometry(&st, &mut report.notes);
+    report.coordinate_systems = geometry.systems;
     if st.max_imag > 0.0 {
         report.notes.push(format!(
             "complex data: imaginary parts up to {:e} dropped (real parts kept)",
@@ -982,11 +982,11 @@ fn finish(mut st: State, last_line: usize) -> Result<(ModalModel, ReadReport), I
         node_ids: st.node_ids,
         dofs: Dof::ALL[..st.ndv].to_vec(),
         shapes: st.shapes,
-        coordinates,
+        coordinates: geometry.coordinates,
         mode_numbers: Some(numbers),
     };
     let post = Post {
-        rotations,
+        rotations: geometry.rotations,
         units: Some(units),
         ..Post::scaled(mass)
     };
@@ -1150,9 +1150,19 @@ fn units(units: &Option<(String, f64, f64)>, notes: &mut Vec<String>) -> Units {
     Units { length: *lf, mass: mf }
 }
 
-/// Coordinates in the global system (file length unit), the rotation of
-/// each node's values to global, and what the report says about systems.
-fn geometry(st: &State, notes: &mut Vec<String>) -> (Option<Vec<[f64; 3]>>, Vec<Option<Rotation>>, CoordinateSystems) {
+/// The nodes' geometry as the model needs it.
+struct Geometry {
+    /// In the global system, file length unit; `None` unless every node has
+    /// them.
+    coordinates: Option<Vec<[f64; 3]>>,
+    /// Per node, the rotation of its values to global.
+    rotations: Vec<Option<Rotation>>,
+    /// What the report says about systems.
+    systems: CoordinateSystems,
+}
+
+/// Coordinates, value rotations and coordinate systems of the mode nodes.
+fn geometry(st: &State, notes: &mut Vec<String>) -> Geometry {
     let n_nodes = st.node_ids.len();
     let mut transformed = Vec::new();
     let mut local = Vec::new();
@@ -1227,7 +1237,11 @@ fn geometry(st: &State, notes: &mut Vec<String>) -> (Option<Vec<[f64; 3]>>, Vec<
     } else {
         CoordinateSystems::Global
     };
-    (coordinates, disp_rot, systems)
+    Geometry {
+        coordinates,
+        rotations: disp_rot,
+        systems,
+    }
 }
 
 fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
