@@ -1,7 +1,7 @@
 //! `ModalModel` and `StateSpace` for Python.
 
 use crate::convert::core_error;
-use crate::convert::{computation_error, f64_array, f64_vector, input_error, matrix_to_numpy, vector_to_numpy};
+use crate::convert::{computation_error, core_error_at, f64_array, f64_vector, matrix_to_numpy, vector_to_numpy};
 use modal_core::model::{Dof, ModalData, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PatternEntry, PlantSpec, Quantity, Sensor};
 use modal_core::structures::{
@@ -624,7 +624,7 @@ pub fn read_model<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<(P
     use modal_core::io::{CoordinateSystems, IoError, MassNormalisation};
     let (inner, report) = py.detach(|| modal_core::io::read_model(&path)).map_err(|e| match e {
         IoError::Io(_) => pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())),
-        _ => input_error(py, format!("{}: {e}", path.display())),
+        _ => core_error_at(py, &path.display().to_string(), &e),
     })?;
     let d = PyDict::new(py);
     d.set_item("format", format!("{:?}", report.format))?;

@@ -80,6 +80,14 @@ pub enum IoError {
     },
 }
 
+/// Every read error is the input's: a missing or unreadable file, or one
+/// that is not what it claims to be (Python maps `Io` to `OSError`).
+impl crate::error::Classify for IoError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        crate::error::ErrorKind::Input
+    }
+}
+
 /// The name the FE-solver readers ([`nastran`](super::nastran),
 /// [`calculix`](super::calculix)) gave their errors: the same type as
 /// [`IoError`].
