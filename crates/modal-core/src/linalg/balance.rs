@@ -13,7 +13,7 @@
 //!
 //! Both balance, index by index, the 1-norm of the group of entries that
 //! grows with `d_i` against the group that shrinks with it; only the groups
-//! and the accepted band of their ratio differ ([`Band`]). Powers of two
+//! and the accepted band of their ratio differ (`Band`). Powers of two
 //! make every scaling exact in floating point, so the eigenvalues are
 //! unchanged and only their computed accuracy improves.
 

@@ -26,7 +26,7 @@ use faer::{c64, Mat, MatRef};
 
 /// Largest accepted eigenvalue condition number of the (balanced)
 /// eigenvector basis: the one threshold of
-/// [`ConjugateEigenbasis`](crate::linalg::eigenbasis::ConjugateEigenbasis).
+/// [`ConjugateEigenbasis`].
 pub use crate::linalg::eigenbasis::MAX_CONDITION as MAX_BASIS_CONDITION;
 
 /// phi_1, phi_2, phi_3 of z: phi_j(z) = sum_k z^k / (k + j)!, so that

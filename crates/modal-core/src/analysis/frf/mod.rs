@@ -10,7 +10,7 @@
 //! with q = 1 for a displacement sensor, jw for velocity and (jw)^2 for
 //! acceleration. The acceleration form needs no separate D: since
 //! s^2 / (s^2 + 2 zeta omega s + omega^2) = 1 - (omega^2 + 2 zeta omega s) / (...),
-//! it equals C (jwI - A)^-1 B + D of [`ModalPlant::matrices`] exactly.
+//! it equals C (jwI - A)^-1 B + D of [`ModalPlant::matrices`](crate::plant::ModalPlant::matrices) exactly.
 //! Cost O(m n_out n_in) per frequency, no factorisation.
 //!
 //! # Closed loop
@@ -37,12 +37,14 @@
 //!   Accurate to about eps * kappa * |A| / |jw - lambda| with kappa the
 //!   eigenvalue condition numbers: 1e-13 on true-state loops, but 2e-3 on
 //!   the observer loop above (kappa = 7.6e7).
-//! - [`ResolventMethod::Hessenberg`]: orthogonal reduction H = Q^T A Q once,
-//!   one O(n^2) Hessenberg LU per frequency (Laub 1981, SLICOT TB05AD).
-//!   Normwise backward stable, but the orthogonal mixing of entries of very
-//!   different size costs 5e-4 relative on the observer loop (LAPACK's
-//!   `gehrd` does no better: 3.5e-5).
-//! - [`ResolventMethod::DenseLu`]: Gaussian elimination with partial
+//! - [`ResolventMethod::Hessenberg`]: orthogonal reduction H = Q^T A Q once
+//!   (faer's blocked Householder `hessenberg_in_place`), one O(n^2)
+//!   Hessenberg LU per frequency (Laub 1981, SLICOT TB05AD). Normwise
+//!   backward stable, but the orthogonal mixing of entries of very
+//!   different size costs 2e-3 relative on the observer loop (tests/frf.rs;
+//!   the hand-written reduction this replaced: 5e-4; LAPACK's `gehrd`:
+//!   3.5e-5): rounding of the reduction amplified by the loop's conditioning.
+//! - [`ResolventMethod::DenseLu`]: faer's LU with partial
 //!   pivoting of (jwI - A) per frequency, O(n^3): 2e-8 on the observer loop,
 //!   as accurate as python-control's per-frequency solve, and as slow.
 //! - [`ResolventMethod::Auto`] (default): at the first evaluation, compares
@@ -57,7 +59,7 @@
 //! A frequency response is the steady-state response only for a stable
 //! system: [`StateSpaceFrf::new`] (hence [`closed_loop_frf`]) refuses a
 //! system with an eigenvalue of real part >= 0, [`LoopFrf::new`] a
-//! [`ClosedLoop`] that is not stable, both with [`FrfError::Unstable`], and
+//! [`ClosedLoop`](crate::analysis::closed_loop::ClosedLoop) that is not stable, both with [`FrfError::Unstable`], and
 //! [`plant_frf`] refuses negative damping. So no dB figure of an unstable
 //! loop leaves this module.
 //!

@@ -4,11 +4,13 @@
 
 use super::eigen::EigenKernel;
 use super::hessenberg::HessenbergKernel;
-use super::{check_frequencies, check_mat, lu_solve, row_major, Frf, FrfError};
+use super::{check_frequencies, check_mat, row_major, Frf, FrfError};
 use crate::analysis::closed_loop::ClosedLoop;
 use crate::linalg::balance::Balancing;
 use crate::linalg::eigenbasis::{ConjugateEigenbasis, EigenbasisError};
-use faer::{c64, Mat, MatRef};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::lu::partial_pivoting::{factor, solve};
+use faer::{c64, Mat, MatRef, Par};
 use std::f64::consts::PI;
 
 /// Largest eigenvalue condition number |v_k| |w_k| (w_k^T v_k = 1) for which
@@ -229,32 +231,50 @@ impl StateSpaceFrf {
         self.requested
     }
 
+    /// The dense kernel: faer's LU with partial pivoting of (jwI - A) per
+    /// frequency, in place (matrix, permutation and scratch allocated once
+    /// per call).
     fn eval_dense(&self, freqs_hz: &[f64]) -> Vec<c64> {
         let (n, ni, no) = (self.n, self.n_in, self.n_out);
-        let mut m = vec![c64::new(0.0, 0.0); n * n];
-        let mut x = vec![c64::new(0.0, 0.0); n * ni];
+        let mut m = Mat::<c64>::zeros(n, n);
+        let mut x = Mat::<c64>::zeros(n, ni);
+        let (mut perm, mut perm_inv) = (vec![0usize; n], vec![0usize; n]);
+        let mut mem = MemBuffer::new(StackReq::any_of(&[
+            factor::lu_in_place_scratch::<usize, c64>(n, n, Par::Seq, Default::default()),
+            solve::solve_in_place_scratch::<usize, c64>(n, ni, Par::Seq),
+        ]));
         let mut data = Vec::with_capacity(freqs_hz.len() * no * ni);
         for &f in freqs_hz {
             let w = 2.0 * PI * f;
-            for i in 0..n {
-                for j in 0..n {
-                    m[i * n + j] = c64::new(-self.a[i * n + j], if i == j { w } else { 0.0 });
+            for j in 0..n {
+                for i in 0..n {
+                    m[(i, j)] = c64::new(-self.a[i * n + j], if i == j { w } else { 0.0 });
                 }
             }
-            for (xv, &bv) in x.iter_mut().zip(&self.b) {
-                *xv = c64::new(bv, 0.0);
+            for j in 0..ni {
+                for i in 0..n {
+                    x[(i, j)] = c64::new(self.b[i * ni + j], 0.0);
+                }
             }
-            lu_solve(&mut m, &mut x, n, ni);
+            factor::lu_in_place(
+                m.as_mut(),
+                &mut perm,
+                &mut perm_inv,
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            );
+            let p = faer::perm::PermRef::new_checked(&perm, &perm_inv, n);
+            solve::solve_in_place(m.as_ref(), m.as_ref(), p, x.as_mut(), Par::Seq, MemStack::new(&mut mem));
             for i in 0..no {
                 for j in 0..ni {
-                    let s: c64 = (0..n).map(|l| x[l * ni + j] * self.c[i * n + l]).sum();
+                    let s: c64 = (0..n).map(|l| x[(l, j)] * self.c[i * n + l]).sum();
                     data.push(s + self.d[i * ni + j]);
                 }
             }
         }
         data
     }
-
 }
 
 /// Where a closed-loop FRF ends.

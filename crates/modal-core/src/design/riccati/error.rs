@@ -17,7 +17,7 @@ pub enum RiccatiError {
     #[error("eigenvalues on or near the stability boundary (relative distance {distance:e})")]
     EigenvaluesOnBoundary {
         /// Distance to the boundary relative to the tolerance (`<= 1`; see
-        /// [`BOUNDARY_TOL`] and [`SUSPECT_REL`]).
+        /// [`BOUNDARY_TOL`](super::BOUNDARY_TOL) and [`SUSPECT_REL`](super::SUSPECT_REL)).
         distance: f64,
     },
     /// The pencil does not have exactly `n` stable eigenvalues.
@@ -47,11 +47,11 @@ pub enum RiccatiError {
     /// or a dense kernel failed (QR/QZ non-convergence, rejected swap).
     #[error(transparent)]
     Linalg(#[from] LinalgError),
-    /// The structured doubling algorithm ([`CareMethod::Doubling`]) broke
+    /// The structured doubling algorithm ([`CareMethod::Doubling`](super::CareMethod::Doubling)) broke
     /// down (singular `A - gamma I` or `I + G_k H_k`, non-finite iterate),
     /// did not converge, or converged to a closed loop with eigenvalues
-    /// within [`SUSPECT_REL`] of the imaginary axis, which this path cannot
-    /// certify (use [`CareMethod::Schur`]).
+    /// within [`SUSPECT_REL`](super::SUSPECT_REL) of the imaginary axis, which this path cannot
+    /// certify (use [`CareMethod::Schur`](super::CareMethod::Schur)).
     #[error("doubling algorithm broke down, did not converge or is uncertain at step {iteration}")]
     DoublingBreakdown {
         /// Doubling step at which it happened (0: the Cayley transform).

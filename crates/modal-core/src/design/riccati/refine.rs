@@ -83,7 +83,13 @@ const EIGS_REUSE_TOL: f64 = f64::EPSILON;
 /// `eigen`) and reuses it for the condition estimate; the final closed loop
 /// then only needs its eigenvalues, and not even those when it differs from
 /// the last factored one by at most `n` [`EIGS_REUSE_TOL`] (relative, balanced).
-pub(super) fn refine(d: &Data<'_>, x0: Mat<f64>, max_steps: usize, eigen: bool, discrete: bool) -> Result<Refined, RiccatiError> {
+pub(super) fn refine(
+    d: &Data<'_>,
+    x0: Mat<f64>,
+    max_steps: usize,
+    eigen: bool,
+    discrete: bool,
+) -> Result<Refined, RiccatiError> {
     if !is_finite(x0.as_ref()) {
         return Err(RiccatiError::NotStabilizable { rcond: 0.0 });
     }

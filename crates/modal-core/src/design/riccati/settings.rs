@@ -2,7 +2,7 @@
 
 use faer::{c64, Mat};
 
-/// Algorithm selection for [`care_with`].
+/// Algorithm selection for [`care_with`](super::care_with).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CareMethod {
     /// `Doubling` for `n < DOUBLING_MAX_N` or a small spectral spread,
@@ -20,10 +20,10 @@ pub enum CareMethod {
     Doubling,
 }
 
-/// Settings of [`care_with`] and [`dare_with`].
+/// Settings of [`care_with`](super::care_with) and [`dare_with`](super::dare_with).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RiccatiSettings {
-    /// Algorithm (ignored by [`dare_with`], which always uses Schur).
+    /// Algorithm (ignored by [`dare_with`](super::dare_with), which always uses Schur).
     pub method: CareMethod,
     /// Apply symplectic balancing before the eigenvalue computation.
     pub balance: bool,

@@ -38,7 +38,12 @@ pub(super) fn boundary_distance(re: f64, im: f64, hnorm: f64, discrete: bool) ->
 
 /// Conditioning test of the near-axis eigenvalues `lam[i]` (`suspects`) of
 /// the Hamiltonian `h` with right eigenvectors `v` (see [`SUSPECT_REL`]).
-pub(super) fn check_near_axis(h_norm: f64, v: MatRef<'_, c64>, lam: &[c64], suspects: &[usize]) -> Result<(), RiccatiError> {
+pub(super) fn check_near_axis(
+    h_norm: f64,
+    v: MatRef<'_, c64>,
+    lam: &[c64],
+    suspects: &[usize],
+) -> Result<(), RiccatiError> {
     if suspects.is_empty() {
         return Ok(());
     }
@@ -146,7 +151,12 @@ pub(super) fn check_and_select(
 }
 
 /// [`check_and_select`] on a QZ form (generalized block swaps).
-pub(super) fn select_stable(gs: &mut GeneralizedSchur, n: usize, hnorm: f64, discrete: bool) -> Result<bool, RiccatiError> {
+pub(super) fn select_stable(
+    gs: &mut GeneralizedSchur,
+    n: usize,
+    hnorm: f64,
+    discrete: bool,
+) -> Result<bool, RiccatiError> {
     standardize(gs);
     let eigs = block_eigenvalues(gs.s.as_ref(), gs.t.as_ref());
     check_and_select(
@@ -160,7 +170,12 @@ pub(super) fn select_stable(gs: &mut GeneralizedSchur, n: usize, hnorm: f64, dis
 
 /// [`check_and_select`] on the real Schur form `H = U T U^T` of a
 /// Hamiltonian (standard block swaps).
-pub(super) fn select_stable_schur(t: &mut Mat<f64>, u: &mut Mat<f64>, n: usize, hnorm: f64) -> Result<bool, RiccatiError> {
+pub(super) fn select_stable_schur(
+    t: &mut Mat<f64>,
+    u: &mut Mat<f64>,
+    n: usize,
+    hnorm: f64,
+) -> Result<bool, RiccatiError> {
     let eigs = schur_reorder::block_eigenvalues(t.as_ref());
     check_and_select(
         eigs.iter().map(|((_, sz), e)| (*sz, Some(*e))),

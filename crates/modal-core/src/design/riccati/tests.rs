@@ -1,8 +1,8 @@
 use super::*;
 use crate::linalg::{symmetrize, LinalgError};
 use faer::linalg::solvers::DenseSolveCore;
-use faer::Mat;
 use faer::mat;
+use faer::Mat;
 
 fn settings(method: CareMethod) -> RiccatiSettings {
     RiccatiSettings {
