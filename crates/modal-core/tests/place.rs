@@ -667,7 +667,7 @@ fn beam_actuator_at_midspan_cannot_control_even_modes() {
     let freq = eigenvalue.norm();
     let w1 = PI * PI * (583.333_f64 / 2.7).sqrt();
     let r = (freq / w1).sqrt().round() as usize;
-    assert!(r % 2 == 0, "mode {r}");
+    assert!(r.is_multiple_of(2), "mode {r}");
     // Per-mode PBH measure: modes 2, 4, 6 flagged, 1, 3, 5 clearly controllable.
     let modes = pbh_controllable_modes(a.as_ref(), b.as_ref()).unwrap();
     for (k, mode) in modes.iter().enumerate() {

@@ -245,7 +245,7 @@ pub fn h1_estimate(x: &[f64], y: &[f64], fs: f64, options: &WelchOptions) -> Res
     }
     let norm = fs * win.iter().map(|w| w * w).sum::<f64>() * n_segments as f64;
     for k in 0..nbin {
-        let c = if k == 0 || (nfft % 2 == 0 && k == nfft / 2) {
+        let c = if k == 0 || (nfft.is_multiple_of(2) && k == nfft / 2) {
             1.0
         } else {
             2.0

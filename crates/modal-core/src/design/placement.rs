@@ -577,8 +577,8 @@ impl PlacementProblem {
             push(row + v, v, -1.0);
             push(row + n + v, v, 1.0);
         }
-        b.extend(std::iter::repeat(0.0).take(n));
-        b.extend(std::iter::repeat(1.0).take(n));
+        b.extend(std::iter::repeat_n(0.0, n));
+        b.extend(std::iter::repeat_n(1.0, n));
         row += 2 * n;
         let mut cones: Vec<SupportedConeT<f64>> = vec![ZeroConeT(1 + mt), NonnegativeConeT(2 * n)];
         match (self.settings.criterion, mt) {
@@ -588,7 +588,7 @@ impl PlacementProblem {
                     push(row + r, n + r, -1.0);
                 }
                 push(row + mt, it, -1.0);
-                b.extend(std::iter::repeat(0.0).take(mt + 1));
+                b.extend(std::iter::repeat_n(0.0, mt + 1));
                 cones.push(GenPowerConeT(vec![1.0 / mt as f64; mt], 1));
             }
             _ => {
@@ -597,7 +597,7 @@ impl PlacementProblem {
                     push(row + r, it, 1.0);
                     push(row + r, n + r, -1.0);
                 }
-                b.extend(std::iter::repeat(0.0).take(mt));
+                b.extend(std::iter::repeat_n(0.0, mt));
                 cones.push(NonnegativeConeT(mt));
             }
         }

@@ -207,7 +207,7 @@ impl RobustProblem {
         let mut roots = RootWork::default();
         let mut alpha = |scale: f64| -> Result<f64, RobustError> {
             for r in 0..self.nominal.n_modes() {
-                let s = if mode.map_or(true, |q| q == r) { scale } else { 1.0 };
+                let s = if mode.is_none_or(|q| q == r) { scale } else { 1.0 };
                 work.omega[r] = self.nominal.omega[r] * s;
             }
             self.alpha_from(&work, &mut start, &mut roots)
@@ -370,7 +370,7 @@ impl RobustProblem {
                 {
                     // lambda = e^{j w tau}: tau = arg(lambda) / w, arg in [0, 2 pi).
                     let tau = z.arg().rem_euclid(2.0 * PI) / wc;
-                    if best.map_or(true, |(t, _)| tau < t) {
+                    if best.is_none_or(|(t, _)| tau < t) {
                         best = Some((tau, wc));
                     }
                 }
@@ -398,10 +398,10 @@ impl RobustProblem {
             if !(g.is_finite() && g > 0.0) {
                 return;
             }
-            if g > 1.0 && out.high.map_or(true, |h| g < h) {
+            if g > 1.0 && out.high.is_none_or(|h| g < h) {
                 out.high = Some(g);
                 out.high_hz = Some(w / (2.0 * PI));
-            } else if g < 1.0 && out.low.map_or(true, |l| g > l) {
+            } else if g < 1.0 && out.low.is_none_or(|l| g > l) {
                 out.low = Some(g);
                 out.low_hz = Some(w / (2.0 * PI));
             }

@@ -442,7 +442,7 @@ impl RobustProblem {
         } else {
             None
         };
-        let mut stable = best < 0.0 && delay_margin_s.map_or(true, |dm| perturbation.delay_s < dm);
+        let mut stable = best < 0.0 && delay_margin_s.is_none_or(|dm| perturbation.delay_s < dm);
         let mut spectral_radius = f64::NAN;
         if let Some(s) = &self.sampled {
             spectral_radius = s.spectral_radius(&plant, perturbation.delay_s).unwrap_or(f64::NAN);

@@ -324,7 +324,7 @@ impl Perturbation {
         let params = u.params();
         let mut v = Vec::with_capacity(self.len());
         for (part, p) in self.parts().iter().zip(params) {
-            v.extend(core::iter::repeat(p.bound).take(part.len()));
+            v.extend(std::iter::repeat_n(p.bound, part.len()));
         }
         v
     }
