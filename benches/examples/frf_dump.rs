@@ -16,9 +16,7 @@ use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::observer::luenberger;
 use modal_core::design::place::PlaceOptions;
-use modal_core::model::Dof;
-use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
-use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+use modal_benches::thesis_loop::thesis_plant;
 use std::f64::consts::FRAC_1_SQRT_2;
 
 fn main() {
@@ -27,17 +25,7 @@ fn main() {
             .nth(1)
             .unwrap_or_else(|| "target/tmp/frf_5221_closed_loop.txt".into()),
     );
-    let model = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default()).unwrap();
-    let plant = ModalPlant::new(
-        &model,
-        &PlantSpec {
-            modes: None,
-            actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
-            disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
-            sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
-        },
-    )
-    .unwrap();
+    let plant = thesis_plant();
     let (ctrl, _) = plant.split(&[1]).unwrap();
     let design =
         ImscDesign::pole_placement(&ctrl, &[ImscTarget::Damping(FRAC_1_SQRT_2)], Allocation::RequireExact).unwrap();

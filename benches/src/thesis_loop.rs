@@ -13,10 +13,11 @@ use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
 use modal_core::sim::{ChirpKind, Signal};
 use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 
-/// The plant, the gain K (1 x 2) and the observer gain L (2 x 1).
-pub fn thesis_loop() -> (ModalPlant, Mat<f64>, Mat<f64>) {
+/// The 5.2.2.1 plant: every modelled mode, actuator node 11, disturbance
+/// node 6, displacement sensor node 10.
+pub fn thesis_plant() -> ModalPlant {
     let model = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default()).unwrap();
-    let plant = ModalPlant::new(
+    ModalPlant::new(
         &model,
         &PlantSpec {
             modes: None,
@@ -25,7 +26,12 @@ pub fn thesis_loop() -> (ModalPlant, Mat<f64>, Mat<f64>) {
             sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
         },
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// The plant, the gain K (1 x 2) and the observer gain L (2 x 1).
+pub fn thesis_loop() -> (ModalPlant, Mat<f64>, Mat<f64>) {
+    let plant = thesis_plant();
     let (ctrl, _) = plant.split(&[1]).unwrap();
     let k = ImscDesign::pole_placement(
         &ctrl,
