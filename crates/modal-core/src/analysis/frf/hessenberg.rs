@@ -2,6 +2,7 @@
 //! Hessenberg solve per frequency (Laub 1981, SLICOT TB05AD).
 
 use super::row_major;
+use super::solve::back_substitute;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::evd::hessenberg::{hessenberg_in_place, hessenberg_in_place_scratch};
 use faer::linalg::householder;
@@ -134,14 +135,5 @@ fn hessenberg_solve(m: &mut [c64], x: &mut [c64], n: usize, ni: usize) {
             x[(k + 1) * ni + j] -= l * v;
         }
     }
-    for k in (0..n).rev() {
-        let inv = m[k * n + k].inv();
-        for j in 0..ni {
-            let mut s = x[k * ni + j];
-            for l in k + 1..n {
-                s -= m[k * n + l] * x[l * ni + j];
-            }
-            x[k * ni + j] = s * inv;
-        }
-    }
+    back_substitute(m, x, n, ni);
 }

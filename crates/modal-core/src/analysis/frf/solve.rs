@@ -35,6 +35,14 @@ pub(crate) fn lu_solve(m: &mut [c64], x: &mut [c64], n: usize, ni: usize) {
             }
         }
     }
+    back_substitute(m, x, n, ni);
+}
+
+/// Solves U X = X0 in place for the upper triangle U of the row-major `m`
+/// (n x n) and X (n x ni, row-major): the back substitution of [`lu_solve`]
+/// and of the Hessenberg kernel's solve.
+#[inline]
+pub(super) fn back_substitute(m: &[c64], x: &mut [c64], n: usize, ni: usize) {
     for k in (0..n).rev() {
         let inv = m[k * n + k].inv();
         for j in 0..ni {

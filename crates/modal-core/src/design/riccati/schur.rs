@@ -18,25 +18,23 @@ use faer::{c64, Mat};
 /// 2.2 (`cond(R) = 4e8`).
 pub const HAMILTONIAN_MAX_COND_R: f64 = 1e6;
 
-/// QZ of the extended `(2n+m)` pencil of the scaled data, compressed to
-/// `2n x 2n` (no inverse of `R` is formed).
-fn extended_pencil_qz(d: &Data<'_>, sc: &Scaled) -> Result<GeneralizedSchur, RiccatiError> {
-    let (n, m) = (d.n, d.m);
+/// The parts that the continuous and the discrete extended `(2n+m)`
+/// pencils `(L, M)` share, from the scaled data: `L` with its `A`, `-Q` and
+/// `S^T` blocks, an empty `M`, and the last `m` columns
+/// `W = [B; -S; R]` (compressed away by [`compress`]).
+fn extended_pencil(sc: &Scaled) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+    let (n, m) = (sc.b.nrows(), sc.b.ncols());
     let nn = 2 * n + m;
     let mut l = Mat::<f64>::zeros(nn, 2 * n);
-    let mut mm = Mat::<f64>::zeros(nn, 2 * n);
+    let mm = Mat::<f64>::zeros(nn, 2 * n);
     let mut w = Mat::<f64>::zeros(nn, m);
     for i in 0..n {
         for j in 0..n {
             l[(i, j)] = sc.a[(i, j)];
             l[(n + i, j)] = -sc.q[(i, j)];
-            l[(n + i, n + j)] = -sc.a[(j, i)];
         }
-        mm[(i, i)] = 1.0;
-        mm[(n + i, n + i)] = 1.0;
         for j in 0..m {
             l[(2 * n + j, i)] = sc.s[(i, j)];
-            l[(2 * n + j, n + i)] = sc.b[(i, j)];
             w[(i, j)] = sc.b[(i, j)];
             w[(n + i, j)] = -sc.s[(i, j)];
         }
@@ -44,6 +42,24 @@ fn extended_pencil_qz(d: &Data<'_>, sc: &Scaled) -> Result<GeneralizedSchur, Ric
     for i in 0..m {
         for j in 0..m {
             w[(2 * n + i, j)] = sc.r[(i, j)];
+        }
+    }
+    (l, mm, w)
+}
+
+/// QZ of the extended `(2n+m)` pencil of the scaled data, compressed to
+/// `2n x 2n` (no inverse of `R` is formed).
+fn extended_pencil_qz(d: &Data<'_>, sc: &Scaled) -> Result<GeneralizedSchur, RiccatiError> {
+    let n = d.n;
+    let (mut l, mut mm, w) = extended_pencil(sc);
+    for i in 0..n {
+        for j in 0..n {
+            l[(n + i, n + j)] = -sc.a[(j, i)];
+        }
+        mm[(i, i)] = 1.0;
+        mm[(n + i, n + i)] = 1.0;
+        for j in 0..d.m {
+            l[(2 * n + j, n + i)] = sc.b[(i, j)];
         }
     }
     let (lt, mt) = compress(l, mm, w);
@@ -91,33 +107,20 @@ pub(super) fn care_schur_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>
 /// pencil of the scaled data, and the norm `||A||_F + ||G||_F + ||Q||_F`
 /// of the scaled data (the scale of the boundary tests).
 pub(super) fn dare_schur_initial(d: &Data<'_>, balance: bool) -> Result<(Mat<f64>, f64), RiccatiError> {
-    let (n, m) = (d.n, d.m);
+    let n = d.n;
     let sc = scale(d, balance);
     // Extended symplectic pencil (L - z M), columns [x; mu] and [u]:
     // L = [[A, 0, B], [-Q, I, -S], [S^T, 0, R]],
     // M = [[I, 0, 0], [0, A^T, 0], [0, -B^T, 0]].
-    let nn = 2 * n + m;
-    let mut l = Mat::<f64>::zeros(nn, 2 * n);
-    let mut mm = Mat::<f64>::zeros(nn, 2 * n);
-    let mut w = Mat::<f64>::zeros(nn, m);
+    let (mut l, mut mm, w) = extended_pencil(&sc);
     for i in 0..n {
         for j in 0..n {
-            l[(i, j)] = sc.a[(i, j)];
-            l[(n + i, j)] = -sc.q[(i, j)];
             mm[(n + i, n + j)] = sc.a[(j, i)];
         }
         l[(n + i, n + i)] = 1.0;
         mm[(i, i)] = 1.0;
-        for j in 0..m {
-            l[(2 * n + j, i)] = sc.s[(i, j)];
+        for j in 0..d.m {
             mm[(2 * n + j, n + i)] = -sc.b[(i, j)];
-            w[(i, j)] = sc.b[(i, j)];
-            w[(n + i, j)] = -sc.s[(i, j)];
-        }
-    }
-    for i in 0..m {
-        for j in 0..m {
-            w[(2 * n + i, j)] = sc.r[(i, j)];
         }
     }
     let (lt, mt) = compress(l, mm, w);
