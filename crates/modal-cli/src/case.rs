@@ -5,7 +5,7 @@
 //! Unknown keys are errors. Every error names the file, the line and the
 //! key, and says what was expected: syntax and type errors through the TOML
 //! spans, errors found while building (unknown node, uncontrollable mode)
-//! through [`Case::locate`]. The schema is documented in `docs/cli.md`; the
+//! through [`Case::err`]. The schema is documented in `docs/cli.md`; the
 //! built-in examples (`modalspace examples`) are complete case files.
 
 use crate::error::CliError;
@@ -17,6 +17,7 @@ use modal_core::structures::{
     simply_supported_beam, AnalyticBeamOptions, Beam, BeamTheory, EndCondition, FeBeam, Material, RectangularSection,
 };
 use serde::Deserialize;
+use std::collections::HashMap;
 use std::path::Path;
 
 /// A whole case file.
@@ -55,9 +56,14 @@ pub struct Case {
     /// Free-text notes carried into the summary.
     #[serde(default)]
     pub notes: Vec<String>,
-    /// The file's text and name, for [`Case::locate`].
+    /// The file's name, for [`Case::message`].
     #[serde(skip)]
-    source: (String, String),
+    origin: String,
+    /// The line of every key and array element of the file ("model.n_modes",
+    /// "actuators[1]", "control.observer.sensor_noise"), for
+    /// [`Case::line_of_key`].
+    #[serde(skip)]
+    lines: HashMap<String, usize>,
 }
 
 /// Time simulation: every run drives the open loop and each controller.
@@ -672,36 +678,58 @@ fn line_of(text: &str, pos: usize) -> usize {
     text[..pos.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
 }
 
-/// Splits "a[1].b.c" into the table path ("a", Some(1)) and the key "b"
-/// (nested inline keys such as "c" are searched on the key's line).
-fn split_key(key: &str) -> (String, Option<usize>, Option<String>) {
-    let mut parts: Vec<&str> = key.split('.').collect();
-    let last = if parts.len() > 1 && !parts[parts.len() - 1].ends_with(']') {
-        parts.pop().map(str::to_string)
-    } else {
-        None
-    };
-    let mut table = parts.join(".");
-    let mut index = None;
-    if let Some(open) = table.rfind('[') {
-        index = table[open + 1..table.len() - 1].parse().ok();
-        table.truncate(open);
+/// Records in `lines` the line of every key and array element under
+/// `path` in the parsed document: `path.key` at the key's own line (for a
+/// `[table]` or `[[array]]` header, the header naming it), `path[i]` at the
+/// element's line (an `[[array]]` element's header). Inline tables, dotted
+/// keys and arrays nest to any depth.
+fn index_lines(text: &str, path: &str, value: &toml::de::DeValue<'_>, lines: &mut HashMap<String, usize>) {
+    match value {
+        toml::de::DeValue::Table(table) => {
+            for (key, value) in table.iter() {
+                let here = if path.is_empty() {
+                    key.get_ref().to_string()
+                } else {
+                    format!("{path}.{}", key.get_ref())
+                };
+                lines.insert(here.clone(), line_of(text, key.span().start));
+                index_lines(text, &here, value.get_ref(), lines);
+            }
+        }
+        toml::de::DeValue::Array(array) => {
+            for (i, value) in array.iter().enumerate() {
+                let here = format!("{path}[{i}]");
+                lines.insert(here.clone(), line_of(text, value.span().start));
+                index_lines(text, &here, value.get_ref(), lines);
+            }
+        }
+        _ => {}
     }
-    (table, index, last)
 }
 
 impl Case {
     /// Parses a case file's text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Self, CliError> {
-        let mut case: Case = toml::from_str(text).map_err(|e| {
+        let located = |e: toml::de::Error| {
             let line = e.span().map(|s| line_of(text, s.start));
             let msg = e.message().trim().to_string();
             match line {
                 Some(l) => CliError::Input(format!("{origin}:{l}: {msg}")),
                 None => CliError::Input(format!("{origin}: {msg}")),
             }
-        })?;
-        case.source = (text.to_string(), origin.to_string());
+        };
+        // One parse: the spanned document gives the key lines, then is
+        // deserialized into the case.
+        let document = toml::de::DeTable::parse(text).map_err(located)?;
+        let mut lines = HashMap::new();
+        for (key, value) in document.get_ref().iter() {
+            let here = key.get_ref().to_string();
+            lines.insert(here.clone(), line_of(text, key.span().start));
+            index_lines(text, &here, value.get_ref(), &mut lines);
+        }
+        let mut case = Case::deserialize(toml::de::Deserializer::from(document)).map_err(located)?;
+        case.origin = origin.to_string();
+        case.lines = lines;
         Ok(case)
     }
 
@@ -713,46 +741,19 @@ impl Case {
     }
 
     /// The line of `key` (e.g. "actuators[0].node", "model.n_modes",
-    /// "control.controllers[1]") in the case text: the key's own line when
-    /// found, else its table's header line.
+    /// "control.controllers[1]", "control.observer.sensor_noise") in the
+    /// case text, from the TOML parser's spans: the key's own line when
+    /// found (inline tables and dotted keys included), else the line of its
+    /// nearest enclosing table or array element that is in the file.
     pub fn line_of_key(&self, key: &str) -> Option<usize> {
-        let (table, index, leaf) = split_key(key);
-        let text = &self.source.0;
-        let mut count = 0usize;
-        let mut in_table = false;
-        let mut header = None;
-        for (i, raw) in text.lines().enumerate() {
-            let line = raw.trim();
-            if line.starts_with('[') {
-                let name = line.trim_start_matches('[');
-                let name = name[..name.find(']').unwrap_or(name.len())].trim();
-                in_table = false;
-                if name == table {
-                    let want = index.unwrap_or(0);
-                    if line.starts_with("[[") {
-                        in_table = count == want;
-                        count += 1;
-                    } else {
-                        in_table = true;
-                    }
-                    if in_table {
-                        header = Some(i + 1);
-                    }
-                }
-                continue;
+        let mut path = key;
+        loop {
+            if let Some(&line) = self.lines.get(path) {
+                return Some(line);
             }
-            if in_table {
-                if let Some(leaf) = &leaf {
-                    let k = line.split('=').next().unwrap_or("").trim();
-                    if k == leaf {
-                        return Some(i + 1);
-                    }
-                }
-            }
-            // A key of the root table naming a sub-table inline:
-            // `observer = { ... }` under [control].
+            // Drop the last `.key` or `[i]`.
+            path = &path[..path.rfind(['.', '['])?];
         }
-        header
     }
 
     /// `msg` prefixed by the file, the line of `key` and the key.
@@ -770,8 +771,8 @@ impl Case {
     /// The located message of [`Case::err`].
     pub fn message(&self, key: &str, msg: impl std::fmt::Display) -> String {
         match self.line_of_key(key) {
-            Some(l) => format!("{}:{l}: {key}: {msg}", self.source.1),
-            None => format!("{}: {key}: {msg}", self.source.1),
+            Some(l) => format!("{}:{l}: {key}: {msg}", self.origin),
+            None => format!("{}: {key}: {msg}", self.origin),
         }
     }
 
@@ -1158,5 +1159,78 @@ mod tests {
         assert_eq!(case.line_of_key("actuators[1].limit_n"), Some(9));
         assert_eq!(case.line_of_key("actuators[1]"), Some(9));
         assert_eq!(case.line_of_key("control.modes"), None);
+    }
+
+    /// A case with inline tables, nested arrays of tables and an implicit
+    /// table (`[simulation]`, named only by `[[simulation.runs]]`).
+    const NESTED: &str = "\
+[model]
+source = \"beam\"
+n_modes = 4
+
+[control]
+modes = [1, 2]
+observer = { type = \"kalman\", sensor_noise = -1.0 }
+
+[[control.controllers]]
+type = \"imsc-optimal\"
+
+[[control.controllers]]
+type = \"coupled-lqr\"
+r = [1.0, 2.0]
+
+[[simulation.runs]]
+name = \"hit\"
+signal = { type = \"chirp\",
+  f0_hz = 5.0, f1_hz = 50.0 }
+";
+
+    #[test]
+    fn keys_are_located_in_inline_tables_and_nested_arrays() {
+        let case = Case::parse(NESTED, "t.toml").unwrap();
+        // Inline table under [control]: the key's own line, not [control]'s.
+        assert_eq!(case.line_of_key("control.observer.sensor_noise"), Some(7));
+        assert_eq!(case.line_of_key("control.observer.type"), Some(7));
+        assert_eq!(case.line_of_key("control.observer"), Some(7));
+        // Array of tables nested in a table: each element at its header.
+        assert_eq!(case.line_of_key("control.controllers[0]"), Some(9));
+        assert_eq!(case.line_of_key("control.controllers[1]"), Some(12));
+        assert_eq!(case.line_of_key("control.controllers[1].r"), Some(14));
+        assert_eq!(case.line_of_key("control.controllers[1].r[1]"), Some(14));
+        assert_eq!(case.line_of_key("control.controllers[0].type"), Some(10));
+        // An inline table spanning lines: the leaf's own line.
+        assert_eq!(case.line_of_key("simulation.runs[0].signal"), Some(18));
+        assert_eq!(case.line_of_key("simulation.runs[0].signal.f0_hz"), Some(19));
+        assert_eq!(case.line_of_key("simulation.runs[0].name"), Some(17));
+        // Missing keys: the nearest enclosing table or element in the file.
+        assert_eq!(case.line_of_key("control.prefilter"), Some(5));
+        assert_eq!(case.line_of_key("control.prefilter.order"), Some(5));
+        assert_eq!(case.line_of_key("control.observer.modes"), Some(7));
+        assert_eq!(case.line_of_key("control.controllers[1].damping"), Some(12));
+        assert_eq!(case.line_of_key("control.controllers[5]"), Some(9));
+        assert_eq!(case.line_of_key("model.damping"), Some(1));
+        assert_eq!(case.line_of_key("simulation.runs[0].signal.f9_hz"), Some(18));
+        // The implicit [simulation] table: the header naming it.
+        assert_eq!(case.line_of_key("simulation.solver"), Some(16));
+        assert_eq!(case.line_of_key("frf.points"), None);
+    }
+
+    #[test]
+    fn dotted_keys_are_located_at_their_line() {
+        let text = "[model]\nsource = \"beam\"\nn_modes = 4\n\n[control]\nmodes = [1]\nobserver.type = \"kalman\"\nobserver.sensor_noise = 0.1\n";
+        let case = Case::parse(text, "t.toml").unwrap();
+        assert_eq!(case.line_of_key("control.observer.sensor_noise"), Some(8));
+        assert_eq!(case.line_of_key("control.observer.type"), Some(7));
+        assert_eq!(case.line_of_key("control.observer"), Some(7));
+        assert_eq!(case.line_of_key("control.observer.process_noise"), Some(7));
+        assert_eq!(case.line_of_key("control.modes[0]"), Some(6));
+    }
+
+    #[test]
+    fn syntax_and_schema_errors_keep_their_line() {
+        let e = Case::parse("[model]\nsource = \"beam\"\nn_modes = = 4\n", "t.toml").unwrap_err();
+        assert!(e.to_string().starts_with("t.toml:3: "), "{e}");
+        let e = Case::parse("[model]\nsource = \"beam\"\nn_modez = 4\n", "t.toml").unwrap_err();
+        assert!(e.to_string().starts_with("t.toml:3: unknown field `n_modez`"), "{e}");
     }
 }
