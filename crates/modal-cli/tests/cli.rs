@@ -695,7 +695,8 @@ fn bad_prefilters_exit_2_at_their_key() {
         ),
         (
             ("observer = { type = \"luenberger\", factor = 5.0, modes = [1] }", ""),
-            29,
+            // The [control.prefilter] header: the key's own line.
+            33,
             "a prefilter needs an observer",
         ),
     ] {
