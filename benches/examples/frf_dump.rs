@@ -12,11 +12,11 @@
 //! crates/modal-core/tests/frf.rs, which wrote the same text.
 
 use faer::Mat;
+use modal_benches::thesis_loop::thesis_plant;
 use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::observer::luenberger;
 use modal_core::design::place::PlaceOptions;
-use modal_benches::thesis_loop::thesis_plant;
 use std::f64::consts::FRAC_1_SQRT_2;
 
 fn main() {

@@ -96,6 +96,25 @@ pub enum ArgumentError {
 }
 
 impl ArgumentError {
+    /// A matrix `arg` of shape `found` (rows, cols) where `expected` was required.
+    pub fn shape(arg: impl Into<ArgName>, expected: (usize, usize), found: (usize, usize)) -> Self {
+        Self::Shape {
+            arg: arg.into(),
+            expected: format!("{expected:?}"),
+            found: format!("{found:?}"),
+        }
+    }
+
+    /// `arg` holds NaN or infinity.
+    pub fn non_finite(arg: impl Into<ArgName>) -> Self {
+        Self::NonFinite { arg: arg.into() }
+    }
+
+    /// `arg` must be symmetric and is not.
+    pub fn not_symmetric(arg: impl Into<ArgName>) -> Self {
+        Self::NotSymmetric { arg: arg.into() }
+    }
+
     /// The argument's name.
     pub fn arg(&self) -> &str {
         match self {

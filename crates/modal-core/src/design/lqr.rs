@@ -154,11 +154,11 @@ pub fn dlqe(
 
 fn check_g(g: MatRef<'_, f64>, qn: MatRef<'_, f64>) -> Result<(), RiccatiError> {
     if qn.nrows() != g.ncols() || qn.ncols() != g.ncols() {
-        return Err(LinalgError::Shape {
-            arg: "QN",
-            expected: (g.ncols(), g.ncols()),
-            found: (qn.nrows(), qn.ncols()),
-        }
+        return Err(LinalgError::from(crate::error::ArgumentError::shape(
+            "QN",
+            (g.ncols(), g.ncols()),
+            (qn.nrows(), qn.ncols()),
+        ))
         .into());
     }
     Ok(())

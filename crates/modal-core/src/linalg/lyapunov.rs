@@ -465,7 +465,7 @@ mod tests {
         ));
         assert!(matches!(
             lyap(a.as_ref(), Mat::<f64>::zeros(3, 3).as_ref()),
-            Err(LinalgError::Shape { arg: "q", .. })
+            Err(LinalgError::Argument(crate::error::ArgumentError::Shape { arg, .. })) if arg == "q"
         ));
     }
 

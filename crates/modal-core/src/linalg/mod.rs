@@ -41,31 +41,14 @@ pub use expm::expm;
 pub use lyapunov::{dlyap, lyap};
 pub use pinv::pinv;
 
+use crate::error::ArgumentError;
+
 /// Errors of the dense kernels in this module.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LinalgError {
-    /// An argument does not have the required shape.
-    #[error("argument `{arg}` has shape {found:?}, expected {expected:?}")]
-    Shape {
-        /// Name of the offending argument.
-        arg: &'static str,
-        /// Required `(rows, cols)`.
-        expected: (usize, usize),
-        /// Actual `(rows, cols)`.
-        found: (usize, usize),
-    },
-    /// An argument contains NaN or infinity.
-    #[error("argument `{arg}` contains NaN or infinite entries")]
-    NonFinite {
-        /// Name of the offending argument.
-        arg: &'static str,
-    },
-    /// An argument that must be symmetric is not.
-    #[error("argument `{arg}` is not symmetric")]
-    NotSymmetric {
-        /// Name of the offending argument.
-        arg: &'static str,
-    },
+    /// A bad argument (shape, non-finite, not symmetric), named.
+    #[error(transparent)]
+    Argument(#[from] crate::error::ArgumentError),
     /// The QZ iteration did not converge (or produced non-finite values).
     #[error("QZ iteration did not converge")]
     NoConvergence,
@@ -94,7 +77,7 @@ impl crate::error::Classify for LinalgError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
         match self {
-            Self::Shape { .. } | Self::NonFinite { .. } | Self::NotSymmetric { .. } => ErrorKind::Input,
+            Self::Argument(_) => ErrorKind::Input,
             _ => ErrorKind::Computation,
         }
     }
@@ -108,14 +91,10 @@ pub(crate) fn check_matrix(
     cols: usize,
 ) -> Result<(), LinalgError> {
     if m.nrows() != rows || m.ncols() != cols {
-        return Err(LinalgError::Shape {
-            arg,
-            expected: (rows, cols),
-            found: (m.nrows(), m.ncols()),
-        });
+        return Err(ArgumentError::shape(arg, (rows, cols), (m.nrows(), m.ncols())).into());
     }
     if !is_finite(m) {
-        return Err(LinalgError::NonFinite { arg });
+        return Err(ArgumentError::non_finite(arg).into());
     }
     Ok(())
 }

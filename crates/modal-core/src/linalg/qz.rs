@@ -71,7 +71,7 @@ impl GenEig {
 /// circulant CAREX 3.2 Hamiltonian.
 ///
 /// # Errors
-/// [`LinalgError::Shape`]/[`LinalgError::NonFinite`] for bad input and
+/// [`LinalgError::Argument`] for bad input (shape, non-finite) and
 /// [`LinalgError::NoConvergence`] if the QZ iteration fails.
 pub fn qz(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<GeneralizedSchur, LinalgError> {
     let n = a.nrows();
@@ -150,7 +150,7 @@ pub fn qz(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<GeneralizedSchur, Li
 /// double-shift QR; 2x2 blocks in standard form).
 ///
 /// # Errors
-/// [`LinalgError::Shape`]/[`LinalgError::NonFinite`] for bad input and
+/// [`LinalgError::Argument`] for bad input (shape, non-finite) and
 /// [`LinalgError::NoConvergence`] if the QR iteration fails.
 pub fn real_schur(a: MatRef<'_, f64>) -> Result<RealSchur, LinalgError> {
     let n = a.nrows();

@@ -241,7 +241,7 @@ fn move_up(
 /// standard form first if they are not.
 ///
 /// # Errors
-/// [`LinalgError::Shape`] if `t` is not square or `u` does not have `n`
+/// [`LinalgError::Argument`] (a shape error) if `t` is not square or `u` does not have `n`
 /// columns; [`LinalgError::SwapFailed`] if a swap is rejected (`t`, `u` are
 /// then a valid but partially reordered Schur form).
 pub fn reorder(
@@ -251,21 +251,21 @@ pub fn reorder(
 ) -> Result<usize, LinalgError> {
     let n = t.nrows();
     if t.ncols() != n {
-        return Err(LinalgError::Shape {
-            arg: "t",
-            expected: (n, n),
-            found: (n, t.ncols()),
-        });
+        return Err(LinalgError::from(crate::error::ArgumentError::shape(
+            "t",
+            (n, n),
+            (n, t.ncols()),
+        )));
     }
     if u.ncols() != n {
-        return Err(LinalgError::Shape {
-            arg: "u",
-            expected: (u.nrows(), n),
-            found: (u.nrows(), u.ncols()),
-        });
+        return Err(LinalgError::from(crate::error::ArgumentError::shape(
+            "u",
+            (u.nrows(), n),
+            (u.nrows(), u.ncols()),
+        )));
     }
     if !is_finite(t.as_ref()) {
-        return Err(LinalgError::NonFinite { arg: "t" });
+        return Err(LinalgError::from(crate::error::ArgumentError::non_finite("t")));
     }
     let mut k = 0;
     while k + 1 < n {
@@ -547,7 +547,7 @@ mod tests {
         bad[(0, 4)] = f64::NAN;
         assert_eq!(
             reorder(bad.as_mut(), u.as_mut(), |_, _| true),
-            Err(LinalgError::NonFinite { arg: "t" })
+            Err(LinalgError::from(crate::error::ArgumentError::non_finite("t")))
         );
     }
 

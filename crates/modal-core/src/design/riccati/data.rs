@@ -42,10 +42,10 @@ pub(super) fn validate<'a>(
         None => Mat::zeros(n, m),
     };
     if !is_symmetric(q) {
-        return Err(LinalgError::NotSymmetric { arg: "q" }.into());
+        return Err(LinalgError::from(crate::error::ArgumentError::not_symmetric("q")).into());
     }
     if !is_symmetric(r) {
-        return Err(LinalgError::NotSymmetric { arg: "r" }.into());
+        return Err(LinalgError::from(crate::error::ArgumentError::not_symmetric("r")).into());
     }
     let rs = symmetrize(r);
     let r_llt = rs

@@ -1,4 +1,5 @@
 use super::*;
+use crate::error::ArgumentError;
 use crate::linalg::{symmetrize, LinalgError};
 use faer::linalg::solvers::DenseSolveCore;
 use faer::mat;
@@ -126,7 +127,7 @@ fn invalid_input_is_a_typed_error() {
     )
     .unwrap_err();
     assert!(
-        matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "r", .. })),
+        matches!(&e, RiccatiError::Linalg(LinalgError::Argument(ArgumentError::Shape { arg, .. })) if arg == "r"),
         "{e}"
     );
     let e = care(
@@ -138,7 +139,7 @@ fn invalid_input_is_a_typed_error() {
     )
     .unwrap_err();
     assert!(
-        matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "b", .. })),
+        matches!(&e, RiccatiError::Linalg(LinalgError::Argument(ArgumentError::Shape { arg, .. })) if arg == "b"),
         "{e}"
     );
     let e = dare(
@@ -150,21 +151,18 @@ fn invalid_input_is_a_typed_error() {
     )
     .unwrap_err();
     assert!(
-        matches!(e, RiccatiError::Linalg(LinalgError::Shape { arg: "s", .. })),
+        matches!(&e, RiccatiError::Linalg(LinalgError::Argument(ArgumentError::Shape { arg, .. })) if arg == "s"),
         "{e}"
     );
     let mut qn = q.clone();
     qn[(1, 2)] = f64::NAN;
     let e = care(a.as_ref(), b.as_ref(), qn.as_ref(), r.as_ref(), None).unwrap_err();
-    assert!(
-        matches!(e, RiccatiError::Linalg(LinalgError::NonFinite { arg: "q" })),
-        "{e}"
-    );
+    assert!(e == RiccatiError::Linalg(ArgumentError::non_finite("q").into()), "{e}");
     let mut qs = q.clone();
     qs[(0, 2)] = 0.5;
     let e = care(a.as_ref(), b.as_ref(), qs.as_ref(), r.as_ref(), None).unwrap_err();
     assert!(
-        matches!(e, RiccatiError::Linalg(LinalgError::NotSymmetric { arg: "q" })),
+        e == RiccatiError::Linalg(ArgumentError::not_symmetric("q").into()),
         "{e}"
     );
     let e = care(a.as_ref(), b.as_ref(), q.as_ref(), mat![[-1.0]].as_ref(), None).unwrap_err();
