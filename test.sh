@@ -37,7 +37,12 @@ echo "== the Rust quick start (crates/modal-core/examples/quickstart.rs)"
 cargo run -q -p modal-core --example quickstart
 
 echo "== cargo package (the published crates; modal-cli verified against the packaged modal-core)"
-cargo package -p modal-core -p modal-cli --allow-dirty
+# In a target dir of its own, emptied first, and without the sources cargo unpacked from
+# its temporary registry last time: cargo never rebuilds or re-unpacks a registry crate of
+# an unchanged version, so a verify left from an earlier run would check modal-cli against
+# a stale modal-core. No debuginfo: the verify builds only need to compile.
+rm -rf target/package-check "${CARGO_HOME:-$HOME/.cargo}"/registry/src/-*/modal-c*-[0-9]*
+CARGO_PROFILE_DEV_DEBUG=0 cargo package -p modal-core -p modal-cli --allow-dirty --target-dir target/package-check
 
 echo "== pip install . (the Python package and the modalspace command)"
 python3 -m pip install -q .
