@@ -15,6 +15,12 @@ CASES = sorted(p.stem for p in HERE.glob("*.json"))
 # Relative tolerance on numbers: the guard files are byte-identical on the machine that wrote
 # them; 1e-9 admits another CPU's SIMD reduction order in faer and nothing a change of logic does.
 RTOL = 1e-9
+# Except where a number is the place of an extremum: the frequency at which the disk margin is
+# smallest sits at a flat minimum, so a rounding-level change of the loop (faer's SVD
+# pseudo-inverse for pinv since issue 15) moves it by about sqrt(eps) of itself (measured on
+# bracket-modes12: 1.7e-8 relative, the margin itself unchanged to 1e-9).
+EXTREMUM_RTOL = 1e-6
+EXTREMUM_PATHS = (".disk.frequency_hz",)
 
 
 def differences(a, b, path="$"):
@@ -33,8 +39,10 @@ def differences(a, b, path="$"):
     elif isinstance(a, bool) or isinstance(b, bool) or not isinstance(a, (int, float)) or not isinstance(b, (int, float)):
         if a != b:
             yield f"{path}: {a!r} != {b!r}"
-    elif not (a == b or math.isclose(a, b, rel_tol=RTOL, abs_tol=1e-300)):
-        yield f"{path}: {a!r} != {b!r}"
+    else:
+        rtol = EXTREMUM_RTOL if path.endswith(EXTREMUM_PATHS) else RTOL
+        if not (a == b or math.isclose(a, b, rel_tol=rtol, abs_tol=1e-300)):
+            yield f"{path}: {a!r} != {b!r}"
 
 
 def test_the_guard_covers_run_and_robust_of_every_example():
@@ -46,6 +54,8 @@ def test_the_guard_covers_run_and_robust_of_every_example():
 def test_differences_sees_a_changed_number_and_a_changed_word():
     assert list(differences({"a": [1.0, "stable"]}, {"a": [1.0 + 1e-12, "stable"]})) == []
     assert len(list(differences({"a": [1.0, "stable"]}, {"a": [1.0 + 1e-6, "unstable"]}))) == 2
+    assert list(differences({"disk": {"frequency_hz": 50.0}}, {"disk": {"frequency_hz": 50.0 + 1e-6}})) == []
+    assert len(list(differences({"disk": {"frequency_hz": 50.0}}, {"disk": {"frequency_hz": 50.001}}))) == 1
 
 
 @pytest.mark.parametrize("case", CASES)

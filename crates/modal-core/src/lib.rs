@@ -98,7 +98,7 @@
 //! | `linalg` | `error` | Schur/QZ, Lyapunov, balancing, `pinv`, eigenbases, random numbers |
 //! | `model` | `error` | [`model::ModalModel`]: frequencies, damping, shapes at user node ids |
 //! | `structures` | `error`, `linalg`, `model` | analytic and FE beams |
-//! | `io` | `model` | UFF, Nastran, CalculiX, NPZ, JSON, CSV readers |
+//! | `io` | `error`, `model` | UFF, Nastran, CalculiX, NPZ, JSON, CSV readers |
 //! | `plant` | `error`, `model` | the modal state space, actuators, sensors |
 //! | `analysis` | `error`, `linalg`, `plant` | closed loops, FRFs, metrics, filters, robustness |
 //! | `sim` | `runtime`, `error`, `linalg`, `model`, `plant`, `analysis` | integrators, signals, the closed-loop simulation |
