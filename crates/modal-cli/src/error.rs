@@ -20,6 +20,12 @@ impl CliError {
         }
     }
 
+    /// A modal-core error, its message as it is, classified by its
+    /// [`kind`](modal_core::error::Classify::kind).
+    pub fn of(e: &impl modal_core::error::Classify) -> Self {
+        Self::from_kind(e.kind(), e.to_string())
+    }
+
     /// A modal-core error with what failed before its message, classified by
     /// its [`kind`](modal_core::error::Classify::kind).
     pub fn core(context: &str, e: &impl modal_core::error::Classify) -> Self {

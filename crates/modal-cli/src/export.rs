@@ -30,7 +30,7 @@ pub fn export(case: &Case, built: &Built, index: usize, ts: f64, lang: &str, sca
     let lim = &built.limits_n;
     let design = design
         .with_limits(&lim.iter().map(|l| -l).collect::<Vec<_>>(), lim)
-        .map_err(|e| CliError::Computation(e.to_string()))?;
+        .map_err(|e| CliError::of(&e))?;
     let header = format!(
         "// controller {index}: {} (observer modes {:?}, Ts = {ts} s, closed loop {} with margin {:+.4} 1/s)",
         lp.label,

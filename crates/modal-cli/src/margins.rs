@@ -350,7 +350,7 @@ pub fn margins_all(
         .map(|l| {
             problem(case, plant, None, l, obs, Uncertainty::default())?
                 .margins()
-                .map_err(|e| CliError::Computation(format!("{}: margins: {e}", l.label)))
+                .map_err(|e| CliError::core(&format!("{}: margins", l.label), &e))
         })
         .collect()
 }

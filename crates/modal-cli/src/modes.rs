@@ -64,9 +64,7 @@ pub fn report(name: &str) -> Result<(ModalModel, ModesReport), CliError> {
             (m, d, check, vec![])
         }
         "fe-beam" => {
-            let solved = FeBeam::thesis()
-                .solve(6, 0.01)
-                .map_err(|e| CliError::Computation(e.to_string()))?;
+            let solved = FeBeam::thesis().solve(6, 0.01).map_err(|e| CliError::of(&e))?;
             let check = format!(
                 "max |Phi^T M Phi - I| = {:.1e} with the assembled consistent mass matrix",
                 solved.mass_normalisation_error()

@@ -71,12 +71,10 @@ pub fn simulate_run(
         // saturation) behind the digital prefilter.
         let (design, rows) = sampled(case, plant, l, o, dt_s)?;
         let lo: Vec<f64> = limits_n.iter().map(|v| -v).collect();
-        let design = design
-            .with_limits(&lo, limits_n)
-            .map_err(|e| CliError::Computation(e.to_string()))?;
+        let design = design.with_limits(&lo, limits_n).map_err(|e| CliError::of(&e))?;
         let mut ctrl = design.to_dyn();
         let rec = run_sampled(plant, &signals, &options, &mut ctrl, rows.as_deref())
-            .map_err(|e| CliError::Computation(format!("simulation {}: {e}", run.name)))?;
+            .map_err(|e| CliError::core(&format!("simulation {}", run.name), &e))?;
         return figures(plant, lp, run, rec, dt_s);
     }
     let scenario = Scenario {
@@ -101,7 +99,7 @@ pub fn simulate_run(
     }
     let mut rec = Recorder::default();
     simulate(plant, &[], &scenario, &options, control, &mut rec)
-        .map_err(|e| CliError::Computation(format!("simulation {}: {e}", run.name)))?;
+        .map_err(|e| CliError::core(&format!("simulation {}", run.name), &e))?;
     figures(plant, lp, run, rec, dt_s)
 }
 
@@ -114,7 +112,7 @@ fn figures(
     dt_s: f64,
 ) -> Result<(Recorder, RunFigures), CliError> {
     let y = rec.sensor(0);
-    let stats = signal_stats(&y, dt_s).map_err(|e| CliError::Computation(e.to_string()))?;
+    let stats = signal_stats(&y, dt_s).map_err(|e| CliError::of(&e))?;
     let settling_s = match run.spec {
         SignalSpec::Step { amplitude_n, .. } => {
             // The exact static response -C A^-1 B_w + D_w is the final value
@@ -133,10 +131,10 @@ fn figures(
                 ),
             };
             settling_time(&y, dt_s, 0.02, SettlingReference::Final(Some(gain * amplitude_n)))
-                .map_err(|e| CliError::Computation(e.to_string()))?
+                .map_err(|e| CliError::of(&e))?
         }
         SignalSpec::Impulse { .. } => {
-            settling_time(&y, dt_s, 0.02, SettlingReference::Peak).map_err(|e| CliError::Computation(e.to_string()))?
+            settling_time(&y, dt_s, 0.02, SettlingReference::Peak).map_err(|e| CliError::of(&e))?
         }
         _ => None,
     };
@@ -197,7 +195,7 @@ fn filtered_run(
         d: d.as_ref(),
     };
     let (out, x) = lsim(sys, w.as_ref(), &t, None, LsimMethod::RungeKutta(method))
-        .map_err(|e| CliError::Computation(format!("simulation {}: {e}", run.name)))?;
+        .map_err(|e| CliError::core(&format!("simulation {}", run.name), &e))?;
     let rows = |m: &Mat<f64>, cols: std::ops::Range<usize>| -> Vec<f64> {
         (0..nt).flat_map(|k| cols.clone().map(move |j| m[(k, j)])).collect()
     };
@@ -225,9 +223,7 @@ pub(crate) fn discrete_design(
     obs: &ObserverDesign,
     ts: f64,
 ) -> Result<DiscreteDesign, CliError> {
-    let (obs_plant, _) = plant
-        .split(&obs.modes)
-        .map_err(|e| CliError::Computation(e.to_string()))?;
+    let (obs_plant, _) = plant.split(&obs.modes).map_err(|e| CliError::of(&e))?;
     DiscreteDesign::new(
         &obs_plant,
         &lp.k,
@@ -235,7 +231,7 @@ pub(crate) fn discrete_design(
         ts,
         &PlaceOptions::default(),
     )
-    .map_err(|e| CliError::Computation(format!("{}: discretisation: {e}", lp.label)))
+    .map_err(|e| CliError::core(&format!("{}: discretisation", lp.label), &e))
 }
 
 /// [`discrete_design`], and the case's prefilter
@@ -355,7 +351,7 @@ pub fn reductions(plant: &ModalPlant, lp: &Loop, sensor: usize) -> Result<Result
         return Ok(Ok(vec![]));
     }
     let search = PeakSearch { band: 0.1, points: 401 };
-    match peak_reductions(plant, &lp.closed, sensor, 0, &search).map_err(|e| CliError::Computation(e.to_string()))? {
+    match peak_reductions(plant, &lp.closed, sensor, 0, &search).map_err(|e| CliError::of(&e))? {
         Verdict::Stable(p) => Ok(Ok(p)),
         Verdict::Unstable { max_real_part } => Ok(Err(max_real_part)),
     }
