@@ -308,8 +308,9 @@ pub fn allocation_runs(
     chosen: &str,
 ) -> Result<Vec<AllocationFigures>, CliError> {
     let (signals, options) = run_setup(case, plant, run)?;
-    let comp =
-        |e: &dyn std::fmt::Display| CliError::Computation(format!("{}: allocation run {}: {e}", lp.label, run.name));
+    let comp = |e: &dyn modal_core::error::Classify| {
+        CliError::from_kind(e.kind(), format!("{}: allocation run {}: {e}", lp.label, run.name))
+    };
     let (design, rows) = sampled(case, plant, lp, obs, options.dt)?;
     let controlled = case.control.as_ref().map_or(&[][..], |c| &c.modes[..]);
     let (ctrl_plant, _) = plant.split(controlled).map_err(|e| comp(&e))?;
