@@ -17,8 +17,7 @@ use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
 use modal_core::plant::ModalPlant;
 use modal_core::runtime::ControllerStep;
 use modal_core::sim::lsim::{lsim, LsimMethod, Lti};
-use modal_core::sim::prefilter::PrefilteredController;
-use modal_core::sim::{simulate, Control, Integrator, Recorder, Scenario, Signal, SimOptions};
+use modal_core::sim::{Controller, Integrator, Length, Recorder, RunRequest, Signal, SimOptions};
 use serde::Serialize;
 
 /// Response figures of one run (first sensor, all actuators).
@@ -61,7 +60,7 @@ pub fn simulate_run(
     obs: Option<&ObserverDesign>,
     run: &Run,
 ) -> Result<(Recorder, RunFigures), CliError> {
-    let (signals, mut options) = run_setup(case, plant, run)?;
+    let (signals, options) = run_setup(case, plant, run)?;
     let dt_s = options.dt;
     if let (Some(l), Some(o)) = (lp.filter(|l| l.unfiltered.is_some()), obs) {
         if !limits_n.iter().any(|l| l.is_finite()) {
@@ -77,29 +76,25 @@ pub fn simulate_run(
             .map_err(|e| CliError::core(&format!("simulation {}", run.name), &e))?;
         return figures(plant, lp, run, rec, dt_s);
     }
-    let scenario = Scenario {
-        disturbances: &signals,
-        x0: None,
-        x_hat0: None,
-    };
-    let control = match (lp, obs) {
-        (None, _) => Control::Open,
-        (Some(l), Some(o)) => Control::Observer {
+    let controller = match (lp, obs) {
+        (None, _) => Controller::Open,
+        (Some(l), Some(o)) => Controller::Observer {
             modes: &l.state_modes,
             k: &l.k,
             l: &o.l,
         },
-        (Some(l), None) => Control::StateFeedback {
+        (Some(l), None) => Controller::StateFeedback {
             modes: &l.state_modes,
             k: &l.k,
         },
     };
-    if limits_n.iter().any(|l| l.is_finite()) {
-        options.limits = Some((limits_n.iter().map(|l| -l).collect(), limits_n.to_vec()));
+    let rec = RunRequest {
+        controller,
+        u_max_n: limits_n.iter().any(|l| l.is_finite()).then_some(limits_n),
+        ..request(&signals, &options)
     }
-    let mut rec = Recorder::default();
-    simulate(plant, &[], &scenario, &options, control, &mut rec)
-        .map_err(|e| CliError::core(&format!("simulation {}", run.name), &e))?;
+    .run(plant)
+    .map_err(|e| CliError::core(&format!("simulation {}", run.name), &e))?;
     figures(plant, lp, run, rec, dt_s)
 }
 
@@ -256,6 +251,15 @@ fn sampled(
     Ok((design, rows))
 }
 
+/// The request of a run of the case: its signals, time grid and solver.
+fn request<'a>(signals: &'a [Signal], options: &SimOptions) -> RunRequest<'a> {
+    RunRequest {
+        solver: options.integrator,
+        disturbances: signals,
+        ..RunRequest::new(options.dt, Length::Steps(options.n_steps))
+    }
+}
+
 /// Simulates `controller` (sampled every step) behind the digital
 /// prefilter `rows`, if any.
 fn run_sampled(
@@ -265,32 +269,15 @@ fn run_sampled(
     controller: &mut dyn ControllerStep<f64>,
     rows: Option<&[[f64; 6]]>,
 ) -> Result<Recorder, modal_core::sim::SimError> {
-    let scenario = Scenario {
-        disturbances: signals,
-        x0: None,
-        x_hat0: None,
-    };
-    let mut pre;
-    let controller: &mut dyn ControllerStep<f64> = match rows {
-        Some(r) => {
-            pre = PrefilteredController::from_rows(controller, r);
-            &mut pre
-        }
-        None => controller,
-    };
-    let mut rec = Recorder::default();
-    simulate(
-        plant,
-        &[],
-        &scenario,
-        options,
-        Control::Discrete {
+    RunRequest {
+        controller: Controller::Sampled {
             controller,
-            substeps: 1,
+            sample_time_s: options.dt,
+            prefilter: rows,
         },
-        &mut rec,
-    )?;
-    Ok(rec)
+        ..request(signals, options)
+    }
+    .run(plant)
 }
 
 /// `run` with `lp`'s sampled observer controller (Ts = dt_s, see

@@ -10,11 +10,8 @@ use faer::Mat;
 use modal_core::design::DynController;
 use modal_core::runtime::ControllerStep;
 use modal_core::sim::lsim::{lsim as core_lsim, LsimMethod, Lti};
-use modal_core::sim::prefilter::PrefilteredController;
-use modal_core::sim::{
-    simulate as core_simulate, simulate_outputs_into, Channels, Control, Integrator, Method, Noise, OutputRow,
-    Recorder, Sample, Scenario, Signal, SimOptions, Sink,
-};
+use modal_core::sim::request::prefilter_needs_sampled;
+use modal_core::sim::{Controller, Integrator, Length, OutputRow, RunRequest, Signal};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -83,64 +80,12 @@ enum Loop {
     Open,
     TrueState { modes: Vec<u32>, k: Mat<f64> },
     Observer { modes: Vec<u32>, k: Mat<f64>, l: Mat<f64> },
-    Discrete { ctrl: DynController, substeps: usize },
-}
-
-/// Keeps what `simulate` returns; states only when asked.
-struct Keep {
-    states: bool,
-    rec: Recorder,
-}
-
-impl Sink for Keep {
-    fn record(&mut self, s: &Sample<'_>) {
-        let r = &mut self.rec;
-        r.t.push(s.t);
-        r.w.extend_from_slice(s.w);
-        r.y.extend_from_slice(s.y);
-        r.u.extend_from_slice(s.u);
-        r.extra.extend_from_slice(s.extra);
-        if self.states {
-            r.x.extend_from_slice(s.x);
-            r.x_hat.extend_from_slice(s.x_hat);
-        }
-    }
+    Sampled { ctrl: DynController, ts: f64 },
 }
 
 /// The integrator of a solver name.
 pub(crate) fn integrator(py: Python<'_>, solver: &str) -> PyResult<Integrator> {
-    match solver.to_ascii_lowercase().as_str() {
-        "exact" | "zoh" | "foh" => Ok(Integrator::Exact),
-        name => Method::from_name(name).map(Integrator::RungeKutta).ok_or_else(|| {
-            input_error(
-                py,
-                format!("solver: expected one of ode1, ode2, ode3, ode4 (rk4), ode5, ode8, exact (zoh, foh); got {solver:?}"),
-            )
-        }),
-    }
-}
-
-/// Per-channel noise standard deviations: a scalar for every channel or one each.
-fn noise(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>, name: &str, n: usize, seed: u64) -> PyResult<Option<Noise>> {
-    let Some(obj) = obj else { return Ok(None) };
-    let v = f64_vector(obj, name)?;
-    let std = match v.len() {
-        1 => vec![v[0]; n],
-        m if m == n => v,
-        m => {
-            return Err(input_error(
-                py,
-                format!("{name}: expected a scalar or {n} values, got {m}"),
-            ))
-        }
-    };
-    if std.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
-        return Err(input_error(
-            py,
-            format!("{name}: standard deviations must be finite and >= 0"),
-        ));
-    }
-    Ok(Some(Noise { std, seed }))
+    solver.parse().map_err(|e| core_error(py, &e))
 }
 
 /// A (rows, width) float64 array from row-major samples.
@@ -183,52 +128,29 @@ pub fn simulate<'py>(
     prefilter: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = &plant.plant;
-    let pre_rows = prefilter.map(|f| sos_rows(py, f)).transpose()?;
-    let (nu, ny, nw, n) = (
-        p.actuator_names().len(),
-        p.sensor_names().len(),
-        p.disturbance_names().len(),
-        p.n_states(),
-    );
-    if !(dt_s.is_finite() && dt_s > 0.0) {
-        return Err(input_error(py, format!("dt_s: must be finite and > 0, got {dt_s}")));
-    }
-    let steps = match (n_steps, duration_s) {
+    let pre_rows = prefilter.map(|f| sos_rows(f)).transpose()?;
+    let length = match (n_steps, duration_s) {
         (Some(_), Some(_)) => return Err(input_error(py, "duration_s, n_steps: give one, not both")),
-        (Some(s), None) => s,
-        (None, Some(d)) if d.is_finite() && d >= 0.0 => (d / dt_s + 1e-9).floor() as usize + 1,
-        (None, Some(d)) => return Err(input_error(py, format!("duration_s: must be finite and >= 0, got {d}"))),
+        (Some(s), None) => Length::Steps(s),
+        (None, Some(d)) => Length::DurationS(d),
         (None, None) => return Err(input_error(py, "duration_s or n_steps: one is needed")),
     };
-    if steps == 0 {
-        return Err(input_error(py, "n_steps: must be >= 1"));
-    }
-    if decimation == 0 {
-        return Err(input_error(py, "decimation: must be >= 1"));
-    }
-    let integ = integrator(py, solver)?;
+    let solver = integrator(py, solver)?;
     let extra = output_rows(py, outputs, model.as_deref(), plant)?;
-    let signals = disturbance_signals(py, disturbances, nw, dt_s)?;
-    let x0 = x0.map(|v| f64_vector(v, "x0")).transpose()?;
-    let mut x_hat0 = x_hat0.map(|v| f64_vector(v, "x_hat0")).transpose()?;
-    for (name, v, len) in [("x0", &x0, Some(n)), ("x_hat0", &x_hat0, None)] {
-        if let Some(v) = v {
-            if len.is_some_and(|l| l != v.len()) {
-                return Err(input_error(
-                    py,
-                    format!("{name}: expected {n} values ([eta; eta_dot]), got {}", v.len()),
-                ));
-            }
-            if v.iter().any(|x| !x.is_finite()) {
-                return Err(input_error(py, format!("{name}: NaN or infinite entries")));
-            }
-        }
-    }
+    let signals = disturbance_signals(py, disturbances, p.disturbance_names().len(), dt_s)?;
+    let vector = |v: Option<&Bound<'py, PyAny>>, name: &str| v.map(|v| f64_vector(v, name)).transpose();
+    let x0 = vector(x0, "x0")?;
+    let mut x_hat0 = vector(x_hat0, "x_hat0")?;
+    let (sensor_noise, actuator_noise_n) = (
+        vector(sensor_noise, "sensor_noise")?,
+        vector(actuator_noise_n, "actuator_noise_n")?,
+    );
+    let (u_min_n, u_max_n) = (vector(u_min_n, "u_min_n")?, vector(u_max_n, "u_max_n")?);
     let lp = match (controller, &observer) {
         (None, Some(_)) => return Err(input_error(py, "observer: needs a controller (a design)")),
         (None, None) => Loop::Open,
-        (Some(c), _) => {
-            if let Ok(rt) = c.cast::<PyRuntimeController>() {
+        (Some(c), _) => match c.cast::<PyRuntimeController>() {
+            Ok(rt) => {
                 if observer.is_some() {
                     return Err(input_error(
                         py,
@@ -236,17 +158,6 @@ pub fn simulate<'py>(
                     ));
                 }
                 let rt = rt.borrow();
-                let ratio = rt.design.ts / dt_s;
-                let substeps = ratio.round();
-                if substeps < 1.0 || (ratio - substeps).abs() > 1e-9 * ratio {
-                    return Err(input_error(
-                        py,
-                        format!(
-                            "dt_s: the controller's sample time {} s must be an integer multiple of dt_s = {dt_s} s",
-                            rt.design.ts
-                        ),
-                    ));
-                }
                 let mut ctrl = rt.ctrl.clone();
                 if let Some(xh) = x_hat0.take() {
                     if xh.len() != ctrl.n_states() {
@@ -255,145 +166,70 @@ pub fn simulate<'py>(
                             format!("x_hat0: expected {} values, got {}", ctrl.n_states(), xh.len()),
                         ));
                     }
+                    if xh.iter().any(|x| !x.is_finite()) {
+                        return Err(input_error(py, "x_hat0: NaN or infinite entries"));
+                    }
                     ctrl.set_estimate(&xh);
                 }
-                Loop::Discrete {
-                    ctrl,
-                    substeps: substeps as usize,
-                }
-            } else {
+                Loop::Sampled { ctrl, ts: rt.design.ts }
+            }
+            Err(_) => {
                 let (k, modes) = design_gain(c, "controller")?;
                 match &observer {
                     None => Loop::TrueState { modes, k },
-                    Some(o) => {
-                        if o.inner.modes != modes {
-                            return Err(input_error(
-                                py,
-                                format!(
-                                    "observer: its modes {:?} differ from the controller's {:?}",
-                                    o.inner.modes, modes
-                                ),
-                            ));
-                        }
-                        Loop::Observer {
-                            modes,
-                            k,
-                            l: o.inner.l.clone(),
-                        }
+                    Some(o) if o.inner.modes != modes => {
+                        return Err(input_error(
+                            py,
+                            format!(
+                                "observer: its modes {:?} differ from the controller's {:?}",
+                                o.inner.modes, modes
+                            ),
+                        ))
                     }
+                    Some(o) => Loop::Observer {
+                        modes,
+                        k,
+                        l: o.inner.l.clone(),
+                    },
                 }
             }
-        }
+        },
     };
-    if pre_rows.is_some() && !matches!(lp, Loop::Discrete { .. }) {
-        return Err(input_error(
-            py,
-            "prefilter: digital sections need a RuntimeController (sampled at its rate); \
-             closed_loop_filtered gives the continuous loop with the analog filter",
-        ));
+    if pre_rows.is_some() && !matches!(lp, Loop::Sampled { .. }) {
+        return Err(core_error(py, &prefilter_needs_sampled()));
     }
-    let limits = match (u_min_n, u_max_n) {
-        (None, None) => None,
-        (lo, hi) => {
-            if matches!(lp, Loop::Discrete { .. }) {
-                return Err(input_error(
-                    py,
-                    "u_min_n, u_max_n: a RuntimeController applies its own limits",
-                ));
-            }
-            let side = |obj: Option<&Bound<'py, PyAny>>, name: &str| -> PyResult<Option<Vec<f64>>> {
-                let Some(obj) = obj else { return Ok(None) };
-                let v = f64_vector(obj, name)?;
-                match v.len() {
-                    _ if v.iter().any(|x| x.is_nan()) => Err(input_error(py, format!("{name}: NaN"))),
-                    1 => Ok(Some(vec![v[0]; nu])),
-                    m if m == nu => Ok(Some(v)),
-                    m => Err(input_error(
-                        py,
-                        format!("{name}: expected a scalar or {nu} values, got {m}"),
-                    )),
-                }
+    let rec = py
+        .detach(|| {
+            let mut lp = lp;
+            let controller = match &mut lp {
+                Loop::Open => Controller::Open,
+                Loop::TrueState { modes, k } => Controller::StateFeedback { modes, k },
+                Loop::Observer { modes, k, l } => Controller::Observer { modes, k, l },
+                Loop::Sampled { ctrl, ts } => Controller::Sampled {
+                    controller: ctrl,
+                    sample_time_s: *ts,
+                    prefilter: pre_rows.as_deref(),
+                },
             };
-            let hi = side(hi, "u_max_n")?.unwrap_or(vec![f64::INFINITY; nu]);
-            let lo = side(lo, "u_min_n")?.unwrap_or_else(|| hi.iter().map(|h| -h).collect());
-            if lo.iter().zip(&hi).any(|(l, h)| l > h) {
-                return Err(input_error(py, "u_min_n, u_max_n: need u_min_n <= u_max_n"));
-            }
-            Some((lo, hi))
-        }
-    };
-    let mut opts = SimOptions::new(dt_s, steps, integ);
-    opts.decimation = decimation;
-    opts.sensor_noise = noise(py, sensor_noise, "sensor_noise", ny, seed)?;
-    opts.actuator_noise = noise(
-        py,
-        actuator_noise_n,
-        "actuator_noise_n",
-        nu,
-        seed ^ 0x0005_eed0_fac7_u64,
-    )?;
-    opts.limits = limits;
-    let n_rec = steps.div_ceil(decimation);
-    let lti = matches!(lp, Loop::TrueState { .. } | Loop::Observer { .. }) && integ == Integrator::Exact;
-    let rec = if lti {
-        for (given, name) in [
-            (opts.sensor_noise.is_some(), "sensor_noise"),
-            (opts.actuator_noise.is_some(), "actuator_noise_n"),
-            (opts.limits.is_some(), "u_min_n, u_max_n"),
-            (!extra.is_empty(), "outputs"),
-        ] {
-            if given {
-                return Err(input_error(
-                    py,
-                    format!(
-                        "{name}: solver=\"exact\" steps a continuous loop as one LTI system (no noise, limits \
-                         or extra outputs); use a Runge-Kutta solver"
-                    ),
-                ));
-            }
-        }
-        let scenario = Scenario {
-            disturbances: &signals,
-            x0: x0.as_deref(),
-            x_hat0: x_hat0.as_deref(),
-        };
-        exact_loop(py, p, &scenario, &opts, &lp, keep_states)?
-    } else {
-        let mut sink = Keep {
-            states: keep_states,
-            rec: Recorder {
-                t: Vec::with_capacity(n_rec),
-                ..Default::default()
-            },
-        };
-        let run = py.detach(|| {
-            let scenario = Scenario {
+            RunRequest {
+                solver,
+                controller,
                 disturbances: &signals,
                 x0: x0.as_deref(),
                 x_hat0: x_hat0.as_deref(),
-            };
-            let mut lp = lp;
-            let mut pre;
-            let control = match &mut lp {
-                Loop::Open => Control::Open,
-                Loop::TrueState { modes, k } => Control::StateFeedback { modes, k },
-                Loop::Observer { modes, k, l } => Control::Observer { modes, k, l },
-                Loop::Discrete { ctrl, substeps } => Control::Discrete {
-                    controller: match &pre_rows {
-                        Some(rows) => {
-                            pre = PrefilteredController::from_rows(ctrl, rows);
-                            &mut pre
-                        }
-                        None => ctrl,
-                    },
-                    substeps: *substeps,
-                },
-            };
-            core_simulate(p, &extra, &scenario, &opts, control, &mut sink)
-        });
-        run.map_err(|e| sim_error(py, e))?;
-        sink.rec
-    };
+                decimation,
+                sensor_noise: sensor_noise.as_deref(),
+                actuator_noise_n: actuator_noise_n.as_deref(),
+                seed,
+                u_min_n: u_min_n.as_deref(),
+                u_max_n: u_max_n.as_deref(),
+                outputs: &extra,
+                keep_states,
+                ..RunRequest::new(dt_s, length)
+            }
+            .run(p)
+        })
+        .map_err(|e| sim_error(py, e))?;
     let nr = rec.t.len();
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_vec(py, rec.t))?;
@@ -413,12 +249,12 @@ pub fn simulate<'py>(
     Ok(d)
 }
 
-/// SOS rows (n_sections, 6) [b0, b1, b2, a0, a1, a2], finite, a0 != 0.
-fn sos_rows(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 6]>> {
+/// SOS rows (n_sections, 6) [b0, b1, b2, a0, a1, a2]; the run request checks their values.
+fn sos_rows(obj: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 6]>> {
     let m = f64_matrix(obj, "prefilter")?;
-    if m.ncols() != 6 || m.nrows() == 0 {
+    if m.ncols() != 6 {
         return Err(input_error(
-            py,
+            obj.py(),
             format!(
                 "prefilter: expected (n_sections, 6) rows [b0, b1, b2, a0, a1, a2], got ({}, {})",
                 m.nrows(),
@@ -426,71 +262,7 @@ fn sos_rows(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 6]>> {
             ),
         ));
     }
-    let rows: Vec<[f64; 6]> = (0..m.nrows()).map(|i| core::array::from_fn(|j| m[(i, j)])).collect();
-    if rows.iter().any(|r| r.iter().any(|v| !v.is_finite()) || r[3] == 0.0) {
-        return Err(input_error(py, "prefilter: entries must be finite with a0 != 0"));
-    }
-    Ok(rows)
-}
-
-/// A continuous linear loop (state feedback or observer) stepped exactly
-/// in its eigenbasis (`simulate_outputs_into`): the same record as the
-/// Runge-Kutta path, without extra outputs. `lp` is TrueState or Observer.
-fn exact_loop(
-    py: Python<'_>,
-    p: &modal_core::plant::ModalPlant,
-    scenario: &Scenario<'_>,
-    opts: &SimOptions,
-    lp: &Loop,
-    keep_states: bool,
-) -> PyResult<Recorder> {
-    let (ny, nu, nw, n) = (
-        p.sensor_names().len(),
-        p.actuator_names().len(),
-        p.disturbance_names().len(),
-        p.n_states(),
-    );
-    let n_obs = match lp {
-        Loop::Observer { modes, .. } => 2 * modes.len(),
-        _ => 0,
-    };
-    let n_rec = opts.n_steps.div_ceil(opts.decimation);
-    let width = ny + nu + if keep_states { n + n_obs } else { 0 };
-    let mut rows = vec![0.0; n_rec * width];
-    let mut w = vec![0.0; n_rec * nw];
-    let channels = Channels {
-        forces: true,
-        states: keep_states,
-    };
-    py.detach(|| {
-        let control = match lp {
-            Loop::TrueState { modes, k } => Control::StateFeedback { modes, k },
-            Loop::Observer { modes, k, l } => Control::Observer { modes, k, l },
-            _ => Control::Open,
-        };
-        simulate_outputs_into(p, scenario, opts, control, channels, &mut rows, &mut w)
-    })
-    .map_err(|e| sim_error(py, e))?;
-    // Columns by iterator (a copy call per 1-value row costs more than the copy).
-    let cols = |from: usize, to: usize| -> Vec<f64> {
-        rows.chunks_exact(width.max(1))
-            .flat_map(|r| r[from..to].iter().copied())
-            .collect()
-    };
-    let (x, x_hat) = match keep_states {
-        true => (cols(ny + nu, ny + nu + n), cols(ny + nu + n, width)),
-        false => (Vec::new(), Vec::new()),
-    };
-    let rec = Recorder {
-        t: (0..n_rec).map(|r| (r * opts.decimation) as f64 * opts.dt).collect(),
-        w,
-        y: cols(0, ny),
-        u: cols(ny, ny + nu),
-        x,
-        x_hat,
-        extra: Vec::new(),
-    };
-    Ok(rec)
+    Ok((0..m.nrows()).map(|i| core::array::from_fn(|j| m[(i, j)])).collect())
 }
 
 /// Extra physical outputs: items (node, dof, quantity) at the user's node

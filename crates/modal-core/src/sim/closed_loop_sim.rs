@@ -72,6 +72,26 @@ pub enum Integrator {
     Exact,
 }
 
+impl core::str::FromStr for Integrator {
+    type Err = crate::error::ArgumentError;
+
+    /// A Runge-Kutta name of [`Method::from_name`] ("ode1" .. "ode8",
+    /// "rk4", ...) or "exact" (aliases "zoh", "foh"), any case; the error
+    /// names the argument `solver`.
+    fn from_str(name: &str) -> Result<Self, Self::Err> {
+        match name.to_ascii_lowercase().as_str() {
+            "exact" | "zoh" | "foh" => Ok(Self::Exact),
+            n => Method::from_name(n)
+                .map(Self::RungeKutta)
+                .ok_or_else(|| crate::error::ArgumentError::UnknownName {
+                    arg: "solver".into(),
+                    name: name.into(),
+                    expected: "ode1, ode2, ode3, ode4 (rk4), ode5, ode8 or exact (zoh, foh)".into(),
+                }),
+        }
+    }
+}
+
 /// The controller in the loop.
 pub enum Control<'a> {
     /// No control (u = 0).

@@ -9,6 +9,7 @@ pub mod integrators;
 pub mod lsim;
 pub mod modal;
 pub mod prefilter;
+pub mod request;
 pub mod signals;
 
 pub use closed_loop_sim::{
@@ -16,6 +17,7 @@ pub use closed_loop_sim::{
 };
 pub use eigen::{simulate_outputs, simulate_outputs_into, Channels, EigenStepper, SignalGrid};
 pub use integrators::{Method, OdeSystem, RungeKutta, Tableau};
+pub use request::{Controller, Length, RunRequest};
 pub use signals::{ChirpKind, Noise, Signal};
 
 /// What is wrong with a simulation request.
@@ -34,6 +36,17 @@ pub enum SimError {
     /// An invalid parameter.
     #[error("{0}")]
     Invalid(String),
+    /// A bad argument, named.
+    #[error(transparent)]
+    Argument(#[from] crate::error::ArgumentError),
+    /// An argument that cannot go with the rest of the request.
+    #[error("`{arg}`: {reason}")]
+    Unsupported {
+        /// The argument.
+        arg: crate::error::ArgName,
+        /// Why, in words.
+        reason: String,
+    },
     /// A mode list that does not fit the plant.
     #[error(transparent)]
     Plant(#[from] crate::plant::PlantError),
@@ -48,7 +61,7 @@ impl crate::error::Classify for SimError {
         match self {
             Self::Plant(e) => crate::error::Classify::kind(e),
             Self::Model(e) => crate::error::Classify::kind(e),
-            Self::Shape { .. } | Self::Invalid(_) => ErrorKind::Input,
+            Self::Shape { .. } | Self::Invalid(_) | Self::Argument(_) | Self::Unsupported { .. } => ErrorKind::Input,
         }
     }
 }
