@@ -65,7 +65,7 @@ pub fn thesis_chirp() -> Signal {
 pub fn ssb_modes12_loop() -> (ModalPlant, Mat<f64>, Mat<f64>) {
     use modal_core::design::coupled::coupled_pole_placement;
     use modal_core::design::lqr::kalman_observer;
-    use modal_core::design::observer::widen_gain;
+    use modal_core::plant::widen_gain;
     use modal_core::structures::FeBeam;
     let model = FeBeam::thesis().solve(6, 0.01).unwrap().model;
     let plant = ModalPlant::new(

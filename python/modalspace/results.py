@@ -178,7 +178,8 @@ def simulate(
 
     controller: None (open loop); an ImscDesign or StateFeedback, u = -K x
     on the true modal states of its modes, or u = -K x_hat with
-    `observer` (an Observer on the same modes, integrated with the plant);
+    `observer` (an Observer on the controller's modes or more, integrated
+    with the plant; K is zero on the observed but uncontrolled modes);
     or a :class:`RuntimeController`, sampled every sample_time_s / dt_s
     steps (an integer) with its force held, exactly the firmware loop (a
     copy runs: the object itself is not advanced).

@@ -214,8 +214,9 @@ def test_simulate_bad_input(thesis_plant, thesis_design, thesis_observer):
         ms.simulate(plant, dt_s=1e-4, n_steps=3, controller="imsc")
     with pytest.raises(ms.InputError, match="observer"):
         ms.simulate(plant, dt_s=1e-4, n_steps=3, observer=obs)
-    other = ms.luenberger(plant, [1, 2], factor=2.0)
-    with pytest.raises(ms.InputError, match="observer"):
+    # An observer must hold every controlled mode (more is allowed: K is widened).
+    other = ms.luenberger(plant, [2, 3], factor=2.0)
+    with pytest.raises(ms.InputError, match=r"observer.*mode 1 is missing"):
         ms.simulate(plant, dt_s=1e-4, n_steps=3, controller=design, observer=other)
     with pytest.raises(ms.InputError, match="x0"):
         ms.simulate(plant, dt_s=1e-4, n_steps=3, x0=np.zeros(5))
@@ -264,3 +265,43 @@ def test_extra_outputs_at_user_nodes(thesis_beam, thesis_plant, thesis_design, t
         ms.simulate(plant, dt_s=1e-4, n_steps=3, outputs=[(10, "y", "strain")], model=beam)
     with pytest.raises(TypeError, match="outputs"):
         ms.simulate(plant, dt_s=1e-4, n_steps=3, outputs=[("ten", "y", "displacement")], model=beam)
+
+
+def test_cli_and_python_run_the_same_request(tmp_path):
+    """The ssb-modes12 example (coupled pole placement of modes 1-2, a Kalman
+    observer on all 6 modes, a 1 N step, RK4 at 0.1 ms for 0.5 s) through the
+    CLI and rebuilt through `simulate`: one run request in the core, so the
+    recorded sensors agree to rounding (1e-12 of the peak)."""
+    import shutil
+    import subprocess
+
+    out = tmp_path / "res"
+    p = subprocess.run(
+        [shutil.which("modalspace"), "run", "--example", "ssb-modes12", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    with np.load(out / "time_step.npz") as z:
+        y_cli = z["y"][1]
+    model = ms.ModalModel.fe_beam(n_modes=6, damping=0.01)
+    plant = model.state_space(
+        actuators=[(14, "y")],
+        disturbances=[(6, "y")],
+        sensors=[(7, "y", "displacement"), (14, "y", "displacement")],
+    )
+    design = ms.coupled_pole_placement(plant, [1, 2], damping=1 / np.sqrt(2))
+    # The observer holds more modes than the design: the request widens K.
+    observer = ms.kalman(plant, [1, 2, 3, 4, 5, 6], process_noise=1.0, sensor_noise=1e-11)
+    r = ms.simulate(
+        plant,
+        dt_s=1e-4,
+        n_steps=y_cli.shape[0],
+        disturbances=[ms.Signal.step(1.0)],
+        controller=design,
+        observer=observer,
+        solver="ode4",
+    )
+    assert r.y.shape == y_cli.shape == (5000, 2)
+    np.testing.assert_allclose(r.y, y_cli, rtol=0, atol=1e-12 * np.abs(y_cli).max())

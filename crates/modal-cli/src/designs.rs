@@ -10,9 +10,10 @@ use modal_core::design::coupled::coupled_pole_placement;
 use modal_core::design::force_limit::{DesignFamily, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::lqr::{coupled_lqr, kalman_observer};
-use modal_core::design::observer::{luenberger, widen_gain, ObserverDesign};
+use modal_core::design::observer::{luenberger, ObserverDesign};
 use modal_core::design::place::PlaceOptions;
 use modal_core::design::DesignError;
+use modal_core::plant::widen_gain;
 use modal_core::plant::ModalPlant;
 
 /// One designed loop.

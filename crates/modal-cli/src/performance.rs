@@ -81,6 +81,7 @@ pub fn simulate_run(
         (Some(l), Some(o)) => Controller::Observer {
             modes: &l.state_modes,
             k: &l.k,
+            observer_modes: &o.modes,
             l: &o.l,
         },
         (Some(l), None) => Controller::StateFeedback {

@@ -314,10 +314,7 @@ pub fn force_limited_design<'py>(
     allow_inexact: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     use modal_core::design::force_limit::{DesignFamily, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
-    use modal_core::sim::SimOptions;
-    if !(dt_s.is_finite() && dt_s > 0.0) {
-        return Err(input_error(py, format!("dt_s: must be finite and > 0, got {dt_s}")));
-    }
+    use modal_core::sim::{Length, SimOptions};
     if !(duration_s.is_finite() && duration_s > 0.0) {
         return Err(input_error(
             py,
@@ -349,7 +346,9 @@ pub fn force_limited_design<'py>(
     };
     let nw = plant.plant.disturbance_names().len();
     let signals = crate::sim::disturbance_signals(py, Some(disturbances), nw, dt_s)?;
-    let steps = (duration_s / dt_s + 1e-9).floor() as usize + 1;
+    let steps = Length::DurationS(duration_s)
+        .n_steps(dt_s)
+        .map_err(|e| core_error(py, &e))?;
     let options = SimOptions::new(dt_s, steps, crate::sim::integrator(py, solver)?);
     let problem = ForceLimitProblem {
         plant: &plant.plant,

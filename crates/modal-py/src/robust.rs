@@ -11,9 +11,9 @@ use modal_core::analysis::robust::{
     DiskMargin, LoopController, Param, Percentiles, Perturbation, RobustError, RobustOptions, RobustProblem, Sample,
     SampledController, ShiftMargin, Uncertainty,
 };
-use modal_core::design::observer::widen_gain;
 use modal_core::design::place::PlaceOptions;
 use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
+use modal_core::plant::widen_gain;
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;

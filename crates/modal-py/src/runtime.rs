@@ -10,16 +10,11 @@ use faer::Mat;
 use modal_core::design::place::PlaceOptions;
 use modal_core::design::{DiscreteDesign, DiscreteObserverGain, DynController};
 use modal_core::runtime::ControllerStep;
-use modal_core::sim::SimError;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
-
-pub(crate) fn sim_error(py: Python<'_>, e: SimError) -> PyErr {
-    core_error(py, &e)
-}
 
 /// The K (n_actuators, 2 m) and mode numbers of a design argument.
 pub(crate) fn design_gain(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Mat<f64>, Vec<u32>)> {
@@ -138,7 +133,7 @@ impl PyRuntimeController {
         let ts = sample_time_s;
         let mut d = py
             .detach(|| DiscreteDesign::new(&obs_plant, &k, gain, ts, &opts))
-            .map_err(|e| sim_error(py, e))?;
+            .map_err(|e| core_error(py, &e))?;
         if lo.is_some() || hi.is_some() {
             let hi = hi.unwrap_or_else(|| vec![f64::INFINITY; nu]);
             let lo = lo.unwrap_or_else(|| hi.iter().map(|h| -h).collect());

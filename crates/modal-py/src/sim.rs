@@ -4,7 +4,7 @@ use crate::convert::core_error;
 use crate::convert::{f64_array, f64_matrix, f64_vector, input_error, matrix_to_numpy};
 use crate::design::PyObserver;
 use crate::model::{parse_dof, parse_node, parse_quantity, tuple_items, PyModalModel, PyStateSpace};
-use crate::runtime::{design_gain, sim_error, PyRuntimeController};
+use crate::runtime::{design_gain, PyRuntimeController};
 use crate::signal::{sampled_signal, PySignal};
 use faer::Mat;
 use modal_core::design::DynController;
@@ -78,9 +78,20 @@ pub fn lsim<'py>(
 /// How `simulate` closes the loop (owned, so the run can leave the GIL).
 enum Loop {
     Open,
-    TrueState { modes: Vec<u32>, k: Mat<f64> },
-    Observer { modes: Vec<u32>, k: Mat<f64>, l: Mat<f64> },
-    Sampled { ctrl: DynController, ts: f64 },
+    TrueState {
+        modes: Vec<u32>,
+        k: Mat<f64>,
+    },
+    Observer {
+        modes: Vec<u32>,
+        k: Mat<f64>,
+        observer_modes: Vec<u32>,
+        l: Mat<f64>,
+    },
+    Sampled {
+        ctrl: DynController,
+        ts: f64,
+    },
 }
 
 /// The integrator of a solver name.
@@ -177,18 +188,10 @@ pub fn simulate<'py>(
                 let (k, modes) = design_gain(c, "controller")?;
                 match &observer {
                     None => Loop::TrueState { modes, k },
-                    Some(o) if o.inner.modes != modes => {
-                        return Err(input_error(
-                            py,
-                            format!(
-                                "observer: its modes {:?} differ from the controller's {:?}",
-                                o.inner.modes, modes
-                            ),
-                        ))
-                    }
                     Some(o) => Loop::Observer {
                         modes,
                         k,
+                        observer_modes: o.inner.modes.clone(),
                         l: o.inner.l.clone(),
                     },
                 }
@@ -204,7 +207,17 @@ pub fn simulate<'py>(
             let controller = match &mut lp {
                 Loop::Open => Controller::Open,
                 Loop::TrueState { modes, k } => Controller::StateFeedback { modes, k },
-                Loop::Observer { modes, k, l } => Controller::Observer { modes, k, l },
+                Loop::Observer {
+                    modes,
+                    k,
+                    observer_modes,
+                    l,
+                } => Controller::Observer {
+                    modes,
+                    k,
+                    observer_modes,
+                    l,
+                },
                 Loop::Sampled { ctrl, ts } => Controller::Sampled {
                     controller: ctrl,
                     sample_time_s: *ts,
@@ -229,7 +242,7 @@ pub fn simulate<'py>(
             }
             .run(p)
         })
-        .map_err(|e| sim_error(py, e))?;
+        .map_err(|e| core_error(py, &e))?;
     let nr = rec.t.len();
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_vec(py, rec.t))?;

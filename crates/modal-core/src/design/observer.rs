@@ -64,23 +64,3 @@ pub fn luenberger_at(plant: &ModalPlant, poles: &[c64], options: &PlaceOptions) 
         achieved_poles: res.achieved_poles,
     })
 }
-
-/// A gain `k` (n_actuators, 2 m_c) over the controlled modes `controlled`
-/// spread onto the state of an observer on `state_modes` (which must hold
-/// every controlled mode): zeros on the observed but uncontrolled modes.
-/// `None` when a controlled mode is not observed or `k` has the wrong width.
-pub fn widen_gain(k: &Mat<f64>, controlled: &[u32], state_modes: &[u32]) -> Option<Mat<f64>> {
-    let (mc, mo) = (controlled.len(), state_modes.len());
-    if k.ncols() != 2 * mc {
-        return None;
-    }
-    let mut out = Mat::zeros(k.nrows(), 2 * mo);
-    for (jc, m) in controlled.iter().enumerate() {
-        let jo = state_modes.iter().position(|x| x == m)?;
-        for i in 0..k.nrows() {
-            out[(i, jo)] = k[(i, jc)];
-            out[(i, mo + jo)] = k[(i, mc + jc)];
-        }
-    }
-    Some(out)
-}

@@ -50,7 +50,7 @@ use super::prefilter::PrefilteredController;
 use super::signals::{Noise, Signal};
 use super::SimError;
 use crate::error::{ArgName, ArgumentError};
-use crate::plant::ModalPlant;
+use crate::plant::{widen_gain, ModalPlant};
 use crate::runtime::ControllerStep;
 use faer::Mat;
 
@@ -104,13 +104,16 @@ pub enum Controller<'a> {
         /// (n_u, 2 m) gain on [eta; eta'] of `modes`.
         k: &'a Mat<f64>,
     },
-    /// u = -K x_hat with a continuous Luenberger observer on `modes`,
-    /// integrated with the plant.
+    /// u = -K x_hat with a continuous observer on `observer_modes` (which
+    /// hold every controlled mode), integrated with the plant; K acts on
+    /// the estimates of the controlled modes only.
     Observer {
-        /// Observer modes (mode numbers).
+        /// Controlled modes (mode numbers).
         modes: &'a [u32],
-        /// (n_u, 2 m_o) gain.
+        /// (n_u, 2 m) gain on [eta; eta'] of `modes`.
         k: &'a Mat<f64>,
+        /// Observer modes (mode numbers), a superset of `modes`.
+        observer_modes: &'a [u32],
         /// (2 m_o, n_y) observer gain.
         l: &'a Mat<f64>,
     },
@@ -222,10 +225,37 @@ impl<'a> RunRequest<'a> {
             x_hat0: self.x_hat0,
         };
         let mut keep = Keep::new(self.keep_states, options.n_steps.div_ceil(options.decimation));
+        let widened;
         let control = match self.controller {
             Controller::Open => Control::Open,
             Controller::StateFeedback { modes, k } => Control::StateFeedback { modes, k },
-            Controller::Observer { modes, k, l } => Control::Observer { modes, k, l },
+            Controller::Observer {
+                modes,
+                k,
+                observer_modes,
+                l,
+            } => {
+                let k = if modes == observer_modes {
+                    k
+                } else {
+                    if let Some(m) = modes.iter().find(|m| !observer_modes.contains(m)) {
+                        return Err(unsupported(
+                            "observer",
+                            &format!(
+                                "its modes {observer_modes:?} must include every controlled mode; mode {m} is missing"
+                            ),
+                        ));
+                    }
+                    let shape = ArgumentError::shape("k", (k.nrows(), 2 * modes.len()), (k.nrows(), k.ncols()));
+                    widened = widen_gain(k, modes, observer_modes).ok_or(shape)?;
+                    &widened
+                };
+                Control::Observer {
+                    modes: observer_modes,
+                    k,
+                    l,
+                }
+            }
             Controller::Sampled {
                 controller,
                 sample_time_s,
