@@ -115,6 +115,34 @@ impl ArgumentError {
         Self::NotSymmetric { arg: arg.into() }
     }
 
+    /// `name` is none of the names `known` of `arg`; the message lists
+    /// them: `"a", "b" or "c"`.
+    pub fn unknown_name(arg: impl Into<ArgName>, name: &str, known: &[&str]) -> Self {
+        let quoted: Vec<String> = known.iter().map(|k| format!("{k:?}")).collect();
+        let expected = match quoted.split_last() {
+            Some((last, [])) => last.clone(),
+            Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+            None => "no name".into(),
+        };
+        Self::UnknownName {
+            arg: arg.into(),
+            name: name.to_string(),
+            expected,
+        }
+    }
+
+    /// The same error about `arg`: a front end names the argument as its
+    /// user wrote it (a `FromStr` impl can only say `"method"`).
+    pub fn with_arg(mut self, name: impl Into<ArgName>) -> Self {
+        let (Self::Shape { arg, .. }
+        | Self::NonFinite { arg }
+        | Self::NotSymmetric { arg }
+        | Self::OutOfRange { arg, .. }
+        | Self::UnknownName { arg, .. }) = &mut self;
+        *arg = name.into();
+        self
+    }
+
     /// The argument's name.
     pub fn arg(&self) -> &str {
         match self {
@@ -130,5 +158,67 @@ impl ArgumentError {
 impl Classify for ArgumentError {
     fn kind(&self) -> ErrorKind {
         ErrorKind::Input
+    }
+}
+
+/// `FromStr` and `Display` of a name enum (unit variants): each variant's
+/// canonical name, shown by `Display` and listed in the error, then its
+/// aliases. Parsing ignores case and surrounding space and reads `_` as
+/// `-`, so aliases are written in lower case with `-`. An unknown name is
+/// an [`ArgumentError::UnknownName`] about `$arg` (front ends re-name it
+/// with [`ArgumentError::with_arg`]). The type also gets `NAMES`, the
+/// canonical names, and `as_str()`, its canonical name.
+macro_rules! name_enum {
+    ($ty:ident, $arg:literal, { $($var:ident => $name:literal $(| $alias:literal)*),+ $(,)? }) => {
+        impl $ty {
+            /// The canonical names, as `Display` writes them.
+            pub const NAMES: &'static [&'static str] = &[$($name),+];
+
+            /// The canonical name.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $($ty::$var => $name,)+
+                }
+            }
+        }
+
+        impl core::str::FromStr for $ty {
+            type Err = $crate::error::ArgumentError;
+
+            fn from_str(s: &str) -> Result<Self, Self::Err> {
+                match s.trim().to_ascii_lowercase().replace('_', "-").as_str() {
+                    $($name $(| $alias)* => Ok($ty::$var),)+
+                    _ => Err($crate::error::ArgumentError::unknown_name($arg, s, Self::NAMES)),
+                }
+            }
+        }
+
+        impl core::fmt::Display for $ty {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+    };
+}
+pub(crate) use name_enum;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_names_list_the_known_ones_and_take_the_front_end_name() {
+        let e = ArgumentError::unknown_name("method", "foo", &["saturate", "qp"]);
+        assert_eq!(
+            e.to_string(),
+            "`method`: unknown \"foo\", expected \"saturate\" or \"qp\""
+        );
+        let e = e.with_arg("control.allocation");
+        assert_eq!(e.arg(), "control.allocation");
+        let e = ArgumentError::unknown_name("law", "x", &["a", "b", "c"]);
+        assert!(e.to_string().ends_with("expected \"a\", \"b\" or \"c\""), "{e}");
+        assert!(ArgumentError::unknown_name("law", "x", &["a"])
+            .to_string()
+            .ends_with("expected \"a\""));
     }
 }

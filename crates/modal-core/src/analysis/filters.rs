@@ -16,6 +16,7 @@
 //! [1, 2, 1] (low-pass), [1, 1, 0] (first order) and [1, 0, -1] (band-pass).
 
 use super::closed_loop::{ClosedLoop, ClosedLoopError};
+use crate::error::name_enum;
 use crate::plant::ModalPlant;
 use core::f64::consts::PI;
 use faer::{c64, Mat};
@@ -79,6 +80,20 @@ pub enum Band {
         high_hz: f64,
     },
 }
+
+/// The name of a [`Band`]: "lowpass" or "bandpass" (scipy's `btype`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BandKind {
+    /// [`Band::LowPass`].
+    LowPass,
+    /// [`Band::BandPass`].
+    BandPass,
+}
+
+name_enum!(BandKind, "btype", {
+    LowPass => "lowpass",
+    BandPass => "bandpass",
+});
 
 /// A Butterworth filter: order (low-pass: N poles; band-pass: 2N poles) and
 /// band.

@@ -20,6 +20,7 @@
 //! so a 1e6 N limit next to a 0.02 N one does not spoil the scaling.
 
 use super::discrete::DiscreteDesign;
+use crate::error::name_enum;
 use crate::runtime::{step_slices, ControllerStep};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT};
@@ -33,6 +34,12 @@ pub enum AllocationMethod {
     /// F = clamp(B_L^+ f, -F_max, F_max).
     PseudoInverseSaturation,
 }
+
+// "saturate" (also "saturation") and "qp".
+name_enum!(AllocationMethod, "method", {
+    PseudoInverseSaturation => "saturate" | "saturation",
+    ConstrainedQp => "qp",
+});
 
 /// What is wrong with an allocation.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

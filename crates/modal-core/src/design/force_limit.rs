@@ -15,6 +15,7 @@ use super::imsc::{Allocation, ImscDesign, ImscTarget};
 use super::lqr::coupled_lqr;
 use super::DesignError;
 use crate::analysis::closed_loop::{closed_loop, ClosedLoopError};
+use crate::error::name_enum;
 use crate::plant::ModalPlant;
 use crate::sim::{simulate, Control, Sample, Scenario, Signal, SimError, SimOptions, Sink};
 use faer::Mat;
@@ -50,6 +51,48 @@ pub enum DesignFamily {
         /// How to accept an inexact modal allocation.
         allocation: Allocation,
     },
+}
+
+/// The name of a [`DesignFamily`]: "coupled-lqr" (also "lqr"),
+/// "imsc-optimal", "imsc-pole-placement" (also "imsc-damping").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FamilyName {
+    /// [`DesignFamily::Lqr`].
+    Lqr,
+    /// [`DesignFamily::ImscOptimal`].
+    ImscOptimal,
+    /// [`DesignFamily::ImscDamping`].
+    ImscDamping,
+}
+
+name_enum!(FamilyName, "family", {
+    ImscOptimal => "imsc-optimal",
+    Lqr => "coupled-lqr" | "lqr",
+    ImscDamping => "imsc-pole-placement" | "imsc-damping",
+});
+
+impl FamilyName {
+    /// The family searching R in `r_range` = (r_min, r_max) (LQR, IMSC
+    /// optimal) or the damping target in `zeta_range` = (zeta_min,
+    /// zeta_max) (IMSC pole placement).
+    pub fn family(self, r_range: (f64, f64), zeta_range: (f64, f64), allocation: Allocation) -> DesignFamily {
+        match self {
+            FamilyName::Lqr => DesignFamily::Lqr {
+                r_min: r_range.0,
+                r_max: r_range.1,
+            },
+            FamilyName::ImscOptimal => DesignFamily::ImscOptimal {
+                r_min: r_range.0,
+                r_max: r_range.1,
+                allocation,
+            },
+            FamilyName::ImscDamping => DesignFamily::ImscDamping {
+                zeta_min: zeta_range.0,
+                zeta_max: zeta_range.1,
+                allocation,
+            },
+        }
+    }
 }
 
 /// A force-limited design request.

@@ -11,6 +11,7 @@
 //! explicitly ([`Allocation::AllowInexact`]).
 
 use super::DesignError;
+use crate::error::name_enum;
 use crate::plant::ModalPlant;
 use faer::{c64, Mat};
 
@@ -35,6 +36,33 @@ pub enum ImscTarget {
         /// Imaginary part (rad/s), non-negative.
         im: f64,
     },
+}
+
+/// Which frequency a damping target keeps: the front ends' name for
+/// [`ImscTarget::Damping`] and [`ImscTarget::DampingKeepDampedFrequency`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum KeptFrequency {
+    /// The undamped natural frequency ([`ImscTarget::Damping`]).
+    #[default]
+    Natural,
+    /// The damped frequency, thesis eq. 4.13
+    /// ([`ImscTarget::DampingKeepDampedFrequency`]).
+    Damped,
+}
+
+name_enum!(KeptFrequency, "keep", {
+    Natural => "natural",
+    Damped => "damped",
+});
+
+impl KeptFrequency {
+    /// The target of damping ratio `zeta` keeping this frequency.
+    pub fn target(self, zeta: f64) -> ImscTarget {
+        match self {
+            KeptFrequency::Natural => ImscTarget::Damping(zeta),
+            KeptFrequency::Damped => ImscTarget::DampingKeepDampedFrequency(zeta),
+        }
+    }
 }
 
 /// How to treat a modal-to-physical allocation that is not exact.

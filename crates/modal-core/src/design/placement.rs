@@ -27,6 +27,7 @@
 //! t_rj = 0, so its single-location score is -lambda p_j <= 0.
 
 use crate::analysis::gramian::{modal_controllability, modal_observability};
+use crate::error::name_enum;
 use crate::model::{Dof, ModalModel, ModelError};
 use crate::plant::{LoadPattern, ModalPlant, PlantError, PlantSpec, Quantity, Sensor};
 use clarabel::algebra::CscMatrix;
@@ -121,6 +122,12 @@ pub enum Criterion {
     /// Smallest normalised set Gramian over the target modes.
     WorstMode,
 }
+
+// "geomean" (also "geometric_mean") and "worst" (also "worst_mode").
+name_enum!(Criterion, "criterion", {
+    GeometricMean => "geomean" | "geometric-mean",
+    WorstMode => "worst" | "worst-mode",
+});
 
 /// A candidate location (user node id, DOF).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -106,12 +106,10 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
                 show(fields[0].as_bytes()),
             )
         })?;
-        let dof: Dof = fields
-            .get(1)
-            .copied()
-            .unwrap_or("")
+        let label = fields.get(1).copied().unwrap_or("");
+        let dof: Dof = label
             .parse()
-            .map_err(|e: crate::model::ParseDofError| perr(no, "a DOF label x y z rx ry rz", e.0))?;
+            .map_err(|_| perr(no, "a DOF label x y z rx ry rz", label))?;
         let v = values(&fields, m, no, &format!("the row of node {node}, DOF {dof}"))?;
         let i = *node_index.entry(node).or_insert_with(|| {
             node_ids.push(node);

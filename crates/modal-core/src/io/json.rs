@@ -80,7 +80,10 @@ pub fn read_json<R: Read>(reader: R) -> Result<(ModalModel, ReadReport), IoError
     let dofs = j
         .dofs
         .iter()
-        .map(|s| s.parse::<Dof>().map_err(|e| aerr("dofs", "labels x y z rx ry rz", e.0)))
+        .map(|s| {
+            s.parse::<Dof>()
+                .map_err(|_| aerr("dofs", "labels x y z rx ry rz", s.as_str()))
+        })
         .collect::<Result<Vec<Dof>, _>>()?;
     let (n, d, m) = (j.node_ids.len(), dofs.len(), j.freqs_hz.len());
     if j.shapes.len() != n {

@@ -359,7 +359,10 @@ pub fn read_npz<R: Read + Seek>(reader: R) -> Result<(ModalModel, ReadReport), I
     let dof_labels = dofs
         .strings("dofs")?
         .iter()
-        .map(|s| s.parse::<Dof>().map_err(|e| aerr("dofs", "labels x y z rx ry rz", e.0)))
+        .map(|s| {
+            s.parse::<Dof>()
+                .map_err(|_| aerr("dofs", "labels x y z rx ry rz", s.as_str()))
+        })
         .collect::<Result<Vec<Dof>, _>>()?;
     shapes.expect_shape("shapes", &[n, dof_labels.len(), m])?;
     let coordinates = match coords {

@@ -1,7 +1,6 @@
 //! Degree-of-freedom labels at a node.
 
-use core::fmt;
-use core::str::FromStr;
+use crate::error::name_enum;
 
 /// One nodal degree of freedom: a translation (m) along, or a rotation (rad)
 /// about, a global axis.
@@ -25,18 +24,6 @@ impl Dof {
     /// All six labels in the conventional order x, y, z, rx, ry, rz.
     pub const ALL: [Dof; 6] = [Dof::X, Dof::Y, Dof::Z, Dof::Rx, Dof::Ry, Dof::Rz];
 
-    /// Lower-case label: `"x"`, `"y"`, `"z"`, `"rx"`, `"ry"`, `"rz"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Dof::X => "x",
-            Dof::Y => "y",
-            Dof::Z => "z",
-            Dof::Rx => "rx",
-            Dof::Ry => "ry",
-            Dof::Rz => "rz",
-        }
-    }
-
     /// True for rotations (rx, ry, rz).
     pub fn is_rotation(self) -> bool {
         matches!(self, Dof::Rx | Dof::Ry | Dof::Rz)
@@ -48,41 +35,16 @@ impl Dof {
     }
 }
 
-impl fmt::Display for Dof {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-/// A label that is not one of x, y, z, rx, ry, rz.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ParseDofError(pub String);
-
-impl fmt::Display for ParseDofError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "unknown DOF label {:?}: expected one of x, y, z, rx, ry, rz", self.0)
-    }
-}
-
-impl core::error::Error for ParseDofError {}
-
-impl FromStr for Dof {
-    type Err = ParseDofError;
-
-    /// Accepts `x y z rx ry rz` in any case, and the FE names `tx ty tz`
-    /// and `t1 t2 t3 r1 r2 r3`.
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "x" | "tx" | "t1" => Ok(Dof::X),
-            "y" | "ty" | "t2" => Ok(Dof::Y),
-            "z" | "tz" | "t3" => Ok(Dof::Z),
-            "rx" | "r1" => Ok(Dof::Rx),
-            "ry" | "r2" => Ok(Dof::Ry),
-            "rz" | "r3" => Ok(Dof::Rz),
-            _ => Err(ParseDofError(s.to_string())),
-        }
-    }
-}
+// `as_str` gives the lower-case label ("x" .. "rz"); parsing accepts any
+// case and the FE names `tx ty tz` and `t1 t2 t3 r1 r2 r3`.
+name_enum!(Dof, "dof", {
+    X => "x" | "tx" | "t1",
+    Y => "y" | "ty" | "t2",
+    Z => "z" | "tz" | "t3",
+    Rx => "rx" | "r1",
+    Ry => "ry" | "r2",
+    Rz => "rz" | "r3",
+});
 
 #[cfg(test)]
 mod tests {
@@ -96,7 +58,12 @@ mod tests {
         }
         assert_eq!("T2".parse::<Dof>().unwrap(), Dof::Y);
         assert_eq!("r3".parse::<Dof>().unwrap(), Dof::Rz);
-        assert!("w".parse::<Dof>().is_err());
+        let e = "w".parse::<Dof>().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "`dof`: unknown \"w\", expected \"x\", \"y\", \"z\", \"rx\", \"ry\" or \"rz\""
+        );
+        assert_eq!(Dof::Ry.to_string(), "ry");
         assert_eq!(Dof::Rz.component(), 5);
         assert!(Dof::Ry.is_rotation() && !Dof::Z.is_rotation());
     }

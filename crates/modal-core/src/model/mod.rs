@@ -22,7 +22,7 @@
 mod dof;
 mod error;
 
-pub use dof::{Dof, ParseDofError};
+pub use dof::Dof;
 pub use error::ModelError;
 
 use std::collections::HashMap;

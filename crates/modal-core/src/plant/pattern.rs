@@ -1,5 +1,6 @@
 //! Actuators, disturbances and sensors: weighted sets of (node, DOF).
 
+use crate::error::name_enum;
 use crate::model::Dof;
 
 /// One weighted entry of a pattern: `weight` at (node id, DOF).
@@ -72,31 +73,13 @@ pub enum Quantity {
     Acceleration,
 }
 
-impl Quantity {
-    /// Lower-case name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Quantity::Displacement => "displacement",
-            Quantity::Velocity => "velocity",
-            Quantity::Acceleration => "acceleration",
-        }
-    }
-}
-
-impl core::str::FromStr for Quantity {
-    type Err = String;
-    /// `displacement`/`disp`, `velocity`/`vel`, `acceleration`/`acc`.
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "displacement" | "disp" | "d" => Ok(Quantity::Displacement),
-            "velocity" | "vel" | "v" => Ok(Quantity::Velocity),
-            "acceleration" | "acc" | "a" => Ok(Quantity::Acceleration),
-            _ => Err(format!(
-                "unknown sensor quantity {s:?}: expected displacement, velocity or acceleration"
-            )),
-        }
-    }
-}
+// `as_str` gives the lower-case name; parsing also accepts `disp`/`d`,
+// `vel`/`v`, `acc`/`a`.
+name_enum!(Quantity, "quantity", {
+    Displacement => "displacement" | "disp" | "d",
+    Velocity => "velocity" | "vel" | "v",
+    Acceleration => "acceleration" | "acc" | "a",
+});
 
 /// A sensor: output = gain * (quantity of the weighted sum of its entries).
 #[derive(Clone, Debug, PartialEq)]

@@ -2,6 +2,8 @@
 //! ode1-ode8 as Butcher tableaux, run by one generic stepper with an
 //! explicit workspace (no allocation per step).
 
+use crate::error::name_enum;
+
 /// A Butcher tableau of an explicit Runge-Kutta method with `s` stages.
 #[derive(Debug)]
 pub struct Tableau {
@@ -71,20 +73,22 @@ impl Method {
         self.tableau().order
     }
 
-    /// The method of a Simulink name ("ode1" .. "ode5", "ode8") or a common
-    /// alias ("euler", "heun", "bs3", "rk4", "dp5", "dp8"); `None` otherwise.
+    /// The method of a name (see its `FromStr`); `None` for an unknown one.
     pub fn from_name(name: &str) -> Option<Method> {
-        match name.to_ascii_lowercase().as_str() {
-            "ode1" | "euler" => Some(Method::Euler),
-            "ode2" | "heun" => Some(Method::Heun),
-            "ode3" | "bs3" | "bogacki-shampine" => Some(Method::BogackiShampine),
-            "ode4" | "rk4" => Some(Method::Rk4),
-            "ode5" | "dp5" | "dormand-prince" => Some(Method::DormandPrince5),
-            "ode8" | "dp8" => Some(Method::DormandPrince8),
-            _ => None,
-        }
+        name.parse().ok()
     }
 }
+
+// The Simulink names ("ode1" .. "ode5", "ode8"), and the aliases "euler",
+// "heun", "bs3", "rk4", "dp5", "dp8".
+name_enum!(Method, "method", {
+    Euler => "ode1" | "euler",
+    Heun => "ode2" | "heun",
+    BogackiShampine => "ode3" | "bs3" | "bogacki-shampine",
+    Rk4 => "ode4" | "rk4",
+    DormandPrince5 => "ode5" | "dp5" | "dormand-prince",
+    DormandPrince8 => "ode8" | "dp8",
+});
 
 static EULER: Tableau = Tableau {
     name: "ode1",

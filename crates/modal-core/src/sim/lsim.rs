@@ -6,6 +6,7 @@
 use super::discretize::{foh, zoh};
 use super::integrators::{Method, OdeSystem, RungeKutta};
 use super::SimError;
+use crate::error::ArgumentError;
 use faer::{Mat, MatRef};
 
 /// How to integrate.
@@ -20,12 +21,35 @@ pub enum LsimMethod {
 }
 
 impl LsimMethod {
-    /// "ode1".."ode8" (and aliases, see [`Method::from_name`]), "zoh", "foh".
+    /// The method of a name (see its `FromStr`); `None` for an unknown one.
     pub fn from_name(name: &str) -> Option<Self> {
-        match name.to_ascii_lowercase().as_str() {
-            "zoh" => Some(LsimMethod::Zoh),
-            "foh" => Some(LsimMethod::Foh),
-            other => Method::from_name(other).map(LsimMethod::RungeKutta),
+        name.parse().ok()
+    }
+}
+
+impl core::str::FromStr for LsimMethod {
+    type Err = ArgumentError;
+
+    /// "zoh", "foh", or a [`Method`] name ("ode1" .. "ode8" and aliases).
+    fn from_str(s: &str) -> Result<Self, ArgumentError> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "zoh" => Ok(LsimMethod::Zoh),
+            "foh" => Ok(LsimMethod::Foh),
+            _ => s.parse().map(LsimMethod::RungeKutta).map_err(|_| {
+                let names: Vec<&str> = Method::NAMES.iter().copied().chain(["zoh", "foh"]).collect();
+                ArgumentError::unknown_name("method", s, &names)
+            }),
+        }
+    }
+}
+
+impl core::fmt::Display for LsimMethod {
+    /// The canonical name: "ode4", "zoh", "foh".
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LsimMethod::RungeKutta(m) => m.fmt(f),
+            LsimMethod::Zoh => f.write_str("zoh"),
+            LsimMethod::Foh => f.write_str("foh"),
         }
     }
 }
@@ -215,10 +239,13 @@ mod tests {
         for (k, &tk) in t.iter().enumerate() {
             assert!((y[(k, 0)] - exact(tk)).abs() < 1e-13, "t = {tk}");
         }
-        let rk4 = LsimMethod::from_name("rk4").unwrap();
+        let rk4: LsimMethod = "rk4".parse().unwrap();
+        assert_eq!(rk4.to_string(), "ode4");
+        assert_eq!("ZOH".parse::<LsimMethod>().unwrap(), LsimMethod::Zoh);
         let (y4, _) = lsim(sys, u.as_ref(), &t, None, rk4).unwrap();
         assert!((y4[(100, 0)] - exact(5.0)).abs() < 1e-7);
-        assert!(LsimMethod::from_name("ode6").is_none());
+        let e = "ode6".parse::<LsimMethod>().unwrap_err();
+        assert!(e.to_string().ends_with("\"ode8\", \"zoh\" or \"foh\""), "{e}");
         let bad = lsim(sys, u.as_ref(), &t[..50], None, LsimMethod::Zoh);
         assert!(matches!(bad, Err(SimError::Shape { what: "U", .. })));
     }

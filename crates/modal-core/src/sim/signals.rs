@@ -5,6 +5,7 @@
 //! a counter-based generator (SplitMix64 of seed and sample index) instead of
 //! a sequential state for the same reason.
 
+use crate::error::name_enum;
 use core::f64::consts::PI;
 
 pub use crate::linalg::random::{mix64, normal, SplitMix64};
@@ -17,6 +18,11 @@ pub enum ChirpKind {
     /// Frequency f0 (f1 / f0)^(t / t1) (exponential sweep).
     Logarithmic,
 }
+
+name_enum!(ChirpKind, "kind", {
+    Linear => "linear",
+    Logarithmic => "log" | "logarithmic",
+});
 
 /// A scalar input signal u(t). Zero before its start time `t0` (s).
 #[derive(Clone, Debug, PartialEq)]

@@ -11,6 +11,7 @@
 //! element.
 
 use super::beam::{Beam, StructureError};
+use crate::error::{name_enum, ArgumentError};
 use crate::linalg::gen_sym_eigen::gen_sym_eigen;
 use crate::model::{Dof, ModalData, ModalModel};
 use faer::Mat;
@@ -37,6 +38,43 @@ pub enum EndCondition {
     Clamped,
     /// Nothing fixed.
     Free,
+}
+
+name_enum!(EndCondition, "end", {
+    Pinned => "pinned",
+    Clamped => "clamped",
+    Free => "free",
+});
+
+impl BeamTheory {
+    /// The canonical names, as `Display` writes them.
+    pub const NAMES: &'static [&'static str] = &["timoshenko", "euler-bernoulli"];
+}
+
+impl core::str::FromStr for BeamTheory {
+    type Err = ArgumentError;
+
+    /// "timoshenko" (with kappa = 5/6, a rectangle's; set `shear_factor`
+    /// for another) or "euler-bernoulli" (any case, `_` for `-`).
+    fn from_str(s: &str) -> Result<Self, ArgumentError> {
+        match s.trim().to_ascii_lowercase().replace('_', "-").as_str() {
+            "timoshenko" => Ok(BeamTheory::Timoshenko {
+                shear_factor: 5.0 / 6.0,
+            }),
+            "euler-bernoulli" => Ok(BeamTheory::EulerBernoulli),
+            _ => Err(ArgumentError::unknown_name("theory", s, Self::NAMES)),
+        }
+    }
+}
+
+impl core::fmt::Display for BeamTheory {
+    /// The name ("timoshenko", "euler-bernoulli"), not the shear factor.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            BeamTheory::Timoshenko { .. } => "timoshenko",
+            BeamTheory::EulerBernoulli => "euler-bernoulli",
+        })
+    }
 }
 
 impl EndCondition {

@@ -60,7 +60,9 @@ pub use loops::{LoopAt, LoopController, PlantParameters};
 pub use margins::{DiskMargin, GainMargin, Margins, SampledMargins, ShiftMargin, SAMPLED_DELAY_SEARCH};
 pub use montecarlo::{MonteCarlo, Percentiles, Sample, WorstCase};
 pub use sampled::SampledController;
-pub use uncertainty::{sample_seed, Distribution, Param, Perturbation, Uncertainty, UncertaintyError};
+pub use uncertainty::{
+    sample_seed, Distribution, DistributionKind, Param, Perturbation, Uncertainty, UncertaintyError,
+};
 
 use crate::plant::ModalPlant;
 use faer::Mat;

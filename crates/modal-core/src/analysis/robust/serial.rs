@@ -3,7 +3,7 @@
 //! for spreading samples over processes or machines.
 
 use super::loops::{Kind, LoopController, PlantParameters};
-use super::uncertainty::{Distribution, Param, Uncertainty};
+use super::uncertainty::{Distribution, DistributionKind, Param, Uncertainty};
 use super::{RobustError, RobustOptions, RobustProblem, SampledController};
 use crate::plant::Quantity;
 use faer::{c64, Mat};
@@ -21,10 +21,11 @@ fn mat(m: &Mat<f64>) -> Value {
 }
 
 fn param(p: &Param) -> Value {
+    let kind = p.distribution.kind().as_str();
     match p.distribution {
-        Distribution::Uniform => json!({"bound": p.bound.to_bits(), "distribution": "uniform"}),
+        Distribution::Uniform => json!({"bound": p.bound.to_bits(), "distribution": kind}),
         Distribution::Normal { sigma } => {
-            json!({"bound": p.bound.to_bits(), "distribution": "normal", "sigma": sigma.to_bits()})
+            json!({"bound": p.bound.to_bits(), "distribution": kind, "sigma": sigma.to_bits()})
         }
     }
 }
@@ -82,7 +83,12 @@ impl RobustProblem {
             .as_array()
             .ok_or_else(|| RobustError::Data("quantities".into()))?
             .iter()
-            .map(|q| q.as_str().unwrap_or("").parse::<Quantity>().map_err(RobustError::Data))
+            .map(|q| {
+                q.as_str()
+                    .unwrap_or("")
+                    .parse::<Quantity>()
+                    .map_err(|e| RobustError::Data(e.to_string()))
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let nominal = PlantParameters {
             mode_numbers: r.u32s(&p["mode_numbers"])?,
@@ -218,12 +224,13 @@ impl Reader {
     }
     fn param(&self, v: &Value) -> Result<Param, RobustError> {
         let bound = self.float(&v["bound"])?;
-        let distribution = match v["distribution"].as_str() {
-            Some("uniform") => Distribution::Uniform,
-            Some("normal") => Distribution::Normal {
+        let kind = v["distribution"].as_str().and_then(|d| d.parse().ok());
+        let distribution = match kind {
+            Some(DistributionKind::Uniform) => Distribution::Uniform,
+            Some(DistributionKind::Normal) => Distribution::Normal {
                 sigma: self.float(&v["sigma"])?,
             },
-            _ => return Err(RobustError::Data("distribution".into())),
+            None => return Err(RobustError::Data("distribution".into())),
         };
         Ok(Param { bound, distribution })
     }

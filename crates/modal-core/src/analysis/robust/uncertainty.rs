@@ -19,6 +19,7 @@
 //! values in the table's order. The same (seed, index) gives the same
 //! perturbation whatever the thread count or the split over processes.
 
+use crate::error::name_enum;
 use crate::linalg::random::{mix64, SplitMix64};
 
 /// How one kind of error is distributed within its bound.
@@ -32,6 +33,31 @@ pub enum Distribution {
         /// Standard deviation (same unit as the bound).
         sigma: f64,
     },
+}
+
+/// The name of a [`Distribution`], as the front ends write it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DistributionKind {
+    /// [`Distribution::Uniform`].
+    #[default]
+    Uniform,
+    /// [`Distribution::Normal`] (needs a sigma).
+    Normal,
+}
+
+name_enum!(DistributionKind, "distribution", {
+    Uniform => "uniform",
+    Normal => "normal",
+});
+
+impl Distribution {
+    /// Its name.
+    pub fn kind(&self) -> DistributionKind {
+        match self {
+            Distribution::Uniform => DistributionKind::Uniform,
+            Distribution::Normal { .. } => DistributionKind::Normal,
+        }
+    }
 }
 
 /// One kind of error: its bound and its distribution.
