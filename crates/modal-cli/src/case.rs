@@ -9,16 +9,23 @@
 //! built-in examples (`modalspace examples`) are complete case files.
 
 use crate::error::CliError;
-use modal_core::analysis::filters::{Butterworth, FilterError};
+use modal_core::analysis::filters::{BandKind, Butterworth, FilterError};
+use modal_core::analysis::robust::DistributionKind;
+use modal_core::design::allocation::AllocationMethod;
+use modal_core::design::force_limit::FamilyName;
+use modal_core::design::imsc::KeptFrequency;
+use modal_core::error::ArgumentError;
 use modal_core::model::{Dof, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PatternEntry, PlantSpec, Quantity, Sensor};
-use modal_core::sim::{ChirpKind, Signal};
+use modal_core::sim::{ChirpKind, Method, Signal};
 use modal_core::structures::{
     simply_supported_beam, AnalyticBeamOptions, Beam, BeamTheory, EndCondition, FeBeam, Material, RectangularSection,
 };
-use serde::Deserialize;
+use serde::{Deserialize, Deserializer};
 use std::collections::HashMap;
+use std::ops::Range;
 use std::path::Path;
+use std::str::FromStr;
 
 /// A whole case file.
 #[derive(Debug, Deserialize)]
@@ -76,9 +83,9 @@ pub struct SimulationSection {
     /// Duration (s).
     #[serde(default = "default_duration")]
     pub duration_s: f64,
-    /// Integrator: "ode1" .. "ode5", "ode8".
-    #[serde(default = "default_solver")]
-    pub solver: String,
+    /// Integrator: "ode1" .. "ode5", "ode8" (default "ode4").
+    #[serde(default = "default_solver", deserialize_with = "de_solver")]
+    pub solver: Method,
     /// The runs; none means one 1 N step on the first disturbance.
     #[serde(default)]
     pub runs: Vec<RunSpec>,
@@ -142,9 +149,9 @@ pub enum SignalSpec {
         /// Sweep duration (s); default the simulation duration.
         #[serde(default)]
         sweep_s: Option<f64>,
-        /// "linear" or "log".
-        #[serde(default = "default_law")]
-        law: String,
+        /// "linear" (default) or "log".
+        #[serde(default = "default_law", deserialize_with = "de_law")]
+        law: ChirpKind,
     },
     /// Band-limited white noise (seeded, reproducible).
     Noise {
@@ -205,8 +212,7 @@ impl Default for OutputSection {
 
 /// One kind of model error: a bound (uniform on [-bound, bound]) or a
 /// table with a distribution.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(untagged)]
+#[derive(Clone, Debug)]
 pub enum ErrorSpec {
     /// Uniform on [-bound, bound].
     Bound(f64),
@@ -222,11 +228,35 @@ pub struct ErrorTable {
     #[serde(default)]
     pub bound: Option<f64>,
     /// "uniform" (default) or "normal".
-    #[serde(default)]
-    pub distribution: Option<String>,
+    #[serde(default, deserialize_with = "de_distribution")]
+    pub distribution: DistributionKind,
     /// Standard deviation of a normal distribution.
     #[serde(default)]
     pub sigma: Option<f64>,
+}
+
+impl<'de> Deserialize<'de> for ErrorSpec {
+    /// A number or a table, the table read in place (not buffered as an
+    /// untagged enum would), so its errors keep their line and key.
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = ErrorSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a bound or a table { bound, distribution, sigma }")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<ErrorSpec, E> {
+                Ok(ErrorSpec::Bound(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<ErrorSpec, E> {
+                Ok(ErrorSpec::Bound(v as f64))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<ErrorSpec, A::Error> {
+                ErrorTable::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(ErrorSpec::Table)
+            }
+        }
+        d.deserialize_any(Visit)
+    }
 }
 
 /// `[robustness]`: how far the structure may be from the model, and the
@@ -282,7 +312,8 @@ pub struct RobustnessSection {
 pub struct ModelSection {
     /// "beam" (analytic simply supported), "fe-beam", "bracket" (the built-in
     /// CalculiX bracket) or "file".
-    pub source: String,
+    #[serde(deserialize_with = "de_source")]
+    pub source: ModelSource,
     /// Model file (UFF, Nastran .pch/.f06, CalculiX .frd, NPZ, JSON, CSV),
     /// relative to the case file (`source = "file"`).
     #[serde(default)]
@@ -314,18 +345,18 @@ pub struct ModelSection {
     /// FE beam: number of elements (nodes 1..n+1).
     #[serde(default)]
     pub n_elements: Option<usize>,
-    /// FE beam: "timoshenko" or "euler-bernoulli".
-    #[serde(default)]
-    pub theory: Option<String>,
+    /// FE beam: "timoshenko" (default) or "euler-bernoulli".
+    #[serde(default, deserialize_with = "de_theory")]
+    pub theory: Option<BeamTheory>,
     /// FE beam: shear correction factor (Timoshenko).
     #[serde(default)]
     pub shear_factor: Option<f64>,
-    /// FE beam: support at node 1: "pinned", "clamped", "free".
-    #[serde(default)]
-    pub left: Option<String>,
+    /// FE beam: support at node 1: "pinned" (default), "clamped", "free".
+    #[serde(default, deserialize_with = "de_left")]
+    pub left: Option<EndCondition>,
     /// FE beam: support at the last node.
-    #[serde(default)]
-    pub right: Option<String>,
+    #[serde(default, deserialize_with = "de_right")]
+    pub right: Option<EndCondition>,
     /// Number of modes computed (beams) or kept (files, lowest first).
     #[serde(default)]
     pub n_modes: Option<usize>,
@@ -334,9 +365,44 @@ pub struct ModelSection {
     pub damping: Option<OneOrMany>,
 }
 
-/// The keys of [model] each source accepts (besides `source`).
-const MODEL_KEYS: &[(&str, &[&str])] = &[
+/// Where the model comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelSource {
+    /// The analytic simply supported beam.
+    Beam,
+    /// The finite-element beam.
+    FeBeam,
+    /// The built-in CalculiX bracket.
+    Bracket,
+    /// A model file (`path`).
+    File,
+}
+
+impl ModelSource {
+    /// The name and the keys of [model] the source accepts (besides `source`).
+    fn entry(self) -> &'static (ModelSource, &'static str, &'static [&'static str]) {
+        MODEL_KEYS
+            .iter()
+            .find(|e| e.0 == self)
+            .expect("every source has its keys")
+    }
+}
+
+impl FromStr for ModelSource {
+    type Err = ArgumentError;
+
+    fn from_str(s: &str) -> Result<Self, ArgumentError> {
+        MODEL_KEYS.iter().find(|e| e.1 == s).map(|e| e.0).ok_or_else(|| {
+            let names: Vec<&str> = MODEL_KEYS.iter().map(|e| e.1).collect();
+            ArgumentError::unknown_name("source", s, &names)
+        })
+    }
+}
+
+/// Each source, its name and the keys of [model] it accepts (besides `source`).
+const MODEL_KEYS: &[(ModelSource, &str, &[&str])] = &[
     (
+        ModelSource::Beam,
         "beam",
         &[
             "length_m",
@@ -352,6 +418,7 @@ const MODEL_KEYS: &[(&str, &[&str])] = &[
         ],
     ),
     (
+        ModelSource::FeBeam,
         "fe-beam",
         &[
             "length_m",
@@ -369,8 +436,8 @@ const MODEL_KEYS: &[(&str, &[&str])] = &[
             "damping",
         ],
     ),
-    ("bracket", &["n_modes", "damping"]),
-    ("file", &["path", "n_modes", "damping"]),
+    (ModelSource::Bracket, "bracket", &["n_modes", "damping"]),
+    (ModelSource::File, "file", &["path", "n_modes", "damping"]),
 ];
 
 impl ModelSection {
@@ -429,8 +496,8 @@ pub struct PatternSpec {
     #[serde(default)]
     pub node: Option<u64>,
     /// DOF of a point load.
-    #[serde(default)]
-    pub dof: Option<String>,
+    #[serde(default, deserialize_with = "de_dof")]
+    pub dof: Option<Dof>,
     /// Weighted entries [[node, "dof", weight], ...] instead of node/dof.
     #[serde(default)]
     pub entries: Option<Vec<(u64, String, f64)>>,
@@ -451,10 +518,11 @@ pub struct SensorSpec {
     #[serde(default)]
     pub node: Option<u64>,
     /// DOF label.
-    #[serde(default)]
-    pub dof: Option<String>,
+    #[serde(default, deserialize_with = "de_dof")]
+    pub dof: Option<Dof>,
     /// "displacement", "velocity" or "acceleration".
-    pub quantity: String,
+    #[serde(deserialize_with = "de_quantity")]
+    pub quantity: Quantity,
     /// Gain (output per SI unit).
     #[serde(default = "one")]
     pub gain: f64,
@@ -482,8 +550,8 @@ pub struct ControlSection {
     /// controller (Ts = dt_s) whose modal force demand is allocated to the
     /// limited actuators by pseudo-inverse plus saturation and by the
     /// box-constrained QP, reporting both.
-    #[serde(default)]
-    pub allocation: Option<String>,
+    #[serde(default, deserialize_with = "de_allocation")]
+    pub allocation: Option<AllocationMethod>,
 }
 
 /// `[control.prefilter]`: a Butterworth filter on each sensor reading
@@ -492,8 +560,8 @@ pub struct ControlSection {
 #[serde(deny_unknown_fields)]
 pub struct PrefilterSpec {
     /// "lowpass" or "bandpass".
-    #[serde(rename = "type")]
-    pub kind: String,
+    #[serde(rename = "type", deserialize_with = "de_band")]
+    pub kind: BandKind,
     /// Prototype order (band-pass: 2 order poles).
     #[serde(default = "default_prefilter_order")]
     pub order: usize,
@@ -509,12 +577,11 @@ impl PrefilterSpec {
     /// The filter, or (key leaf, message).
     pub fn butterworth(&self) -> Result<Butterworth, (&'static str, String)> {
         let f = self.cutoff_hz.values();
-        let filter = match (self.kind.as_str(), f.as_slice()) {
-            ("lowpass", [fc]) => Butterworth::lowpass(self.order, *fc),
-            ("bandpass", [lo, hi]) => Butterworth::bandpass(self.order, *lo, *hi),
-            ("lowpass", _) => return Err(("cutoff_hz", format!("expected one frequency (Hz), got {f:?}"))),
-            ("bandpass", _) => return Err(("cutoff_hz", format!("expected [low_hz, high_hz], got {f:?}"))),
-            (other, _) => return Err(("type", format!("expected \"lowpass\" or \"bandpass\", got {other:?}"))),
+        let filter = match (self.kind, f.as_slice()) {
+            (BandKind::LowPass, [fc]) => Butterworth::lowpass(self.order, *fc),
+            (BandKind::BandPass, [lo, hi]) => Butterworth::bandpass(self.order, *lo, *hi),
+            (BandKind::LowPass, _) => return Err(("cutoff_hz", format!("expected one frequency (Hz), got {f:?}"))),
+            (BandKind::BandPass, _) => return Err(("cutoff_hz", format!("expected [low_hz, high_hz], got {f:?}"))),
         };
         filter.validate(None).map_err(|e| {
             let leaf = if matches!(e, FilterError::Order(_)) {
@@ -543,9 +610,10 @@ pub enum ControllerSpec {
         /// Target damping ratio (one, or one per controlled mode).
         #[serde(default = "default_target")]
         damping: OneOrMany,
-        /// "natural" (keep undamped frequency) or "damped" (thesis eq. 4.13).
-        #[serde(default = "default_keep")]
-        keep: String,
+        /// "natural" (default: keep the undamped frequency) or "damped"
+        /// (thesis eq. 4.13).
+        #[serde(default, deserialize_with = "de_keep")]
+        keep: KeptFrequency,
     },
     /// IMSC steady-state optimal (Meirovitch).
     ImscOptimal {
@@ -571,7 +639,8 @@ pub enum ControllerSpec {
     ForceLimited {
         /// "imsc-optimal", "coupled-lqr" (search R in [r_min, r_max]) or
         /// "imsc-pole-placement" (search the damping in [damping_min, damping_max]).
-        family: String,
+        #[serde(deserialize_with = "de_family")]
+        family: FamilyName,
         /// Peak force limit per actuator (N).
         limit_n: f64,
         /// The simulation run whose disturbance is used (default: the first).
@@ -639,11 +708,11 @@ fn default_dt() -> f64 {
 fn default_duration() -> f64 {
     0.5
 }
-fn default_solver() -> String {
-    "ode4".into()
+fn default_solver() -> Method {
+    Method::Rk4
 }
-fn default_law() -> String {
-    "linear".into()
+fn default_law() -> ChirpKind {
+    ChirpKind::Linear
 }
 fn default_points() -> usize {
     2000
@@ -663,9 +732,6 @@ fn one_many() -> OneOrMany {
 fn default_target() -> OneOrMany {
     OneOrMany::One(std::f64::consts::FRAC_1_SQRT_2)
 }
-fn default_keep() -> String {
-    "natural".into()
-}
 fn default_r() -> OneOrMany {
     OneOrMany::One(1e-3)
 }
@@ -673,46 +739,114 @@ fn default_factor() -> f64 {
     5.0
 }
 
+/// Reads a string `key` as a `T` by its name (`FromStr`): an unknown name
+/// is an error at the value's span naming `key` and the known names,
+/// located by [`Case::parse`].
+fn by_name<'de, D: Deserializer<'de>, T: FromStr<Err = ArgumentError>>(d: D, key: &'static str) -> Result<T, D::Error> {
+    let s = String::deserialize(d)?;
+    s.parse()
+        .map_err(|e: ArgumentError| serde::de::Error::custom(e.with_arg(key)))
+}
+
+/// The `deserialize_with` functions of the named fields: `fn(d) -> R`
+/// reading `key` as `T` ([`by_name`]), `R` being `T` or `Option<T>`.
+macro_rules! named_fields {
+    ($($f:ident($key:literal) -> $r:ty as $t:ty;)*) => {$(
+        fn $f<'de, D: Deserializer<'de>>(d: D) -> Result<$r, D::Error> {
+            by_name::<D, $t>(d, $key).map(Into::into)
+        }
+    )*};
+}
+
+named_fields! {
+    de_solver("solver") -> Method as Method;
+    de_law("law") -> ChirpKind as ChirpKind;
+    de_distribution("distribution") -> DistributionKind as DistributionKind;
+    de_source("source") -> ModelSource as ModelSource;
+    de_theory("theory") -> Option<BeamTheory> as BeamTheory;
+    de_left("left") -> Option<EndCondition> as EndCondition;
+    de_right("right") -> Option<EndCondition> as EndCondition;
+    de_dof("dof") -> Option<Dof> as Dof;
+    de_quantity("quantity") -> Quantity as Quantity;
+    de_allocation("allocation") -> Option<AllocationMethod> as AllocationMethod;
+    de_band("type") -> BandKind as BandKind;
+    de_keep("keep") -> KeptFrequency as KeptFrequency;
+    de_family("family") -> FamilyName as FamilyName;
+}
+
 /// 1-based line of byte offset `pos` in `text`.
 fn line_of(text: &str, pos: usize) -> usize {
     text[..pos.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
 }
 
-/// Records in `lines` the line of every key and array element under
-/// `path` in the parsed document: `path.key` at the key's own line (for a
-/// `[table]` or `[[array]]` header, the header naming it), `path[i]` at the
-/// element's line (an `[[array]]` element's header). Inline tables, dotted
-/// keys and arrays nest to any depth.
-fn index_lines(text: &str, path: &str, value: &toml::de::DeValue<'_>, lines: &mut HashMap<String, usize>) {
-    match value {
-        toml::de::DeValue::Table(table) => {
-            for (key, value) in table.iter() {
-                let here = if path.is_empty() {
-                    key.get_ref().to_string()
-                } else {
-                    format!("{path}.{}", key.get_ref())
-                };
-                lines.insert(here.clone(), line_of(text, key.span().start));
-                index_lines(text, &here, value.get_ref(), lines);
+/// Where the keys of a parsed document are: the line of every key and
+/// array element, and the byte span of every value with its key.
+#[derive(Default)]
+struct KeyIndex {
+    /// "model.n_modes", "actuators[1]" .. -> line.
+    lines: HashMap<String, usize>,
+    /// (span of the value, its key).
+    values: Vec<(Range<usize>, String)>,
+}
+
+impl KeyIndex {
+    /// Records `here` (its line at `key_start`) and everything under its
+    /// `value`: `path.key` at the key's own line (for a `[table]` or
+    /// `[[array]]` header, the header naming it), `path[i]` at the
+    /// element's line (an `[[array]]` element's header). Inline tables,
+    /// dotted keys and arrays nest to any depth.
+    fn add(&mut self, text: &str, here: String, key_start: usize, value: &toml::Spanned<toml::de::DeValue<'_>>) {
+        self.lines.insert(here.clone(), line_of(text, key_start));
+        self.values.push((value.span(), here.clone()));
+        match value.get_ref() {
+            toml::de::DeValue::Table(table) => {
+                for (key, v) in table.iter() {
+                    self.add(text, format!("{here}.{}", key.get_ref()), key.span().start, v);
+                }
             }
-        }
-        toml::de::DeValue::Array(array) => {
-            for (i, value) in array.iter().enumerate() {
-                let here = format!("{path}[{i}]");
-                lines.insert(here.clone(), line_of(text, value.span().start));
-                index_lines(text, &here, value.get_ref(), lines);
+            toml::de::DeValue::Array(array) => {
+                for (i, v) in array.iter().enumerate() {
+                    self.add(text, format!("{here}[{i}]"), v.span().start, v);
+                }
             }
+            _ => {}
         }
-        _ => {}
+    }
+
+    /// The value of a bad name ([`by_name`]'s "`leaf`: unknown \"x\", ...")
+    /// at byte `pos`: the first `leaf` value whose text is the name under
+    /// the innermost key whose value holds `pos` (the name itself, or the
+    /// table read as a tagged enum, whose span toml gives; for an
+    /// `[[array]]`, the array, spanning its first header). The located
+    /// message and the value's span.
+    fn named_value(&self, text: &str, pos: usize, msg: &str) -> Option<(String, &Range<usize>)> {
+        let (leaf, rest) = msg.strip_prefix('`')?.split_once("`: ")?;
+        let (_, under) = self
+            .values
+            .iter()
+            .filter(|(span, _)| span.contains(&pos))
+            .min_by_key(|(span, key)| (span.len(), key.len()))?;
+        let (span, key) = self.values.iter().find(|(span, key)| {
+            key.starts_with(under.as_str())
+                && key.rsplit(['.', '[']).next() == Some(leaf)
+                && rest.starts_with(&format!("unknown {}", &text[span.clone()]))
+        })?;
+        Some((format!("{key}: {rest}"), span))
     }
 }
 
 impl Case {
     /// Parses a case file's text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Self, CliError> {
-        let located = |e: toml::de::Error| {
-            let line = e.span().map(|s| line_of(text, s.start));
-            let msg = e.message().trim().to_string();
+        let mut index = KeyIndex::default();
+        // A bad name ([`by_name`]) is reported at its own line and key.
+        let located = |index: &KeyIndex, e: toml::de::Error| {
+            let mut line = e.span().map(|s| line_of(text, s.start));
+            let mut msg = e.message().trim().to_string();
+            if let Some((named, span)) = e.span().and_then(|s| index.named_value(text, s.start, &msg)) {
+                line = Some(line_of(text, span.start));
+                msg = named;
+            }
             match line {
                 Some(l) => CliError::Input(format!("{origin}:{l}: {msg}")),
                 None => CliError::Input(format!("{origin}: {msg}")),
@@ -720,16 +854,13 @@ impl Case {
         };
         // One parse: the spanned document gives the key lines, then is
         // deserialized into the case.
-        let document = toml::de::DeTable::parse(text).map_err(located)?;
-        let mut lines = HashMap::new();
+        let document = toml::de::DeTable::parse(text).map_err(|e| located(&index, e))?;
         for (key, value) in document.get_ref().iter() {
-            let here = key.get_ref().to_string();
-            lines.insert(here.clone(), line_of(text, key.span().start));
-            index_lines(text, &here, value.get_ref(), &mut lines);
+            index.add(text, key.get_ref().to_string(), key.span().start, value);
         }
-        let mut case = Case::deserialize(toml::de::Deserializer::from(document)).map_err(located)?;
+        let mut case = Case::deserialize(toml::de::Deserializer::from(document)).map_err(|e| located(&index, e))?;
         case.origin = origin.to_string();
-        case.lines = lines;
+        case.lines = index.lines;
         Ok(case)
     }
 
@@ -829,11 +960,7 @@ impl SignalSpec {
                 f0_hz: pos(*f0_hz, "f0_hz")?,
                 f1_hz: pos(*f1_hz, "f1_hz")?,
                 t1: pos(sweep_s.unwrap_or(duration_s), "sweep_s")?,
-                kind: match law.as_str() {
-                    "linear" => ChirpKind::Linear,
-                    "log" => ChirpKind::Logarithmic,
-                    l => return Err(format!("law: expected \"linear\" or \"log\", got {l:?}")),
-                },
+                kind: *law,
                 t0: 0.0,
             },
             SignalSpec::Noise {
@@ -849,19 +976,15 @@ impl SignalSpec {
     }
 }
 
-fn parse_dof(s: &str) -> Result<Dof, String> {
-    s.parse::<Dof>().map_err(|e| e.to_string())
-}
-
 fn entries(
     node: Option<u64>,
-    dof: &Option<String>,
+    dof: &Option<Dof>,
     list: &Option<Vec<(u64, String, f64)>>,
 ) -> Result<Vec<PatternEntry>, (&'static str, String)> {
     match (node, dof, list) {
-        (Some(node), Some(d), None) => Ok(vec![PatternEntry {
+        (Some(node), Some(dof), None) => Ok(vec![PatternEntry {
             node,
-            dof: parse_dof(d).map_err(|e| ("dof", e))?,
+            dof: *dof,
             weight: 1.0,
         }]),
         (None, None, Some(list)) => list
@@ -869,7 +992,7 @@ fn entries(
             .map(|(node, d, weight)| {
                 Ok(PatternEntry {
                     node: *node,
-                    dof: parse_dof(d).map_err(|e| ("entries", e))?,
+                    dof: d.parse().map_err(|e: ArgumentError| ("entries", e.to_string()))?,
                     weight: *weight,
                 })
             })
@@ -893,15 +1016,6 @@ pub struct Built {
     pub model_description: String,
     /// Notes of the model reader (normalisation, conversions).
     pub model_notes: Vec<String>,
-}
-
-fn end(s: &str) -> Result<EndCondition, String> {
-    match s {
-        "pinned" => Ok(EndCondition::Pinned),
-        "clamped" => Ok(EndCondition::Clamped),
-        "free" => Ok(EndCondition::Free),
-        _ => Err(format!("expected \"pinned\", \"clamped\" or \"free\", got {s:?}")),
-    }
 }
 
 fn damped(mut model: ModalModel, damping: &OneOrMany) -> Result<ModalModel, String> {
@@ -954,19 +1068,11 @@ impl Case {
         n_modes_override: Option<usize>,
     ) -> Result<(ModalModel, String, Vec<String>), CliError> {
         let m = &self.model;
-        let Some((_, keys)) = MODEL_KEYS.iter().find(|(s, _)| *s == m.source) else {
-            return Err(self.err(
-                "model.source",
-                format!(
-                    "expected \"beam\", \"fe-beam\", \"bracket\" or \"file\", got {:?}",
-                    m.source
-                ),
-            ));
-        };
+        let (_, name, keys) = m.source.entry();
         if let Some(k) = m.given().into_iter().find(|k| !keys.contains(k)) {
             return Err(self.err(
                 &format!("model.{k}"),
-                format!("not a key of source = {:?} (its keys: {})", m.source, keys.join(", ")),
+                format!("not a key of source = {name:?} (its keys: {})", keys.join(", ")),
             ));
         }
         let beam = || Beam {
@@ -984,8 +1090,8 @@ impl Case {
         let n_modes = n_modes_override.or(m.n_modes).unwrap_or(6);
         let keep = n_modes_override.or(m.n_modes);
         let bad = |key: &str, e: String| self.err(&format!("model.{key}"), e);
-        let (model, description, notes) = match m.source.as_str() {
-            "beam" => {
+        let (model, description, notes) = match m.source {
+            ModelSource::Beam => {
                 let n_nodes = m.n_nodes.unwrap_or(21);
                 let opts = AnalyticBeamOptions {
                     n_modes,
@@ -1000,31 +1106,23 @@ impl Case {
                     vec![],
                 )
             }
-            "fe-beam" => {
-                let theory = match m.theory.as_deref().unwrap_or("timoshenko") {
-                    "timoshenko" => BeamTheory::Timoshenko {
-                        shear_factor: m.shear_factor.unwrap_or(5.0 / 6.0),
-                    },
-                    "euler-bernoulli" => BeamTheory::EulerBernoulli,
-                    t => {
-                        return Err(bad(
-                            "theory",
-                            format!("expected \"timoshenko\" or \"euler-bernoulli\", got {t:?}"),
-                        ))
-                    }
+            ModelSource::FeBeam => {
+                let theory = match (m.theory.unwrap_or_default(), m.shear_factor) {
+                    (BeamTheory::Timoshenko { .. }, Some(shear_factor)) => BeamTheory::Timoshenko { shear_factor },
+                    (theory, _) => theory,
                 };
                 let n_elements = m.n_elements.unwrap_or(20);
                 let fe = FeBeam {
                     beam: beam(),
                     n_elements,
                     theory,
-                    left: end(m.left.as_deref().unwrap_or("pinned")).map_err(|e| bad("left", e))?,
-                    right: end(m.right.as_deref().unwrap_or("pinned")).map_err(|e| bad("right", e))?,
+                    left: m.left.unwrap_or(EndCondition::Pinned),
+                    right: m.right.unwrap_or(EndCondition::Pinned),
                 };
                 let model = fe.solve(n_modes, 0.0).map_err(|e| bad("source", e.to_string()))?.model;
                 (model, format!("FE beam, {n_elements} elements"), vec![])
             }
-            "bracket" => {
+            ModelSource::Bracket => {
                 let (model, notes) = bracket_model().map_err(|e| bad("source", e))?;
                 let model = match keep {
                     Some(n) => model.truncate(n).map_err(|e| bad("n_modes", e.to_string()))?,
@@ -1032,7 +1130,7 @@ impl Case {
                 };
                 (model, "CalculiX bracket (built in), C3D20R".to_string(), notes)
             }
-            _ => {
+            ModelSource::File => {
                 let Some(path) = &m.path else {
                     return Err(bad("source", "source = \"file\" needs `path`".into()));
                 };
@@ -1091,10 +1189,7 @@ impl Case {
         for (k, s) in self.sensors.iter().enumerate() {
             let e =
                 entries(s.node, &s.dof, &s.entries).map_err(|(key, m)| self.err(&format!("sensors[{k}].{key}"), m))?;
-            let quantity: Quantity = s
-                .quantity
-                .parse()
-                .map_err(|m| self.err(&format!("sensors[{k}].quantity"), m))?;
+            let quantity = s.quantity;
             sensors.push(Sensor {
                 name: point_name(&s.name, &e, &format!("{}:", quantity.as_str())),
                 quantity,

@@ -7,8 +7,8 @@ use faer::Mat;
 use modal_core::analysis::closed_loop::{closed_loop, ClosedLoop};
 use modal_core::analysis::filters::closed_loop_filtered;
 use modal_core::design::coupled::coupled_pole_placement;
-use modal_core::design::force_limit::{DesignFamily, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
-use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+use modal_core::design::force_limit::{FamilyName, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
+use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget, KeptFrequency};
 use modal_core::design::lqr::{coupled_lqr, kalman_observer};
 use modal_core::design::observer::{luenberger, widen_gain, ObserverDesign};
 use modal_core::design::place::PlaceOptions;
@@ -84,15 +84,8 @@ pub fn observer_label(case: &Case) -> String {
     }
 }
 
-fn targets(d: &OneOrMany, keep: &str) -> Result<Vec<ImscTarget>, String> {
-    d.values()
-        .into_iter()
-        .map(|z| match keep {
-            "natural" => Ok(ImscTarget::Damping(z)),
-            "damped" => Ok(ImscTarget::DampingKeepDampedFrequency(z)),
-            k => Err(format!("expected \"natural\" or \"damped\", got {k:?}")),
-        })
-        .collect()
+fn targets(d: &OneOrMany, keep: KeptFrequency) -> Vec<ImscTarget> {
+    d.values().into_iter().map(|z| keep.target(z)).collect()
 }
 
 /// Designs every controller of the case and closes each loop.
@@ -124,7 +117,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
         let what = |e: &DesignError| case.core_err(&format!("control.controllers[{i}]"), e);
         let designs: Vec<(String, Mat<f64>)> = match spec {
             ControllerSpec::ImscPolePlacement { damping, keep } => {
-                let t = targets(damping, keep).map_err(|e| case.err(&format!("control.controllers[{i}].keep"), e))?;
+                let t = targets(damping, *keep);
                 let d = ImscDesign::pole_placement(&cplant, &t, Allocation::RequireExact).map_err(|e| what(&e))?;
                 vec![(format!("imsc-pole-placement zeta={}", fmt_list(&damping.values())), d.k)]
             }
@@ -138,7 +131,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                 })
                 .collect::<Result<_, _>>()?,
             ControllerSpec::CoupledPolePlacement { damping } => {
-                let t = targets(damping, "natural").map_err(|e| case.err(&format!("control.controllers[{i}]"), e))?;
+                let t = targets(damping, KeptFrequency::Natural);
                 let d = coupled_pole_placement(&cplant, &t, &PlaceOptions::default()).map_err(|e| what(&e))?;
                 vec![(
                     format!("coupled-pole-placement zeta={}", fmt_list(&damping.values())),
@@ -167,31 +160,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                     )
                 })?;
                 let (signals, options) = crate::runs::run_setup(case, plant, chosen)?;
-                let allocation = Allocation::RequireExact;
-                let fam = match family.as_str() {
-                    "imsc-optimal" => DesignFamily::ImscOptimal {
-                        r_min: *r_min,
-                        r_max: *r_max,
-                        allocation,
-                    },
-                    "coupled-lqr" => DesignFamily::Lqr {
-                        r_min: *r_min,
-                        r_max: *r_max,
-                    },
-                    "imsc-pole-placement" => DesignFamily::ImscDamping {
-                        zeta_min: *damping_min,
-                        zeta_max: *damping_max,
-                        allocation,
-                    },
-                    other => {
-                        return Err(case.err(
-                            &format!("{key}.family"),
-                            format!(
-                                "expected \"imsc-optimal\", \"coupled-lqr\" or \"imsc-pole-placement\", got {other:?}"
-                            ),
-                        ))
-                    }
-                };
+                let fam = family.family((*r_min, *r_max), (*damping_min, *damping_max), Allocation::RequireExact);
                 let problem = ForceLimitProblem {
                     plant,
                     modes: &controlled,
@@ -204,7 +173,11 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                     ForceLimitError::Sim(_) | ForceLimitError::ClosedLoop(_) => CliError::core(&key, &e),
                     _ => case.core_err(&format!("{key}.limit_n"), &e),
                 })?;
-                let what = if family == "imsc-pole-placement" { "zeta" } else { "R" };
+                let what = if *family == FamilyName::ImscDamping {
+                    "zeta"
+                } else {
+                    "R"
+                };
                 vec![(
                     format!(
                         "force-limited {family} {what}={:.4e} (true-state peak {:.4} N <= {limit_n} N, run {})",

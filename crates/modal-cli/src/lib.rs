@@ -144,8 +144,8 @@ enum Command {
         #[arg(long, default_value_t = 0.25)]
         spillover_weight: f64,
         /// Set measure: geomean (log-det like) or worst (worst target mode).
-        #[arg(long, default_value = "geomean", value_parser = ["geomean", "worst"])]
-        criterion: String,
+        #[arg(long, default_value = "geomean")]
+        criterion: modal_core::design::placement::Criterion,
         /// How many of the best single locations to list.
         #[arg(long, default_value_t = 8)]
         top: usize,

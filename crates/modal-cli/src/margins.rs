@@ -6,8 +6,8 @@ use crate::case::{Case, ErrorSpec};
 use crate::designs::Loop;
 use crate::error::CliError;
 use modal_core::analysis::robust::{
-    DiskMargin, LoopController, Margins, Param, RobustOptions, RobustProblem, SampledController, SampledMargins,
-    ShiftMargin, Uncertainty,
+    DiskMargin, DistributionKind, LoopController, Margins, Param, RobustOptions, RobustProblem, SampledController,
+    SampledMargins, ShiftMargin, Uncertainty,
 };
 use modal_core::design::observer::ObserverDesign;
 use modal_core::error::Classify;
@@ -241,18 +241,17 @@ fn param(case: &Case, key: &str, spec: &Option<ErrorSpec>) -> Result<Param, CliE
     match spec {
         None => Ok(Param::NONE),
         Some(ErrorSpec::Bound(b)) => Ok(Param::uniform(*b)),
-        Some(ErrorSpec::Table(t)) => match t.distribution.as_deref().unwrap_or("uniform") {
-            "uniform" => t
+        Some(ErrorSpec::Table(t)) => match t.distribution {
+            DistributionKind::Uniform => t
                 .bound
                 .map(Param::uniform)
                 .ok_or_else(|| case.err(&key, "a uniform distribution needs `bound`")),
-            "normal" => {
+            DistributionKind::Normal => {
                 let sigma = t
                     .sigma
                     .ok_or_else(|| case.err(&key, "a normal distribution needs `sigma`"))?;
                 Ok(Param::normal(sigma, t.bound.unwrap_or(3.0 * sigma)))
             }
-            other => Err(case.err(&key, format!("expected \"uniform\" or \"normal\", got {other:?}"))),
         },
     }
 }

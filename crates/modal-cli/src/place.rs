@@ -27,8 +27,8 @@ pub struct PlaceRequest {
     pub dofs: Option<Vec<String>>,
     /// lambda, the weight of the residual-mode (spillover) penalty.
     pub spillover_weight: f64,
-    /// "geomean" or "worst".
-    pub criterion: String,
+    /// The set measure.
+    pub criterion: Criterion,
     /// How many of the best single locations to list.
     pub top: usize,
 }
@@ -150,12 +150,12 @@ fn candidates(
     case: &Case,
     model: &ModalModel,
     dofs: &Option<Vec<String>>,
-    case_dofs: Vec<&str>,
+    case_dofs: Vec<String>,
 ) -> Result<Vec<Candidate>, CliError> {
     let list: Vec<String> = match dofs {
         Some(list) => list.clone(),
         None => {
-            let mut d: Vec<String> = case_dofs.into_iter().map(str::to_string).collect();
+            let mut d = case_dofs;
             d.sort();
             d.dedup();
             if d.is_empty() {
@@ -170,7 +170,7 @@ fn candidates(
         .map(|d| {
             let dof = d
                 .parse::<Dof>()
-                .map_err(|e| CliError::Input(format!("--dofs {d:?}: {e}")))?;
+                .map_err(|e| CliError::Input(e.with_arg("--dofs").to_string()))?;
             if model.dofs().contains(&dof) {
                 Ok(dof)
             } else {
@@ -192,10 +192,10 @@ fn candidates(
 type ScoreCurve = (String, Vec<f64>);
 
 /// The DOF labels a case pattern uses (`dof`, or those of its `entries`).
-fn pattern_dofs<'a>(dof: &'a Option<String>, entries: &'a Option<Vec<(u64, String, f64)>>) -> Vec<&'a str> {
+fn pattern_dofs(dof: &Option<Dof>, entries: &Option<Vec<(u64, String, f64)>>) -> Vec<String> {
     dof.iter()
-        .map(String::as_str)
-        .chain(entries.iter().flatten().map(|e| e.1.as_str()))
+        .map(Dof::to_string)
+        .chain(entries.iter().flatten().map(|e| e.1.clone()))
         .collect()
 }
 
@@ -217,18 +217,9 @@ pub fn report(
             "{origin}: no target modes: give --targets or a [control] section with `modes`"
         )));
     }
-    let criterion = match req.criterion.as_str() {
-        "geomean" => Criterion::GeometricMean,
-        "worst" => Criterion::WorstMode,
-        other => {
-            return Err(CliError::Input(format!(
-                "--criterion: expected \"geomean\" or \"worst\", got {other:?}"
-            )))
-        }
-    };
     let settings = PlacementSettings {
         spillover_weight: req.spillover_weight,
-        criterion,
+        criterion: req.criterion,
         ..PlacementSettings::default()
     };
     let act_dofs = case
@@ -243,13 +234,7 @@ pub fn report(
         .collect();
     let act_cands = candidates(case, &model, &req.dofs, act_dofs)?;
     let sen_cands = candidates(case, &model, &req.dofs, sen_dofs)?;
-    let quantity = case
-        .sensors
-        .first()
-        .map(|s| s.quantity.parse::<Quantity>())
-        .transpose()
-        .map_err(|m| CliError::Input(case.message("sensors[0].quantity", m)))?
-        .unwrap_or(Quantity::Displacement);
+    let quantity = case.sensors.first().map_or(Quantity::Displacement, |s| s.quantity);
     let k_act = req.actuators.unwrap_or(case.actuators.len().max(1));
     let k_sens = req.sensors.unwrap_or(case.sensors.len().max(1));
 
@@ -272,7 +257,7 @@ pub fn report(
         residual: act.residual().to_vec(),
         n_candidates: (act_cands.len(), sen_cands.len()),
         spillover_weight: req.spillover_weight,
-        criterion: req.criterion.clone(),
+        criterion: req.criterion.to_string(),
         actuators: role_report(&act, &act_rank, "actuators", (k_act, "--actuators"), req.top, case)?,
         sensors: role_report(
             &sen,

@@ -206,9 +206,9 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
     let mut open_loop = Vec::new();
     let mut loop_runs: Vec<Vec<(String, RunFigures)>> = vec![vec![]; loops.len()];
     let mut loop_allocs: Vec<Vec<(String, Vec<AllocationFigures>)>> = (0..loops.len()).map(|_| vec![]).collect();
-    let allocation = match case.control.as_ref().and_then(|c| c.allocation.as_deref()) {
+    let allocation = match case.control.as_ref().and_then(|c| c.allocation) {
         None => None,
-        Some(m @ ("saturate" | "qp")) => {
+        Some(m) => {
             let Some(o) = &obs else {
                 return Err(case.err(
                     "control.allocation",
@@ -218,13 +218,7 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
             if !built.limits_n.iter().all(|l| l.is_finite()) {
                 return Err(case.err("control.allocation", "needs a limit_n on every actuator"));
             }
-            Some((m, o))
-        }
-        Some(other) => {
-            return Err(case.err(
-                "control.allocation",
-                format!("expected \"saturate\" or \"qp\", got {other:?}"),
-            ))
+            Some((m.as_str(), o))
         }
     };
     for run in &run_list {

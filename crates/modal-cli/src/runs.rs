@@ -4,7 +4,7 @@
 use crate::case::{Case, RunSpec, SignalSpec};
 use crate::error::CliError;
 use modal_core::plant::ModalPlant;
-use modal_core::sim::{Integrator, Method, Signal, SimOptions};
+use modal_core::sim::{Integrator, Signal, SimOptions};
 
 /// A run of the case with its resolved signal and disturbance index.
 pub struct Run {
@@ -76,12 +76,6 @@ pub fn runs(case: &Case, plant: &ModalPlant) -> Result<Vec<Run>, CliError> {
 /// and the simulation options (time grid, integrator; no limits) of `run`.
 pub fn run_setup(case: &Case, plant: &ModalPlant, run: &Run) -> Result<(Vec<Signal>, SimOptions), CliError> {
     let sim = case.simulation.as_ref().expect("runs exist only with [simulation]");
-    let method = Method::from_name(&sim.solver).ok_or_else(|| {
-        case.err(
-            "simulation.solver",
-            format!("expected ode1, ode2, ode3, ode4, ode5 or ode8, got {:?}", sim.solver),
-        )
-    })?;
     if !(sim.dt_s > 0.0 && sim.duration_s > sim.dt_s) {
         return Err(case.err(
             "simulation.dt_s",
@@ -99,6 +93,6 @@ pub fn run_setup(case: &Case, plant: &ModalPlant, run: &Run) -> Result<(Vec<Sign
         .map_err(|e| CliError::Input(e.to_string()))?;
     Ok((
         signals,
-        SimOptions::new(sim.dt_s, n_steps, Integrator::RungeKutta(method)),
+        SimOptions::new(sim.dt_s, n_steps, Integrator::RungeKutta(sim.solver)),
     ))
 }

@@ -46,6 +46,15 @@ name_enum!(EndCondition, "end", {
     Free => "free",
 });
 
+impl Default for BeamTheory {
+    /// Timoshenko with kappa = 5/6, a rectangle's.
+    fn default() -> Self {
+        BeamTheory::Timoshenko {
+            shear_factor: 5.0 / 6.0,
+        }
+    }
+}
+
 impl BeamTheory {
     /// The canonical names, as `Display` writes them.
     pub const NAMES: &'static [&'static str] = &["timoshenko", "euler-bernoulli"];
@@ -58,9 +67,7 @@ impl core::str::FromStr for BeamTheory {
     /// for another) or "euler-bernoulli" (any case, `_` for `-`).
     fn from_str(s: &str) -> Result<Self, ArgumentError> {
         match s.trim().to_ascii_lowercase().replace('_', "-").as_str() {
-            "timoshenko" => Ok(BeamTheory::Timoshenko {
-                shear_factor: 5.0 / 6.0,
-            }),
+            "timoshenko" => Ok(BeamTheory::default()),
             "euler-bernoulli" => Ok(BeamTheory::EulerBernoulli),
             _ => Err(ArgumentError::unknown_name("theory", s, Self::NAMES)),
         }
@@ -195,9 +202,7 @@ impl FeBeam {
         FeBeam {
             beam: Beam::THESIS,
             n_elements: 20,
-            theory: BeamTheory::Timoshenko {
-                shear_factor: 5.0 / 6.0,
-            },
+            theory: BeamTheory::default(),
             left: EndCondition::Pinned,
             right: EndCondition::Pinned,
         }
