@@ -143,7 +143,7 @@ fn examples_and_check() {
 
 #[test]
 fn broken_case_files_exit_2_with_file_line_and_key() {
-    let cases: [(&str, String, &[&str]); 10] = [
+    let cases: [(&str, String, &[&str]); 15] = [
         (
             "model_key.toml",
             GOOD.replace("damping = 0.01", "damping = 0.01\nn_elements = 20"),
@@ -161,7 +161,7 @@ fn broken_case_files_exit_2_with_file_line_and_key() {
             format!(
                 "{GOOD}\n[simulation]\nduration_s = 0.1\n\n[[simulation.runs]]\nname = \"c\"\nsignal = {{ type = \"chirp\", f0_hz = 2.0, f1_hz = 9.0, law = \"cubic\" }}\n"
             ),
-            &[":31:", "simulation.runs[0].signal", "law"],
+            &[":31:", "simulation.runs[0].signal.law: unknown \"cubic\", expected \"linear\" or \"log\""],
         ),
         (
             "sensor_key.toml",
@@ -196,7 +196,46 @@ fn broken_case_files_exit_2_with_file_line_and_key() {
         (
             "quantity.toml",
             GOOD.replace("\"displacement\"", "\"jerk\""),
-            &[":18:", "sensors[0].quantity", "unknown sensor quantity"],
+            &[
+                ":18:",
+                "sensors[0].quantity: unknown \"jerk\", expected \"displacement\", \"velocity\" or \"acceleration\"",
+            ],
+        ),
+        // Named fields are read by name at their own line and key, also in
+        // an [[array]] element after the first and in a tagged table.
+        (
+            "keep.toml",
+            format!("{GOOD}\n[[control.controllers]]\ntype = \"imsc-pole-placement\"\nkeep = \"both\"\n"),
+            &[":28:", "control.controllers[1].keep: unknown \"both\", expected \"natural\" or \"damped\""],
+        ),
+        (
+            "solver.toml",
+            format!("{GOOD}\n[simulation]\nsolver = \"ode6\"\n"),
+            &[
+                ":27:",
+                "simulation.solver: unknown \"ode6\", expected \"ode1\", \"ode2\", \"ode3\", \"ode4\", \"ode5\" or \"ode8\"",
+            ],
+        ),
+        (
+            "source.toml",
+            GOOD.replace("source = \"beam\"", "source = \"bem\""),
+            &[
+                ":3:",
+                "model.source: unknown \"bem\", expected \"beam\", \"fe-beam\", \"bracket\" or \"file\"",
+            ],
+        ),
+        (
+            "family.toml",
+            format!("{GOOD}\n[[control.controllers]]\ntype = \"force-limited\"\nfamily = \"lqg\"\nlimit_n = 1.0\n"),
+            &[
+                ":28:",
+                "control.controllers[1].family: unknown \"lqg\", expected \"imsc-optimal\", \"coupled-lqr\" or \"imsc-pole-placement\"",
+            ],
+        ),
+        (
+            "distribution.toml",
+            format!("{GOOD}\n[robustness]\ndamping = {{ bound = 0.1, distribution = \"wide\" }}\n"),
+            &[":27:", "robustness.damping.distribution: unknown \"wide\", expected \"uniform\" or \"normal\""],
         ),
     ];
     for (name, text, needles) in cases {
