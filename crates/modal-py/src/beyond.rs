@@ -2,13 +2,11 @@
 //! design and constrained control allocation. Conversions only.
 
 use crate::convert::{computation_error, f64_matrix, f64_vector, input_error, vector_to_numpy};
-use crate::convert::{core_error, core_error_at};
+use crate::convert::{core_error, core_error_at, parse_name};
 use crate::model::PyModalModel;
-use modal_core::analysis::filters::{Butterworth, FilterError};
+use modal_core::analysis::filters::{BandKind, Butterworth, FilterError};
 use modal_core::design::allocation::{AllocationError, AllocationMethod, Allocator};
 use modal_core::design::placement::{Candidate, Criterion, PlacementError, PlacementProblem, PlacementSettings, Role};
-use modal_core::model::Dof;
-use modal_core::plant::Quantity;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -55,11 +53,7 @@ pub fn placement<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let role = match role {
         "actuator" => Role::Actuator,
-        "sensor" => Role::Sensor(
-            quantity
-                .parse::<Quantity>()
-                .map_err(|e| input_error(py, format!("quantity: {e}")))?,
-        ),
+        "sensor" => Role::Sensor(parse_name(py, "quantity", quantity)?),
         other => {
             return Err(input_error(
                 py,
@@ -67,25 +61,12 @@ pub fn placement<'py>(
             ))
         }
     };
-    let criterion = match criterion {
-        "geometric_mean" => Criterion::GeometricMean,
-        "worst_mode" => Criterion::WorstMode,
-        other => {
-            return Err(input_error(
-                py,
-                format!("criterion: {other:?} is not \"geometric_mean\" or \"worst_mode\""),
-            ))
-        }
-    };
+    let criterion: Criterion = parse_name(py, "criterion", criterion)?;
     let cands = match candidates {
         None => None,
         Some(list) => Some(
             list.into_iter()
-                .map(|(node, dof)| {
-                    dof.parse::<Dof>()
-                        .map(|dof| Candidate { node, dof })
-                        .map_err(|e| input_error(py, format!("candidates: {}", e.0)))
-                })
+                .map(|(node, dof)| parse_name(py, "candidates", &dof).map(|dof| Candidate { node, dof }))
                 .collect::<PyResult<Vec<_>>>()?,
         ),
     };
@@ -162,14 +143,14 @@ pub(crate) fn butterworth(
     cutoff_hz: &Bound<'_, PyAny>,
     btype: &str,
 ) -> PyResult<Butterworth> {
-    match btype {
-        "lowpass" => {
+    match parse_name(py, "btype", btype)? {
+        BandKind::LowPass => {
             let fc: f64 = cutoff_hz
                 .extract()
                 .map_err(|_| input_error(py, "cutoff_hz: expected one frequency (Hz) for btype=\"lowpass\""))?;
             Ok(Butterworth::lowpass(order, fc))
         }
-        "bandpass" => {
+        BandKind::BandPass => {
             let (lo, hi): (f64, f64) = cutoff_hz.extract().map_err(|_| {
                 input_error(
                     py,
@@ -178,10 +159,6 @@ pub(crate) fn butterworth(
             })?;
             Ok(Butterworth::bandpass(order, lo, hi))
         }
-        other => Err(input_error(
-            py,
-            format!("btype: {other:?} is not \"lowpass\" or \"bandpass\""),
-        )),
     }
 }
 
@@ -252,16 +229,7 @@ pub fn allocate<'py>(
     let b = f64_matrix(B_L, "B_L")?;
     let demand = f64_vector(f, "f")?;
     let limits = f64_vector(F_max, "F_max")?;
-    let method = match method {
-        "qp" => AllocationMethod::ConstrainedQp,
-        "saturation" => AllocationMethod::PseudoInverseSaturation,
-        other => {
-            return Err(input_error(
-                py,
-                format!("method: {other:?} is not \"qp\" or \"saturation\""),
-            ))
-        }
-    };
+    let method: AllocationMethod = parse_name(py, "method", method)?;
     let err = |e: AllocationError| {
         let arg = match &e {
             AllocationError::Limit { .. } => "F_max",
@@ -313,7 +281,7 @@ pub fn force_limited_design<'py>(
     tolerance: f64,
     allow_inexact: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use modal_core::design::force_limit::{DesignFamily, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
+    use modal_core::design::force_limit::{FamilyName, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
     use modal_core::sim::SimOptions;
     if !(dt_s.is_finite() && dt_s > 0.0) {
         return Err(input_error(py, format!("dt_s: must be finite and > 0, got {dt_s}")));
@@ -325,28 +293,7 @@ pub fn force_limited_design<'py>(
         ));
     }
     let alloc = crate::design::allocation(allow_inexact);
-    let family = match family {
-        "lqr" => DesignFamily::Lqr {
-            r_min: r_range.0,
-            r_max: r_range.1,
-        },
-        "imsc_optimal" => DesignFamily::ImscOptimal {
-            r_min: r_range.0,
-            r_max: r_range.1,
-            allocation: alloc,
-        },
-        "imsc_damping" => DesignFamily::ImscDamping {
-            zeta_min: damping_range.0,
-            zeta_max: damping_range.1,
-            allocation: alloc,
-        },
-        other => {
-            return Err(input_error(
-                py,
-                format!("family: expected \"lqr\", \"imsc_optimal\" or \"imsc_damping\", got {other:?}"),
-            ))
-        }
-    };
+    let family = parse_name::<FamilyName>(py, "family", family)?.family(r_range, damping_range, alloc);
     let nw = plant.plant.disturbance_names().len();
     let signals = crate::sim::disturbance_signals(py, Some(disturbances), nw, dt_s)?;
     let steps = (duration_s / dt_s + 1e-9).floor() as usize + 1;

@@ -1,7 +1,7 @@
 //! numpy <-> core conversions and error mapping. No numerics here.
 
 use faer::Mat;
-use modal_core::error::{Classify, ErrorKind};
+use modal_core::error::{ArgumentError, Classify, ErrorKind};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -30,6 +30,13 @@ fn classified(py: Python<'_>, kind: ErrorKind, msg: String) -> PyErr {
         ErrorKind::Input => input_error(py, msg),
         ErrorKind::Computation => computation_error(py, msg),
     }
+}
+
+/// `s` read as a `T` by the core's `FromStr`: an unknown name is an
+/// `InputError` naming the argument `arg` and the known names.
+pub fn parse_name<T: std::str::FromStr<Err = ArgumentError>>(py: Python<'_>, arg: &str, s: &str) -> PyResult<T> {
+    s.parse()
+        .map_err(|e: ArgumentError| core_error(py, &e.with_arg(arg.to_string())))
 }
 
 /// An `InputError` (subclass of `ModalSpaceError` and `ValueError`).

@@ -1,7 +1,7 @@
 //! Design and analysis functions for Python: python-control names for the
 //! low-level ones (`place`, `ctrb`, `obsv`), modal ones on a `StateSpace`.
 
-use crate::convert::{core_error, core_error_at};
+use crate::convert::{core_error, core_error_at, parse_name};
 use crate::convert::{f64_matrix, f64_vector, matrix_to_numpy};
 use crate::model::PyStateSpace;
 use faer::{c64, MatRef};
@@ -9,7 +9,7 @@ use modal_core::analysis::closed_loop::{closed_loop as core_closed_loop, ClosedL
 use modal_core::analysis::gramian::{gram as core_gram, GramKind};
 use modal_core::analysis::kalman as kalman_matrices;
 use modal_core::design::coupled::coupled_pole_placement as core_coupled;
-use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget, KeptFrequency};
 use modal_core::design::lqr::{self as core_lqr, GainSolution};
 use modal_core::design::observer::{luenberger as core_luenberger, luenberger_at, ObserverDesign};
 use modal_core::design::place::{place_observer_with, place_with, PlaceError, PlaceOptions};
@@ -272,15 +272,8 @@ pub fn imsc_pole_placement(
                 Some(d) => f64_vector(d, "damping")?,
                 None => vec![std::f64::consts::FRAC_1_SQRT_2],
             };
-            match keep {
-                "natural" => z.into_iter().map(ImscTarget::Damping).collect(),
-                "damped" => z.into_iter().map(ImscTarget::DampingKeepDampedFrequency).collect(),
-                _ => {
-                    return Err(PyValueError::new_err(format!(
-                        "keep: expected \"natural\" or \"damped\", got {keep:?}"
-                    )))
-                }
-            }
+            let keep: KeptFrequency = parse_name(py, "keep", keep)?;
+            z.into_iter().map(|z| keep.target(z)).collect()
         }
     };
     let inner =

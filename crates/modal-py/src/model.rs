@@ -1,12 +1,11 @@
 //! `ModalModel` and `StateSpace` for Python.
 
-use crate::convert::core_error;
 use crate::convert::{computation_error, core_error_at, f64_array, f64_vector, matrix_to_numpy, vector_to_numpy};
+use crate::convert::{core_error, parse_name};
 use modal_core::model::{Dof, ModalData, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PatternEntry, PlantSpec, Quantity, Sensor};
 use modal_core::structures::{
-    simply_supported_beam, AnalyticBeamOptions, Beam, BeamTheory, EndCondition, FeBeam, Material, RectangularSection,
-    StructureError,
+    simply_supported_beam, AnalyticBeamOptions, Beam, BeamTheory, FeBeam, Material, RectangularSection, StructureError,
 };
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -17,8 +16,7 @@ pub(crate) fn parse_dof(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Dof> {
     let s: String = obj
         .extract()
         .map_err(|_| PyTypeError::new_err(format!("{what}: a DOF label must be a string (x, y, z, rx, ry, rz)")))?;
-    s.parse::<Dof>()
-        .map_err(|e| PyValueError::new_err(format!("{what}: {e}")))
+    parse_name(obj.py(), what, &s)
 }
 
 pub(crate) fn parse_node(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
@@ -179,22 +177,9 @@ impl PyModalModel {
         n_modes: usize,
         damping: f64,
     ) -> PyResult<Self> {
-        let end = |name: &str, s: &str| match s.to_ascii_lowercase().as_str() {
-            "pinned" => Ok(EndCondition::Pinned),
-            "clamped" => Ok(EndCondition::Clamped),
-            "free" => Ok(EndCondition::Free),
-            _ => Err(PyValueError::new_err(format!(
-                "{name}: expected \"pinned\", \"clamped\" or \"free\", got {s:?}"
-            ))),
-        };
-        let theory = match theory.to_ascii_lowercase().replace('_', "-").as_str() {
-            "timoshenko" => BeamTheory::Timoshenko { shear_factor },
-            "euler-bernoulli" | "eb" => BeamTheory::EulerBernoulli,
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "theory: expected \"timoshenko\" or \"euler-bernoulli\", got {theory:?}"
-                )))
-            }
+        let theory = match parse_name(py, "theory", theory)? {
+            BeamTheory::Timoshenko { .. } => BeamTheory::Timoshenko { shear_factor },
+            BeamTheory::EulerBernoulli => BeamTheory::EulerBernoulli,
         };
         let fe = FeBeam {
             beam: Beam {
@@ -208,8 +193,8 @@ impl PyModalModel {
             },
             n_elements,
             theory,
-            left: end("left", left)?,
-            right: end("right", right)?,
+            left: parse_name(py, "left", left)?,
+            right: parse_name(py, "right", right)?,
         };
         py.detach(|| fe.solve(n_modes, damping))
             .map(|m| Self { inner: m.model })
@@ -458,8 +443,7 @@ pub(crate) fn parse_quantity(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Qua
     let s: String = obj
         .extract()
         .map_err(|_| PyTypeError::new_err(format!("{what}: quantity must be a string")))?;
-    s.parse::<Quantity>()
-        .map_err(|e| PyValueError::new_err(format!("{what}: {e}")))
+    parse_name(obj.py(), what, &s)
 }
 
 fn sensor_list(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Sensor>> {

@@ -3,13 +3,13 @@
 //! `python/modalspace/robust.py`; every sample is computed here, by index.
 
 use crate::beyond::butterworth;
-use crate::convert::core_error;
 use crate::convert::{computation_error, input_error, vector_to_numpy};
+use crate::convert::{core_error, parse_name};
 use crate::design::{gain_of, PyObserver};
 use crate::model::PyStateSpace;
 use modal_core::analysis::robust::{
-    DiskMargin, LoopController, Param, Percentiles, Perturbation, RobustError, RobustOptions, RobustProblem, Sample,
-    SampledController, ShiftMargin, Uncertainty,
+    DiskMargin, DistributionKind, LoopController, Param, Percentiles, Perturbation, RobustError, RobustOptions,
+    RobustProblem, Sample, SampledController, ShiftMargin, Uncertainty,
 };
 use modal_core::design::observer::widen_gain;
 use modal_core::design::place::PlaceOptions;
@@ -50,23 +50,23 @@ fn param(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>) -> PyResult<Param> {
                 .map_err(|_| bad(format!("{name}: expected a float"))),
         }
     };
-    let dist: String = match d.get_item("distribution")? {
-        None => "uniform".into(),
-        Some(x) => x
-            .extract()
-            .map_err(|_| bad("distribution: expected \"uniform\" or \"normal\"".into()))?,
+    let dist = match d.get_item("distribution")? {
+        None => DistributionKind::Uniform,
+        Some(x) => {
+            let name: String = x
+                .extract()
+                .map_err(|_| bad("distribution: expected \"uniform\" or \"normal\"".into()))?;
+            parse_name(py, &format!("uncertainty[{key:?}][\"distribution\"]"), &name)?
+        }
     };
-    match dist.as_str() {
-        "uniform" => Ok(Param::uniform(
+    match dist {
+        DistributionKind::Uniform => Ok(Param::uniform(
             get("bound")?.ok_or_else(|| bad("a uniform distribution needs \"bound\"".into()))?,
         )),
-        "normal" => {
+        DistributionKind::Normal => {
             let sigma = get("sigma")?.ok_or_else(|| bad("a normal distribution needs \"sigma\"".into()))?;
             Ok(Param::normal(sigma, get("bound")?.unwrap_or(3.0 * sigma)))
         }
-        other => Err(bad(format!(
-            "distribution {other:?}: expected \"uniform\" or \"normal\""
-        ))),
     }
 }
 

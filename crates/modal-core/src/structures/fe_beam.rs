@@ -64,11 +64,11 @@ impl core::str::FromStr for BeamTheory {
     type Err = ArgumentError;
 
     /// "timoshenko" (with kappa = 5/6, a rectangle's; set `shear_factor`
-    /// for another) or "euler-bernoulli" (any case, `_` for `-`).
+    /// for another) or "euler-bernoulli" (also "eb"; any case, `_` for `-`).
     fn from_str(s: &str) -> Result<Self, ArgumentError> {
         match s.trim().to_ascii_lowercase().replace('_', "-").as_str() {
             "timoshenko" => Ok(BeamTheory::default()),
-            "euler-bernoulli" => Ok(BeamTheory::EulerBernoulli),
+            "euler-bernoulli" | "eb" => Ok(BeamTheory::EulerBernoulli),
             _ => Err(ArgumentError::unknown_name("theory", s, Self::NAMES)),
         }
     }
