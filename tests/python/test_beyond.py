@@ -147,7 +147,9 @@ def test_allocate_matches_brute_force_and_pinv():
     np.testing.assert_allclose(ms.allocate(b, f, 1e6, method="saturation"), np.linalg.pinv(b) @ f, rtol=1e-12)
     with pytest.raises(ms.InputError, match="F_max"):
         ms.allocate(b, f, [-1.0])
-    with pytest.raises(ms.InputError, match="method"):
+    # The CLI's name "saturate" is accepted beside "saturation".
+    np.testing.assert_array_equal(ms.allocate(b, f, 0.1, method="saturate"), ms.allocate(b, f, 0.1, method="saturation"))
+    with pytest.raises(ms.InputError, match='`method`: unknown "lp", expected "saturate" or "qp"'):
         ms.allocate(b, f, 1.0, method="lp")
 
 

@@ -113,7 +113,7 @@ def test_moment_couple_pattern():
         (dict(shapes=np.zeros((3, 2, 5))), ValueError, "shapes: expected shape"),
         (dict(shapes=np.zeros((3, 2))), ValueError, "shapes: expected a 3-D array"),
         (dict(shapes=np.zeros((3, 2, 2), dtype=complex)), TypeError, "shapes: expected a real numeric"),
-        (dict(dofs=["y", "w"]), ValueError, "unknown DOF label"),
+        (dict(dofs=["y", "w"]), ms.InputError, 'dofs`: unknown "w", expected "x", "y"'),
         (dict(node_ids=[1, -2, 3]), ValueError, "out of range"),
         (dict(frequencies_hz="abc"), TypeError, "frequencies_hz"),
     ],
@@ -133,7 +133,7 @@ def test_bad_lookups_and_patterns(thesis_beam):
         beam.mode_shape(3, "z")
     with pytest.raises(ms.InputError, match='actuator "y@42": unknown node 42'):
         beam.state_space(actuators=[(42, "y")])
-    with pytest.raises(ValueError, match="unknown sensor quantity"):
+    with pytest.raises(ms.InputError, match='unknown "jerk", expected "displacement", "velocity" or "acceleration"'):
         beam.state_space(sensors=[(3, "y", "jerk")])
     with pytest.raises(ms.InputError, match="unknown mode 9"):
         beam.state_space(modes=[9])
@@ -141,7 +141,7 @@ def test_bad_lookups_and_patterns(thesis_beam):
         beam.state_space().split([7])
     with pytest.raises(ms.InputError, match="length_m must be finite and positive"):
         ms.fe_beam(length_m=-1)
-    with pytest.raises(ValueError, match="left: expected"):
+    with pytest.raises(ms.InputError, match='`left`: unknown "welded", expected "pinned", "clamped" or "free"'):
         ms.fe_beam(left="welded")
 
 
