@@ -293,7 +293,7 @@ pub fn allocation_runs(
     lp: &Loop,
     obs: &ObserverDesign,
     run: &Run,
-    chosen: &str,
+    chosen: AllocationMethod,
 ) -> Result<Vec<AllocationFigures>, CliError> {
     let (signals, options) = run_setup(case, plant, run)?;
     let comp = |e: &dyn modal_core::error::Classify| {
@@ -305,9 +305,9 @@ pub fn allocation_runs(
     let b_l = ctrl_plant.modal_input();
     let g = b_l * &lp.k;
     let mut out = Vec::new();
-    for (name, method) in [
-        ("saturate", AllocationMethod::PseudoInverseSaturation),
-        ("qp", AllocationMethod::ConstrainedQp),
+    for method in [
+        AllocationMethod::PseudoInverseSaturation,
+        AllocationMethod::ConstrainedQp,
     ] {
         let alloc = Allocator::new(b_l, limits_n, method).map_err(|e| comp(&e))?;
         let mut ctrl = AllocatingController::new(&design, &g, alloc).map_err(|e| comp(&e))?;
@@ -317,8 +317,8 @@ pub fn allocation_runs(
         }
         let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
         out.push(AllocationFigures {
-            method: name.into(),
-            chosen: name == chosen,
+            method: method.to_string(),
+            chosen: method == chosen,
             peak_force_n: max_abs(&rec.u),
             rms_residual: ctrl.rms_residual(),
             peak: max_abs(&rec.sensor(0)),

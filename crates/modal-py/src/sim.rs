@@ -14,7 +14,7 @@ use modal_core::sim::request::prefilter_needs_sampled;
 use modal_core::sim::{Controller, Integrator, Length, OutputRow, RunRequest, Signal};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
 
@@ -43,11 +43,8 @@ pub fn lsim<'py>(
     X0: Option<&Bound<'py, PyAny>>,
     method: &str,
 ) -> PyResult<Response<'py>> {
-    let meth = LsimMethod::from_name(method).ok_or_else(|| {
-        PyValueError::new_err(format!(
-            "method: expected one of ode1, ode2, ode3, ode4 (rk4), ode5, ode8, zoh, foh; got {method:?}"
-        ))
-    })?;
+    let meth: LsimMethod = method.parse().map_err(|e| core_error(py, &e))?;
+
     let (a, b, c, d) = (
         f64_matrix(A, "A")?,
         f64_matrix(B, "B")?,
