@@ -105,6 +105,42 @@ impl ArgumentError {
         }
     }
 
+    /// A list `arg` of `found` entries where `expected` were required.
+    pub fn length(arg: impl Into<ArgName>, expected: usize, found: usize) -> Self {
+        Self::Shape {
+            arg: arg.into(),
+            expected: format!("length {expected}"),
+            found: format!("length {found}"),
+        }
+    }
+
+    /// `arg` = `value` lies outside `expected` (in words: `"finite and > 0"`).
+    pub fn out_of_range(arg: impl Into<ArgName>, value: impl std::fmt::Display, expected: impl Into<String>) -> Self {
+        Self::OutOfRange {
+            arg: arg.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+
+    /// `arg` names `name`, which is not one of `expected` (in words).
+    pub fn unknown_name(arg: impl Into<ArgName>, name: impl std::fmt::Display, expected: impl Into<String>) -> Self {
+        Self::UnknownName {
+            arg: arg.into(),
+            name: name.to_string(),
+            expected: expected.into(),
+        }
+    }
+
+    /// `Err(non_finite(arg))` unless every value is finite.
+    pub fn check_finite(arg: impl Into<ArgName>, values: &[f64]) -> Result<(), Self> {
+        if values.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(Self::non_finite(arg))
+        }
+    }
+
     /// `arg` holds NaN or infinity.
     pub fn non_finite(arg: impl Into<ArgName>) -> Self {
         Self::NonFinite { arg: arg.into() }

@@ -8,6 +8,7 @@ use modal_core::analysis::kalman::{
 use modal_core::design::place::{
     place, place_observer, place_observer_with, place_with, PlaceError, PlaceOptions, PlaceResult,
 };
+use modal_core::error::ArgumentError;
 use std::f64::consts::PI;
 
 mod common;
@@ -356,65 +357,49 @@ fn random_observers() {
 
 // ----------------------------------------------------------------- error cases
 
+/// The argument `e` names and its message, if it is an argument error.
+fn argument(e: PlaceError) -> ArgumentError {
+    match e {
+        PlaceError::Argument(a) => a,
+        other => panic!("not an argument error: {other}"),
+    }
+}
+
+/// `e` is a shape error of argument `arg` whose message holds `text`.
+fn assert_shape(e: PlaceError, arg: &str, text: &str) {
+    let e = argument(e);
+    assert!(matches!(e, ArgumentError::Shape { .. }) && e.arg() == arg, "{e}");
+    assert!(e.to_string().contains(text), "{e}");
+}
+
 #[test]
 fn shape_errors_name_the_argument() {
     let a = mat![[0.0, 1.0], [-2.0, -3.0]];
     let b = mat![[0.0], [1.0]];
     let poles = real(&[-1.0, -2.0]);
     let rect = Mat::<f64>::zeros(2, 3);
-    let err = place(rect.as_ref(), b.as_ref(), &poles).unwrap_err();
-    assert!(
-        matches!(
-            err,
-            PlaceError::Shape {
-                arg: "A",
-                rows: 2,
-                cols: 3,
-                ..
-            }
-        ),
-        "{err}"
-    );
+    assert_shape(place(rect.as_ref(), b.as_ref(), &poles).unwrap_err(), "A", "`A` has shape (2, 3)");
     let b3 = Mat::<f64>::zeros(3, 1);
-    let err = place(a.as_ref(), b3.as_ref(), &poles).unwrap_err();
-    assert!(matches!(err, PlaceError::Shape { arg: "B", .. }), "{err}");
+    assert_shape(place(a.as_ref(), b3.as_ref(), &poles).unwrap_err(), "B", "(3, 1)");
     let b0 = Mat::<f64>::zeros(2, 0);
-    assert!(matches!(
-        place(a.as_ref(), b0.as_ref(), &poles),
-        Err(PlaceError::Shape { arg: "B", .. })
-    ));
+    assert_shape(place(a.as_ref(), b0.as_ref(), &poles).unwrap_err(), "B", "(2, 0)");
     let empty = Mat::<f64>::zeros(0, 0);
-    assert!(matches!(
-        place(empty.as_ref(), Mat::<f64>::zeros(0, 1).as_ref(), &[]),
-        Err(PlaceError::Shape { arg: "A", .. })
-    ));
-    let err = place(a.as_ref(), b.as_ref(), &real(&[-1.0])).unwrap_err();
-    assert!(
-        matches!(
-            err,
-            PlaceError::Shape {
-                arg: "poles",
-                rows: 1,
-                ..
-            }
-        ),
-        "{err}"
+    assert_shape(
+        place(empty.as_ref(), Mat::<f64>::zeros(0, 1).as_ref(), &[]).unwrap_err(),
+        "A",
+        "non-empty",
+    );
+    assert_shape(
+        place(a.as_ref(), b.as_ref(), &real(&[-1.0])).unwrap_err(),
+        "poles",
+        "`poles` has shape length 1, expected length 2",
     );
     let cm = mat![[1.0, 0.0, 0.0]];
-    let err = place_observer(a.as_ref(), cm.as_ref(), &poles).unwrap_err();
-    assert!(
-        matches!(
-            err,
-            PlaceError::Shape {
-                arg: "C",
-                rows: 1,
-                cols: 3,
-                ..
-            }
-        ),
-        "{err}"
+    assert_shape(
+        place_observer(a.as_ref(), cm.as_ref(), &poles).unwrap_err(),
+        "C",
+        "`C` has shape (1, 3)",
     );
-    assert!(err.to_string().contains("`C`"));
 }
 
 #[test]
@@ -424,35 +409,23 @@ fn non_finite_inputs() {
     let poles = real(&[-1.0, -2.0]);
     let a_nan = mat![[0.0, 1.0], [f64::NAN, -3.0]];
     assert_eq!(
-        place(a_nan.as_ref(), b.as_ref(), &poles).unwrap_err(),
-        PlaceError::NonFinite {
-            arg: "A",
-            row: 1,
-            col: 0
-        }
+        argument(place(a_nan.as_ref(), b.as_ref(), &poles).unwrap_err()),
+        ArgumentError::non_finite("A")
     );
     let b_inf = mat![[0.0], [f64::INFINITY]];
     assert_eq!(
-        place(a.as_ref(), b_inf.as_ref(), &poles).unwrap_err(),
-        PlaceError::NonFinite {
-            arg: "B",
-            row: 1,
-            col: 0
-        }
+        argument(place(a.as_ref(), b_inf.as_ref(), &poles).unwrap_err()),
+        ArgumentError::non_finite("B")
     );
     assert_eq!(
-        place(a.as_ref(), b.as_ref(), &[c(-1.0, 0.0), c(f64::NAN, 0.0)]).unwrap_err(),
-        PlaceError::NonFinite {
-            arg: "poles",
-            row: 1,
-            col: 0
-        }
+        argument(place(a.as_ref(), b.as_ref(), &[c(-1.0, 0.0), c(f64::NAN, 0.0)]).unwrap_err()),
+        ArgumentError::non_finite("poles")
     );
     let c_nan = mat![[f64::NEG_INFINITY, 0.0]];
-    assert!(matches!(
-        place_observer(a.as_ref(), c_nan.as_ref(), &poles),
-        Err(PlaceError::NonFinite { arg: "C", .. })
-    ));
+    assert_eq!(
+        argument(place_observer(a.as_ref(), c_nan.as_ref(), &poles).unwrap_err()),
+        ArgumentError::non_finite("C")
+    );
 }
 
 #[test]
@@ -464,18 +437,14 @@ fn invalid_options() {
         pole_tol: 0.0,
         ..PlaceOptions::default()
     };
-    assert!(matches!(
-        place_with(a.as_ref(), b.as_ref(), &poles, &bad),
-        Err(PlaceError::InvalidOption { name: "pole_tol", .. })
-    ));
+    let e = argument(place_with(a.as_ref(), b.as_ref(), &poles, &bad).unwrap_err());
+    assert!(matches!(e, ArgumentError::OutOfRange { .. }) && e.arg() == "pole_tol", "{e}");
     let bad = PlaceOptions {
         tol: f64::NAN,
         ..PlaceOptions::default()
     };
-    assert!(matches!(
-        place_with(a.as_ref(), b.as_ref(), &poles, &bad),
-        Err(PlaceError::InvalidOption { name: "tol", .. })
-    ));
+    let e = argument(place_with(a.as_ref(), b.as_ref(), &poles, &bad).unwrap_err());
+    assert!(matches!(e, ArgumentError::OutOfRange { .. }) && e.arg() == "tol", "{e}");
 }
 
 #[test]
@@ -602,7 +571,7 @@ fn kalman_matrices_python_control_semantics() {
     assert_eq!(kalman_rank(a.as_ref(), b.as_ref()).unwrap(), 3);
     assert!(matches!(
         obsv(a.as_ref(), b.as_ref()),
-        Err(AnalysisError::Shape { arg: "C", .. })
+        Err(AnalysisError::Argument(ArgumentError::Shape { arg, .. })) if arg == "C"
     ));
 }
 

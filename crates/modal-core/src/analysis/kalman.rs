@@ -13,6 +13,7 @@
 //! power of `A`, and is the one to trust. It also says *which* mode is
 //! uncontrollable ("the actuator at node 11 cannot act on mode 2").
 
+use crate::error::ArgumentError;
 use crate::linalg::eig::balance;
 use faer::{c64, Mat, MatRef};
 
@@ -26,31 +27,12 @@ use faer::{c64, Mat, MatRef};
 /// of sensible size.
 pub const PBH_TOL: f64 = 1e-10;
 
-/// Errors of the analysis functions. Each names the offending argument.
+/// Errors of the analysis functions.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AnalysisError {
-    /// An argument has the wrong shape.
-    #[error("`{arg}` has shape {rows}x{cols}, expected {expected}")]
-    Shape {
-        /// Argument name (`"A"`, `"B"`, `"C"`, ...).
-        arg: &'static str,
-        /// Actual number of rows.
-        rows: usize,
-        /// Actual number of columns.
-        cols: usize,
-        /// Human-readable expected shape.
-        expected: String,
-    },
-    /// An argument has a NaN or infinite entry.
-    #[error("`{arg}` has a non-finite entry at ({row}, {col})")]
-    NonFinite {
-        /// Argument name.
-        arg: &'static str,
-        /// Row of the first non-finite entry.
-        row: usize,
-        /// Column of the first non-finite entry.
-        col: usize,
-    },
+    /// A bad argument (shape, non-finite), named (`"A"`, `"B"`, `"C"`, ...).
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
     /// An eigenvalue or singular value decomposition did not converge.
     #[error("{0} did not converge")]
     NoConvergence(&'static str),
@@ -60,8 +42,8 @@ impl crate::error::Classify for AnalysisError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
         match self {
+            Self::Argument(_) => ErrorKind::Input,
             Self::NoConvergence(_) => ErrorKind::Computation,
-            _ => ErrorKind::Input,
         }
     }
 }
@@ -200,9 +182,7 @@ pub fn pbh_controllable_modes(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<
     check_rows("B", b, a.nrows(), "n rows (n = A.nrows())")?;
     check_finite("A", a)?;
     check_finite("B", b)?;
-    let (a_bal, d) = balance(a);
-    let b_bal = Mat::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] / d[i]);
-    pbh_measures(a_bal.as_ref(), b_bal.as_ref())
+    pbh_unchecked(a, b)
 }
 
 /// PBH observability measure for every eigenvalue of `A`, by duality:
@@ -213,19 +193,16 @@ pub fn pbh_controllable_modes(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<
 pub fn pbh_observable_modes(a: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Result<Vec<PbhMode>, AnalysisError> {
     check_square("A", a)?;
     check_cols("C", c, a.nrows(), "n columns (n = A.nrows())")?;
-    pbh_controllable_modes(a.transpose(), c.transpose()).map_err(|e| match e {
-        AnalysisError::NonFinite { arg: "B", row, col } => AnalysisError::NonFinite {
-            arg: "C",
-            row: col,
-            col: row,
-        },
-        AnalysisError::NonFinite { arg: "A", row, col } => AnalysisError::NonFinite {
-            arg: "A",
-            row: col,
-            col: row,
-        },
-        other => other,
-    })
+    check_finite("A", a)?;
+    check_finite("C", c)?;
+    pbh_unchecked(a.transpose(), c.transpose())
+}
+
+/// [`pbh_controllable_modes`] of a checked pair: balance, then measure.
+fn pbh_unchecked(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<Vec<PbhMode>, AnalysisError> {
+    let (a_bal, d) = balance(a);
+    let b_bal = Mat::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] / d[i]);
+    pbh_measures(a_bal.as_ref(), b_bal.as_ref())
 }
 
 /// PBH measures of an already balanced pair (see [`pbh_controllable_modes`]).
@@ -319,18 +296,25 @@ fn krylov(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     out
 }
 
+/// The shape error of `m` (argument `arg`): its `(rows, cols)`, `expected` in words.
+fn shape_error(arg: &'static str, m: MatRef<'_, f64>, expected: String) -> AnalysisError {
+    ArgumentError::Shape {
+        arg: arg.into(),
+        expected,
+        found: format!("({}, {})", m.nrows(), m.ncols()),
+    }
+    .into()
+}
+
+/// `m` (argument `arg`) must be square and non-empty.
 pub(crate) fn check_square(arg: &'static str, m: MatRef<'_, f64>) -> Result<(), AnalysisError> {
     if m.nrows() != m.ncols() || m.nrows() == 0 {
-        return Err(AnalysisError::Shape {
-            arg,
-            rows: m.nrows(),
-            cols: m.ncols(),
-            expected: "square and non-empty".into(),
-        });
+        return Err(shape_error(arg, m, "square and non-empty".into()));
     }
     Ok(())
 }
 
+/// `m` (argument `arg`) must have `rows` rows (`expected` in words) and a column.
 pub(crate) fn check_rows(
     arg: &'static str,
     m: MatRef<'_, f64>,
@@ -338,16 +322,12 @@ pub(crate) fn check_rows(
     expected: &str,
 ) -> Result<(), AnalysisError> {
     if m.nrows() != rows || m.ncols() == 0 {
-        return Err(AnalysisError::Shape {
-            arg,
-            rows: m.nrows(),
-            cols: m.ncols(),
-            expected: format!("{expected} and at least one column"),
-        });
+        return Err(shape_error(arg, m, format!("{expected} and at least one column")));
     }
     Ok(())
 }
 
+/// `m` (argument `arg`) must have `cols` columns (`expected` in words) and a row.
 pub(crate) fn check_cols(
     arg: &'static str,
     m: MatRef<'_, f64>,
@@ -355,25 +335,14 @@ pub(crate) fn check_cols(
     expected: &str,
 ) -> Result<(), AnalysisError> {
     if m.ncols() != cols || m.nrows() == 0 {
-        return Err(AnalysisError::Shape {
-            arg,
-            rows: m.nrows(),
-            cols: m.ncols(),
-            expected: format!("{expected} and at least one row"),
-        });
+        return Err(shape_error(arg, m, format!("{expected} and at least one row")));
     }
     Ok(())
 }
 
+/// `m` (argument `arg`) must be finite.
 pub(crate) fn check_finite(arg: &'static str, m: MatRef<'_, f64>) -> Result<(), AnalysisError> {
-    for j in 0..m.ncols() {
-        for i in 0..m.nrows() {
-            if !m[(i, j)].is_finite() {
-                return Err(AnalysisError::NonFinite { arg, row: i, col: j });
-            }
-        }
-    }
-    Ok(())
+    Ok(crate::linalg::check_finite(m, arg)?)
 }
 
 #[cfg(test)]
@@ -408,24 +377,20 @@ mod tests {
     fn shape_and_nan_errors() {
         let a = mat![[0.0, 1.0], [-2.0, -3.0]];
         let b = mat![[0.0], [1.0], [2.0]];
-        assert!(matches!(
-            ctrb(a.as_ref(), b.as_ref()),
-            Err(AnalysisError::Shape { arg: "B", .. })
-        ));
+        let arg = |e: AnalysisError| match e {
+            AnalysisError::Argument(a) => a,
+            other => panic!("{other}"),
+        };
+        let e = arg(ctrb(a.as_ref(), b.as_ref()).unwrap_err());
+        assert!(matches!(e, ArgumentError::Shape { .. }) && e.arg() == "B", "{e}");
         let c = mat![[1.0, f64::NAN]];
         assert_eq!(
-            pbh_observable_modes(a.as_ref(), c.as_ref()),
-            Err(AnalysisError::NonFinite {
-                arg: "C",
-                row: 0,
-                col: 1
-            })
+            arg(pbh_observable_modes(a.as_ref(), c.as_ref()).unwrap_err()),
+            ArgumentError::non_finite("C")
         );
         let rect = Mat::<f64>::zeros(2, 3);
-        assert!(matches!(
-            kalman_rank(rect.as_ref(), b.as_ref()),
-            Err(AnalysisError::Shape { arg: "A", .. })
-        ));
+        let e = arg(kalman_rank(rect.as_ref(), b.as_ref()).unwrap_err());
+        assert!(matches!(e, ArgumentError::Shape { .. }) && e.arg() == "A", "{e}");
     }
 
     #[test]

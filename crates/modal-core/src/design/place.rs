@@ -42,6 +42,7 @@
 //!    which reports the achieved poles.
 
 use crate::analysis::kalman::{self, AnalysisError, PBH_TOL};
+use crate::error::ArgumentError;
 use faer::{c64, Col, Mat, MatRef, Side};
 
 /// Options of [`place_with`] and [`place_observer_with`].
@@ -91,36 +92,10 @@ pub struct PlaceResult {
 /// Why a placement was refused. Each variant names the argument at fault.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlaceError {
-    /// An argument has the wrong shape.
-    #[error("`{arg}` has shape {rows}x{cols}, expected {expected}")]
-    Shape {
-        /// `"A"`, `"B"`, `"C"` or `"poles"` (a `len x 1` column).
-        arg: &'static str,
-        /// Actual number of rows.
-        rows: usize,
-        /// Actual number of columns.
-        cols: usize,
-        /// Human-readable expected shape.
-        expected: String,
-    },
-    /// An argument has a NaN or infinite entry.
-    #[error("`{arg}` has a non-finite entry at ({row}, {col})")]
-    NonFinite {
-        /// `"A"`, `"B"`, `"C"` or `"poles"` (then `col` is 0).
-        arg: &'static str,
-        /// Row (or pole index).
-        row: usize,
-        /// Column.
-        col: usize,
-    },
-    /// A field of [`PlaceOptions`] is out of range.
-    #[error("option `{name}` = {value} is out of range")]
-    InvalidOption {
-        /// Field name.
-        name: &'static str,
-        /// Offending value.
-        value: f64,
-    },
+    /// A bad argument (shape, non-finite, an option out of range), named
+    /// (`"A"`, `"B"`, `"C"`, `"poles"`, `"tol"`, `"pole_tol"`).
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
     /// `poles` is not closed under complex conjugation.
     #[error("`poles`: pole {pole} at index {index} has no complex-conjugate partner")]
     NotConjugateClosed {
@@ -215,18 +190,7 @@ impl crate::error::Classify for PlaceError {
 impl From<AnalysisError> for PlaceError {
     fn from(e: AnalysisError) -> Self {
         match e {
-            AnalysisError::Shape {
-                arg,
-                rows,
-                cols,
-                expected,
-            } => PlaceError::Shape {
-                arg,
-                rows,
-                cols,
-                expected,
-            },
-            AnalysisError::NonFinite { arg, row, col } => PlaceError::NonFinite { arg, row, col },
+            AnalysisError::Argument(a) => PlaceError::Argument(a),
             AnalysisError::NoConvergence(what) => PlaceError::NoConvergence(what),
         }
     }
@@ -348,31 +312,16 @@ fn place_core(
         Role::Observer => "C",
     };
     if poles.len() != n {
-        return Err(PlaceError::Shape {
-            arg: "poles",
-            rows: poles.len(),
-            cols: 1,
-            expected: format!("{n} poles (n = A.nrows())"),
-        });
+        return Err(ArgumentError::length("poles", n, poles.len()).into());
     }
-    if let Some(i) = poles.iter().position(|p| !(p.re.is_finite() && p.im.is_finite())) {
-        return Err(PlaceError::NonFinite {
-            arg: "poles",
-            row: i,
-            col: 0,
-        });
+    if poles.iter().any(|p| !(p.re.is_finite() && p.im.is_finite())) {
+        return Err(ArgumentError::non_finite("poles").into());
     }
     if !(opts.tol.is_finite() && opts.tol >= 0.0) {
-        return Err(PlaceError::InvalidOption {
-            name: "tol",
-            value: opts.tol,
-        });
+        return Err(ArgumentError::out_of_range("tol", opts.tol, "finite and >= 0").into());
     }
     if !(opts.pole_tol.is_finite() && opts.pole_tol > 0.0) {
-        return Err(PlaceError::InvalidOption {
-            name: "pole_tol",
-            value: opts.pole_tol,
-        });
+        return Err(ArgumentError::out_of_range("pole_tol", opts.pole_tol, "finite and > 0").into());
     }
     let (poles, kinds) = pair_poles(poles)?;
 

@@ -83,20 +83,26 @@ impl crate::error::Classify for LinalgError {
     }
 }
 
-/// Checks that `m` is `rows x cols` and finite.
+/// Checks that `m` (argument `arg`) is `rows x cols` and finite.
 pub(crate) fn check_matrix(
     m: faer::MatRef<'_, f64>,
     arg: &'static str,
     rows: usize,
     cols: usize,
-) -> Result<(), LinalgError> {
+) -> Result<(), ArgumentError> {
     if m.nrows() != rows || m.ncols() != cols {
-        return Err(ArgumentError::shape(arg, (rows, cols), (m.nrows(), m.ncols())).into());
+        return Err(ArgumentError::shape(arg, (rows, cols), (m.nrows(), m.ncols())));
     }
-    if !is_finite(m) {
-        return Err(ArgumentError::non_finite(arg).into());
+    check_finite(m, arg)
+}
+
+/// Checks that every entry of `m` (argument `arg`) is finite.
+pub(crate) fn check_finite(m: faer::MatRef<'_, f64>, arg: &'static str) -> Result<(), ArgumentError> {
+    if is_finite(m) {
+        Ok(())
+    } else {
+        Err(ArgumentError::non_finite(arg))
     }
-    Ok(())
 }
 
 /// `true` if every entry is finite.

@@ -69,3 +69,9 @@ impl crate::error::Classify for RiccatiError {
         }
     }
 }
+
+impl From<crate::error::ArgumentError> for RiccatiError {
+    fn from(e: crate::error::ArgumentError) -> Self {
+        Self::Linalg(e.into())
+    }
+}
