@@ -82,13 +82,15 @@ pub struct PlaceReport {
     pub sensors: RoleReport,
 }
 
-/// `flag` names the command-line option behind a bad count (k).
+/// `flag` names the command-line option behind a bad count (`k`); other
+/// request errors point at `control.modes`. The exit code is the error's kind.
 fn placement_err(case: &Case, flag: &str, e: PlacementError) -> CliError {
-    match e {
-        PlacementError::Solver(_) => CliError::Computation(e.to_string()),
-        PlacementError::BadCount { .. } => CliError::Input(format!("{flag}: {e}")),
-        _ => CliError::Input(case.message("control.modes", e)),
-    }
+    let msg = match &e {
+        PlacementError::Solver(_) => e.to_string(),
+        PlacementError::Argument(a) if a.arg() == "k" => format!("{flag}: {e}"),
+        _ => case.message("control.modes", &e),
+    };
+    CliError::from_kind(modal_core::error::Classify::kind(&e), msg)
 }
 
 fn set_report(problem: &PlacementProblem, s: &Selection) -> SetReport {

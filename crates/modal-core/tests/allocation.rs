@@ -8,6 +8,7 @@ use faer::Mat;
 use modal_core::design::allocation::{AllocatingController, AllocationError, AllocationMethod, Allocator};
 use modal_core::design::imsc::{Allocation, ImscDesign};
 use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
+use modal_core::error::ArgumentError;
 use modal_core::model::Dof;
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
 use modal_core::sim::{simulate, Control, Integrator, Recorder, Scenario, Signal, SimOptions};
@@ -161,22 +162,22 @@ fn allocation_errors() {
     let b = Mat::from_fn(2, 2, |i, j| (i + j) as f64 + 1.0);
     assert!(matches!(
         Allocator::new(&b, &[1.0, 2.0, 3.0], AllocationMethod::ConstrainedQp),
-        Err(AllocationError::Shape { .. })
+        Err(AllocationError::Argument(ArgumentError::Shape { arg, .. })) if arg == "F_max"
     ));
     assert!(matches!(
         Allocator::new(&b, &[1.0, -2.0], AllocationMethod::ConstrainedQp),
-        Err(AllocationError::Limit { index: 1, .. })
+        Err(AllocationError::Argument(ArgumentError::OutOfRange { arg, .. })) if arg == "F_max[1]"
     ));
     let mut a = Allocator::new(&b, &[1.0], AllocationMethod::ConstrainedQp).unwrap();
     let mut out = vec![0.0; 2];
     assert!(matches!(
         a.allocate(&[1.0], &mut out),
-        Err(AllocationError::Shape { .. })
+        Err(AllocationError::Argument(ArgumentError::Shape { arg, .. })) if arg == "f"
     ));
-    assert!(matches!(
+    assert_eq!(
         a.allocate(&[f64::NAN, 1.0], &mut out),
-        Err(AllocationError::NonFinite(_))
-    ));
+        Err(AllocationError::Argument(ArgumentError::non_finite("f")))
+    );
 }
 
 #[test]

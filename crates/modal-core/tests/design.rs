@@ -8,6 +8,7 @@ use modal_core::design::imsc::{optimal_gain, Allocation, ImscDesign, ImscTarget}
 use modal_core::design::observer::{luenberger, plant_poles};
 use modal_core::design::place::PlaceOptions;
 use modal_core::design::DesignError;
+use modal_core::error::ArgumentError;
 use modal_core::model::{Dof, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
 use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
@@ -256,11 +257,11 @@ fn coupled_lqr_and_kalman_observer_close_a_stable_loop() {
     // Bad weights are typed errors.
     assert!(matches!(
         coupled_lqr(&ctrl, &[-1.0]),
-        Err(DesignError::InvalidParameter { name: "R", .. })
+        Err(DesignError::Argument(ArgumentError::OutOfRange { arg, .. })) if arg == "R"
     ));
     assert!(matches!(
         kalman_observer(&ctrl, &[1.0, 2.0, 3.0], &[1.0]),
-        Err(DesignError::Shape { .. })
+        Err(DesignError::Argument(ArgumentError::Shape { arg, .. })) if arg == "process_noise"
     ));
 }
 

@@ -7,6 +7,7 @@ mod common;
 
 use modal_core::design::force_limit::{DesignFamily, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
 use modal_core::design::imsc::Allocation;
+use modal_core::error::ArgumentError;
 use modal_core::plant::ModalPlant;
 use modal_core::sim::{ChirpKind, Integrator, Method, Signal, SimOptions};
 
@@ -117,12 +118,12 @@ fn force_limit_errors() {
     prob.limit_n = -1.0;
     assert!(matches!(
         prob.solve(&ForceLimitSettings::default()),
-        Err(ForceLimitError::InvalidParameter { name: "limit_n", .. })
+        Err(ForceLimitError::Argument(ArgumentError::OutOfRange { arg, .. })) if arg == "limit_n"
     ));
     prob.limit_n = 1.0;
     prob.family = DesignFamily::Lqr { r_min: 1.0, r_max: 0.5 };
     assert!(matches!(
         prob.solve(&ForceLimitSettings::default()),
-        Err(ForceLimitError::InvalidParameter { name: "r_max", .. })
+        Err(ForceLimitError::Argument(ArgumentError::OutOfRange { arg, .. })) if arg == "r_max"
     ));
 }

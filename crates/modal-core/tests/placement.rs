@@ -4,6 +4,7 @@
 
 use modal_core::analysis::gramian::{gram, modal_observability, GramKind};
 use modal_core::design::placement::{Candidate, Criterion, PlacementError, PlacementProblem, PlacementSettings, Role};
+use modal_core::error::ArgumentError;
 use modal_core::io::calculix;
 use modal_core::model::{Dof, ModalModel};
 use modal_core::plant::{ModalPlant, PlantSpec, Quantity, Sensor};
@@ -243,10 +244,7 @@ fn placement_errors_name_the_problem() {
     };
     assert!(matches!(
         new(&[1], None, None, bad),
-        Err(PlacementError::InvalidParameter {
-            name: "spillover_weight",
-            ..
-        })
+        Err(PlacementError::Argument(ArgumentError::OutOfRange { arg, .. })) if arg == "spillover_weight"
     ));
     // Only the supports: mode 1 is zero there.
     let supports = [Candidate { node: 1, dof: Dof::Y }, Candidate { node: 21, dof: Dof::Y }];
@@ -260,12 +258,15 @@ fn placement_errors_name_the_problem() {
         Err(PlacementError::Plant(_))
     ));
     let prob = new(&[1], None, None, s).unwrap();
-    assert!(matches!(prob.greedy(0), Err(PlacementError::BadCount { k: 0, .. })));
-    assert!(matches!(prob.relaxed(22), Err(PlacementError::BadCount { k: 22, .. })));
-    assert!(matches!(
-        prob.measure(&[30]),
-        Err(PlacementError::BadIndex { index: 30, .. })
-    ));
+    let out_of_range = |r: Result<_, PlacementError>, name: &str, value: &str| match r {
+        Err(PlacementError::Argument(ArgumentError::OutOfRange { arg, value: v, .. })) => {
+            assert_eq!((arg.as_ref(), v.as_str()), (name, value))
+        }
+        other => panic!("{name}: {:?}", other.err()),
+    };
+    out_of_range(prob.greedy(0).map(|_| ()), "k", "0");
+    out_of_range(prob.relaxed(22).map(|_| ()), "k", "22");
+    out_of_range(prob.measure(&[30]).map(|_| ()), "set", "30");
 }
 
 fn bracket() -> ModalModel {

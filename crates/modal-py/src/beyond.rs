@@ -14,14 +14,14 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
 
+/// A [`PlacementError`], prefixed by the Python argument it concerns unless
+/// it names one itself.
 fn placement_error(py: Python<'_>, e: PlacementError) -> PyErr {
     let arg = match &e {
         PlacementError::NoTargets | PlacementError::Overlap(_) | PlacementError::Unreachable(_) => "targets",
-        PlacementError::NoCandidates | PlacementError::Plant(_) | PlacementError::BadIndex { .. } => "candidates",
-        PlacementError::BadCount { .. } => "k",
-        PlacementError::InvalidParameter { name, .. } => name,
+        PlacementError::NoCandidates | PlacementError::Plant(_) => "candidates",
         PlacementError::Undamped(_) | PlacementError::Model(_) => "model",
-        PlacementError::Solver(_) => return core_error(py, &e),
+        PlacementError::Argument(_) | PlacementError::Solver(_) => return core_error(py, &e),
     };
     core_error_at(py, arg, &e)
 }
@@ -262,17 +262,7 @@ pub fn allocate<'py>(
             ))
         }
     };
-    let err = |e: AllocationError| {
-        let arg = match &e {
-            AllocationError::Limit { .. } => "F_max",
-            AllocationError::Shape { what, .. } if *what == "force limits" => "F_max",
-            AllocationError::Shape { .. } => "f",
-            AllocationError::NonFinite(w) if *w == "B_L" => "B_L",
-            AllocationError::NonFinite(_) => "f",
-            AllocationError::Solver(_) => return core_error(py, &e),
-        };
-        core_error_at(py, arg, &e)
-    };
+    let err = |e: AllocationError| core_error(py, &e);
     let mut alloc = Allocator::new(&b, &limits, method).map_err(err)?;
     let mut out = vec![0.0; b.ncols()];
     alloc.allocate(&demand, &mut out).map_err(err)?;
@@ -363,18 +353,14 @@ pub fn force_limited_design<'py>(
         tolerance,
         ..ForceLimitSettings::default()
     };
-    let sol = py.detach(|| problem.solve(&settings)).map_err(|e| match e {
-        ForceLimitError::InvalidParameter { name, .. } => {
-            let arg = match name {
-                "r_min" | "r_max" => "r_range",
-                "zeta_min" | "zeta_max" => "damping_range",
-                other => other,
-            };
-            input_error(py, format!("{arg}: {e}"))
+    let sol = py.detach(|| problem.solve(&settings)).map_err(|e| match &e {
+        // The Python keyword behind a bound of the range.
+        ForceLimitError::Argument(a) if matches!(a.arg(), "r_min" | "r_max") => core_error_at(py, "r_range", &e),
+        ForceLimitError::Argument(a) if matches!(a.arg(), "zeta_min" | "zeta_max") => {
+            core_error_at(py, "damping_range", &e)
         }
-        ForceLimitError::Infeasible { .. } => input_error(py, format!("limit_n: {e}")),
-        ForceLimitError::Design(d) => crate::design::design_error(py, d),
-        other => computation_error(py, other.to_string()),
+        ForceLimitError::Infeasible { .. } => core_error_at(py, "limit_n", &e),
+        _ => core_error(py, &e),
     })?;
     let d = PyDict::new(py);
     d.set_item("parameter", sol.parameter)?;

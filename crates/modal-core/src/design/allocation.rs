@@ -20,6 +20,7 @@
 //! so a 1e6 N limit next to a 0.02 N one does not spoil the scaling.
 
 use super::discrete::DiscreteDesign;
+use crate::error::ArgumentError;
 use crate::runtime::{step_slices, ControllerStep};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT};
@@ -37,27 +38,10 @@ pub enum AllocationMethod {
 /// What is wrong with an allocation.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum AllocationError {
-    /// Sizes that do not fit.
-    #[error("{what}: expected {expected}, got {got}")]
-    Shape {
-        /// What.
-        what: &'static str,
-        /// Expected size.
-        expected: usize,
-        /// Given size.
-        got: usize,
-    },
-    /// A force limit that is not finite and > 0.
-    #[error("force limit {index} = {value} N is invalid: expected finite and > 0")]
-    Limit {
-        /// Actuator index.
-        index: usize,
-        /// Value (N).
-        value: f64,
-    },
-    /// A non-finite entry of B_L or of the demand.
-    #[error("{0} has non-finite entries")]
-    NonFinite(&'static str),
+    /// A bad argument, named as in Python (`B_L`, `f`, `F_max`) or by the
+    /// Rust parameter (`out`, `g`, `allocator`).
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
     /// The QP solver failed.
     #[error("the allocation QP did not solve (clarabel status {0})")]
     Solver(String),
@@ -67,8 +51,8 @@ impl crate::error::Classify for AllocationError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
         match self {
+            Self::Argument(_) => ErrorKind::Input,
             Self::Solver(_) => ErrorKind::Computation,
-            _ => ErrorKind::Input,
         }
     }
 }
@@ -110,23 +94,11 @@ impl Allocator {
     /// (N, n_a values, or one for all).
     pub fn new(b_l: &Mat<f64>, f_max: &[f64], method: AllocationMethod) -> Result<Self, AllocationError> {
         let (m, n) = (b_l.nrows(), b_l.ncols());
-        let f_max = match f_max.len() {
-            1 => vec![f_max[0]; n],
-            l if l == n => f_max.to_vec(),
-            l => {
-                return Err(AllocationError::Shape {
-                    what: "force limits",
-                    expected: n,
-                    got: l,
-                })
-            }
-        };
+        let f_max = super::one_or_each(f_max, n, "F_max", "actuator")?;
         if let Some((index, &value)) = f_max.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v > 0.0)) {
-            return Err(AllocationError::Limit { index, value });
+            return Err(ArgumentError::out_of_range(format!("F_max[{index}]"), value, "finite and > 0 (N)").into());
         }
-        if (0..n).any(|j| (0..m).any(|i| !b_l[(i, j)].is_finite())) {
-            return Err(AllocationError::NonFinite("B_L"));
-        }
+        crate::linalg::check_finite(b_l.as_ref(), "B_L")?;
         let flat: Vec<f64> = (0..m).flat_map(|i| (0..n).map(move |j| b_l[(i, j)])).collect();
         let (pinv, _) = crate::linalg::pinv(b_l).map_err(|e| AllocationError::Solver(e.to_string()))?;
         let pinv: Vec<f64> = (0..n)
@@ -201,22 +173,12 @@ impl Allocator {
     pub fn allocate(&mut self, f: &[f64], out: &mut [f64]) -> Result<f64, AllocationError> {
         let (m, n) = (self.m, self.f_max.len());
         if f.len() != m {
-            return Err(AllocationError::Shape {
-                what: "modal demand",
-                expected: m,
-                got: f.len(),
-            });
+            return Err(ArgumentError::length("f", m, f.len()).into());
         }
         if out.len() != n {
-            return Err(AllocationError::Shape {
-                what: "forces",
-                expected: n,
-                got: out.len(),
-            });
+            return Err(ArgumentError::length("out", n, out.len()).into());
         }
-        if f.iter().any(|v| !v.is_finite()) {
-            return Err(AllocationError::NonFinite("modal demand"));
-        }
+        ArgumentError::check_finite("f", f)?;
         match self.solver.as_mut() {
             None => {
                 for (i, o) in out.iter_mut().enumerate() {
@@ -293,18 +255,15 @@ impl AllocatingController {
     pub fn new(design: &DiscreteDesign, g: &Mat<f64>, allocator: Allocator) -> Result<Self, AllocationError> {
         let (nx, ny, nu) = design.sizes();
         if g.ncols() != nx || g.nrows() != allocator.n_modes() {
-            return Err(AllocationError::Shape {
-                what: "modal gain columns",
-                expected: nx,
-                got: g.ncols(),
-            });
+            return Err(ArgumentError::shape("g", (allocator.n_modes(), nx), (g.nrows(), g.ncols())).into());
         }
         if allocator.n_actuators() != nu {
-            return Err(AllocationError::Shape {
-                what: "allocator actuators",
-                expected: nu,
-                got: allocator.n_actuators(),
-            });
+            return Err(ArgumentError::Shape {
+                arg: "allocator".into(),
+                expected: format!("{nu} actuators"),
+                found: format!("{} actuators", allocator.n_actuators()),
+            }
+            .into());
         }
         let flat = |m: &Mat<f64>| -> Vec<f64> {
             (0..m.nrows())

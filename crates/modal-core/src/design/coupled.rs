@@ -34,17 +34,7 @@ pub fn coupled_pole_placement(
     if plant.actuator_names().is_empty() {
         return Err(DesignError::NoActuators);
     }
-    let per_mode: Vec<ImscTarget> = match targets.len() {
-        1 => vec![targets[0]; m],
-        n if n == m => targets.to_vec(),
-        n => {
-            return Err(DesignError::Shape {
-                arg: "targets",
-                expected: format!("1 or {m} targets (one per controlled mode)"),
-                got: n.to_string(),
-            })
-        }
-    };
+    let per_mode = super::one_or_each(targets, m, "targets", "controlled mode")?;
     let mut poles = Vec::with_capacity(2 * m);
     for (r, t) in per_mode.iter().enumerate() {
         let p = target_pole(plant.omega()[r], *t)?;

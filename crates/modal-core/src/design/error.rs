@@ -1,32 +1,17 @@
 //! Errors of the modal controller and observer designs.
 
 use super::place::PlaceError;
+use crate::error::ArgumentError;
 use crate::plant::PlantError;
 
 /// Why a modal design could not be made, naming the offending mode or
 /// parameter.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DesignError {
-    /// A design parameter outside its range.
-    #[error("{name} = {value} is invalid: expected {expected}")]
-    InvalidParameter {
-        /// Parameter name.
-        name: &'static str,
-        /// The value given.
-        value: f64,
-        /// What was expected.
-        expected: &'static str,
-    },
-    /// A list of the wrong length.
-    #[error("{arg}: expected {expected}, got {got}")]
-    Shape {
-        /// Argument name.
-        arg: &'static str,
-        /// What was expected.
-        expected: String,
-        /// What was given.
-        got: String,
-    },
+    /// A bad argument (a weight or target out of range, a list of the
+    /// wrong length), named.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
     /// The plant has no actuators.
     #[error("the plant has no actuators: a controller needs at least one")]
     NoActuators,
@@ -87,7 +72,12 @@ impl crate::error::Classify for DesignError {
             Self::Plant(e) => crate::error::Classify::kind(e),
             Self::Riccati(e) => crate::error::Classify::kind(e),
             Self::NoConvergence(_) => ErrorKind::Computation,
-            _ => ErrorKind::Input,
+            Self::Argument(_)
+            | Self::NoActuators
+            | Self::NoSensors
+            | Self::Uncontrollable { .. }
+            | Self::Unobservable { .. }
+            | Self::InexactAllocation { .. } => ErrorKind::Input,
         }
     }
 }

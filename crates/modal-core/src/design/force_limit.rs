@@ -15,6 +15,7 @@ use super::imsc::{Allocation, ImscDesign, ImscTarget};
 use super::lqr::coupled_lqr;
 use super::DesignError;
 use crate::analysis::closed_loop::{closed_loop, ClosedLoopError};
+use crate::error::ArgumentError;
 use crate::plant::ModalPlant;
 use crate::sim::{simulate, Control, Sample, Scenario, Signal, SimError, SimOptions, Sink};
 use faer::Mat;
@@ -92,16 +93,9 @@ impl Default for ForceLimitSettings {
 /// What is wrong with a force-limited design.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ForceLimitError {
-    /// A parameter outside its range.
-    #[error("{name} = {value} is invalid: expected {expected}")]
-    InvalidParameter {
-        /// Name.
-        name: &'static str,
-        /// Value.
-        value: f64,
-        /// What was expected.
-        expected: &'static str,
-    },
+    /// A parameter outside its range, named.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
     /// Even the least aggressive design exceeds the limit.
     #[error("even the least aggressive design ({parameter}) peaks at {peak_force_n} N, above the limit {limit_n} N")]
     Infeasible {
@@ -127,7 +121,7 @@ impl crate::error::Classify for ForceLimitError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
         match self {
-            Self::InvalidParameter { .. } | Self::Infeasible { .. } => ErrorKind::Input,
+            Self::Argument(_) | Self::Infeasible { .. } => ErrorKind::Input,
             Self::Design(e) => crate::error::Classify::kind(e),
             Self::Sim(e) => crate::error::Classify::kind(e),
             Self::ClosedLoop(e) => crate::error::Classify::kind(e),
@@ -180,7 +174,7 @@ impl Sink for Peaks {
 }
 
 fn invalid(name: &'static str, value: f64, expected: &'static str) -> ForceLimitError {
-    ForceLimitError::InvalidParameter { name, value, expected }
+    ArgumentError::out_of_range(name, value, expected).into()
 }
 
 impl ForceLimitProblem<'_> {

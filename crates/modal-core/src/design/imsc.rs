@@ -11,6 +11,7 @@
 //! explicitly ([`Allocation::AllowInexact`]).
 
 use super::DesignError;
+use crate::error::ArgumentError;
 use crate::plant::ModalPlant;
 use faer::{c64, Mat};
 
@@ -79,11 +80,7 @@ fn check_finite_positive(name: &'static str, v: f64) -> Result<f64, DesignError>
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(DesignError::InvalidParameter {
-            name,
-            value: v,
-            expected: "finite and > 0",
-        })
+        Err(ArgumentError::out_of_range(name, v, "finite and > 0").into())
     }
 }
 
@@ -103,11 +100,7 @@ pub fn target_pole(omega: f64, target: ImscTarget) -> Result<c64, DesignError> {
             if re.is_finite() && im.is_finite() && re < 0.0 && im >= 0.0 {
                 Ok(c64::new(re, im))
             } else {
-                Err(DesignError::InvalidParameter {
-                    name: "pole",
-                    value: re,
-                    expected: "a finite pole re + i im with re < 0 and im >= 0",
-                })
+                Err(ArgumentError::out_of_range("poles", c64::new(re, im), "finite with re < 0 and im >= 0").into())
             }
         }
     }
@@ -126,11 +119,7 @@ fn check_damping_target(zd: f64) -> Result<(), DesignError> {
     if zd.is_finite() && zd > 0.0 && zd < 1.0 {
         Ok(())
     } else {
-        Err(DesignError::InvalidParameter {
-            name: "target damping",
-            value: zd,
-            expected: "in (0, 1)",
-        })
+        Err(ArgumentError::out_of_range("damping", zd, "in (0, 1)").into())
     }
 }
 
@@ -305,15 +294,7 @@ impl ImscDesign {
 
 /// One value per mode, or one for all.
 fn per_mode<T: Copy>(v: &[T], m: usize, name: &'static str) -> Result<Vec<T>, DesignError> {
-    match v.len() {
-        1 => Ok(vec![v[0]; m]),
-        n if n == m => Ok(v.to_vec()),
-        n => Err(DesignError::Shape {
-            arg: name,
-            expected: format!("1 or {m} values (one per controlled mode)"),
-            got: format!("{n}"),
-        }),
-    }
+    Ok(super::one_or_each(v, m, name, "controlled mode")?)
 }
 
 #[cfg(test)]

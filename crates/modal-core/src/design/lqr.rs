@@ -4,6 +4,7 @@
 
 use super::riccati::{care, dare, RiccatiError, RiccatiSolution};
 use super::DesignError;
+use crate::error::ArgumentError;
 use crate::linalg::LinalgError;
 use crate::plant::ModalPlant;
 use faer::{c64, Mat, MatRef};
@@ -213,23 +214,9 @@ pub fn coupled_lqr(plant: &ModalPlant, r: &[f64]) -> Result<GainSolution, Design
     if na == 0 {
         return Err(DesignError::NoActuators);
     }
-    let weights = match r.len() {
-        1 => vec![r[0]; na],
-        n if n == na => r.to_vec(),
-        n => {
-            return Err(DesignError::Shape {
-                arg: "R",
-                expected: format!("1 or {na} values (one per actuator)"),
-                got: n.to_string(),
-            })
-        }
-    };
+    let weights = super::one_or_each(r, na, "R", "actuator")?;
     if let Some(&bad) = weights.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
-        return Err(DesignError::InvalidParameter {
-            name: "R",
-            value: bad,
-            expected: "finite and > 0",
-        });
+        return Err(ArgumentError::out_of_range("R", bad, "finite and > 0").into());
     }
     let rm = Mat::from_fn(na, na, |i, j| if i == j { weights[i] } else { 0.0 });
     let q = energy_weighting(plant);
@@ -255,29 +242,15 @@ pub fn kalman_observer(
     if ns == 0 {
         return Err(DesignError::NoSensors);
     }
-    let diag = |v: &[f64], n: usize, name: &'static str| -> Result<Mat<f64>, DesignError> {
-        let v = match v.len() {
-            1 => vec![v[0]; n],
-            k if k == n => v.to_vec(),
-            k => {
-                return Err(DesignError::Shape {
-                    arg: name,
-                    expected: format!("1 or {n} values"),
-                    got: k.to_string(),
-                })
-            }
-        };
+    let diag = |v: &[f64], n: usize, name: &'static str, each: &str| -> Result<Mat<f64>, DesignError> {
+        let v = super::one_or_each(v, n, name, each)?;
         if let Some(&bad) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
-            return Err(DesignError::InvalidParameter {
-                name,
-                value: bad,
-                expected: "finite and > 0",
-            });
+            return Err(ArgumentError::out_of_range(name, bad, "finite and > 0").into());
         }
         Ok(Mat::from_fn(n, n, |i, j| if i == j { v[i] } else { 0.0 }))
     };
-    let qn = diag(process_noise, g.ncols(), "process noise")?;
-    let rn = diag(sensor_noise, ns, "sensor noise")?;
+    let qn = diag(process_noise, g.ncols(), "process_noise", "noise input")?;
+    let rn = diag(sensor_noise, ns, "sensor_noise", "sensor")?;
     lqe(
         plant.a().as_ref(),
         g.as_ref(),

@@ -18,3 +18,22 @@ pub use discrete::{DiscreteDesign, DiscreteObserverGain, DynController};
 pub use error::DesignError;
 /// The structured doubling algorithm, now [`riccati::doubling`].
 pub use riccati::doubling;
+
+/// `v` as `n` values: one value repeated, or `n` given (one per `each`, e.g.
+/// `"controlled mode"`); any other length is a shape error of `arg`.
+pub(crate) fn one_or_each<T: Copy>(
+    v: &[T],
+    n: usize,
+    arg: &'static str,
+    each: &str,
+) -> Result<Vec<T>, crate::error::ArgumentError> {
+    match v.len() {
+        1 => Ok(vec![v[0]; n]),
+        k if k == n => Ok(v.to_vec()),
+        k => Err(crate::error::ArgumentError::Shape {
+            arg: arg.into(),
+            expected: format!("length 1 or {n} (one per {each})"),
+            found: format!("length {k}"),
+        }),
+    }
+}

@@ -3,6 +3,7 @@
 
 use super::place::{place_observer_with, PlaceOptions};
 use super::DesignError;
+use crate::error::ArgumentError;
 use crate::plant::ModalPlant;
 use faer::{c64, Mat};
 
@@ -40,11 +41,7 @@ pub fn plant_poles(plant: &ModalPlant) -> Vec<c64> {
 /// over widely spread modes) is an error reporting the achieved poles.
 pub fn luenberger(plant: &ModalPlant, factor: f64, options: &PlaceOptions) -> Result<ObserverDesign, DesignError> {
     if !(factor.is_finite() && factor > 0.0) {
-        return Err(DesignError::InvalidParameter {
-            name: "observer pole factor",
-            value: factor,
-            expected: "finite and > 0",
-        });
+        return Err(ArgumentError::out_of_range("factor", factor, "finite and > 0").into());
     }
     let poles: Vec<c64> = plant_poles(plant).into_iter().map(|p| p * factor).collect();
     luenberger_at(plant, &poles, options)

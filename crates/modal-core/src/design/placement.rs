@@ -27,6 +27,7 @@
 //! t_rj = 0, so its single-location score is -lambda p_j <= 0.
 
 use crate::analysis::gramian::{modal_controllability, modal_observability};
+use crate::error::ArgumentError;
 use crate::model::{Dof, ModalModel, ModelError};
 use crate::plant::{LoadPattern, ModalPlant, PlantError, PlantSpec, Quantity, Sensor};
 use clarabel::algebra::CscMatrix;
@@ -48,38 +49,15 @@ pub enum PlacementError {
     /// No candidate locations.
     #[error("no candidate locations")]
     NoCandidates,
-    /// k outside 1..=n_candidates.
-    #[error("k = {k} is invalid: expected 1 <= k <= {n_candidates} (the candidates that reach every target mode)")]
-    BadCount {
-        /// Requested number of locations.
-        k: usize,
-        /// Number of eligible candidates.
-        n_candidates: usize,
-    },
-    /// A parameter outside its range.
-    #[error("{name} = {value} is invalid: expected {expected}")]
-    InvalidParameter {
-        /// Parameter name.
-        name: &'static str,
-        /// The value given.
-        value: f64,
-        /// What was expected.
-        expected: &'static str,
-    },
+    /// A bad argument (`k`, an index of `set`, a setting out of range), named.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
     /// A mode with zero damping (its Gramian is infinite).
     #[error("mode {0} has zero damping: the Gramian measure needs damping > 0")]
     Undamped(u32),
     /// A target mode zero at every candidate.
     #[error("target mode {0} is zero at every candidate location: no choice can reach it")]
     Unreachable(u32),
-    /// A candidate index outside the candidate list.
-    #[error("candidate index {index} is out of range (there are {n_candidates})")]
-    BadIndex {
-        /// The index.
-        index: usize,
-        /// Number of candidates.
-        n_candidates: usize,
-    },
     /// A mode or location the model lacks.
     #[error(transparent)]
     Model(#[from] ModelError),
@@ -98,7 +76,12 @@ impl crate::error::Classify for PlacementError {
             Self::Model(e) => crate::error::Classify::kind(e),
             Self::Plant(e) => crate::error::Classify::kind(e),
             Self::Solver(_) => ErrorKind::Computation,
-            _ => ErrorKind::Input,
+            Self::Argument(_)
+            | Self::NoTargets
+            | Self::Overlap(_)
+            | Self::NoCandidates
+            | Self::Undamped(_)
+            | Self::Unreachable(_) => ErrorKind::Input,
         }
     }
 }
@@ -225,18 +208,10 @@ impl PlacementProblem {
         let lam = settings.spillover_weight;
         let f = settings.min_target_fraction;
         if !(f.is_finite() && (0.0..1.0).contains(&f)) {
-            return Err(PlacementError::InvalidParameter {
-                name: "min_target_fraction",
-                value: f,
-                expected: "in [0, 1)",
-            });
+            return Err(ArgumentError::out_of_range("min_target_fraction", f, "in [0, 1)").into());
         }
         if !(lam.is_finite() && lam >= 0.0) {
-            return Err(PlacementError::InvalidParameter {
-                name: "spillover_weight",
-                value: lam,
-                expected: "finite and >= 0",
-            });
+            return Err(ArgumentError::out_of_range("spillover_weight", lam, "finite and >= 0").into());
         }
         if targets.is_empty() {
             return Err(PlacementError::NoTargets);
@@ -391,7 +366,7 @@ impl PlacementProblem {
     pub fn measure(&self, set: &[usize]) -> Result<f64, PlacementError> {
         let n = self.n();
         if let Some(&index) = set.iter().find(|&&j| j >= n) {
-            return Err(PlacementError::BadIndex { index, n_candidates: n });
+            return Err(ArgumentError::out_of_range("set", index, format!("a candidate index < {n}")).into());
         }
         let mut sums = vec![0.0; self.targets.len()];
         Ok(self.measure_into(set, &mut sums))
@@ -432,10 +407,12 @@ impl PlacementProblem {
     fn check_k(&self, k: usize) -> Result<(), PlacementError> {
         let n_eligible = self.eligible.iter().filter(|&&e| e).count();
         if k == 0 || k > n_eligible {
-            return Err(PlacementError::BadCount {
+            return Err(ArgumentError::out_of_range(
+                "k",
                 k,
-                n_candidates: n_eligible,
-            });
+                format!("1 <= k <= {n_eligible} (the candidates that reach every target mode)"),
+            )
+            .into());
         }
         Ok(())
     }
