@@ -15,6 +15,8 @@
 //! Without an observer (reference runs on true modal states): u = -K S x,
 //! S selecting x_o from x, and z = x.
 
+use crate::error::ArgumentError;
+use crate::linalg::check_matrix;
 use crate::linalg::eig::eigenvalues;
 use crate::plant::ModalPlant;
 use faer::{c64, Mat};
@@ -22,24 +24,12 @@ use faer::{c64, Mat};
 /// What is wrong with a closed-loop request.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ClosedLoopError {
-    /// A gain of the wrong size.
-    #[error("{arg} is {rows}x{cols}, expected {expected}")]
-    Shape {
-        /// "K" or "L".
-        arg: &'static str,
-        /// Rows given.
-        rows: usize,
-        /// Columns given.
-        cols: usize,
-        /// The expected size.
-        expected: String,
-    },
+    /// A gain (`K`, `L`) of the wrong shape or with NaN entries, named.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
     /// A controller mode the plant does not have.
     #[error(transparent)]
     Plant(#[from] crate::plant::PlantError),
-    /// NaN or inf in a gain.
-    #[error("{0} has non-finite entries")]
-    NonFinite(&'static str),
     /// The eigenvalue solver failed.
     #[error("the closed-loop eigenvalue computation failed")]
     NoConvergence,
@@ -51,7 +41,7 @@ impl crate::error::Classify for ClosedLoopError {
         match self {
             Self::NoConvergence => ErrorKind::Computation,
             Self::Plant(e) => crate::error::Classify::kind(e),
-            _ => ErrorKind::Input,
+            Self::Argument(_) => ErrorKind::Input,
         }
     }
 }
@@ -107,21 +97,6 @@ impl ClosedLoop {
             .copied()
             .min_by(|a, b| (a.pole - target).norm().total_cmp(&(b.pole - target).norm()))
     }
-}
-
-fn check(arg: &'static str, m: &Mat<f64>, rows: usize, cols: usize) -> Result<(), ClosedLoopError> {
-    if m.nrows() != rows || m.ncols() != cols {
-        return Err(ClosedLoopError::Shape {
-            arg,
-            rows: m.nrows(),
-            cols: m.ncols(),
-            expected: format!("{rows}x{cols}"),
-        });
-    }
-    if (0..cols).any(|j| (0..rows).any(|i| !m[(i, j)].is_finite())) {
-        return Err(ClosedLoopError::NonFinite(arg));
-    }
-    Ok(())
 }
 
 /// Positions of the controller modes' states within the plant state.
@@ -184,7 +159,7 @@ pub fn closed_loop(
         plant.sensor_names().len(),
         plant.disturbance_names().len(),
     );
-    check("K", k, na, no)?;
+    check_matrix(k.as_ref(), "K", na, no)?;
     let pos = state_positions(plant, modes);
     let ss = plant.matrices();
     let bk = &ss.b * k; // (n, no)
@@ -214,7 +189,7 @@ pub fn closed_loop(
             (a, ss.b_w.clone(), c_y, c_u, Mat::zeros(0, 0))
         }
         Some(l) => {
-            check("L", l, no, ns)?;
+            check_matrix(l.as_ref(), "L", no, ns)?;
             let o = obs.matrices();
             let lc = l * &ss.c;
             let d_minus = &ss.d - &o.d;

@@ -363,20 +363,8 @@ pub fn closed_loop_filtered(
         plant.sensor_names().len(),
         plant.disturbance_names().len(),
     );
-    let shape = |arg, m: &Mat<f64>, r, c| {
-        if m.nrows() != r || m.ncols() != c {
-            Err(ClosedLoopError::Shape {
-                arg,
-                rows: m.nrows(),
-                cols: m.ncols(),
-                expected: format!("{r}x{c}"),
-            })
-        } else {
-            Ok(())
-        }
-    };
-    shape("K", k, na, no)?;
-    shape("L", l, no, ny)?;
+    crate::linalg::check_matrix(k.as_ref(), "K", na, no)?;
+    crate::linalg::check_matrix(l.as_ref(), "L", no, ny)?;
     let nf = filter.a.nrows();
     let nfa = ny * nf;
     let size = n + nfa + no;

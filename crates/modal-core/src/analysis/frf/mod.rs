@@ -89,34 +89,16 @@ pub use state_space::{
 };
 pub use structured::{LoopFrf, LoopResponse};
 
+use crate::error::ArgumentError;
 use faer::MatRef;
 
 /// What is wrong with an FRF request.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum FrfError {
-    /// A matrix of the wrong size.
-    #[error("{arg} is {rows}x{cols}, expected {expected}")]
-    Shape {
-        /// "A", "B", "C" or "D".
-        arg: &'static str,
-        /// Rows given.
-        rows: usize,
-        /// Columns given.
-        cols: usize,
-        /// The expected size.
-        expected: String,
-    },
-    /// NaN or inf in a matrix.
-    #[error("{0} has non-finite entries")]
-    NonFinite(&'static str),
-    /// A frequency that is NaN or infinite.
-    #[error("frequency {index} is not finite ({value})")]
-    BadFrequency {
-        /// Position in the request.
-        index: usize,
-        /// The value (Hz).
-        value: f64,
-    },
+    /// A bad argument (a matrix of the wrong shape, NaN in a matrix or in
+    /// `frequencies_hz`), named.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
     /// The system is not asymptotically stable: its frequency response is
     /// not a steady-state response, and no figure is produced.
     #[error("the system is unstable (largest eigenvalue real part {max_real_part:.6e} 1/s): no frequency response")]
@@ -135,34 +117,14 @@ impl crate::error::Classify for FrfError {
         use crate::error::ErrorKind;
         match self {
             Self::NoConvergence => ErrorKind::Computation,
-            _ => ErrorKind::Input,
+            Self::Argument(_) | Self::Unstable { .. } => ErrorKind::Input,
         }
     }
 }
 
+/// The frequencies (Hz) must be finite.
 pub(crate) fn check_frequencies(freqs_hz: &[f64]) -> Result<(), FrfError> {
-    match freqs_hz.iter().position(|f| !f.is_finite()) {
-        Some(index) => Err(FrfError::BadFrequency {
-            index,
-            value: freqs_hz[index],
-        }),
-        None => Ok(()),
-    }
-}
-
-pub(crate) fn check_mat(arg: &'static str, m: MatRef<'_, f64>, rows: usize, cols: usize) -> Result<(), FrfError> {
-    if m.nrows() != rows || m.ncols() != cols {
-        return Err(FrfError::Shape {
-            arg,
-            rows: m.nrows(),
-            cols: m.ncols(),
-            expected: format!("{rows}x{cols}"),
-        });
-    }
-    if (0..cols).any(|j| (0..rows).any(|i| !m[(i, j)].is_finite())) {
-        return Err(FrfError::NonFinite(arg));
-    }
-    Ok(())
+    Ok(ArgumentError::check_finite("frequencies_hz", freqs_hz)?)
 }
 
 pub(crate) fn row_major(m: MatRef<'_, f64>) -> Vec<f64> {

@@ -4,7 +4,8 @@
 
 use super::eigen::EigenKernel;
 use super::hessenberg::HessenbergKernel;
-use super::{check_frequencies, check_mat, row_major, Frf, FrfError};
+use super::{check_frequencies, row_major, Frf, FrfError};
+use crate::linalg::check_matrix;
 use crate::analysis::closed_loop::ClosedLoop;
 use crate::linalg::balance::Balancing;
 use crate::linalg::eigenbasis::{ConjugateEigenbasis, EigenbasisError};
@@ -69,12 +70,12 @@ impl StateSpaceFrf {
         method: ResolventMethod,
     ) -> Result<Self, FrfError> {
         let n = a.nrows();
-        check_mat("A", a, n, n)?;
+        check_matrix(a, "A", n, n)?;
         let n_in = b.ncols();
-        check_mat("B", b, n, n_in)?;
+        check_matrix(b, "B", n, n_in)?;
         let n_out = c.nrows();
-        check_mat("C", c, n_out, n)?;
-        check_mat("D", d, n_out, n_in)?;
+        check_matrix(c, "C", n_out, n)?;
+        check_matrix(d, "D", n_out, n_in)?;
         let (ab, bal) = Balancing::of_matrix(a);
         let (bb, cb) = (bal.input(b), bal.output(c));
         let (eigen, eigenvalues) = match method {

@@ -1,7 +1,9 @@
 //! The structured closed-loop route ([`LoopFrf`]): modal 2x2 resolvents
 //! of the plant and the observer closed by the Woodbury identity.
 
-use super::{check_frequencies, check_mat, lu_solve, Frf, FrfError};
+use super::{check_frequencies, lu_solve, Frf, FrfError};
+use crate::error::ArgumentError;
+use crate::linalg::check_matrix;
 use crate::analysis::closed_loop::ClosedLoop;
 use crate::plant::ModalPlant;
 use faer::{c64, Mat};
@@ -114,14 +116,11 @@ impl LoopFrf {
         let n = plant.n_modes();
         let ss = plant.matrices();
         let (ns, na, nw) = (ss.c.nrows(), ss.b.ncols(), ss.b_w.ncols());
-        let (obs, _) = plant.split(modes).map_err(|_| FrfError::Shape {
-            arg: "modes",
-            rows: modes.len(),
-            cols: 1,
-            expected: "mode numbers of the plant".into(),
-        })?;
+        let (obs, _) = plant
+            .split(modes)
+            .map_err(|_| ArgumentError::out_of_range("modes", format!("{modes:?}"), "distinct mode numbers of the plant"))?;
         let mo = obs.n_modes();
-        check_mat("K", k.as_ref(), na, 2 * mo)?;
+        check_matrix(k.as_ref(), "K", na, 2 * mo)?;
         // The loop must be this one: u = c_u z carries -K on the controller states.
         let off = cl.a.nrows() - if l.is_some() { 2 * mo } else { 2 * n };
         let pos: Vec<usize> = modes
@@ -140,12 +139,12 @@ impl LoopFrf {
             && cl.c_y.nrows() == ns
             && (0..na).all(|i| (0..2 * mo).all(|q| cl.c_u[(i, k_col(q))] == -k[(i, q)]));
         if !same {
-            return Err(FrfError::Shape {
-                arg: "closed loop",
-                rows: cl.a.nrows(),
-                cols: cl.a.ncols(),
+            return Err(ArgumentError::Shape {
+                arg: "cl".into(),
                 expected: "the loop closed_loop(plant, modes, k, l) returns".into(),
-            });
+                found: format!("a loop of {} states", cl.a.nrows()),
+            }
+            .into());
         }
         let plant_modes: Vec<(f64, f64)> = plant
             .omega()
@@ -172,7 +171,7 @@ impl LoopFrf {
         }
         match l {
             Some(l) => {
-                check_mat("L", l.as_ref(), 2 * mo, ns)?;
+                check_matrix(l.as_ref(), "L", 2 * mo, ns)?;
                 let o = obs.matrices();
                 let e = &o.b - l * &o.d;
                 let r = ns + na;

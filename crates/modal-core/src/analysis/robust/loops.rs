@@ -27,6 +27,8 @@ use super::modal_form::{Feedback, ModalController};
 use super::uncertainty::Perturbation;
 use super::RobustError;
 use crate::analysis::filters::AnalogFilter;
+use crate::error::ArgumentError;
+use crate::linalg::check_matrix;
 use crate::linalg::eig::{balance, eigenvalues};
 use crate::plant::{ModalPlant, Quantity};
 use faer::linalg::solvers::Solve;
@@ -253,7 +255,7 @@ impl LoopController {
             .split(modes)
             .map_err(|e| RobustError::Input(format!("modes: {e}")))?;
         let (na, ns, no) = (plant.actuator_names().len(), plant.sensor_names().len(), obs.n_states());
-        check("K", k, na, no)?;
+        check_matrix(k.as_ref(), "K", na, no)?;
         let kind = match l {
             None => {
                 if filter.is_some() {
@@ -264,7 +266,7 @@ impl LoopController {
                 Kind::StateFeedback
             }
             Some(l) => {
-                check("L", l, no, ns)?;
+                check_matrix(l.as_ref(), "L", no, ns)?;
                 let o = obs.matrices();
                 let obs_block = &o.a - &o.b * k - l * &o.c + l * &o.d * k;
                 let (nf, ff) = match filter {
@@ -409,7 +411,7 @@ impl LoopController {
                 p.mode_numbers
                     .iter()
                     .position(|x| x == m)
-                    .ok_or_else(|| RobustError::Input(format!("modes: mode {m} is not a mode of the plant")))
+                    .ok_or_else(|| RobustError::from(ArgumentError::unknown_name("modes", m, "a mode number of the plant")))
             })
             .collect()
     }
@@ -727,16 +729,3 @@ impl LoopAt {
     }
 }
 
-fn check(arg: &'static str, m: &Mat<f64>, rows: usize, cols: usize) -> Result<(), RobustError> {
-    if m.nrows() != rows || m.ncols() != cols {
-        return Err(RobustError::Input(format!(
-            "{arg} is {}x{}, expected {rows}x{cols}",
-            m.nrows(),
-            m.ncols()
-        )));
-    }
-    if (0..cols).any(|j| (0..rows).any(|i| !m[(i, j)].is_finite())) {
-        return Err(RobustError::Input(format!("{arg} has non-finite entries")));
-    }
-    Ok(())
-}

@@ -62,13 +62,18 @@ pub use montecarlo::{MonteCarlo, Percentiles, Sample, WorstCase};
 pub use sampled::SampledController;
 pub use uncertainty::{sample_seed, Distribution, Param, Perturbation, Uncertainty, UncertaintyError};
 
+use crate::error::ArgumentError;
 use crate::plant::ModalPlant;
 use faer::Mat;
 
 /// What went wrong in a robustness analysis.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum RobustError {
-    /// A bad argument (shape, non-finite, unknown mode, bad option).
+    /// A bad argument (shape, non-finite, unknown mode, option out of range), named.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
+    /// A request that does not fit the plant (residual plant, reductions,
+    /// a prefilter without an observer).
     #[error("{0}")]
     Input(String),
     /// A bad uncertainty description.
@@ -85,7 +90,7 @@ pub enum RobustError {
 impl crate::error::Classify for RobustError {
     fn kind(&self) -> crate::error::ErrorKind {
         match self {
-            RobustError::Input(_) | RobustError::Uncertainty(_) | RobustError::Data(_) => {
+            RobustError::Argument(_) | RobustError::Input(_) | RobustError::Uncertainty(_) | RobustError::Data(_) => {
                 crate::error::ErrorKind::Input
             }
             RobustError::NoConvergence(_) => crate::error::ErrorKind::Computation,
@@ -171,16 +176,14 @@ impl RobustProblem {
         let positions = controller.positions(&nominal)?;
         for m in &controlled {
             if !nominal.mode_numbers.contains(m) {
-                return Err(RobustError::Input(format!(
-                    "controlled: mode {m} is not a mode of the plant"
-                )));
+                return Err(ArgumentError::unknown_name("controlled", m, "a mode number of the plant").into());
             }
         }
         let (lo, hi) = options.shift_range;
         if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < 1.0 && hi > 1.0) {
-            return Err(RobustError::Input(format!(
-                "shift_range = ({lo}, {hi}) is invalid: expected 0 < low < 1 < high"
-            )));
+            return Err(
+                ArgumentError::out_of_range("shift_range", format!("({lo}, {hi})"), "0 < low < 1 < high").into(),
+            );
         }
         if options.reductions && (options.disturbance >= nominal.nw || options.sensor >= nominal.ns) {
             return Err(RobustError::Input(format!(
@@ -189,10 +192,7 @@ impl RobustProblem {
             )));
         }
         if !(options.peak_band.is_finite() && options.peak_band > 0.0 && options.peak_band < 1.0) {
-            return Err(RobustError::Input(format!(
-                "peak_band = {} is invalid: expected 0 < peak_band < 1",
-                options.peak_band
-            )));
+            return Err(ArgumentError::out_of_range("peak_band", options.peak_band, "in (0, 1)").into());
         }
         let a = {
             let mut a = Mat::zeros(0, 0);

@@ -11,6 +11,7 @@ use super::loops::PlantParameters;
 use super::roots::{supports, track, NominalRoots, RootWork};
 use super::uncertainty::{sample_seed, Perturbation};
 use super::{RobustError, RobustProblem};
+use crate::error::ArgumentError;
 use crate::linalg::eig::eigenvalues;
 use faer::Mat;
 
@@ -285,7 +286,7 @@ impl RobustProblem {
     /// `n` samples of seed `seed` and their summary.
     pub fn monte_carlo(&self, n: usize, seed: u64) -> Result<(MonteCarlo, Vec<Sample>), RobustError> {
         if n == 0 {
-            return Err(RobustError::Input("n_samples = 0 is invalid: expected >= 1".into()));
+            return Err(ArgumentError::out_of_range("n_samples", n, ">= 1").into());
         }
         let s = self.samples(seed, 0, n);
         Ok((self.summarize(seed, &s), s))

@@ -21,6 +21,8 @@
 use super::loops::PlantParameters;
 use super::margins::ShiftMargin;
 use super::RobustError;
+use crate::error::ArgumentError;
+use crate::linalg::check_matrix;
 use crate::linalg::eig::eigenvalues;
 use crate::plant::{ModeTransition, Quantity};
 use faer::Mat;
@@ -56,32 +58,18 @@ impl SampledController {
         k: &Mat<f64>,
     ) -> Result<Self, RobustError> {
         if !(ts.is_finite() && ts > 0.0) {
-            return Err(RobustError::Input(format!(
-                "sample_time_s = {ts}: expected finite and > 0"
-            )));
+            return Err(ArgumentError::out_of_range("sample_time_s", ts, "finite and > 0").into());
         }
         let (nx, na, ns) = (ad.nrows(), bd.ncols(), ld.ncols());
-        let shapes = [
-            ("Ad", ad.nrows(), ad.ncols(), nx, nx),
-            ("Bd", bd.nrows(), bd.ncols(), nx, na),
-            ("Ld", ld.nrows(), ld.ncols(), nx, ns),
-            ("Cd", cd.nrows(), cd.ncols(), ns, nx),
-            ("Dd", dd.nrows(), dd.ncols(), ns, na),
-            ("K", k.nrows(), k.ncols(), na, nx),
-        ];
-        for (name, r, c, er, ec) in shapes {
-            if (r, c) != (er, ec) {
-                return Err(RobustError::Input(format!(
-                    "sampled controller: {name} is {r}x{c}, expected {er}x{ec}"
-                )));
-            }
-        }
-        for m in [ad, bd, ld, cd, dd, k] {
-            if (0..m.nrows()).any(|i| (0..m.ncols()).any(|j| !m[(i, j)].is_finite())) {
-                return Err(RobustError::Input(
-                    "sampled controller: a matrix holds NaN or inf".into(),
-                ));
-            }
+        for (m, name, rows, cols) in [
+            (ad, "Ad", nx, nx),
+            (bd, "Bd", nx, na),
+            (ld, "Ld", nx, ns),
+            (cd, "Cd", ns, nx),
+            (dd, "Dd", ns, na),
+            (k, "K", na, nx),
+        ] {
+            check_matrix(m.as_ref(), name, rows, cols)?;
         }
         Ok(Self {
             ts,
