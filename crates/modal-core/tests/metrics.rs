@@ -10,6 +10,7 @@ use modal_core::analysis::metrics::{
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::observer::luenberger;
 use modal_core::design::place::PlaceOptions;
+use modal_core::error::ArgumentError;
 use modal_core::model::{Dof, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
 use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
@@ -91,7 +92,7 @@ fn unstable_loop_yields_a_verdict_not_a_figure() {
     // Bad channel: an error.
     assert!(matches!(
         peak_reductions(&plant, &cl, 1, 0, &PeakSearch::default()),
-        Err(MetricsError::Shape(_))
+        Err(MetricsError::Argument(ArgumentError::OutOfRange { arg, .. })) if arg == "sensor"
     ));
 }
 

@@ -10,6 +10,7 @@
 
 use crate::analysis::closed_loop::ClosedLoop;
 use crate::analysis::frf::{closed_loop_frf, plant_frf, ClosedLoopOutput, FrfError, PlantInput, ResolventMethod};
+use crate::error::ArgumentError;
 use crate::plant::ModalPlant;
 use std::f64::consts::PI;
 
@@ -19,10 +20,11 @@ pub enum MetricsError {
     /// The FRF evaluation failed.
     #[error(transparent)]
     Frf(#[from] FrfError),
-    /// A channel index or size that does not fit.
-    #[error("{0}")]
-    Shape(String),
-    /// A record too short for the figure.
+    /// A bad argument (a channel index, a record too short or with NaN, a
+    /// parameter out of range), named.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
+    /// The part of a record above the floor is too short for the figure.
     #[error("{what}: the record has {samples} samples, {needed} needed")]
     TooShort {
         /// The figure.
@@ -32,17 +34,6 @@ pub enum MetricsError {
         /// Samples needed.
         needed: usize,
     },
-    /// A parameter outside its range.
-    #[error("{what} = {value} is out of range")]
-    Parameter {
-        /// The parameter.
-        what: &'static str,
-        /// Its value.
-        value: f64,
-    },
-    /// NaN or inf in a record.
-    #[error("the record has non-finite samples")]
-    NonFinite,
     /// A decay that is not an underdamped oscillation (too few peaks, or
     /// real roots of the fitted recurrence).
     #[error("not an underdamped decay: {0}")]
@@ -54,7 +45,7 @@ impl crate::error::Classify for MetricsError {
         use crate::error::ErrorKind;
         match self {
             Self::Frf(e) => crate::error::Classify::kind(e),
-            _ => ErrorKind::Input,
+            Self::Argument(_) | Self::TooShort { .. } | Self::NotOscillatory(_) => ErrorKind::Input,
         }
     }
 }
@@ -173,29 +164,26 @@ pub fn peak_reductions(
     search: &PeakSearch,
 ) -> Result<Verdict<Vec<ModePeak>>, MetricsError> {
     let (ns, nw) = (plant.sensor_names().len(), plant.disturbance_names().len());
-    if sensor >= ns || disturbance >= nw {
-        return Err(MetricsError::Shape(format!(
-            "channel (sensor {sensor}, disturbance {disturbance}) outside the plant's {ns} sensors, {nw} disturbances"
-        )));
+    if sensor >= ns {
+        return Err(ArgumentError::out_of_range("sensor", sensor, format!("< {ns} (the plant's sensors)")).into());
+    }
+    if disturbance >= nw {
+        let expected = format!("< {nw} (the plant's disturbances)");
+        return Err(ArgumentError::out_of_range("disturbance", disturbance, expected).into());
     }
     if cl.c_y.nrows() != ns || cl.b_w.ncols() != nw {
-        return Err(MetricsError::Shape(format!(
-            "closed loop has {} sensors and {} disturbances, the plant {ns} and {nw}",
-            cl.c_y.nrows(),
-            cl.b_w.ncols()
-        )));
+        return Err(ArgumentError::Shape {
+            arg: "cl".into(),
+            expected: format!("{ns} sensors and {nw} disturbances (the plant's)"),
+            found: format!("{} sensors and {} disturbances", cl.c_y.nrows(), cl.b_w.ncols()),
+        }
+        .into());
     }
     if !(search.band > 0.0 && search.band < 1.0) {
-        return Err(MetricsError::Parameter {
-            what: "band",
-            value: search.band,
-        });
+        return Err(ArgumentError::out_of_range("band", search.band, "in (0, 1)").into());
     }
     if search.points < 3 {
-        return Err(MetricsError::Parameter {
-            what: "points",
-            value: search.points as f64,
-        });
+        return Err(ArgumentError::out_of_range("points", search.points, ">= 3").into());
     }
     if !cl.is_stable(0.0) {
         return Ok(Verdict::Unstable {
@@ -255,21 +243,21 @@ pub fn peak_reductions(
     Ok(Verdict::Stable(peaks))
 }
 
+/// The record `s` (at least `needed` samples for `what`, finite) and its
+/// step `dt` (s, finite and > 0).
 fn check_signal(s: &[f64], dt: f64, what: &'static str, needed: usize) -> Result<(), MetricsError> {
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(MetricsError::Parameter { what: "dt", value: dt });
+        return Err(ArgumentError::out_of_range("dt", dt, "finite and > 0 (s)").into());
     }
     if s.len() < needed {
-        return Err(MetricsError::TooShort {
-            what,
-            samples: s.len(),
-            needed,
-        });
+        return Err(ArgumentError::Shape {
+            arg: "s".into(),
+            expected: format!("at least {needed} samples ({what})"),
+            found: format!("length {}", s.len()),
+        }
+        .into());
     }
-    if s.iter().any(|v| !v.is_finite()) {
-        return Err(MetricsError::NonFinite);
-    }
-    Ok(())
+    Ok(ArgumentError::check_finite("s", s)?)
 }
 
 /// Peak and RMS of a sampled record (a response, or an actuator force).
@@ -337,20 +325,14 @@ pub fn settling_time(
 ) -> Result<Option<f64>, MetricsError> {
     check_signal(s, dt, "settling time", 1)?;
     if !(fraction > 0.0 && fraction < 1.0) {
-        return Err(MetricsError::Parameter {
-            what: "fraction",
-            value: fraction,
-        });
+        return Err(ArgumentError::out_of_range("fraction", fraction, "in (0, 1)").into());
     }
     let (centre, tol) = match reference {
         SettlingReference::Peak => (0.0, fraction * s.iter().fold(0.0f64, |m, v| m.max(v.abs()))),
         SettlingReference::Final(v) => {
             let fin = v.unwrap_or(s[s.len() - 1]);
             if !fin.is_finite() {
-                return Err(MetricsError::Parameter {
-                    what: "final value",
-                    value: fin,
-                });
+                return Err(ArgumentError::out_of_range("reference", fin, "a finite final value").into());
             }
             (fin, fraction * fin.abs())
         }
@@ -396,10 +378,7 @@ fn from_sigma_omega_d(sigma: f64, omega_d: f64, count: usize) -> DampingEstimate
 pub fn log_decrement(s: &[f64], dt: f64, floor: f64) -> Result<DampingEstimate, MetricsError> {
     check_signal(s, dt, "log decrement", 3)?;
     if !(0.0..1.0).contains(&floor) {
-        return Err(MetricsError::Parameter {
-            what: "floor",
-            value: floor,
-        });
+        return Err(ArgumentError::out_of_range("floor", floor, "in [0, 1)").into());
     }
     let mut peaks: Vec<(f64, f64)> = Vec::new();
     for k in 1..s.len() - 1 {
@@ -454,10 +433,7 @@ pub fn log_decrement(s: &[f64], dt: f64, floor: f64) -> Result<DampingEstimate, 
 pub fn prony_damping(s: &[f64], dt: f64, floor: f64) -> Result<DampingEstimate, MetricsError> {
     check_signal(s, dt, "Prony fit", 4)?;
     if !(0.0..1.0).contains(&floor) {
-        return Err(MetricsError::Parameter {
-            what: "floor",
-            value: floor,
-        });
+        return Err(ArgumentError::out_of_range("floor", floor, "in [0, 1)").into());
     }
     let top = s.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     // The record up to the last sample above the floor.

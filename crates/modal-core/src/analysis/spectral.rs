@@ -24,6 +24,7 @@
 //! (a zero-input tail): then Y/X is the exact DFT relation of the sampled
 //! system. Averaging helps against noise, not against that transient.
 
+use crate::error::ArgumentError;
 use faer::c64;
 use rustfft::FftPlanner;
 use std::f64::consts::PI;
@@ -31,39 +32,10 @@ use std::f64::consts::PI;
 /// What is wrong with a spectral request.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SpectralError {
-    /// Input and output records of different lengths.
-    #[error("input has {input} samples, output {output}")]
-    LengthMismatch {
-        /// Input samples.
-        input: usize,
-        /// Output samples.
-        output: usize,
-    },
-    /// A record shorter than one segment, or a segment under 2 samples.
-    #[error("{samples} samples cannot hold a segment of {segment}")]
-    TooShort {
-        /// Samples given.
-        samples: usize,
-        /// Segment length asked for.
-        segment: usize,
-    },
-    /// A sample rate that is not finite and positive.
-    #[error("sample rate {0} Hz is not finite and positive")]
-    SampleRate(f64),
-    /// Overlap outside [0, 1).
-    #[error("overlap {0} is outside [0, 1)")]
-    Overlap(f64),
-    /// An FFT length below the segment length.
-    #[error("FFT length {nfft} is below the segment length {segment}")]
-    FftLength {
-        /// FFT length asked for.
-        nfft: usize,
-        /// Segment length.
-        segment: usize,
-    },
-    /// NaN or inf in a record.
-    #[error("{0} record has non-finite samples")]
-    NonFinite(&'static str),
+    /// A bad argument (records of different lengths or with NaN, a sample
+    /// rate, overlap, segment or FFT length out of range), named.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
 }
 
 impl crate::error::Classify for SpectralError {
@@ -170,11 +142,12 @@ impl FrfEstimate {
     }
 }
 
-fn check_record(name: &'static str, s: &[f64]) -> Result<(), SpectralError> {
-    if s.iter().all(|v| v.is_finite()) {
+/// `fs` (Hz) must be finite and positive.
+fn check_rate(fs: f64) -> Result<(), ArgumentError> {
+    if fs.is_finite() && fs > 0.0 {
         Ok(())
     } else {
-        Err(SpectralError::NonFinite(name))
+        Err(ArgumentError::out_of_range("fs", fs, "finite and > 0 (Hz)"))
     }
 }
 
@@ -183,29 +156,22 @@ fn check_record(name: &'static str, s: &[f64]) -> Result<(), SpectralError> {
 /// Samples after the last whole segment are not used.
 pub fn h1_estimate(x: &[f64], y: &[f64], fs: f64, options: &WelchOptions) -> Result<FrfEstimate, SpectralError> {
     if x.len() != y.len() {
-        return Err(SpectralError::LengthMismatch {
-            input: x.len(),
-            output: y.len(),
-        });
+        return Err(ArgumentError::length("y", x.len(), y.len()).into());
     }
-    if !(fs.is_finite() && fs > 0.0) {
-        return Err(SpectralError::SampleRate(fs));
-    }
+    check_rate(fs)?;
     if !(0.0..1.0).contains(&options.overlap) {
-        return Err(SpectralError::Overlap(options.overlap));
+        return Err(ArgumentError::out_of_range("overlap", options.overlap, "in [0, 1)").into());
     }
-    check_record("input", x)?;
-    check_record("output", y)?;
+    ArgumentError::check_finite("x", x)?;
+    ArgumentError::check_finite("y", y)?;
     let seg = options.segment_len.unwrap_or(x.len());
     if seg < 2 || seg > x.len() {
-        return Err(SpectralError::TooShort {
-            samples: x.len(),
-            segment: seg,
-        });
+        let expected = format!("2 <= segment_len <= {} (the samples)", x.len());
+        return Err(ArgumentError::out_of_range("segment_len", seg, expected).into());
     }
     let nfft = options.nfft.unwrap_or(seg);
     if nfft < seg {
-        return Err(SpectralError::FftLength { nfft, segment: seg });
+        return Err(ArgumentError::out_of_range("nfft", nfft, format!(">= the segment length {seg}")).into());
     }
     let step = (seg - (options.overlap * seg as f64).round() as usize).max(1);
     let n_segments = 1 + (x.len() - seg) / step;
@@ -301,13 +267,16 @@ impl AmplitudeSpectrum {
 /// Thesis appendix A: `NFFT = 2^nextpow2(L); A = fft(s, NFFT) / L;` and the
 /// amplitude `2 |A(1 : NFFT/2 + 1)|` at `fs / 2 * linspace(0, 1, NFFT/2 + 1)`.
 pub fn amplitude_spectrum(s: &[f64], fs: f64) -> Result<AmplitudeSpectrum, SpectralError> {
-    if !(fs.is_finite() && fs > 0.0) {
-        return Err(SpectralError::SampleRate(fs));
-    }
+    check_rate(fs)?;
     if s.is_empty() {
-        return Err(SpectralError::TooShort { samples: 0, segment: 1 });
+        return Err(ArgumentError::Shape {
+            arg: "s".into(),
+            expected: "at least 1 sample".into(),
+            found: "length 0".into(),
+        }
+        .into());
     }
-    check_record("signal", s)?;
+    ArgumentError::check_finite("s", s)?;
     let l = s.len();
     let nfft = l.next_power_of_two();
     let mut buf: Vec<c64> = (0..nfft)
