@@ -1,6 +1,7 @@
 //! Built-in beams against the thesis tables and closed forms
 //! (reference: tests/fixtures/thesis-figures.md section 1).
 
+use modal_core::error::ArgumentError;
 use modal_core::model::Dof;
 use modal_core::structures::*;
 
@@ -306,7 +307,7 @@ fn bad_beam_parameters_are_errors() {
     b.length_m = -1.0;
     assert!(matches!(
         simply_supported_beam(&b, &AnalyticBeamOptions::default()),
-        Err(StructureError::NotPositive { name: "length_m", .. })
+        Err(StructureError::Argument(ArgumentError::OutOfRange { arg, .. })) if arg == "length_m"
     ));
     let mut b = Beam::THESIS;
     b.material.density_kg_m3 = f64::NAN;
@@ -315,18 +316,25 @@ fn bad_beam_parameters_are_errors() {
         n_elements: 0,
         ..FeBeam::thesis()
     };
-    assert!(matches!(fe.solve(1, 0.0), Err(StructureError::TooFew { .. })));
     assert!(matches!(
-        FeBeam::thesis().solve(100, 0.0),
-        Err(StructureError::TooManyModes {
-            requested: 100,
-            available: 40
-        })
+        fe.solve(1, 0.0),
+        Err(StructureError::Argument(ArgumentError::OutOfRange { arg, .. })) if arg == "n_elements"
     ));
+    assert_eq!(
+        FeBeam::thesis().solve(100, 0.0).unwrap_err(),
+        StructureError::Argument(ArgumentError::out_of_range(
+            "n_modes",
+            100,
+            "1 <= n_modes <= 40 (the degrees of freedom)"
+        ))
+    );
     assert!(FeBeam::thesis().solve(3, 1.5).is_err());
     let mut fe = FeBeam::thesis();
     fe.beam.material.poisson_ratio = 0.7;
-    assert_eq!(fe.solve(3, 0.0).unwrap_err(), StructureError::PoissonRatio(0.7));
+    assert_eq!(
+        fe.solve(3, 0.0).unwrap_err(),
+        StructureError::Argument(ArgumentError::out_of_range("poisson_ratio", 0.7, "in (-1, 0.5)"))
+    );
 }
 
 #[test]

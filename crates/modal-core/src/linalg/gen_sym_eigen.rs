@@ -1,22 +1,14 @@
 //! Symmetric-definite generalised eigenproblem K v = lambda M v.
 
+use crate::error::ArgumentError;
 use faer::{Mat, MatRef, Side};
 
 /// Why a symmetric-definite eigenproblem could not be solved.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum GenEigenError {
-    /// K and M must be square and of one size.
-    #[error("K is {k_rows}x{k_cols} and M is {m_rows}x{m_cols}: both must be square and of one size")]
-    Shape {
-        /// Rows of K.
-        k_rows: usize,
-        /// Columns of K.
-        k_cols: usize,
-        /// Rows of M.
-        m_rows: usize,
-        /// Columns of M.
-        m_cols: usize,
-    },
+    /// `k` or `m` of the wrong shape (both square, of one size), named.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
     /// The Cholesky factorisation of M failed: M is not positive definite.
     #[error("the mass matrix is not positive definite")]
     MassNotPositiveDefinite,
@@ -29,7 +21,7 @@ impl crate::error::Classify for GenEigenError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
         match self {
-            Self::Shape { .. } | Self::MassNotPositiveDefinite => ErrorKind::Input,
+            Self::Argument(_) | Self::MassNotPositiveDefinite => ErrorKind::Input,
             Self::NoConvergence => ErrorKind::Computation,
         }
     }
@@ -46,13 +38,11 @@ impl crate::error::Classify for GenEigenError {
 /// C = L^-1 S K S L^-T, C = Y diag(lambda) Y^T, V = S L^-T Y.
 pub fn gen_sym_eigen(k: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>), GenEigenError> {
     let n = k.nrows();
-    if k.ncols() != n || m.nrows() != n || m.ncols() != n {
-        return Err(GenEigenError::Shape {
-            k_rows: k.nrows(),
-            k_cols: k.ncols(),
-            m_rows: m.nrows(),
-            m_cols: m.ncols(),
-        });
+    if k.ncols() != n {
+        return Err(ArgumentError::shape("k", (n, n), (k.nrows(), k.ncols())).into());
+    }
+    if m.nrows() != n || m.ncols() != n {
+        return Err(ArgumentError::shape("m", (n, n), (m.nrows(), m.ncols())).into());
     }
     let mut scale = Vec::with_capacity(n);
     for i in 0..n {
@@ -153,7 +143,7 @@ mod tests {
         let m3 = Mat::<f64>::identity(3, 3);
         assert!(matches!(
             gen_sym_eigen(k.as_ref(), m3.as_ref()),
-            Err(GenEigenError::Shape { .. })
+            Err(GenEigenError::Argument(ArgumentError::Shape { arg, .. })) if arg == "m"
         ));
     }
 }

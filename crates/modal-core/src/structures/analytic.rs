@@ -1,6 +1,7 @@
 //! The analytic simply supported Euler-Bernoulli beam (thesis ch. 2).
 
 use super::beam::{Beam, StructureError};
+use crate::error::ArgumentError;
 use crate::model::{Dof, ModalData, ModalModel};
 use core::f64::consts::PI;
 
@@ -65,18 +66,10 @@ pub fn simply_supported_phi(beam: &Beam, r: usize, x_m: f64) -> f64 {
 pub fn simply_supported_beam(beam: &Beam, opts: &AnalyticBeamOptions) -> Result<ModalModel, StructureError> {
     beam.validate()?;
     if opts.n_modes < 1 {
-        return Err(StructureError::TooFew {
-            name: "n_modes",
-            min: 1,
-            value: opts.n_modes,
-        });
+        return Err(ArgumentError::out_of_range("n_modes", opts.n_modes, ">= 1").into());
     }
     if opts.n_nodes < 2 {
-        return Err(StructureError::TooFew {
-            name: "n_nodes",
-            min: 2,
-            value: opts.n_nodes,
-        });
+        return Err(ArgumentError::out_of_range("n_nodes", opts.n_nodes, ">= 2").into());
     }
     let l = beam.length_m;
     let amp = (2.0 / (beam.mass_per_length() * l)).sqrt();

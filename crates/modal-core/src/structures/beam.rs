@@ -1,5 +1,7 @@
 //! Material and cross-section of a prismatic beam.
 
+use crate::error::ArgumentError;
+
 /// An isotropic linear-elastic material.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
@@ -62,35 +64,11 @@ pub struct Beam {
 /// What is wrong with a beam definition or a request on it.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum StructureError {
-    /// A parameter that must be finite and positive is not.
-    #[error("{name} must be finite and positive, got {value}")]
-    NotPositive {
-        /// Parameter name with its unit.
-        name: &'static str,
-        /// The value given.
-        value: f64,
-    },
-    /// A count out of its range.
-    #[error("{name} must be at least {min}, got {value}")]
-    TooFew {
-        /// Parameter name.
-        name: &'static str,
-        /// Smallest allowed value.
-        min: usize,
-        /// The value given.
-        value: usize,
-    },
-    /// More modes asked for than the discretisation has.
-    #[error("{requested} modes requested but the model has only {available} degrees of freedom")]
-    TooManyModes {
-        /// Modes asked for.
-        requested: usize,
-        /// Free DOFs of the model.
-        available: usize,
-    },
-    /// The Poisson ratio must lie in (-1, 0.5).
-    #[error("poisson_ratio must lie in (-1, 0.5), got {0}")]
-    PoissonRatio(f64),
+    /// A parameter out of range (not finite and positive, too few elements
+    /// or modes, more modes than degrees of freedom, a Poisson ratio outside
+    /// (-1, 0.5)), named.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
     /// The generalised eigenproblem failed.
     #[error(transparent)]
     Eigen(#[from] crate::linalg::gen_sym_eigen::GenEigenError),
@@ -103,9 +81,9 @@ impl crate::error::Classify for StructureError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
         match self {
-            Self::Eigen(_) => ErrorKind::Computation,
+            Self::Argument(_) => ErrorKind::Input,
+            Self::Eigen(e) => crate::error::Classify::kind(e),
             Self::Model(e) => crate::error::Classify::kind(e),
-            _ => ErrorKind::Input,
         }
     }
 }
@@ -114,7 +92,7 @@ pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64, StructureE
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(StructureError::NotPositive { name, value })
+        Err(ArgumentError::out_of_range(name, value, "finite and > 0").into())
     }
 }
 
@@ -148,7 +126,7 @@ impl Beam {
         positive("density_kg_m3", self.material.density_kg_m3)?;
         let nu = self.material.poisson_ratio;
         if !(nu > -1.0 && nu < 0.5) {
-            return Err(StructureError::PoissonRatio(nu));
+            return Err(ArgumentError::out_of_range("poisson_ratio", nu, "in (-1, 0.5)").into());
         }
         Ok(())
     }

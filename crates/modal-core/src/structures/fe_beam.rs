@@ -11,6 +11,7 @@
 //! element.
 
 use super::beam::{Beam, StructureError};
+use crate::error::ArgumentError;
 use crate::linalg::gen_sym_eigen::gen_sym_eigen;
 use crate::model::{Dof, ModalData, ModalModel};
 use faer::Mat;
@@ -169,11 +170,7 @@ impl FeBeam {
     pub fn assemble(&self) -> Result<(Mat<f64>, Mat<f64>), StructureError> {
         self.beam.validate()?;
         if self.n_elements < 1 {
-            return Err(StructureError::TooFew {
-                name: "n_elements",
-                min: 1,
-                value: self.n_elements,
-            });
+            return Err(ArgumentError::out_of_range("n_elements", self.n_elements, ">= 1").into());
         }
         if let BeamTheory::Timoshenko { shear_factor } = self.theory {
             super::beam::positive("shear_factor", shear_factor)?;
@@ -211,18 +208,9 @@ impl FeBeam {
         fixed[n - 1] = rr;
         let free: Vec<usize> = (0..n).filter(|&i| !fixed[i]).collect();
         let nf = free.len();
-        if n_modes < 1 {
-            return Err(StructureError::TooFew {
-                name: "n_modes",
-                min: 1,
-                value: n_modes,
-            });
-        }
-        if n_modes > nf {
-            return Err(StructureError::TooManyModes {
-                requested: n_modes,
-                available: nf,
-            });
+        if n_modes < 1 || n_modes > nf {
+            let expected = format!("1 <= n_modes <= {nf} (the degrees of freedom)");
+            return Err(ArgumentError::out_of_range("n_modes", n_modes, expected).into());
         }
         let kf = Mat::from_fn(nf, nf, |i, j| k[(free[i], free[j])]);
         let mf = Mat::from_fn(nf, nf, |i, j| m[(free[i], free[j])]);
