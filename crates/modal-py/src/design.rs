@@ -1,7 +1,7 @@
 //! Design and analysis functions for Python: python-control names for the
 //! low-level ones (`place`, `ctrb`, `obsv`), modal ones on a `StateSpace`.
 
-use crate::convert::{core_error, core_error_at};
+use crate::convert::core_error;
 use crate::convert::{f64_matrix, f64_vector, matrix_to_numpy};
 use crate::model::PyStateSpace;
 use faer::{c64, MatRef};
@@ -12,29 +12,12 @@ use modal_core::design::coupled::coupled_pole_placement as core_coupled;
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::lqr::{self as core_lqr, GainSolution};
 use modal_core::design::observer::{luenberger as core_luenberger, luenberger_at, ObserverDesign};
-use modal_core::design::place::{place_observer_with, place_with, PlaceError, PlaceOptions};
+use modal_core::design::place::{place_observer_with, place_with, PlaceOptions};
 use modal_core::design::riccati::{self, RiccatiError};
-use modal_core::design::DesignError;
-use modal_core::error::{Classify, ErrorKind};
 use numpy::PyArray2;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
-
-fn place_error(py: Python<'_>, e: PlaceError) -> PyErr {
-    core_error(py, &e)
-}
-
-pub(crate) fn design_error(py: Python<'_>, e: DesignError) -> PyErr {
-    match e {
-        DesignError::Riccati(r) => riccati_error(py, r),
-        _ => core_error(py, &e),
-    }
-}
-
-fn analysis_error(py: Python<'_>, e: kalman_matrices::AnalysisError) -> PyErr {
-    core_error(py, &e)
-}
 
 /// A (n,) complex array-like as c64 values.
 fn complex_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<c64>> {
@@ -100,7 +83,7 @@ pub fn place<'py>(
     let opts = options(pole_tol);
     let res = py
         .detach(|| place_with(a.as_ref(), b.as_ref(), &p, &opts))
-        .map_err(|e| place_error(py, e))?;
+        .map_err(|e| core_error(py, &e))?;
     Ok(matrix_to_numpy(py, &res.k))
 }
 
@@ -125,7 +108,7 @@ pub fn place_observer<'py>(
     let opts = options(pole_tol);
     let res = py
         .detach(|| place_observer_with(a.as_ref(), c.as_ref(), &p, &opts))
-        .map_err(|e| place_error(py, e))?;
+        .map_err(|e| core_error(py, &e))?;
     Ok(matrix_to_numpy(py, &res.k))
 }
 
@@ -134,7 +117,7 @@ pub fn place_observer<'py>(
 #[allow(non_snake_case)]
 pub fn ctrb<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, B: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let (a, b) = (f64_matrix(A, "A")?, f64_matrix(B, "B")?);
-    let m = kalman_matrices::ctrb(a.as_ref(), b.as_ref()).map_err(|e| analysis_error(py, e))?;
+    let m = kalman_matrices::ctrb(a.as_ref(), b.as_ref()).map_err(|e| core_error(py, &e))?;
     Ok(matrix_to_numpy(py, &m))
 }
 
@@ -143,7 +126,7 @@ pub fn ctrb<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, B: &Bound<'py, PyAny>) 
 #[allow(non_snake_case)]
 pub fn obsv<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, C: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let (a, c) = (f64_matrix(A, "A")?, f64_matrix(C, "C")?);
-    let m = kalman_matrices::obsv(a.as_ref(), c.as_ref()).map_err(|e| analysis_error(py, e))?;
+    let m = kalman_matrices::obsv(a.as_ref(), c.as_ref()).map_err(|e| core_error(py, &e))?;
     Ok(matrix_to_numpy(py, &m))
 }
 
@@ -160,7 +143,7 @@ pub fn pbh<'py>(
     B: &Bound<'py, PyAny>,
 ) -> PyResult<(Bound<'py, PyAny>, Vec<f64>)> {
     let (a, b) = (f64_matrix(A, "A")?, f64_matrix(B, "B")?);
-    let modes = kalman_matrices::pbh_controllable_modes(a.as_ref(), b.as_ref()).map_err(|e| analysis_error(py, e))?;
+    let modes = kalman_matrices::pbh_controllable_modes(a.as_ref(), b.as_ref()).map_err(|e| core_error(py, &e))?;
     let eig: Vec<c64> = modes.iter().map(|m| m.eigenvalue).collect();
     Ok((complex_to_numpy(py, &eig)?, modes.iter().map(|m| m.measure).collect()))
 }
@@ -284,7 +267,7 @@ pub fn imsc_pole_placement(
         }
     };
     let inner =
-        ImscDesign::pole_placement(&ctrl, &targets, allocation(allow_inexact)).map_err(|e| design_error(py, e))?;
+        ImscDesign::pole_placement(&ctrl, &targets, allocation(allow_inexact)).map_err(|e| core_error(py, &e))?;
     Ok(PyImscDesign { inner, modes })
 }
 
@@ -308,7 +291,7 @@ pub fn imsc_optimal(
         Some(r) => f64_vector(r, "R")?,
         None => vec![1e-3],
     };
-    let inner = ImscDesign::optimal(&ctrl, &r, allocation(allow_inexact)).map_err(|e| design_error(py, e))?;
+    let inner = ImscDesign::optimal(&ctrl, &r, allocation(allow_inexact)).map_err(|e| core_error(py, &e))?;
     Ok(PyImscDesign { inner, modes })
 }
 
@@ -384,7 +367,7 @@ pub fn luenberger(
         }
         None => py.detach(|| core_luenberger(&obs_plant, factor, &opts)),
     }
-    .map_err(|e| design_error(py, e))?;
+    .map_err(|e| core_error(py, &e))?;
     Ok(PyObserver { inner })
 }
 
@@ -499,13 +482,6 @@ pub fn closed_loop(
     Ok(PyClosedLoop { inner })
 }
 
-fn riccati_error(py: Python<'_>, e: RiccatiError) -> PyErr {
-    match e.kind() {
-        ErrorKind::Input => core_error(py, &e),
-        ErrorKind::Computation => core_error_at(py, "no stabilising solution", &e),
-    }
-}
-
 type Gain<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyAny>);
 
 fn gain_tuple<'py>(py: Python<'py>, g: &GainSolution) -> PyResult<Gain<'py>> {
@@ -540,7 +516,7 @@ fn riccati_call<'py, const N: usize, T: Send>(
             extra.as_ref().map(|m| m.as_ref()),
         )
     })
-    .map_err(|e| riccati_error(py, e))
+    .map_err(|e| core_error(py, &e))
 }
 
 /// care(A, B, Q, R, S=None) -> X
@@ -766,7 +742,7 @@ pub fn coupled_pole_placement(
     };
     let targets: Vec<ImscTarget> = z.into_iter().map(ImscTarget::Damping).collect();
     let opts = options(pole_tol);
-    let d = core_coupled(&ctrl, &targets, &opts).map_err(|e| design_error(py, e))?;
+    let d = core_coupled(&ctrl, &targets, &opts).map_err(|e| core_error(py, &e))?;
     Ok(PyStateFeedback {
         k: d.k,
         modes,
@@ -794,7 +770,7 @@ pub fn coupled_lqr(
     };
     let sol = py
         .detach(|| core_lqr::coupled_lqr(&ctrl, &r))
-        .map_err(|e| design_error(py, e))?;
+        .map_err(|e| core_error(py, &e))?;
     Ok(PyStateFeedback {
         k: sol.gain,
         modes,
@@ -827,7 +803,7 @@ pub fn kalman(
         .unwrap_or(vec![1e-12]);
     let sol = py
         .detach(|| core_lqr::kalman_observer(&obs_plant, &qn, &rn))
-        .map_err(|e| design_error(py, e))?;
+        .map_err(|e| core_error(py, &e))?;
     Ok(PyObserver {
         inner: ObserverDesign {
             modes,

@@ -1,26 +1,19 @@
 //! `frf`: open- and closed-loop frequency responses at given frequencies (Hz).
 
-use crate::convert::{core_error, core_error_at};
+use crate::convert::core_error;
 use crate::convert::{f64_matrix, f64_vector, input_error};
 use crate::design::{PyClosedLoop, PyObserver};
 use crate::model::PyStateSpace;
 use crate::runtime::design_gain;
 use modal_core::analysis::closed_loop::closed_loop as core_closed_loop;
 use modal_core::analysis::frf::{
-    closed_loop_frf, plant_frf, ClosedLoopOutput, Frf, FrfError, LoopFrf, PlantInput, ResolventMethod, StateSpaceFrf,
+    closed_loop_frf, plant_frf, ClosedLoopOutput, Frf, LoopFrf, PlantInput, ResolventMethod, StateSpaceFrf,
 };
 use numpy::ndarray::Array3;
 use numpy::{IntoPyArray, PyArray3};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict, PyTuple};
-
-fn frf_error(py: Python<'_>, e: FrfError) -> PyErr {
-    match e {
-        FrfError::BadFrequency { .. } => core_error_at(py, "frequencies_hz", &e),
-        _ => core_error(py, &e),
-    }
-}
 
 fn resolvent(py: Python<'_>, method: &str) -> PyResult<ResolventMethod> {
     match method {
@@ -114,7 +107,7 @@ pub fn frf<'py>(
                 };
                 let h = py
                     .detach(|| plant_frf(plant, which, &f))
-                    .map_err(|e| frf_error(py, e))?;
+                    .map_err(|e| core_error(py, &e))?;
                 (h, names(plant.sensor_names()), in_names, "modal sum (open loop)")
             }
             Some(c) => {
@@ -175,7 +168,7 @@ pub fn frf<'py>(
             let cl = &cl.inner;
             let h = py
                 .detach(|| closed_loop_frf(cl, which, &f, meth))
-                .map_err(|e| frf_error(py, e))?;
+                .map_err(|e| core_error(py, &e))?;
             let (no, ni) = (h.n_outputs(), h.n_inputs());
             let outs = numbered(if to_sensors { "y" } else { "u" }, no);
             (h, outs, numbered("w", ni), "state space (closed loop)")
@@ -199,7 +192,7 @@ pub fn frf<'py>(
                     let mut ss = StateSpaceFrf::new(m[0].as_ref(), m[1].as_ref(), m[2].as_ref(), m[3].as_ref(), meth)?;
                     ss.eval(&f).map(|h| (h, ss.method()))
                 })
-                .map_err(|e| frf_error(py, e))?;
+                .map_err(|e| core_error(py, &e))?;
             let route = match used {
                 ResolventMethod::Eigen => "state space (eigen)",
                 ResolventMethod::Hessenberg => "state space (hessenberg)",
