@@ -32,6 +32,9 @@ PYTHON = {
     "imsc-uncontrollable-mode": lambda: ms.imsc_pole_placement(plant(), [2], damping=0.7),
     "imsc-damping-above-one": lambda: ms.imsc_pole_placement(plant(), [1], damping=1.5),
     "sensor-unknown-node": lambda: plant(sensor=99),
+    "kalman-sensor-noise-wrong-length": lambda: ms.kalman(plant(), [1], process_noise=1.0, sensor_noise=[1.0, 2.0]),
+    "imsc-damping-wrong-length": lambda: ms.imsc_pole_placement(plant(), [1], damping=[0.7, 0.5]),
+    "imsc-damping-nan": lambda: ms.imsc_pole_placement(plant(), [1], damping=float("nan")),
 }
 
 
@@ -79,6 +82,11 @@ CLI = {
     "imsc-uncontrollable-mode": case_file(modes="[2]"),
     "imsc-damping-above-one": case_file(controller_damping=1.5),
     "sensor-unknown-node": case_file(sensor=99),
+    "kalman-sensor-noise-wrong-length": case_file(
+        observer='{ type = "kalman", process_noise = 1.0, sensor_noise = [1.0, 2.0] }'
+    ),
+    "imsc-damping-wrong-length": case_file(controller_damping="[0.7, 0.5]"),
+    "imsc-damping-nan": case_file(controller_damping="nan"),
 }
 
 

@@ -143,7 +143,7 @@ def test_frf_bad_input(thesis_plant):
         ms.frf((np.ones((2, 3)), np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1))), F)
     with pytest.raises(ms.InputError, match="B"):
         ms.frf((-np.eye(2), np.ones((3, 1)), np.ones((1, 2)), np.zeros((1, 1))), F)
-    with pytest.raises(ms.InputError, match="non-finite"):
+    with pytest.raises(ms.InputError, match="`A` contains NaN or infinite entries"):
         ms.frf((-np.eye(2) * np.nan, np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1))), F)
     with pytest.raises(ms.InputError, match="unstable"):
         ms.frf((np.eye(2), np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1))), F)

@@ -139,7 +139,7 @@ def test_bad_lookups_and_patterns(thesis_beam):
         beam.state_space(modes=[9])
     with pytest.raises(ms.InputError, match="unknown mode 7"):
         beam.state_space().split([7])
-    with pytest.raises(ms.InputError, match="length_m must be finite and positive"):
+    with pytest.raises(ms.InputError, match="`length_m` = -1 is out of range: expected finite and > 0"):
         ms.fe_beam(length_m=-1)
     with pytest.raises(ValueError, match="left: expected"):
         ms.fe_beam(left="welded")

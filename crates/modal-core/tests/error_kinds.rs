@@ -64,6 +64,17 @@ fn run(name: &str) -> Result<(), Box<dyn Classify>> {
             Allocation::RequireExact,
         )),
         "sensor-unknown-node" => plant(&nominal, 99).map(|_| ()),
+        "kalman-sensor-noise-wrong-length" => boxed(kalman_observer(&modes(&[1]), &[1.0], &[1.0, 2.0])),
+        "imsc-damping-wrong-length" => boxed(ImscDesign::pole_placement(
+            &modes(&[1]),
+            &[ImscTarget::Damping(0.7), ImscTarget::Damping(0.5)],
+            Allocation::RequireExact,
+        )),
+        "imsc-damping-nan" => boxed(ImscDesign::pole_placement(
+            &modes(&[1]),
+            &[ImscTarget::Damping(f64::NAN)],
+            Allocation::RequireExact,
+        )),
         other => panic!("case {other:?} of the table has no Rust call here"),
     }
 }
@@ -72,7 +83,7 @@ fn run(name: &str) -> Result<(), Box<dyn Classify>> {
 fn every_case_of_the_table_has_the_tables_kind_in_rust() {
     let table: serde_json::Value = serde_json::from_str(TABLE).unwrap();
     let cases = table["cases"].as_array().unwrap();
-    assert!(cases.len() >= 8, "the table holds {} cases", cases.len());
+    assert!(cases.len() >= 11, "the table holds {} cases", cases.len());
     for case in cases {
         let name = case["name"].as_str().unwrap();
         let want = match case["kind"].as_str().unwrap() {

@@ -378,7 +378,11 @@ fn shape_errors_name_the_argument() {
     let b = mat![[0.0], [1.0]];
     let poles = real(&[-1.0, -2.0]);
     let rect = Mat::<f64>::zeros(2, 3);
-    assert_shape(place(rect.as_ref(), b.as_ref(), &poles).unwrap_err(), "A", "`A` has shape (2, 3)");
+    assert_shape(
+        place(rect.as_ref(), b.as_ref(), &poles).unwrap_err(),
+        "A",
+        "`A` has shape (2, 3)",
+    );
     let b3 = Mat::<f64>::zeros(3, 1);
     assert_shape(place(a.as_ref(), b3.as_ref(), &poles).unwrap_err(), "B", "(3, 1)");
     let b0 = Mat::<f64>::zeros(2, 0);
@@ -438,7 +442,10 @@ fn invalid_options() {
         ..PlaceOptions::default()
     };
     let e = argument(place_with(a.as_ref(), b.as_ref(), &poles, &bad).unwrap_err());
-    assert!(matches!(e, ArgumentError::OutOfRange { .. }) && e.arg() == "pole_tol", "{e}");
+    assert!(
+        matches!(e, ArgumentError::OutOfRange { .. }) && e.arg() == "pole_tol",
+        "{e}"
+    );
     let bad = PlaceOptions {
         tol: f64::NAN,
         ..PlaceOptions::default()

@@ -5,9 +5,9 @@
 use super::eigen::EigenKernel;
 use super::hessenberg::HessenbergKernel;
 use super::{check_frequencies, row_major, Frf, FrfError};
-use crate::linalg::check_matrix;
 use crate::analysis::closed_loop::ClosedLoop;
 use crate::linalg::balance::Balancing;
+use crate::linalg::check_matrix;
 use crate::linalg::eigenbasis::{ConjugateEigenbasis, EigenbasisError};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor, solve};

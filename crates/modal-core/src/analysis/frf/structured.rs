@@ -2,9 +2,9 @@
 //! of the plant and the observer closed by the Woodbury identity.
 
 use super::{check_frequencies, lu_solve, Frf, FrfError};
+use crate::analysis::closed_loop::ClosedLoop;
 use crate::error::ArgumentError;
 use crate::linalg::check_matrix;
-use crate::analysis::closed_loop::ClosedLoop;
 use crate::plant::ModalPlant;
 use faer::{c64, Mat};
 use std::f64::consts::PI;
@@ -116,9 +116,9 @@ impl LoopFrf {
         let n = plant.n_modes();
         let ss = plant.matrices();
         let (ns, na, nw) = (ss.c.nrows(), ss.b.ncols(), ss.b_w.ncols());
-        let (obs, _) = plant
-            .split(modes)
-            .map_err(|_| ArgumentError::out_of_range("modes", format!("{modes:?}"), "distinct mode numbers of the plant"))?;
+        let (obs, _) = plant.split(modes).map_err(|_| {
+            ArgumentError::out_of_range("modes", format!("{modes:?}"), "distinct mode numbers of the plant")
+        })?;
         let mo = obs.n_modes();
         check_matrix(k.as_ref(), "K", na, 2 * mo)?;
         // The loop must be this one: u = c_u z carries -K on the controller states.

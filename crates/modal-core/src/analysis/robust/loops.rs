@@ -408,10 +408,9 @@ impl LoopController {
         self.state_modes
             .iter()
             .map(|m| {
-                p.mode_numbers
-                    .iter()
-                    .position(|x| x == m)
-                    .ok_or_else(|| RobustError::from(ArgumentError::unknown_name("modes", m, "a mode number of the plant")))
+                p.mode_numbers.iter().position(|x| x == m).ok_or_else(|| {
+                    RobustError::from(ArgumentError::unknown_name("modes", m, "a mode number of the plant"))
+                })
             })
             .collect()
     }
@@ -728,4 +727,3 @@ impl LoopAt {
         &self.g_yw + &self.g_yu * &u
     }
 }
-
