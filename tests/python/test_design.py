@@ -154,7 +154,7 @@ def test_bad_input_to_design_functions(thesis_plant):
     plant = thesis_plant
     with pytest.raises(ms.InputError, match="unknown mode 9"):
         ms.imsc_optimal(plant, [9])
-    with pytest.raises(ms.InputError, match="R = -1"):
+    with pytest.raises(ms.InputError, match="`R` = -1 is out of range"):
         ms.imsc_optimal(plant, [1], R=-1.0)
-    with pytest.raises(ms.InputError, match="K is 2x2"):
+    with pytest.raises(ms.InputError, match=r"`K` has shape \(2, 2\), expected \(1, 2\)"):
         ms.closed_loop(plant, [1], np.zeros((2, 2)))
