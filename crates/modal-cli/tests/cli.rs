@@ -558,7 +558,7 @@ fn place_on_the_bracket_and_bad_requests() {
 
     let (code, _, err) = modalspace(&["place", "--example", "ssb-mode1", "--actuators", "0"]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--actuators") && err.contains("k = 0"), "{err}");
+    assert!(err.contains("--actuators: `k` = 0 is out of range"), "{err}");
     let (code, _, err) = modalspace(&["place", "--example", "ssb-mode1", "--targets", "9"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains('9'), "{err}");
