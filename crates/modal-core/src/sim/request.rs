@@ -77,17 +77,18 @@ impl Length {
                 let steps = d / dt_s + 1e-9;
                 // 2^52 steps: beyond it the step count is not exact in f64.
                 if !(d.is_finite() && d >= 0.0 && steps < 4.5e15) {
-                    return Err(out_of_range(
+                    return Err(ArgumentError::out_of_range(
                         "duration_s",
                         d,
                         format!("finite, >= 0 and < 4.5e15 steps of dt_s = {dt_s} s"),
-                    ));
+                    )
+                    .into());
                 }
                 steps.floor() as usize + 1
             }
         };
         if n == 0 {
-            return Err(out_of_range("n_steps", 0, ">= 1".into()));
+            return Err(ArgumentError::out_of_range("n_steps", 0, ">= 1").into());
         }
         Ok(n)
     }
@@ -200,7 +201,7 @@ impl<'a> RunRequest<'a> {
         let (nu, ny) = (plant.actuator_names().len(), plant.sensor_names().len());
         let mut options = SimOptions::new(self.dt_s, self.length.n_steps(self.dt_s)?, self.solver);
         if self.decimation == 0 {
-            return Err(out_of_range("decimation", 0, ">= 1".into()));
+            return Err(ArgumentError::out_of_range("decimation", 0, ">= 1").into());
         }
         options.decimation = self.decimation;
         for (arg, v) in [("x0", self.x0), ("x_hat0", self.x_hat0)] {
@@ -209,7 +210,9 @@ impl<'a> RunRequest<'a> {
             }
         }
         if let Some(x0) = self.x0 {
-            check_len("x0", x0.len(), plant.n_states())?;
+            if x0.len() != plant.n_states() {
+                return Err(ArgumentError::length("x0", plant.n_states(), x0.len()).into());
+            }
         }
         options.sensor_noise = noise("sensor_noise", self.sensor_noise, ny, self.seed)?;
         options.actuator_noise = noise(
@@ -413,7 +416,7 @@ fn check_dt(dt_s: f64) -> Result<(), SimError> {
     if dt_s.is_finite() && dt_s > 0.0 {
         return Ok(());
     }
-    Err(out_of_range("dt_s", dt_s, "finite and > 0".into()))
+    Err(ArgumentError::out_of_range("dt_s", dt_s, "finite and > 0").into())
 }
 
 /// Integration steps per controller sample: `sample_time_s / dt_s`, an integer >= 1.
@@ -421,25 +424,14 @@ fn substeps(sample_time_s: f64, dt_s: f64) -> Result<usize, SimError> {
     let ratio = sample_time_s / dt_s;
     let n = ratio.round();
     if !(n >= 1.0 && (ratio - n).abs() <= 1e-9 * ratio) {
-        return Err(out_of_range(
+        return Err(ArgumentError::out_of_range(
             "dt_s",
             dt_s,
             format!("the controller's sample time {sample_time_s} s divided by an integer"),
-        ));
+        )
+        .into());
     }
     Ok(n as usize)
-}
-
-fn check_len(arg: &'static str, got: usize, want: usize) -> Result<(), SimError> {
-    if got == want {
-        return Ok(());
-    }
-    Err(ArgumentError::Shape {
-        arg: arg.into(),
-        expected: format!("length {want}"),
-        found: format!("length {got}"),
-    }
-    .into())
 }
 
 /// `v` with one value for every one of `n` channels, or one each.
@@ -460,7 +452,7 @@ fn noise(arg: &'static str, std: Option<&[f64]>, n: usize, seed: u64) -> Result<
     let Some(std) = std else { return Ok(None) };
     let std = per_channel(arg, std, n)?;
     if let Some(s) = std.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
-        return Err(out_of_range(arg, s, "standard deviations finite and >= 0".into()));
+        return Err(ArgumentError::out_of_range(arg, s, "standard deviations finite and >= 0").into());
     }
     Ok(Some(Noise { std, seed }))
 }
@@ -505,18 +497,9 @@ fn check_sections(rows: &[[f64; 6]]) -> Result<(), SimError> {
         return Err(ArgumentError::non_finite("prefilter").into());
     }
     if rows.iter().any(|r| r[3] == 0.0) {
-        return Err(out_of_range("prefilter", 0.0, "a0 != 0 in every section".into()));
+        return Err(ArgumentError::out_of_range("prefilter", 0.0, "a0 != 0 in every section").into());
     }
     Ok(())
-}
-
-fn out_of_range(arg: &'static str, value: impl core::fmt::Display, expected: String) -> SimError {
-    ArgumentError::OutOfRange {
-        arg: arg.into(),
-        value: value.to_string(),
-        expected,
-    }
-    .into()
 }
 
 fn unsupported(arg: impl Into<ArgName>, reason: &str) -> SimError {
