@@ -134,15 +134,21 @@ fn nonlinear_or_sampled_requests_are_refused() {
     let mut opts = SimOptions::new(1e-4, 10, Integrator::RungeKutta(Method::Rk4));
     let mut sink = |_: usize, _: &[f64]| {};
     let e = simulate_outputs(&plant, &sc, &opts, control(0, &k, &l), &mut sink).unwrap_err();
-    assert!(matches!(e, SimError::Invalid(_)), "{e}");
+    assert!(
+        matches!(&e, SimError::Unsupported { arg, .. } if arg == "integrator"),
+        "{e}"
+    );
     opts.integrator = Integrator::Exact;
     opts.limits = Some((vec![-1.0], vec![1.0]));
     let e = simulate_outputs(&plant, &sc, &opts, control(0, &k, &l), &mut sink).unwrap_err();
-    assert!(matches!(e, SimError::Invalid(_)), "{e}");
+    assert!(
+        matches!(&e, SimError::Unsupported { arg, .. } if arg == "options"),
+        "{e}"
+    );
     opts.limits = None;
     let bad_k = Mat::<f64>::zeros(1, 3);
     let e = simulate_outputs(&plant, &sc, &opts, control(1, &bad_k, &l), &mut sink).unwrap_err();
-    assert!(matches!(e, SimError::Invalid(_)), "{e}");
+    assert!(matches!(e, SimError::ClosedLoop(_)), "{e}");
 }
 
 /// The buffer variant: sensors bit-equal to the closure variant, and the
@@ -182,7 +188,7 @@ fn buffers_with_forces_and_states_match_ode8() {
     // Wrong buffer sizes are refused before any work.
     let mut short = vec![0.0; n_rec * width - 1];
     let e = simulate_outputs_into(&plant, &sc, &opts, control(0, &k, &l), channels, &mut short, &mut w).unwrap_err();
-    assert!(matches!(e, SimError::Shape { .. }), "{e}");
+    assert!(matches!(&e, SimError::Argument(a) if a.arg() == "rows"), "{e}");
     let mut ro = SimOptions::new(dt / 2.0, 2 * n, Integrator::RungeKutta(Method::DormandPrince8));
     ro.decimation = 2 * dec;
     let mut rec = Recorder::default();

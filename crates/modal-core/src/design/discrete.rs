@@ -3,10 +3,11 @@
 //! [`runtime`](crate::runtime).
 
 use super::place::{place_observer_with, PlaceOptions};
+use super::DesignError;
+use crate::error::ArgumentError;
 use crate::plant::ModalPlant;
 use crate::plant::ModeTransition;
 use crate::runtime::{step_slices, ControllerStep, Float, ModalController};
-use crate::sim::SimError;
 use faer::{c64, Mat};
 
 /// How the discrete observer gain Ld is chosen.
@@ -60,19 +61,20 @@ impl DiscreteDesign {
         gain: DiscreteObserverGain<'_>,
         ts: f64,
         options: &PlaceOptions,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, DesignError> {
         if !(ts.is_finite() && ts > 0.0) {
-            return Err(SimError::Invalid(format!("sample time {ts} must be finite and > 0")));
+            return Err(ArgumentError::out_of_range("ts", ts, "finite and > 0").into());
         }
         let m = obs_plant.n_modes();
         let n = 2 * m;
         let (nu, ny) = (obs_plant.actuator_names().len(), obs_plant.sensor_names().len());
         if k.nrows() != nu || k.ncols() != n {
-            return Err(SimError::Shape {
-                what: "K",
+            return Err(ArgumentError::Shape {
+                arg: "K".into(),
                 expected: format!("{nu}x{n}"),
-                got: format!("{}x{}", k.nrows(), k.ncols()),
-            });
+                found: format!("{}x{}", k.nrows(), k.ncols()),
+            }
+            .into());
         }
         let bl = obs_plant.modal_input();
         let mut ad = Mat::zeros(n, n);
@@ -101,11 +103,12 @@ impl DiscreteDesign {
         let ld = match gain {
             DiscreteObserverGain::Gain(l) => {
                 if l.nrows() != n || l.ncols() != ny {
-                    return Err(SimError::Shape {
-                        what: "Ld",
+                    return Err(ArgumentError::Shape {
+                        arg: "Ld".into(),
                         expected: format!("{n}x{ny}"),
-                        got: format!("{}x{}", l.nrows(), l.ncols()),
-                    });
+                        found: format!("{}x{}", l.nrows(), l.ncols()),
+                    }
+                    .into());
                 }
                 l.clone()
             }
@@ -133,7 +136,7 @@ impl DiscreteDesign {
     }
 
     /// Sets the force limits (N), one per actuator.
-    pub fn with_limits(mut self, u_min: &[f64], u_max: &[f64]) -> Result<Self, SimError> {
+    pub fn with_limits(mut self, u_min: &[f64], u_max: &[f64]) -> Result<Self, DesignError> {
         let nu = self.k.nrows();
         if u_min.len() != nu
             || u_max.len() != nu
@@ -144,9 +147,12 @@ impl DiscreteDesign {
                 )
             })
         {
-            return Err(SimError::Invalid(format!(
-                "force limits: need {nu} pairs with u_min <= u_max"
-            )));
+            return Err(ArgumentError::out_of_range(
+                "u_min, u_max",
+                format!("{} and {} values", u_min.len(), u_max.len()),
+                format!("{nu} pairs with u_min <= u_max"),
+            )
+            .into());
         }
         self.u_min = u_min.to_vec();
         self.u_max = u_max.to_vec();
@@ -161,13 +167,14 @@ impl DiscreteDesign {
     /// The const-generic runtime controller, each entry rounded to `T`.
     pub fn to_runtime<T: Float, const NX: usize, const NY: usize, const NU: usize>(
         &self,
-    ) -> Result<ModalController<T, NX, NY, NU>, SimError> {
+    ) -> Result<ModalController<T, NX, NY, NU>, DesignError> {
         if self.sizes() != (NX, NY, NU) {
-            return Err(SimError::Shape {
-                what: "runtime controller",
+            return Err(ArgumentError::Shape {
+                arg: "NX, NY, NU".into(),
                 expected: format!("{:?}", self.sizes()),
-                got: format!("({NX}, {NY}, {NU})"),
-            });
+                found: format!("({NX}, {NY}, {NU})"),
+            }
+            .into());
         }
         fn arr<T: Float, const R: usize, const C: usize>(m: &Mat<f64>) -> [[T; C]; R] {
             core::array::from_fn(|i| core::array::from_fn(|j| T::from_f64(m[(i, j)])))
@@ -211,10 +218,8 @@ impl DiscreteDesign {
     }
 }
 
-fn place(ad: &Mat<f64>, cd: &Mat<f64>, z: &[c64], options: &PlaceOptions) -> Result<Mat<f64>, SimError> {
-    place_observer_with(ad.as_ref(), cd.as_ref(), z, options)
-        .map(|r| r.k)
-        .map_err(|e| SimError::Invalid(format!("discrete observer placement: {e}")))
+fn place(ad: &Mat<f64>, cd: &Mat<f64>, z: &[c64], options: &PlaceOptions) -> Result<Mat<f64>, DesignError> {
+    Ok(place_observer_with(ad.as_ref(), cd.as_ref(), z, options)?.k)
 }
 
 /// The runtime controller with run-time sizes (matrices row-major in

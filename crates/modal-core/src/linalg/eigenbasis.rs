@@ -46,6 +46,19 @@ pub enum EigenbasisError {
     },
 }
 
+impl crate::error::Classify for EigenbasisError {
+    /// A (nearly) defective matrix is the caller's: no eigenbasis exists to
+    /// step or evaluate in (another method is needed); a solver failure is
+    /// the computation's.
+    fn kind(&self) -> crate::error::ErrorKind {
+        use crate::error::ErrorKind;
+        match self {
+            Self::IllConditioned { .. } => ErrorKind::Input,
+            Self::NoConvergence | Self::NotConjugate => ErrorKind::Computation,
+        }
+    }
+}
+
 /// One kept coordinate: a real eigenvalue, or the upper member
 /// (`Im lambda > 0`) of a conjugate pair.
 #[derive(Clone, Copy, Debug, PartialEq)]

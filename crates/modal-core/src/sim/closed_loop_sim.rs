@@ -19,6 +19,7 @@ use super::integrators::{Method, OdeSystem, RungeKutta};
 use super::modal::{ModalDynamics, OutputMap};
 use super::signals::{Noise, Signal};
 use super::SimError;
+use crate::error::ArgumentError;
 use crate::model::{Dof, ModalModel};
 use crate::plant::{ModalPlant, Quantity};
 use crate::runtime::ControllerStep;
@@ -411,13 +412,9 @@ fn flat(m: &Mat<f64>) -> Vec<f64> {
         .collect()
 }
 
-fn shape(what: &'static str, m: &Mat<f64>, rows: usize, cols: usize) -> Result<(), SimError> {
+fn shape(arg: &'static str, m: &Mat<f64>, rows: usize, cols: usize) -> Result<(), SimError> {
     if m.nrows() != rows || m.ncols() != cols {
-        return Err(SimError::Shape {
-            what,
-            expected: format!("{rows}x{cols}"),
-            got: format!("{}x{}", m.nrows(), m.ncols()),
-        });
+        return Err(ArgumentError::shape(arg, (rows, cols), (m.nrows(), m.ncols())).into());
     }
     Ok(())
 }
@@ -476,25 +473,27 @@ pub fn simulate(
     );
     let dt = options.dt;
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(SimError::Invalid(format!("dt = {dt} must be finite and > 0")));
+        return Err(ArgumentError::out_of_range("dt", dt, "finite and > 0").into());
     }
     if options.decimation == 0 {
-        return Err(SimError::Invalid("decimation must be >= 1".into()));
+        return Err(ArgumentError::out_of_range("decimation", 0, ">= 1").into());
     }
     if scenario.disturbances.len() != nw && !scenario.disturbances.is_empty() {
-        return Err(SimError::Shape {
-            what: "disturbance signals",
+        return Err(ArgumentError::Shape {
+            arg: "disturbances".into(),
             expected: format!("{nw} (one per disturbance) or none"),
-            got: scenario.disturbances.len().to_string(),
-        });
+            found: scenario.disturbances.len().to_string(),
+        }
+        .into());
     }
     for r in extra {
         if r.shape.len() != m {
-            return Err(SimError::Shape {
-                what: "output row",
+            return Err(ArgumentError::Shape {
+                arg: "outputs".into(),
                 expected: format!("{m} mode-shape values"),
-                got: r.shape.len().to_string(),
-            });
+                found: r.shape.len().to_string(),
+            }
+            .into());
         }
     }
     let zero_signals: Vec<Signal>;
@@ -506,7 +505,7 @@ pub fn simulate(
     };
     if let Some((lo, hi)) = &options.limits {
         if lo.len() != nu || hi.len() != nu {
-            return Err(SimError::Invalid(format!("limits need {nu} values each")));
+            return Err(ArgumentError::length("limits", nu, lo.len().max(hi.len())).into());
         }
     }
     let mut discrete: Option<(&mut dyn ControllerStep<f64>, usize)> = None;
@@ -538,23 +537,25 @@ pub fn simulate(
         }
         Control::Discrete { controller, substeps } => {
             if substeps == 0 {
-                return Err(SimError::Invalid("substeps must be >= 1".into()));
+                return Err(ArgumentError::out_of_range("substeps", 0, ">= 1").into());
             }
             if controller.n_inputs() != ny || controller.n_outputs() != nu {
-                return Err(SimError::Shape {
-                    what: "discrete controller",
+                return Err(ArgumentError::Shape {
+                    arg: "controller".into(),
                     expected: format!("{ny} inputs, {nu} outputs"),
-                    got: format!("{} inputs, {} outputs", controller.n_inputs(), controller.n_outputs()),
-                });
+                    found: format!("{} inputs, {} outputs", controller.n_inputs(), controller.n_outputs()),
+                }
+                .into());
             }
             discrete = Some((controller, substeps));
             (Law::Hold, None)
         }
     };
     if options.integrator == Integrator::Exact && !matches!(law, Law::Hold) {
-        return Err(SimError::Invalid(
-            "the exact integrator needs held forces: use it open loop or with a discrete controller".into(),
-        ));
+        return Err(SimError::Unsupported {
+            arg: "integrator".into(),
+            reason: "the exact integrator needs held forces: use it open loop or with a discrete controller".into(),
+        });
     }
     let n_obs = observer.as_ref().map_or(0, |o| 2 * o.dynamics.n_modes());
     let n_xhat = match &discrete {
@@ -564,13 +565,13 @@ pub fn simulate(
     let mut z = vec![0.0; n + n_obs];
     if let Some(x0) = scenario.x0 {
         if x0.len() != n {
-            return Err(SimError::Invalid(format!("x0 needs {n} values")));
+            return Err(ArgumentError::length("x0", n, x0.len()).into());
         }
         z[..n].copy_from_slice(x0);
     }
     if let Some(xh0) = scenario.x_hat0 {
         if xh0.len() != n_obs {
-            return Err(SimError::Invalid(format!("x_hat0 needs {n_obs} values")));
+            return Err(ArgumentError::length("x_hat0", n_obs, xh0.len()).into());
         }
         z[n..].copy_from_slice(xh0);
     }

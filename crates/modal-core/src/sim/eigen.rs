@@ -19,8 +19,9 @@
 use super::closed_loop_sim::{Control, Integrator, Scenario, SimOptions};
 use super::signals::{ChirpKind, Signal};
 use super::SimError;
-use crate::analysis::closed_loop::{closed_loop, ClosedLoopError};
-use crate::linalg::eigenbasis::{ConjugateEigenbasis, EigenbasisError, Kept};
+use crate::analysis::closed_loop::closed_loop;
+use crate::error::ArgumentError;
+use crate::linalg::eigenbasis::{ConjugateEigenbasis, Kept};
 use crate::plant::ModalPlant;
 use faer::{c64, Mat, MatRef};
 
@@ -115,10 +116,10 @@ impl EigenStepper {
         let n = a.nrows();
         let (n_w, n_y) = (b.ncols(), c.nrows());
         if a.ncols() != n || b.nrows() != n || c.ncols() != n || d.nrows() != n_y || d.ncols() != n_w {
-            return Err(SimError::Shape {
-                what: "LTI loop (A, B, C, D)",
+            return Err(ArgumentError::Shape {
+                arg: "a, b, c, d".into(),
                 expected: format!("A {n}x{n}, B {n}x{n_w}, C {n_y}x{n}, D {n_y}x{n_w}"),
-                got: format!(
+                found: format!(
                     "A {}x{}, B {}x{}, C {}x{}, D {}x{}",
                     a.nrows(),
                     a.ncols(),
@@ -129,22 +130,18 @@ impl EigenStepper {
                     d.nrows(),
                     d.ncols()
                 ),
-            });
+            }
+            .into());
         }
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(SimError::Invalid(format!("dt = {dt} must be finite and > 0")));
+            return Err(ArgumentError::out_of_range("dt", dt, "finite and > 0").into());
         }
         // Balance first (exact, powers of two): the modal A spans 1 to
         // omega^2 ~ 1e7, and unbalanced eigenvalues of the slow modes lose
         // digits that show as phase drift over long runs. A step loses
         // about log10(cond) digits, and a (nearly) defective A has no
         // usable basis.
-        let basis = ConjugateEigenbasis::new(a).map_err(|e| {
-            SimError::Invalid(match e {
-                EigenbasisError::IllConditioned { .. } => format!("the loop: {e}; use a Runge-Kutta integrator"),
-                _ => format!("the loop: {e}"),
-            })
-        })?;
+        let basis = ConjugateEigenbasis::new(a)?;
         let keep = basis.kept();
         let nk = keep.len();
         let groups = nk.div_ceil(LANES);
@@ -429,7 +426,6 @@ pub struct Channels {
 type LtiLoop = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, usize);
 
 fn lti_loop(plant: &ModalPlant, control: Control<'_>, channels: Channels) -> Result<LtiLoop, SimError> {
-    let cl_err = |e: ClosedLoopError| SimError::Invalid(e.to_string());
     let nu = plant.actuator_names().len();
     let (a, b, c, d, c_u) = match control {
         Control::Open => {
@@ -438,17 +434,18 @@ fn lti_loop(plant: &ModalPlant, control: Control<'_>, channels: Channels) -> Res
             (ss.a, ss.b_w, ss.c, ss.d_w, Mat::zeros(nu, n))
         }
         Control::StateFeedback { modes, k } => {
-            let cl = closed_loop(plant, modes, k, None).map_err(cl_err)?;
+            let cl = closed_loop(plant, modes, k, None)?;
             (cl.a, cl.b_w, cl.c_y, cl.d_y, cl.c_u)
         }
         Control::Observer { modes, k, l } => {
-            let cl = closed_loop(plant, modes, k, Some(l)).map_err(cl_err)?;
+            let cl = closed_loop(plant, modes, k, Some(l))?;
             (cl.a, cl.b_w, cl.c_y, cl.d_y, cl.c_u)
         }
         Control::Discrete { .. } => {
-            return Err(SimError::Invalid(
-                "simulate_outputs needs a continuous loop; a discrete controller runs in simulate".into(),
-            ))
+            return Err(SimError::Unsupported {
+                arg: "control".into(),
+                reason: "simulate_outputs needs a continuous loop; a discrete controller runs in simulate".into(),
+            })
         }
     };
     let n_obs = a.nrows() - plant.n_states();
@@ -530,18 +527,20 @@ pub fn simulate_outputs_into(
         }
         + if channels.states { plant.n_states() + n_obs } else { 0 };
     if rows.len() != n_rec * width {
-        return Err(SimError::Shape {
-            what: "output buffer rows",
+        return Err(ArgumentError::Shape {
+            arg: "rows".into(),
             expected: format!("{n_rec} x {width}"),
-            got: rows.len().to_string(),
-        });
+            found: rows.len().to_string(),
+        }
+        .into());
     }
     if !w.is_empty() && w.len() != n_rec * nw {
-        return Err(SimError::Shape {
-            what: "disturbance buffer w",
+        return Err(ArgumentError::Shape {
+            arg: "w".into(),
             expected: format!("{n_rec} x {nw} or empty"),
-            got: w.len().to_string(),
-        });
+            found: w.len().to_string(),
+        }
+        .into());
     }
     let (mut ry, mut rw) = (rows.chunks_exact_mut(width.max(1)), w.chunks_exact_mut(nw.max(1)));
     run(plant, scenario, options, control, channels, &mut |_, y, wk| {
@@ -566,25 +565,28 @@ fn run<F: FnMut(usize, &[f64], &[f64])>(
     emit: &mut F,
 ) -> Result<(), SimError> {
     if options.integrator != Integrator::Exact {
-        return Err(SimError::Invalid(
-            "simulate_outputs steps the loop exactly: set integrator to Integrator::Exact".into(),
-        ));
+        return Err(SimError::Unsupported {
+            arg: "integrator".into(),
+            reason: "simulate_outputs steps the loop exactly: set integrator to Integrator::Exact".into(),
+        });
     }
     if options.limits.is_some() || options.sensor_noise.is_some() || options.actuator_noise.is_some() {
-        return Err(SimError::Invalid(
-            "simulate_outputs needs a linear loop: no limits, sensor or actuator noise (use simulate)".into(),
-        ));
+        return Err(SimError::Unsupported {
+            arg: "options".into(),
+            reason: "simulate_outputs needs a linear loop: no limits, sensor or actuator noise (use simulate)".into(),
+        });
     }
     if options.decimation == 0 {
-        return Err(SimError::Invalid("decimation must be >= 1".into()));
+        return Err(ArgumentError::out_of_range("decimation", 0, ">= 1").into());
     }
     let nw = plant.disturbance_names().len();
     if !scenario.disturbances.is_empty() && scenario.disturbances.len() != nw {
-        return Err(SimError::Shape {
-            what: "disturbance signals",
+        return Err(ArgumentError::Shape {
+            arg: "disturbances".into(),
             expected: format!("{nw} (one per disturbance) or none"),
-            got: scenario.disturbances.len().to_string(),
-        });
+            found: scenario.disturbances.len().to_string(),
+        }
+        .into());
     }
     let (a, b, c, d, n_obs) = lti_loop(plant, control, channels)?;
     let mut stepper = EigenStepper::new(a.as_ref(), b.as_ref(), c.as_ref(), d.as_ref(), options.dt)?;
@@ -592,13 +594,13 @@ fn run<F: FnMut(usize, &[f64], &[f64])>(
     let mut z0 = vec![0.0; n + n_obs];
     if let Some(x0) = scenario.x0 {
         if x0.len() != n {
-            return Err(SimError::Invalid(format!("x0 needs {n} values")));
+            return Err(ArgumentError::length("x0", n, x0.len()).into());
         }
         z0[..n].copy_from_slice(x0);
     }
     if let Some(xh0) = scenario.x_hat0 {
         if xh0.len() != n_obs {
-            return Err(SimError::Invalid(format!("x_hat0 needs {n_obs} values")));
+            return Err(ArgumentError::length("x_hat0", n_obs, xh0.len()).into());
         }
         z0[n..].copy_from_slice(xh0);
     }
@@ -791,6 +793,7 @@ mod tests {
         let c = Mat::<f64>::zeros(1, 2);
         let d = Mat::<f64>::zeros(1, 1);
         let err = EigenStepper::new(a.as_ref(), b.as_ref(), c.as_ref(), d.as_ref(), 1e-3).unwrap_err();
-        assert!(matches!(err, SimError::Invalid(_)), "{err}");
+        assert!(matches!(err, SimError::Eigenbasis(_)), "{err}");
+        assert!(err.to_string().contains("Runge-Kutta"), "{err}");
     }
 }

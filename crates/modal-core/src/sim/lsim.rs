@@ -101,7 +101,14 @@ pub fn lsim(
 ) -> Result<(Mat<f64>, Mat<f64>), SimError> {
     let Lti { a, b, c, d } = sys;
     let (n, m, p, nt) = (a.nrows(), b.ncols(), c.nrows(), t.len());
-    let shape = |what, expected: String, got: String| SimError::Shape { what, expected, got };
+    let shape = |arg: &'static str, expected: String, found: String| -> SimError {
+        ArgumentError::Shape {
+            arg: arg.into(),
+            expected,
+            found,
+        }
+        .into()
+    };
     if a.ncols() != n {
         return Err(shape("A", "a square matrix".into(), format!("{}x{}", n, a.ncols())));
     }
@@ -122,11 +129,11 @@ pub fn lsim(
         ));
     }
     if nt < 2 {
-        return Err(SimError::Invalid("T: at least two time samples are needed".into()));
+        return Err(ArgumentError::length("T", 2, nt).into());
     }
     for (name, mat) in [("A", a), ("B", b), ("C", c), ("D", d), ("U", u)] {
         if !finite(mat) {
-            return Err(SimError::Invalid(format!("{name} has NaN or infinite entries")));
+            return Err(ArgumentError::non_finite(name).into());
         }
     }
     let dt = (t[nt - 1] - t[0]) / (nt - 1) as f64;
@@ -134,9 +141,12 @@ pub fn lsim(
         && t.windows(2)
             .all(|w| ((w[1] - w[0]) - dt).abs() <= 1e-9 * dt.abs().max(1.0));
     if !uniform || !t.iter().all(|v| v.is_finite()) {
-        return Err(SimError::Invalid(
-            "T: times must be finite, increasing and equally spaced".into(),
-        ));
+        return Err(ArgumentError::out_of_range(
+            "T",
+            "unequal or non-finite times",
+            "finite, increasing, equally spaced times",
+        )
+        .into());
     }
     let mut x = match x0 {
         Some(v) if v.len() != n => return Err(shape("X0", format!("{n} values"), v.len().to_string())),
@@ -146,7 +156,6 @@ pub fn lsim(
     let mut xs = Mat::zeros(nt, n);
     let row = |k: usize| (0..m).map(|j| u[(k, j)]).collect::<Vec<f64>>();
     let mut uk = row(0);
-    let linalg = |e: crate::linalg::LinalgError| SimError::Invalid(format!("discretisation failed: {e}"));
     match method {
         LsimMethod::RungeKutta(meth) => {
             let mut rk = RungeKutta::new(meth, n);
@@ -172,10 +181,10 @@ pub fn lsim(
         }
         LsimMethod::Zoh | LsimMethod::Foh => {
             let (phi, g0, g1) = if method == LsimMethod::Zoh {
-                let (ad, bd) = zoh(a, b, dt).map_err(linalg)?;
+                let (ad, bd) = zoh(a, b, dt)?;
                 (ad, bd, Mat::zeros(n, m))
             } else {
-                let f = foh(a, b, dt).map_err(linalg)?;
+                let f = foh(a, b, dt)?;
                 (f.phi, f.gamma_k, f.gamma_k1)
             };
             let mut next = vec![0.0; n];
@@ -240,6 +249,6 @@ mod tests {
         let e = "ode6".parse::<LsimMethod>().unwrap_err();
         assert!(e.to_string().ends_with("\"ode8\", \"zoh\" or \"foh\""), "{e}");
         let bad = lsim(sys, u.as_ref(), &t[..50], None, LsimMethod::Zoh);
-        assert!(matches!(bad, Err(SimError::Shape { what: "U", .. })));
+        assert!(matches!(&bad, Err(SimError::Argument(a)) if a.arg() == "U"), "{bad:?}");
     }
 }

@@ -23,19 +23,6 @@ pub use signals::{ChirpKind, Noise, Signal};
 /// What is wrong with a simulation request.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SimError {
-    /// A matrix or list of the wrong size.
-    #[error("{what}: expected {expected}, got {got}")]
-    Shape {
-        /// What was given.
-        what: &'static str,
-        /// What was expected.
-        expected: String,
-        /// What came.
-        got: String,
-    },
-    /// An invalid parameter.
-    #[error("{0}")]
-    Invalid(String),
     /// A bad argument, named.
     #[error(transparent)]
     Argument(#[from] crate::error::ArgumentError),
@@ -53,15 +40,27 @@ pub enum SimError {
     /// A (node, dof) the model lacks.
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
+    /// The continuous loop could not be formed.
+    #[error(transparent)]
+    ClosedLoop(#[from] crate::analysis::closed_loop::ClosedLoopError),
+    /// The loop has no usable eigenvector basis for the exact stepper.
+    #[error("the loop: {0}; use a Runge-Kutta integrator")]
+    Eigenbasis(#[from] crate::linalg::eigenbasis::EigenbasisError),
+    /// The exact discretisation of `lsim` failed.
+    #[error("discretisation failed: {0}")]
+    Linalg(#[from] crate::linalg::LinalgError),
 }
 
 impl crate::error::Classify for SimError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
         match self {
-            Self::Plant(e) => crate::error::Classify::kind(e),
-            Self::Model(e) => crate::error::Classify::kind(e),
-            Self::Shape { .. } | Self::Invalid(_) | Self::Argument(_) | Self::Unsupported { .. } => ErrorKind::Input,
+            Self::Argument(_) | Self::Unsupported { .. } => ErrorKind::Input,
+            Self::Plant(e) => e.kind(),
+            Self::Model(e) => e.kind(),
+            Self::ClosedLoop(e) => e.kind(),
+            Self::Eigenbasis(e) => e.kind(),
+            Self::Linalg(e) => e.kind(),
         }
     }
 }
