@@ -138,7 +138,7 @@ def test_runtime_bad_input(thesis_plant, thesis_design):
         ctrl.set_estimate([1.0])
     with pytest.raises(TypeError, match="design"):
         ms.RuntimeController(plant, np.eye(2), sample_time_s=TS)
-    with pytest.raises(ms.InputError, match="sample time"):
+    with pytest.raises(ms.InputError, match="sample_time_s"):
         ms.RuntimeController(plant, design, sample_time_s=0.0)
     with pytest.raises(ms.InputError, match="give at most one"):
         ms.RuntimeController(plant, design, sample_time_s=TS, observer_factor=2.0, Ld=np.zeros((2, 1)))

@@ -54,7 +54,8 @@ pub struct DiscreteDesign {
 
 impl DiscreteDesign {
     /// Discretises `obs_plant` (the plant restricted to the observer's
-    /// modes) at `ts` with gain `k` (n_u, 2 m_o) and observer `gain`.
+    /// modes) at `ts` (s; named `sample_time_s` in errors) with gain `k`
+    /// (n_u, 2 m_o) and observer `gain`.
     pub fn new(
         obs_plant: &ModalPlant,
         k: &Mat<f64>,
@@ -63,7 +64,7 @@ impl DiscreteDesign {
         options: &PlaceOptions,
     ) -> Result<Self, DesignError> {
         if !(ts.is_finite() && ts > 0.0) {
-            return Err(ArgumentError::out_of_range("ts", ts, "finite and > 0").into());
+            return Err(ArgumentError::out_of_range("sample_time_s", ts, "finite and > 0").into());
         }
         let m = obs_plant.n_modes();
         let n = 2 * m;
