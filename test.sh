@@ -3,8 +3,10 @@
 # Usage: ./test.sh        (from the repository root; works on a fresh machine)
 set -euo pipefail
 cd "$(dirname "$0")"
+# Each step is stamped with the time of day, so a CI log shows where the minutes go.
+step() { echo "== $(date +%T) $*"; }
 
-echo "== installing test dependencies"
+step "installing test dependencies"
 if command -v apt-get >/dev/null 2>&1 && ! command -v ccx >/dev/null 2>&1; then
   # CalculiX (ccx) regenerates the FE fixtures; installed so a fresh machine matches CI.
   (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq calculix-ccx >/dev/null) \
@@ -18,25 +20,25 @@ export MODALSPACE_REQUIRE_PYUFF=1
 # The Dask robustness test (a LocalCluster with two worker processes) must fail, not skip, without dask.
 export MODALSPACE_REQUIRE_DASK=1
 
-echo "== cargo fmt --check"
+step "cargo fmt --check"
 cargo fmt --all -- --check
 
-echo "== cargo clippy -D warnings"
+step "cargo clippy -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
 
-echo "== cargo doc --no-deps (warnings denied)"
+step "cargo doc --no-deps (warnings denied)"
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --quiet
 
-echo "== cargo build --no-default-features (modal-core as no_std, no alloc)"
+step "cargo build --no-default-features (modal-core as no_std, no alloc)"
 cargo build -p modal-core --no-default-features
 
-echo "== cargo test"
+step "cargo test"
 cargo test --workspace
 
-echo "== the Rust quick start (crates/modal-core/examples/quickstart.rs)"
+step "the Rust quick start (crates/modal-core/examples/quickstart.rs)"
 cargo run -q -p modal-core --example quickstart
 
-echo "== cargo package (the published crates; modal-cli verified against the packaged modal-core)"
+step "cargo package (the published crates; modal-cli verified against the packaged modal-core)"
 # In a target dir of its own, emptied first, and without the sources cargo unpacked from
 # its temporary registry last time: cargo never rebuilds or re-unpacks a registry crate of
 # an unchanged version, so a verify left from an earlier run would check modal-cli against
@@ -44,12 +46,12 @@ echo "== cargo package (the published crates; modal-cli verified against the pac
 rm -rf target/package-check "${CARGO_HOME:-$HOME/.cargo}"/registry/src/-*/modal-c*-[0-9]*
 CARGO_PROFILE_DEV_DEBUG=0 cargo package -p modal-core -p modal-cli --allow-dirty --target-dir target/package-check
 
-echo "== pip install . (the Python package and the modalspace command)"
+step "pip install . (the Python package and the modalspace command)"
 python3 -m pip install -q .
 
-echo "== release-only tests (CARE on modal systems at n = 100 and 400 and CAREX 4.4, too slow unoptimised)"
+step "release-only tests (CARE on modal systems at n = 100 and 400 and CAREX 4.4, too slow unoptimised)"
 cargo test --release -p modal-core --test carex
 
-echo "== pytest"
+step "pytest"
 
 python3 -m pytest -q tests
