@@ -55,3 +55,4 @@ cargo test --release -p modal-core --test carex
 step "pytest"
 
 python3 -m pytest -q tests
+step "done"
