@@ -75,7 +75,7 @@ fn luenberger_error_dynamics_have_the_requested_poles() {
     let (obs_plant, _) = plant.split(&[1]).unwrap();
     let obs = luenberger(&obs_plant, 5.0, &PlaceOptions::default()).unwrap();
     let err = obs_plant.a() - &obs.l * obs_plant.c();
-    let eig = modal_core::linalg::eig::eigenvalues(err.as_ref()).unwrap();
+    let eig = modal_core::linalg::eigenvalues(err.as_ref()).unwrap();
     for p in plant_poles(&obs_plant) {
         let want = p * 5.0;
         let best = eig.iter().map(|z| (z - want).norm()).fold(f64::INFINITY, f64::min);
@@ -252,7 +252,7 @@ fn coupled_lqr_and_kalman_observer_close_a_stable_loop() {
     assert_eq!((kf.gain.nrows(), kf.gain.ncols()), (4, 1));
     // The observer's own error dynamics are stable (A - L C).
     let err = ctrl.a() - &kf.gain * ctrl.c();
-    let eig = modal_core::linalg::eig::eigenvalues(err.as_ref()).unwrap();
+    let eig = modal_core::linalg::eigenvalues(err.as_ref()).unwrap();
     assert!(eig.iter().all(|e| e.re < 0.0));
     // Bad weights are typed errors.
     assert!(matches!(

@@ -3,7 +3,7 @@
 
 use faer::{c64, mat, Mat, MatRef};
 use modal_core::analysis::kalman::{
-    ctrb, kalman_rank, obsv, pbh_controllable_modes, pbh_observable_modes, AnalysisError, PBH_TOL,
+    ctrb, kalman_rank, obsv, pbh_controllable_modes, pbh_observable_modes, AnalysisError,
 };
 use modal_core::design::place::{
     place, place_observer, place_observer_with, place_with, PlaceError, PlaceOptions, PlaceResult,
@@ -505,7 +505,7 @@ fn uncontrollable_and_unobservable_pairs() {
         } => {
             assert!((eigenvalue - c(-1.0, 0.0)).norm() < 1e-12);
             assert!(measure < 1e-15);
-            assert_eq!(tol, PBH_TOL);
+            assert_eq!(tol, 1e-10);
         }
         other => panic!("unexpected {other:?}"),
     }
@@ -657,7 +657,7 @@ fn beam_actuator_at_midspan_cannot_control_even_modes() {
         }
     }
     // Mode 2 specifically (entries 2 and 3).
-    assert!(modes[2].measure < PBH_TOL && modes[3].measure < PBH_TOL);
+    assert!(!modes[2].is_controllable() && !modes[3].is_controllable());
     // Moving the actuator off the node makes all modes controllable.
     let (_, b45, _) = beam(0.45, 0.45);
     let modes = pbh_controllable_modes(a.as_ref(), b45.as_ref()).unwrap();
@@ -672,7 +672,7 @@ fn beam_sensor_at_045_observes_all_modes() {
     // A sensor at midspan cannot see mode 2.
     let (_, _, c_mid) = beam(0.5, 0.5);
     let modes = pbh_observable_modes(a.as_ref(), c_mid.as_ref()).unwrap();
-    assert!(modes[2].measure < PBH_TOL);
+    assert!(!modes[2].is_controllable());
 }
 
 #[test]

@@ -9,7 +9,7 @@ use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::design::observer::luenberger;
 use modal_core::design::place::PlaceOptions;
 use modal_core::design::{DiscreteDesign, DiscreteObserverGain};
-use modal_core::linalg::eig::eigenvalues;
+use modal_core::linalg::eigenvalues;
 use modal_core::model::ModalModel;
 use modal_core::plant::ModalPlant;
 use modal_core::runtime::{ControllerStep, ModalController};

@@ -25,7 +25,7 @@ use faer::{c64, Mat, MatRef};
 /// well-actuated modes it is typically `1e-4` to `1`. `1e-10` sits well
 /// between the two; a mode with a measure below it cannot be moved by any gain
 /// of sensible size.
-pub const PBH_TOL: f64 = 1e-10;
+pub(crate) const PBH_TOL: f64 = 1e-10;
 
 /// Errors of the analysis functions.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -59,7 +59,7 @@ pub struct PbhMode {
 }
 
 impl PbhMode {
-    /// Whether the measure is at least [`PBH_TOL`].
+    /// Whether the measure is at least `1e-10`.
     pub fn is_controllable(&self) -> bool {
         self.measure >= PBH_TOL
     }
@@ -172,7 +172,7 @@ pub fn kalman_rank(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<usize, Anal
 /// diagonal state scaling (up to powers of two) and to scalar input scaling.
 /// It is zero exactly when the PBH rank condition `rank [A - lambda I, B] = n`
 /// fails, i.e. when the mode of `lambda` cannot be influenced by the inputs.
-/// Compare with [`PBH_TOL`].
+/// Compare with `1e-10` (the threshold of [`PbhMode::is_controllable`]).
 ///
 /// The result is sorted by increasing `|lambda|`, and for equal modulus by
 /// decreasing imaginary part, so that for a lightly damped modal model the

@@ -113,7 +113,7 @@ fn check_finite_positive(name: &'static str, v: f64) -> Result<f64, DesignError>
 
 /// The closed-loop pole (Im >= 0) that `target` asks of a mode with natural
 /// frequency `omega` (rad/s).
-pub fn target_pole(omega: f64, target: ImscTarget) -> Result<c64, DesignError> {
+pub(crate) fn target_pole(omega: f64, target: ImscTarget) -> Result<c64, DesignError> {
     match target {
         ImscTarget::Damping(zd) => {
             check_damping_target(zd)?;
@@ -136,7 +136,7 @@ pub fn target_pole(omega: f64, target: ImscTarget) -> Result<c64, DesignError> {
 /// The IMSC pole-placement gains (g, h) of a mode with natural frequency
 /// `omega` (rad/s) and damping `zeta`, for `target` (thesis eq. 4.9-4.10:
 /// g = a^2 + b^2 - omega^2, h = 2 a - 2 zeta omega for the pole -a + i b).
-pub fn pole_placement_gain(omega: f64, zeta: f64, target: ImscTarget) -> Result<(f64, f64), DesignError> {
+pub(crate) fn pole_placement_gain(omega: f64, zeta: f64, target: ImscTarget) -> Result<(f64, f64), DesignError> {
     let p = target_pole(omega, target)?;
     let (a, b) = (-p.re, p.im);
     Ok((a * a + b * b - omega * omega, 2.0 * a - 2.0 * zeta * omega))

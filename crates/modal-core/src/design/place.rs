@@ -127,7 +127,7 @@ pub enum PlaceError {
         eigenvalue: c64,
         /// Its PBH measure.
         measure: f64,
-        /// The threshold ([`PBH_TOL`]).
+        /// The threshold (`1e-10`).
         tol: f64,
     },
     /// `(A, C)` is not observable: some eigenvalue of `A` fails the PBH test.
@@ -140,7 +140,7 @@ pub enum PlaceError {
         eigenvalue: c64,
         /// Its PBH measure.
         measure: f64,
-        /// The threshold ([`PBH_TOL`]).
+        /// The threshold (`1e-10`).
         tol: f64,
     },
     /// The closed-loop eigenvector matrix is numerically singular, so no

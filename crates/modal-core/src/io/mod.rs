@@ -29,7 +29,13 @@ mod lines;
 mod numfmt;
 
 pub(crate) use error::show;
+pub use calculix::{read_dat_modes, read_frd, read_frd_with_dat, DatMode};
+pub use csv::{read_csv, write_csv};
 pub use error::{FeReadError, IoError};
+pub use json::{read_json, write_json};
+pub use nastran::{read_f06, read_pch};
+pub use npz::{read_npz, write_npz};
+pub use uff::{read_uff, read_uff_file, write_uff, write_uff_file};
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};

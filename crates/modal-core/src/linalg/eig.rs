@@ -15,7 +15,7 @@ use faer::{c64, Mat, MatRef};
 /// Returns `(D^-1 A D, d)` with `D = diag(d)`. The transformation is exact in
 /// floating point, so the eigenvalues are unchanged; their computed accuracy
 /// improves for badly scaled matrices.
-pub fn balance(a: MatRef<'_, f64>) -> (Mat<f64>, Vec<f64>) {
+pub(crate) fn balance(a: MatRef<'_, f64>) -> (Mat<f64>, Vec<f64>) {
     let (m, bal) = Balancing::of_matrix(a);
     (m, bal.into_d())
 }

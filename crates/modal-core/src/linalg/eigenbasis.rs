@@ -25,11 +25,11 @@ use faer::{c64, Mat, MatRef};
 
 /// Largest accepted eigenvalue condition number `|v_k| |w_k|` of the
 /// (balanced) eigenvector basis (at least eight of sixteen digits left).
-pub const MAX_CONDITION: f64 = 1e8;
+pub(crate) const MAX_CONDITION: f64 = 1e8;
 
 /// Why a matrix has no usable conjugate eigenbasis.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum EigenbasisError {
+pub(crate) enum EigenbasisError {
     /// The eigenvalue solver failed.
     #[error("the eigendecomposition did not converge")]
     NoConvergence,
@@ -49,7 +49,7 @@ pub enum EigenbasisError {
 /// One kept coordinate: a real eigenvalue, or the upper member
 /// (`Im lambda > 0`) of a conjugate pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Kept {
+pub(crate) struct Kept {
     /// The eigenvalue (1/s for a state matrix).
     pub lambda: c64,
     /// `true` for the upper member of a pair (its conjugate is implied).
@@ -58,7 +58,7 @@ pub struct Kept {
 
 /// The balanced conjugate eigenbasis (module docs).
 #[derive(Clone, Debug)]
-pub struct ConjugateEigenbasis {
+pub(crate) struct ConjugateEigenbasis {
     balancing: Balancing,
     balanced: Mat<f64>,
     eigenvalues: Vec<c64>,
@@ -71,14 +71,14 @@ pub struct ConjugateEigenbasis {
 impl ConjugateEigenbasis {
     /// Balances the square matrix `a` and diagonalises it (module docs for
     /// when it refuses).
-    pub fn new(a: MatRef<'_, f64>) -> Result<Self, EigenbasisError> {
+    pub(crate) fn new(a: MatRef<'_, f64>) -> Result<Self, EigenbasisError> {
         let (balanced, balancing) = Balancing::of_matrix(a);
         Self::from_balanced(balanced, balancing)
     }
 
     /// [`new`](Self::new) for a matrix already balanced: `balanced` is
     /// `D^-1 A D` with `D` of `balancing`.
-    pub fn from_balanced(balanced: Mat<f64>, balancing: Balancing) -> Result<Self, EigenbasisError> {
+    pub(crate) fn from_balanced(balanced: Mat<f64>, balancing: Balancing) -> Result<Self, EigenbasisError> {
         let n = balanced.nrows();
         let evd = balanced.eigen().map_err(|_| EigenbasisError::NoConvergence)?;
         let (u, s) = (evd.U(), evd.S());
@@ -134,60 +134,60 @@ impl ConjugateEigenbasis {
     }
 
     /// The balancing `D`.
-    pub fn balancing(&self) -> &Balancing {
+    pub(crate) fn balancing(&self) -> &Balancing {
         &self.balancing
     }
 
     /// The balanced matrix `D^-1 A D`.
-    pub fn balanced(&self) -> MatRef<'_, f64> {
+    pub(crate) fn balanced(&self) -> MatRef<'_, f64> {
         self.balanced.as_ref()
     }
 
     /// Every eigenvalue, in the eigensolver's order.
-    pub fn eigenvalues(&self) -> &[c64] {
+    pub(crate) fn eigenvalues(&self) -> &[c64] {
         &self.eigenvalues
     }
 
     /// The kept coordinates: the first `kept().len()` columns of `V` and
     /// rows of `V^-1`.
-    pub fn kept(&self) -> &[Kept] {
+    pub(crate) fn kept(&self) -> &[Kept] {
         &self.kept
     }
 
     /// `V` (`n x n`) of the balanced matrix: the kept vectors, then the
     /// conjugates of the pair members.
-    pub fn v(&self) -> MatRef<'_, c64> {
+    pub(crate) fn v(&self) -> MatRef<'_, c64> {
         self.v.as_ref()
     }
 
     /// `V^-1`.
-    pub fn v_inv(&self) -> MatRef<'_, c64> {
+    pub(crate) fn v_inv(&self) -> MatRef<'_, c64> {
         self.vinv.as_ref()
     }
 
     /// Largest eigenvalue condition number `|v_k| |w_k|` (`w_k^T` row `k`
     /// of `V^-1`, so `w_k^T v_k = 1`) of the balanced matrix, below
     /// [`MAX_CONDITION`].
-    pub fn condition(&self) -> f64 {
+    pub(crate) fn condition(&self) -> f64 {
         self.condition
     }
 
     /// `V^-1 D^-1 B` (`n x n_in`): the inputs in eigen-coordinates.
-    pub fn input(&self, b: MatRef<'_, f64>) -> Mat<c64> {
+    pub(crate) fn input(&self, b: MatRef<'_, f64>) -> Mat<c64> {
         let bb = self.balancing.input(b);
         let bc = Mat::<c64>::from_fn(bb.nrows(), bb.ncols(), |i, j| c64::new(bb[(i, j)], 0.0));
         &self.vinv * &bc
     }
 
     /// `C D V` (`n_out x n`): the outputs of the eigen-coordinates.
-    pub fn output(&self, c: MatRef<'_, f64>) -> Mat<c64> {
+    pub(crate) fn output(&self, c: MatRef<'_, f64>) -> Mat<c64> {
         let cb = self.balancing.output(c);
         let cc = Mat::<c64>::from_fn(cb.nrows(), cb.ncols(), |i, j| c64::new(cb[(i, j)], 0.0));
         &cc * &self.v
     }
 
     /// Entry `(q, j)` of `V^-1 D^-1`: eigen-coordinate `q` of the unit vector `e_j`.
-    pub fn coordinate(&self, q: usize, j: usize) -> c64 {
+    pub(crate) fn coordinate(&self, q: usize, j: usize) -> c64 {
         self.vinv[(q, j)] / self.balancing.d()[j]
     }
 }

@@ -36,7 +36,7 @@ impl crate::error::Classify for GenEigenError {
 /// S = diag(M)^-1/2 (FE mass matrices mix translations and rotations whose
 /// diagonals differ by orders of magnitude), S M S = L L^T (Cholesky),
 /// C = L^-1 S K S L^-T, C = Y diag(lambda) Y^T, V = S L^-T Y.
-pub fn gen_sym_eigen(k: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>), GenEigenError> {
+pub(crate) fn gen_sym_eigen(k: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>), GenEigenError> {
     let n = k.nrows();
     if k.ncols() != n {
         return Err(ArgumentError::shape("k", (n, n), (k.nrows(), k.ncols())).into());

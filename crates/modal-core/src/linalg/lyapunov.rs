@@ -54,7 +54,7 @@ pub fn dlyap(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgE
 ///
 /// # Errors
 /// Shape/finiteness of `q`, [`LinalgError::SingularLyapunov`].
-pub fn lyap_schur(schur: &RealSchur, q: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgError> {
+pub(crate) fn lyap_schur(schur: &RealSchur, q: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgError> {
     let n = schur.t.nrows();
     check_matrix(q, "q", n, n)?;
     check_separation(schur.t.as_ref(), false)?;
@@ -68,7 +68,7 @@ pub fn lyap_schur(schur: &RealSchur, q: MatRef<'_, f64>) -> Result<Mat<f64>, Lin
 ///
 /// # Errors
 /// Shape/finiteness of `q`, [`LinalgError::SingularLyapunov`].
-pub fn dlyap_schur(schur: &RealSchur, q: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgError> {
+pub(crate) fn dlyap_schur(schur: &RealSchur, q: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgError> {
     let n = schur.t.nrows();
     check_matrix(q, "q", n, n)?;
     check_separation(schur.t.as_ref(), true)?;

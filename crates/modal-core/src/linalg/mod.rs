@@ -1,43 +1,39 @@
-//! Dense linear-algebra building blocks that faer 0.24 does not export.
+//! Dense linear algebra that faer 0.24 does not export.
 //!
-//! * [`qz`]: generalized real Schur form of a matrix pair (a thin wrapper
-//!   around faer's public Hessenberg-triangular reduction and QZ iteration)
-//!   and the real Schur form of a single matrix derived from it.
-//! * [`qz_reorder`]: reordering of a generalized real Schur form by adjacent
-//!   block swaps (Kagstrom 1993, the algorithm of LAPACK `tgexc`/`tgex2`).
-//! * [`schur`]: real Schur form of one matrix (Hessenberg reduction and
-//!   Francis double-shift QR, written here).
-//! * [`schur_reorder`]: reordering of a real Schur form by adjacent block
-//!   swaps (Bai and Demmel 1993, the algorithm of LAPACK `dtrexc`/`dlaexc`).
-//! * [`balance`]: exact balancing by powers of two (one Parlett-Reinsch
-//!   loop for a matrix and for a Hamiltonian, symplectic).
-//! * [`lyapunov`]: continuous and discrete Lyapunov equations
-//!   (Bartels-Stewart on the real Schur form, plus an eigenvector-based
-//!   solver used for defect correction at large sizes).
-//! * [`expm()`]: matrix exponential by scaling and squaring (Higham 2005).
-//! * [`eig`]: eigenvalues of real matrices after exact balancing.
-//! * [`eigenbasis`]: the balanced conjugate eigenbasis of a real matrix.
-//! * [`gen_sym_eigen`]: the symmetric-definite problem K v = lambda M v.
-//! * [`random`]: counter-based random numbers (SplitMix64, keyed deviates).
-//! * [`pinv()`]: the Moore-Penrose pseudo-inverse by faer's SVD.
+//! Public: [`lyap()`] and [`dlyap()`] (continuous and discrete Lyapunov
+//! equations, Bartels-Stewart on the real Schur form), [`expm()`] (matrix
+//! exponential by scaling and squaring, Higham 2005), [`eigenvalues()`] (of a
+//! real matrix after exact balancing), [`pinv()`] (the Moore-Penrose
+//! pseudo-inverse by faer's SVD) and their errors.
+//!
+//! Crate-internal building blocks: the real Schur form (Hessenberg reduction
+//! and Francis double-shift QR) and its reordering by adjacent block swaps
+//! (Bai and Demmel 1993, LAPACK `dtrexc`/`dlaexc`); the generalized real
+//! Schur form (QZ, around faer's Hessenberg-triangular reduction) and its
+//! reordering (Kagstrom 1993, LAPACK `tgexc`/`tgex2`); exact balancing by
+//! powers of two (Parlett-Reinsch, and symplectic for a Hamiltonian); the
+//! balanced conjugate eigenbasis; the symmetric-definite problem
+//! K v = lambda M v; counter-based random numbers (SplitMix64).
 //!
 //! All functions take `faer::MatRef<'_, f64>` and return `faer::Mat<f64>`.
 
-pub mod balance;
-pub mod eig;
-pub mod eigenbasis;
-pub mod expm;
-pub mod gen_sym_eigen;
-pub mod lyapunov;
+pub(crate) mod balance;
+pub(crate) mod eig;
+pub(crate) mod eigenbasis;
+mod expm;
+pub(crate) mod gen_sym_eigen;
+pub(crate) mod lyapunov;
 mod pinv;
-pub mod qz;
-pub mod qz_reorder;
-pub mod random;
-pub mod schur;
-pub mod schur_reorder;
+pub(crate) mod qz;
+pub(crate) mod qz_reorder;
+pub(crate) mod random;
+pub(crate) mod schur;
+pub(crate) mod schur_reorder;
 mod small;
 
+pub use eig::eigenvalues;
 pub use expm::expm;
+pub use gen_sym_eigen::GenEigenError;
 pub use lyapunov::{dlyap, lyap};
 pub use pinv::pinv;
 

@@ -17,7 +17,7 @@ use faer::{auto, Mat, MatRef, Par};
 /// pair: `S` upper quasi-triangular (1x1 and 2x2 diagonal blocks), `T`
 /// upper triangular, `Q` and `Z` orthogonal. All four are `n x n`.
 #[derive(Clone, Debug)]
-pub struct GeneralizedSchur {
+pub(crate) struct GeneralizedSchur {
     /// Upper quasi-triangular factor `S`.
     pub s: Mat<f64>,
     /// Upper triangular factor `T`.
@@ -31,7 +31,7 @@ pub struct GeneralizedSchur {
 /// Real Schur form `A = U T U^T` of an `n x n` matrix: `U` orthogonal, `T`
 /// upper quasi-triangular with 2x2 blocks for complex conjugate pairs.
 #[derive(Clone, Debug)]
-pub struct RealSchur {
+pub(crate) struct RealSchur {
     /// Orthogonal factor `U` (`n x n`).
     pub u: Mat<f64>,
     /// Quasi-triangular factor `T` (`n x n`).
@@ -41,7 +41,7 @@ pub struct RealSchur {
 /// A generalized eigenvalue `lambda = (re + i im) / beta`. For 2x2 blocks
 /// (complex pairs) `beta = 1`; an infinite eigenvalue has `beta = 0`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GenEig {
+pub(crate) struct GenEig {
     /// Real part of the numerator.
     pub re: f64,
     /// Imaginary part of the numerator.
@@ -52,7 +52,7 @@ pub struct GenEig {
 
 impl GenEig {
     /// The finite eigenvalue `(re, im)`, or `None` if `beta == 0`.
-    pub fn finite(&self) -> Option<(f64, f64)> {
+    pub(crate) fn finite(&self) -> Option<(f64, f64)> {
         if self.beta == 0.0 {
             None
         } else {
@@ -73,7 +73,7 @@ impl GenEig {
 /// # Errors
 /// [`LinalgError::Argument`] for bad input (shape, non-finite) and
 /// [`LinalgError::NoConvergence`] if the QZ iteration fails.
-pub fn qz(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<GeneralizedSchur, LinalgError> {
+pub(crate) fn qz(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<GeneralizedSchur, LinalgError> {
     let n = a.nrows();
     check_matrix(a, "a", n, n)?;
     check_matrix(b, "b", n, n)?;
@@ -152,7 +152,7 @@ pub fn qz(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Result<GeneralizedSchur, Li
 /// # Errors
 /// [`LinalgError::Argument`] for bad input (shape, non-finite) and
 /// [`LinalgError::NoConvergence`] if the QR iteration fails.
-pub fn real_schur(a: MatRef<'_, f64>) -> Result<RealSchur, LinalgError> {
+pub(crate) fn real_schur(a: MatRef<'_, f64>) -> Result<RealSchur, LinalgError> {
     let n = a.nrows();
     check_matrix(a, "a", n, n)?;
     let mut t = a.to_owned();
@@ -163,7 +163,7 @@ pub fn real_schur(a: MatRef<'_, f64>) -> Result<RealSchur, LinalgError> {
 
 /// Diagonal block structure `(start, size)` of a quasi-triangular matrix
 /// (a 2x2 block where the subdiagonal entry is non-zero).
-pub fn blocks(s: MatRef<'_, f64>) -> Vec<(usize, usize)> {
+pub(crate) fn blocks(s: MatRef<'_, f64>) -> Vec<(usize, usize)> {
     let n = s.nrows();
     let mut out = Vec::with_capacity(n);
     let mut k = 0;
@@ -183,7 +183,7 @@ pub fn blocks(s: MatRef<'_, f64>) -> Vec<(usize, usize)> {
 /// 2 (`t` upper triangular on the block). For a 2x2 block the eigenvalue
 /// with non-negative imaginary part is returned; if the 2x2 block has real
 /// eigenvalues, `im` is `0` and the one of larger modulus is returned.
-pub fn block_eigenvalue(s: MatRef<'_, f64>, t: MatRef<'_, f64>, start: usize, size: usize) -> GenEig {
+pub(crate) fn block_eigenvalue(s: MatRef<'_, f64>, t: MatRef<'_, f64>, start: usize, size: usize) -> GenEig {
     let k = start;
     if size == 1 {
         let (a, b) = (s[(k, k)], t[(k, k)]);
@@ -234,7 +234,7 @@ pub fn block_eigenvalue(s: MatRef<'_, f64>, t: MatRef<'_, f64>, start: usize, si
 
 /// All generalized eigenvalues of a quasi-triangular pair, each complex
 /// pair listed once (non-negative imaginary part) together with its block.
-pub fn block_eigenvalues(s: MatRef<'_, f64>, t: MatRef<'_, f64>) -> Vec<((usize, usize), GenEig)> {
+pub(crate) fn block_eigenvalues(s: MatRef<'_, f64>, t: MatRef<'_, f64>) -> Vec<((usize, usize), GenEig)> {
     blocks(s)
         .into_iter()
         .map(|(k, sz)| ((k, sz), block_eigenvalue(s, t, k, sz)))

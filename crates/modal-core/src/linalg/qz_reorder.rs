@@ -100,7 +100,7 @@ fn split_if_real(gs: &mut GeneralizedSchur, k: usize) -> bool {
 /// Puts every 2x2 diagonal block in standard form: `T` block upper
 /// triangular and complex eigenvalues (blocks with real eigenvalues are split
 /// into 1x1 blocks).
-pub fn standardize(gs: &mut GeneralizedSchur) {
+pub(crate) fn standardize(gs: &mut GeneralizedSchur) {
     for (k, sz) in blocks(gs.s.as_ref()) {
         if sz == 2 {
             triangularize_t_block(gs, k);
@@ -115,7 +115,7 @@ pub fn standardize(gs: &mut GeneralizedSchur) {
 /// # Errors
 /// [`LinalgError::SwapFailed`] if the swap would not be backward stable; `gs`
 /// is then left unchanged.
-pub fn swap_adjacent(gs: &mut GeneralizedSchur, j: usize, p: usize, q: usize) -> Result<(), LinalgError> {
+pub(crate) fn swap_adjacent(gs: &mut GeneralizedSchur, j: usize, p: usize, q: usize) -> Result<(), LinalgError> {
     let n = gs.s.nrows();
     let m = p + q;
     let mut a = [[0.0; 4]; 4];
@@ -264,7 +264,7 @@ fn size_one_tail_cleanup(gs: &mut GeneralizedSchur, j: usize, m: usize) -> bool 
 ///
 /// # Errors
 /// [`LinalgError::SwapFailed`] if a swap is rejected.
-pub fn reorder(gs: &mut GeneralizedSchur, select: impl Fn(GenEig) -> bool) -> Result<usize, LinalgError> {
+pub(crate) fn reorder(gs: &mut GeneralizedSchur, select: impl Fn(GenEig) -> bool) -> Result<usize, LinalgError> {
     standardize(gs);
     // Current block list (size, selected) in order.
     let mut list: Vec<(usize, bool)> = blocks(gs.s.as_ref())

@@ -276,7 +276,7 @@ pub(super) fn standardize_block(t: &mut MatMut<'_, f64>, u: &mut MatMut<'_, f64>
 /// # Errors
 /// [`LinalgError::NoConvergence`] if the QR iteration does not converge in
 /// `30 max(10, n)` sweeps in total, or produces non-finite values.
-pub fn schur_in_place(mut h: MatMut<'_, f64>, mut u: MatMut<'_, f64>) -> Result<(), LinalgError> {
+pub(crate) fn schur_in_place(mut h: MatMut<'_, f64>, mut u: MatMut<'_, f64>) -> Result<(), LinalgError> {
     let n = h.nrows();
     let nu = u.nrows();
     let mut v = vec![0.0f64; n];

@@ -31,7 +31,7 @@ use faer::{MatMut, MatRef};
 /// Diagonal blocks of the quasi-triangular `t` with 2x2 blocks in standard
 /// form: `((start, size), (re, im))` per block, one eigenvalue per complex
 /// pair (`im > 0`; `im = 0` for a 1x1 block).
-pub fn block_eigenvalues(t: MatRef<'_, f64>) -> Vec<((usize, usize), (f64, f64))> {
+pub(crate) fn block_eigenvalues(t: MatRef<'_, f64>) -> Vec<((usize, usize), (f64, f64))> {
     let n = t.nrows();
     let mut out = Vec::with_capacity(n);
     let mut k = 0;
@@ -68,7 +68,7 @@ fn is_standard(t: MatRef<'_, f64>, k: usize) -> bool {
 ///
 /// # Panics
 /// If `p` or `q` is not 1 or 2, or the window `j..j + p + q` does not fit.
-pub fn swap_adjacent(
+pub(crate) fn swap_adjacent(
     mut t: MatMut<'_, f64>,
     mut u: MatMut<'_, f64>,
     j: usize,
@@ -244,7 +244,7 @@ fn move_up(
 /// [`LinalgError::Argument`] (a shape error) if `t` is not square or `u` does not have `n`
 /// columns; [`LinalgError::SwapFailed`] if a swap is rejected (`t`, `u` are
 /// then a valid but partially reordered Schur form).
-pub fn reorder(
+pub(crate) fn reorder(
     mut t: MatMut<'_, f64>,
     mut u: MatMut<'_, f64>,
     select: impl Fn(f64, f64) -> bool,

@@ -25,3 +25,4 @@ pub mod sos;
 
 pub use controller::{step_slices, ControllerStep, ModalController};
 pub use float::Float;
+pub use sos::Sos;

@@ -8,7 +8,7 @@
 use crate::error::name_enum;
 use core::f64::consts::PI;
 
-pub use crate::linalg::random::{mix64, normal, SplitMix64};
+use crate::linalg::random::{mix64, normal};
 
 /// Sweep law of a [`Signal::Chirp`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -71,7 +71,7 @@ pub enum StructureError {
     Argument(#[from] ArgumentError),
     /// The generalised eigenproblem failed.
     #[error(transparent)]
-    Eigen(#[from] crate::linalg::gen_sym_eigen::GenEigenError),
+    Eigen(#[from] crate::linalg::GenEigenError),
     /// Building the modal model failed (should not happen for valid beams).
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),

@@ -17,7 +17,7 @@
 //! Used by the modal-core integration tests (`mod common;` then
 //! `common::rng::...`) and by the benchmarks (`modal_benches::rng`, which
 //! includes this file by path so that there is one copy). The library's own
-//! generators (`modal_core::linalg::random::SplitMix64`, the LCG in
+//! generators (modal-core's internal SplitMix64, the LCG in
 //! `linalg::small`) are separate and untouched.
 
 #[inline]

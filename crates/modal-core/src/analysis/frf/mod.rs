@@ -48,10 +48,10 @@
 //!   pivoting of (jwI - A) per frequency, O(n^3): 2e-8 on the observer loop,
 //!   as accurate as python-control's per-frequency solve, and as slow.
 //! - [`ResolventMethod::Auto`] (default): at the first evaluation, compares
-//!   the Eigen kernel (if max kappa <= [`AUTO_MAX_CONDITION`]) and then the
+//!   the Eigen kernel (if max kappa <= 1e6) and then the
 //!   Hessenberg kernel with DenseLu at check frequencies (both ends and the
 //!   middle of the request, and every pole's damped frequency in its range),
-//!   and keeps the first within [`AUTO_CHECK_TOL`]; else DenseLu. Which one
+//!   and keeps the first within 1e-6; else DenseLu. Which one
 //!   ran is reported by [`StateSpaceFrf::method`].
 //!
 //! # Stability guard
@@ -72,21 +72,18 @@
 //! and `solve` (the small allocation-free complex solver shared with
 //! `analysis::robust`).
 
-pub mod eigen;
-pub mod hessenberg;
-pub mod modal;
-pub mod response;
+mod eigen;
+mod hessenberg;
+mod modal;
+mod response;
 mod solve;
-pub mod state_space;
-pub mod structured;
+mod state_space;
+mod structured;
 
 pub use modal::{plant_frf, PlantInput};
 pub use response::{linspace, logspace, magnitude_db, unwrap_deg, Frf};
 pub(crate) use solve::lu_solve;
-pub use state_space::{
-    closed_loop_frf, closed_loop_resolvent, ClosedLoopOutput, ResolventMethod, StateSpaceFrf, AUTO_CHECK_TOL,
-    AUTO_MAX_CONDITION,
-};
+pub use state_space::{closed_loop_frf, closed_loop_resolvent, ClosedLoopOutput, ResolventMethod, StateSpaceFrf};
 pub use structured::{LoopFrf, LoopResponse};
 
 use crate::error::ArgumentError;

@@ -16,11 +16,11 @@ use std::f64::consts::PI;
 
 /// Largest eigenvalue condition number |v_k| |w_k| (w_k^T v_k = 1) for which
 /// [`ResolventMethod::Auto`] considers the eigen kernel.
-pub const AUTO_MAX_CONDITION: f64 = 1e6;
+pub(crate) const AUTO_MAX_CONDITION: f64 = 1e6;
 
 /// Relative agreement with the dense LU kernel that a faster kernel needs at
 /// the check frequencies of [`ResolventMethod::Auto`].
-pub const AUTO_CHECK_TOL: f64 = 1e-6;
+pub(crate) const AUTO_CHECK_TOL: f64 = 1e-6;
 
 /// How [`StateSpaceFrf`] evaluates the resolvent (module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -120,7 +120,7 @@ pub struct SampledMargins {
     /// Spectral radius < 1.
     pub stable: bool,
     /// Smallest destabilising actuator delay (s), searched up to
-    /// [`SAMPLED_DELAY_SEARCH`] samples; `None` if none there.
+    /// 200 samples; `None` if none there.
     pub delay_s: Option<f64>,
     /// Uniform frequency-shift margin of the undelayed sampled loop (in the
     /// problem's `shift_range`).
@@ -128,7 +128,7 @@ pub struct SampledMargins {
 }
 
 /// Samples of delay the sampled delay margin searches.
-pub const SAMPLED_DELAY_SEARCH: f64 = 200.0;
+pub(crate) const SAMPLED_DELAY_SEARCH: f64 = 200.0;
 
 /// Largest log(scale) step of the shift search and its smallest.
 const SHIFT_STEP_MAX: f64 = 2e-3;

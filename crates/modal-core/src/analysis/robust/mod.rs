@@ -57,7 +57,7 @@ mod serial;
 pub mod uncertainty;
 
 pub use loops::{LoopAt, LoopController, PlantParameters};
-pub use margins::{DiskMargin, GainMargin, Margins, SampledMargins, ShiftMargin, SAMPLED_DELAY_SEARCH};
+pub use margins::{DiskMargin, GainMargin, Margins, SampledMargins, ShiftMargin};
 pub use montecarlo::{MonteCarlo, Percentiles, Sample, WorstCase};
 pub use sampled::SampledController;
 pub use uncertainty::{

@@ -100,18 +100,18 @@ use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// Stopping tolerance on the relative change of `H_k` (1-norm).
-pub const DOUBLING_TOL: f64 = 1e-9;
+pub(crate) const DOUBLING_TOL: f64 = 1e-9;
 
 /// Maximum number of doubling steps (`2^40` steps of the underlying
 /// fixed-point iteration).
-pub const DOUBLING_MAX_ITER: usize = 40;
+pub(crate) const DOUBLING_MAX_ITER: usize = 40;
 
 /// Factor on the geometric mean `sqrt(w_lo w_hi)` of the spectrum bounds
 /// (module docs): measured on the benchmark systems, `2` takes at most as
 /// many doubling steps as `1` on all of them (modal n = 100: 18 vs 19
 /// steps; random: the same), larger factors help the modal systems by one
 /// or two steps more but slow the random ones.
-pub const SHIFT_FACTOR: f64 = 2.0;
+pub(crate) const SHIFT_FACTOR: f64 = 2.0;
 
 /// Largest estimated spectral spread `w_hi / w_lo` (`shift`) for which
 /// [`CareMethod::Auto`] uses the doubling path at `n >=`
@@ -123,18 +123,18 @@ pub const SHIFT_FACTOR: f64 = 2.0;
 ///
 /// [`CareMethod::Auto`]: super::CareMethod::Auto
 /// [`DOUBLING_MAX_N`]: super::DOUBLING_MAX_N
-pub const DOUBLING_MAX_SPREAD: f64 = 1e3;
+pub(crate) const DOUBLING_MAX_SPREAD: f64 = 1e3;
 
 /// Smallest accepted ratio `min |u_ii| / max |u_ii|` of the LU pivots of
 /// `I + G_k H_k` (numerically singular below; the pivots of a regular
 /// `I + G_k H_k` legitimately spread over many orders, CAREX 2.4).
-pub const DOUBLING_MIN_PIVOT: f64 = f64::EPSILON;
+pub(crate) const DOUBLING_MIN_PIVOT: f64 = f64::EPSILON;
 
 /// Smallest accepted pivot ratio of `A - gamma I` and `W` (the Cayley
 /// transform); below it the next shift candidate is tried (`gamma` on an
 /// eigenvalue of `A`). Not larger: `W` of CAREX 2.2 (`cond(R) = 4e8`) has
 /// a pivot ratio near `1e-9` and the doubling still converges.
-pub const CAYLEY_MIN_PIVOT: f64 = f64::EPSILON;
+pub(crate) const CAYLEY_MIN_PIVOT: f64 = f64::EPSILON;
 
 /// Initial `X` (unscaled) of the CARE by the structured doubling algorithm
 /// and the number of doubling steps taken. `max_spread` bounds the

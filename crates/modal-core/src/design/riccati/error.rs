@@ -16,8 +16,8 @@ pub enum RiccatiError {
     /// solution exists, or it cannot be computed reliably.
     #[error("eigenvalues on or near the stability boundary (relative distance {distance:e})")]
     EigenvaluesOnBoundary {
-        /// Distance to the boundary relative to the tolerance (`<= 1`; see
-        /// [`BOUNDARY_TOL`](super::BOUNDARY_TOL) and [`SUSPECT_REL`](super::SUSPECT_REL)).
+        /// Distance to the boundary relative to the tolerance (`<= 1`; the
+        /// tolerance is `10 eps ||H||`, or `1e-6 |l|` on the near-axis test).
         distance: f64,
     },
     /// The pencil does not have exactly `n` stable eigenvalues.
@@ -50,7 +50,7 @@ pub enum RiccatiError {
     /// The structured doubling algorithm ([`CareMethod::Doubling`](super::CareMethod::Doubling)) broke
     /// down (singular `A - gamma I` or `I + G_k H_k`, non-finite iterate),
     /// did not converge, or converged to a closed loop with eigenvalues
-    /// within [`SUSPECT_REL`](super::SUSPECT_REL) of the imaginary axis, which this path cannot
+    /// within `1e-6` (relative) of the imaginary axis, which this path cannot
     /// certify (use [`CareMethod::Schur`](super::CareMethod::Schur)).
     #[error("doubling algorithm broke down, did not converge or is uncertain at step {iteration}")]
     DoublingBreakdown {

@@ -16,16 +16,16 @@
 //! # Methods
 //!
 //! [`CareMethod::Schur`] (Laub's Schur method): symplectic balancing
-//! ([`Balancing::symplectic`](crate::linalg::balance::Balancing::symplectic)) and a scalar scaling of `Q` and `G`, then the
+//! (`Balancing::symplectic`) and a scalar scaling of `Q` and `G`, then the
 //! real Schur form of the balanced Hamiltonian `[[A, -G], [-Q, -A^T]]` by
-//! this crate's Hessenberg / Francis QR ([`schur_in_place`](crate::linalg::schur::schur_in_place)) when `R` is
-//! well conditioned (`cond(R) <=` [`HAMILTONIAN_MAX_COND_R`]); otherwise
-//! (or if that fails) the QZ form ([`qz`](crate::linalg::qz::qz)) of the extended `(2n+m)` pencil
+//! this crate's Hessenberg / Francis QR (`schur_in_place`) when `R` is
+//! well conditioned (`cond(R) <= 1e6`); otherwise
+//! (or if that fails) the QZ form (`qz`) of the extended `(2n+m)` pencil
 //! compressed to `2n x 2n` by a QR factorisation of its last `m` columns
 //! (Van Dooren / Arnold-Laub, as SLICOT `sb02od` and SciPy; no inverse of
 //! `R` is formed). Then reordering of the stable eigenvalues to the top by
-//! block swaps (standard swaps, [`schur_reorder::reorder`](crate::linalg::schur_reorder::reorder), on the Schur
-//! form of the Hamiltonian; generalized swaps, [`reorder`](crate::linalg::qz_reorder::reorder), on the QZ form),
+//! block swaps (standard swaps, `schur_reorder::reorder`, on the Schur
+//! form of the Hamiltonian; generalized swaps, `qz_reorder::reorder`, on the QZ form),
 //! `X = U21 U11^-1` by LU, symmetrisation, and
 //! up to [`RiccatiSettings::refine_steps`] Newton-Kleinman
 //! defect-correction steps (each a Bartels-Stewart Lyapunov solve, accepted
@@ -41,19 +41,19 @@
 //! residual is at machine precision as for the Schur path.
 //!
 //! [`CareMethod::Doubling`]: the structured doubling algorithm
-//! ([`doubling`]: Cayley transform, then the SDA recursion on
+//! (`doubling`: Cayley transform, then the SDA recursion on
 //! `n x n` matrices with LU solves and products only, blocked SIMD kernels
 //! of faer), then the same Newton-Kleinman refinement. Converged results
-//! whose closed loop has eigenvalues within [`SUSPECT_REL`] of the axis
+//! whose closed loop has eigenvalues within `1e-6` (relative) of the axis
 //! are refused ([`RiccatiError::DoublingBreakdown`]): this path has no
 //! eigenvalue test of the Hamiltonian.
 //!
 //! [`CareMethod::Auto`] (default) uses `Doubling` for
-//! `n < `[`DOUBLING_MAX_N`], and above it if the spectral spread estimated
+//! `n < 256`, and above it if the spectral spread estimated
 //! from norms of `A` and `A^-1` is at most
-//! [`doubling::DOUBLING_MAX_SPREAD`], else `EigenNewton`; if a path fails or
-//! does not reach a relative residual of [`AUTO_FALLBACK_RESIDUAL`], it
-//! falls back to `EigenNewton` (for `n >= `[`EIGEN_NEWTON_MIN_N`], once)
+//! `1e3`, else `EigenNewton`; if a path fails or
+//! does not reach a relative residual of `1e-12`, it
+//! falls back to `EigenNewton` (for `n >= 30`, once)
 //! and then to `Schur`, whose eigenvalue tests give the typed error when no
 //! stabilising solution exists. A result that passes is the stabilising
 //! solution: backward error below `1e-12` and a stable closed loop away
@@ -72,7 +72,7 @@
 //! Inputs are validated (shapes, finiteness, symmetry of `Q` and `R`,
 //! positive definiteness of `R`); a missing stabilising solution is
 //! reported as [`RiccatiError::EigenvaluesOnBoundary`] (eigenvalues within
-//! [`BOUNDARY_TOL`] `* ||H||` of the imaginary axis / unit circle),
+//! `10 eps * ||H||` of the imaginary axis / unit circle),
 //! [`RiccatiError::NoStabilizingSolution`] (wrong number of stable
 //! eigenvalues), [`RiccatiError::NotStabilizable`] (singular `U11`) or
 //! [`RiccatiError::NotStabilizing`] (the final closed loop is not stable).
@@ -84,13 +84,13 @@
 //! `settings` (method, settings and solution types), `error`, `data`
 //! (validation, scaling, the Hamiltonian), `subspace` (boundary tests,
 //! stable-subspace selection, `X = U21 U11^-1`), `schur` and `eigen` (the
-//! two invariant-subspace routes), [`doubling`] (the SDA route) and
+//! two invariant-subspace routes), `doubling` (the SDA route) and
 //! `refine` (residuals, Newton defect correction, final checks). The
 //! dependencies run one way: `error` <- `data` <- `subspace` <- the routes
 //! <- this module, with `refine` after `settings`.
 
 mod data;
-pub mod doubling;
+mod doubling;
 mod eigen;
 mod error;
 mod refine;
@@ -101,9 +101,7 @@ mod subspace;
 mod tests;
 
 pub use error::RiccatiError;
-pub use schur::HAMILTONIAN_MAX_COND_R;
 pub use settings::{CareMethod, RiccatiSettings, RiccatiSolution};
-pub use subspace::{BOUNDARY_TOL, SUSPECT_REL};
 
 use data::{care_boundary_norm, validate, Data};
 use eigen::care_eigen_initial;
@@ -116,19 +114,19 @@ use subspace::near_axis;
 /// fallback of [`CareMethod::Doubling`] under [`CareMethod::Auto`] (below,
 /// [`CareMethod::Schur`] is), and from which the Newton steps of the
 /// doubling path use eigendecomposition Lyapunov solves.
-pub const EIGEN_NEWTON_MIN_N: usize = 30;
+const EIGEN_NEWTON_MIN_N: usize = 30;
 
 /// State dimension from which [`CareMethod::Auto`] uses
 /// [`CareMethod::Doubling`] only if the estimated spectral spread is at
-/// most [`doubling::DOUBLING_MAX_SPREAD`], else
+/// most `1e3`, else
 /// [`CareMethod::EigenNewton`] (measured crossover on the modal benchmark
 /// systems between n = 200 and n = 300, `docs/benchmarks-riccati.md`).
-pub const DOUBLING_MAX_N: usize = 256;
+const DOUBLING_MAX_N: usize = 256;
 
 /// Relative residual that [`CareMethod::Doubling`] and
 /// [`CareMethod::EigenNewton`] must reach under [`CareMethod::Auto`],
 /// otherwise the next method is used.
-pub const AUTO_FALLBACK_RESIDUAL: f64 = 1e-12;
+const AUTO_FALLBACK_RESIDUAL: f64 = 1e-12;
 
 fn care_schur(d: &Data<'_>, st: &RiccatiSettings) -> Result<RiccatiSolution, RiccatiError> {
     let x0 = care_schur_initial(d, st.balance)?;

@@ -16,7 +16,7 @@ use faer::{c64, Mat};
 /// Schur method works on the Hamiltonian `[[A, -B R^-1 B^T], [-Q, -A^T]]`
 /// itself; above it the extended pencil (no `R^-1`) is used, as for CAREX
 /// 2.2 (`cond(R) = 4e8`).
-pub const HAMILTONIAN_MAX_COND_R: f64 = 1e6;
+pub(crate) const HAMILTONIAN_MAX_COND_R: f64 = 1e6;
 
 /// The parts that the continuous and the discrete extended `(2n+m)`
 /// pencils `(L, M)` share, from the scaled data: `L` with its `A`, `-Q` and

@@ -14,7 +14,7 @@ use faer::{c64, Mat, MatRef};
 /// `|Re l| <= BOUNDARY_TOL ||H||_F` (continuous) or
 /// `||l| - 1| <= BOUNDARY_TOL max(1, ||H||_F)` (discrete) count as on the
 /// boundary (`||H||_F` = norm of the balanced data `A, G, Q`).
-pub const BOUNDARY_TOL: f64 = 10.0 * f64::EPSILON;
+pub(crate) const BOUNDARY_TOL: f64 = 10.0 * f64::EPSILON;
 
 /// Continuous time: Hamiltonian eigenvalues with `|Re l| <= SUSPECT_REL |l|`
 /// are examined further: they count as on the imaginary axis if
@@ -24,7 +24,7 @@ pub const BOUNDARY_TOL: f64 = 10.0 * f64::EPSILON;
 /// eigenvalue on the axis (CAREX 2.5 with `eps = 0`) is perturbed by
 /// `O(sqrt(eps))` but has `cond ~ 1e8`; a genuine weakly damped pair (CAREX
 /// 2.8, `Re l = -5e-13`, `cond = 1`) is accepted.
-pub const SUSPECT_REL: f64 = 1e-6;
+pub(crate) const SUSPECT_REL: f64 = 1e-6;
 
 /// Relative distance of `l` from the stability boundary, compared with 1
 /// (`<= 1` means on the boundary), absolute test only.
