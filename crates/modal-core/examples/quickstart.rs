@@ -4,10 +4,8 @@
 //!
 //! Run with `cargo run -p modal-core --example quickstart`.
 
-use modal_core::analysis::closed_loop::closed_loop;
-use modal_core::analysis::metrics::{peak_reductions, settling_time, signal_stats, PeakSearch, SettlingReference};
-use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
-use modal_core::design::lqr::coupled_lqr;
+use modal_core::analysis::{closed_loop, peak_reductions, settling_time, signal_stats, PeakSearch, SettlingReference};
+use modal_core::design::{coupled_lqr, Allocation, ImscDesign, ImscTarget};
 use modal_core::model::Dof;
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
 use modal_core::sim::{simulate, Control, Integrator, Method, Recorder, Scenario, Signal, SimOptions};

@@ -29,9 +29,8 @@
 //! modal-core --example quickstart` prints more.
 //!
 //! ```
-//! use modal_core::analysis::closed_loop::closed_loop;
-//! use modal_core::analysis::metrics::{peak_reductions, signal_stats, PeakSearch};
-//! use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+//! use modal_core::analysis::{closed_loop, peak_reductions, signal_stats, PeakSearch};
+//! use modal_core::design::{Allocation, ImscDesign, ImscTarget};
 //! use modal_core::model::Dof;
 //! use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
 //! use modal_core::sim::{simulate, Control, Integrator, Method, Recorder, Scenario, Signal, SimOptions};
@@ -77,11 +76,20 @@
 //!
 //! Each main entry point has an example of its own: [`model::ModalModel::new`],
 //! [`structures::simply_supported_beam`], [`io::read_model`],
-//! [`io::uff::read_uff`], [`plant::ModalPlant::new`],
-//! [`design::imsc::ImscDesign::pole_placement`], [`design::lqr::lqr`],
-//! [`design::lqr::coupled_lqr`], [`design::place::place`],
-//! [`analysis::closed_loop::closed_loop`], [`analysis::frf::plant_frf`],
-//! [`analysis::metrics::peak_reductions`], [`sim::simulate`].
+//! [`io::read_uff`], [`plant::ModalPlant::new`],
+//! [`design::ImscDesign::pole_placement`], [`design::lqr()`],
+//! [`design::coupled_lqr`], [`design::place()`],
+//! [`analysis::closed_loop()`], [`analysis::plant_frf`],
+//! [`analysis::peak_reductions`], [`sim::simulate`].
+//!
+//! ## Public surface
+//!
+//! Each module re-exports its main items at its root (`design::lqr`,
+//! `design::care`, `analysis::closed_loop`, `sim::lsim`, `io::read_uff`);
+//! the submodules stay public for their less common items. Numerical
+//! building blocks (Schur and QZ forms and their reordering, balancing,
+//! eigenbases) and tuning constants (tolerances, iteration caps,
+//! thresholds) are crate-internal and not part of the semver surface.
 //!
 //! ## Module graph
 //!

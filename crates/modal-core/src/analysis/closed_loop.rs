@@ -131,10 +131,8 @@ fn state_positions(plant: &ModalPlant, modes: &[u32]) -> Vec<usize> {
 /// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
 /// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
 /// # })?;
-/// use modal_core::analysis::closed_loop::closed_loop;
-/// use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
-/// use modal_core::design::observer::luenberger;
-/// use modal_core::design::place::PlaceOptions;
+/// use modal_core::analysis::closed_loop;
+/// use modal_core::design::{luenberger, Allocation, ImscDesign, ImscTarget, PlaceOptions};
 ///
 /// let (mode1, _) = plant.split(&[1])?;
 /// let imsc = ImscDesign::pole_placement(&mode1, &[ImscTarget::Damping(0.707)], Allocation::RequireExact)?;

@@ -143,9 +143,8 @@ pub struct ModePeak {
 /// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
 /// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
 /// # })?;
-/// use modal_core::analysis::closed_loop::closed_loop;
-/// use modal_core::analysis::metrics::{peak_reductions, PeakSearch};
-/// use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+/// use modal_core::analysis::{closed_loop, peak_reductions, PeakSearch};
+/// use modal_core::design::{Allocation, ImscDesign, ImscTarget};
 ///
 /// let (mode1, _) = plant.split(&[1])?;
 /// let imsc = ImscDesign::pole_placement(&mode1, &[ImscTarget::Damping(0.707)], Allocation::RequireExact)?;
@@ -309,7 +308,7 @@ pub enum SettlingReference {
 /// exp(-t) enters the 2 % band around 0 at t = ln 50 = 3.912 s:
 ///
 /// ```
-/// use modal_core::analysis::metrics::{settling_time, SettlingReference};
+/// use modal_core::analysis::{settling_time, SettlingReference};
 ///
 /// let dt = 1e-3;
 /// let s: Vec<f64> = (0..10_000).map(|k| (-(k as f64) * dt).exp()).collect();

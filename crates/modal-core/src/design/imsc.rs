@@ -162,7 +162,7 @@ fn check_damping_target(zd: f64) -> Result<(), DesignError> {
 /// The thesis's mode 1 (23.086 Hz, 1 % damping) with R = 1e-3:
 ///
 /// ```
-/// use modal_core::design::imsc::optimal_gain;
+/// use modal_core::design::optimal_gain;
 ///
 /// let (g, h) = optimal_gain(2.0 * std::f64::consts::PI * 23.086, 0.01, 1e-3)?;
 /// assert!((g - 494.196).abs() < 5e-4 && (h - 41.785).abs() < 5e-4, "g = {g}, h = {h}");
@@ -261,8 +261,8 @@ impl ImscDesign {
     /// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
     /// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
     /// # })?;
-    /// use modal_core::analysis::closed_loop::closed_loop;
-    /// use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
+    /// use modal_core::analysis::closed_loop;
+    /// use modal_core::design::{Allocation, ImscDesign, ImscTarget};
     ///
     /// let (mode1, _) = plant.split(&[1])?; // the controlled plant
     /// let imsc = ImscDesign::pole_placement(&mode1, &[ImscTarget::Damping(0.707)], Allocation::RequireExact)?;

@@ -55,7 +55,7 @@ fn from_dual(sol: RiccatiSolution) -> GainSolution {
 ///
 /// ```
 /// use faer::Mat;
-/// use modal_core::design::lqr::lqr;
+/// use modal_core::design::lqr;
 ///
 /// let a = Mat::from_fn(2, 2, |i, j| if (i, j) == (0, 1) { 1.0 } else { 0.0 });
 /// let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 1.0 } else { 0.0 });
@@ -198,8 +198,8 @@ pub fn energy_weighting(plant: &ModalPlant) -> Mat<f64> {
 /// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
 /// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
 /// # })?;
-/// use modal_core::analysis::closed_loop::closed_loop;
-/// use modal_core::design::lqr::coupled_lqr;
+/// use modal_core::analysis::closed_loop;
+/// use modal_core::design::coupled_lqr;
 ///
 /// let (modes12, _) = plant.split(&[1, 2])?;
 /// let lqr = coupled_lqr(&modes12, &[1e-4])?;

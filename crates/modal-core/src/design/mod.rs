@@ -18,12 +18,16 @@ pub use allocation::{AllocatingController, AllocationError, AllocationMethod, Al
 pub use coupled::{coupled_pole_placement, CoupledDesign};
 pub use discrete::{DiscreteDesign, DiscreteObserverGain, DynController};
 pub use error::DesignError;
-pub use force_limit::{DesignFamily, FamilyName, ForceLimitError, ForceLimitProblem, ForceLimitSettings, ForceLimitSolution};
+pub use force_limit::{
+    DesignFamily, FamilyName, ForceLimitError, ForceLimitProblem, ForceLimitSettings, ForceLimitSolution,
+};
 pub use imsc::{optimal_gain, Allocation, ImscDesign, ImscTarget, KeptFrequency, ModalGain};
 pub use lqr::{coupled_lqr, dlqe, dlqr, energy_weighting, kalman_observer, lqe, lqr, GainSolution};
 pub use observer::{luenberger, luenberger_at, plant_poles, ObserverDesign};
 pub use place::{place, place_observer, place_observer_with, place_with, PlaceError, PlaceOptions, PlaceResult};
-pub use placement::{Candidate, Criterion, PlacementError, PlacementProblem, PlacementSettings, Ranking, Role, Selection};
+pub use placement::{
+    Candidate, Criterion, PlacementError, PlacementProblem, PlacementSettings, Ranking, Role, Selection,
+};
 pub use riccati::{care, care_with, dare, dare_with, CareMethod, RiccatiError, RiccatiSettings, RiccatiSolution};
 
 /// `v` as `n` values: one value repeated, or `n` given (one per `each`, e.g.

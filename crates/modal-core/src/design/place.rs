@@ -209,7 +209,7 @@ impl From<AnalysisError> for PlaceError {
 ///
 /// ```
 /// use faer::{c64, Mat};
-/// use modal_core::design::place::place;
+/// use modal_core::design::place;
 ///
 /// let a = Mat::from_fn(2, 2, |i, j| if (i, j) == (0, 1) { 1.0 } else { 0.0 });
 /// let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 1.0 } else { 0.0 });

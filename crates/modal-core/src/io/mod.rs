@@ -28,9 +28,9 @@ mod error;
 mod lines;
 mod numfmt;
 
-pub(crate) use error::show;
 pub use calculix::{read_dat_modes, read_frd, read_frd_with_dat, DatMode};
 pub use csv::{read_csv, write_csv};
+pub(crate) use error::show;
 pub use error::{FeReadError, IoError};
 pub use json::{read_json, write_json};
 pub use nastran::{read_f06, read_pch};

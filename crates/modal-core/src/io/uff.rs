@@ -243,7 +243,7 @@ impl State {
 /// (`E13.5`) of each shape value:
 ///
 /// ```
-/// use modal_core::io::uff::{read_uff, write_uff};
+/// use modal_core::io::{read_uff, write_uff};
 /// use modal_core::io::{Format, MassNormalisation};
 /// use modal_core::model::Dof;
 /// use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};

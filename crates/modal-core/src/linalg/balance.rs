@@ -263,7 +263,8 @@ impl Balancing {
 
 /// Returns `d` (length `n`, powers of two) balancing the Hamiltonian built
 /// from `a`, `g`, `q`: [`Balancing::symplectic`], as a vector.
-pub(crate) fn symplectic_scaling(a: MatRef<'_, f64>, g: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Vec<f64> {
+#[cfg(test)]
+fn symplectic_scaling(a: MatRef<'_, f64>, g: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Vec<f64> {
     Balancing::symplectic(a, g, q).into_d()
 }
 

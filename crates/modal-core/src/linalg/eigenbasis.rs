@@ -25,7 +25,7 @@ use faer::{c64, Mat, MatRef};
 
 /// Largest accepted eigenvalue condition number `|v_k| |w_k|` of the
 /// (balanced) eigenvector basis (at least eight of sixteen digits left).
-pub(crate) const MAX_CONDITION: f64 = 1e8;
+pub const MAX_CONDITION: f64 = 1e8;
 
 /// Why a matrix has no usable conjugate eigenbasis.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -60,7 +60,6 @@ pub(crate) struct Kept {
 #[derive(Clone, Debug)]
 pub(crate) struct ConjugateEigenbasis {
     balancing: Balancing,
-    balanced: Mat<f64>,
     eigenvalues: Vec<c64>,
     kept: Vec<Kept>,
     v: Mat<c64>,
@@ -124,23 +123,12 @@ impl ConjugateEigenbasis {
         }
         Ok(Self {
             balancing,
-            balanced,
             eigenvalues,
             kept: kept_at.into_iter().map(|(k, _)| k).collect(),
             v,
             vinv,
             condition,
         })
-    }
-
-    /// The balancing `D`.
-    pub(crate) fn balancing(&self) -> &Balancing {
-        &self.balancing
-    }
-
-    /// The balanced matrix `D^-1 A D`.
-    pub(crate) fn balanced(&self) -> MatRef<'_, f64> {
-        self.balanced.as_ref()
     }
 
     /// Every eigenvalue, in the eigensolver's order.
@@ -152,17 +140,6 @@ impl ConjugateEigenbasis {
     /// rows of `V^-1`.
     pub(crate) fn kept(&self) -> &[Kept] {
         &self.kept
-    }
-
-    /// `V` (`n x n`) of the balanced matrix: the kept vectors, then the
-    /// conjugates of the pair members.
-    pub(crate) fn v(&self) -> MatRef<'_, c64> {
-        self.v.as_ref()
-    }
-
-    /// `V^-1`.
-    pub(crate) fn v_inv(&self) -> MatRef<'_, c64> {
-        self.vinv.as_ref()
     }
 
     /// Largest eigenvalue condition number `|v_k| |w_k|` (`w_k^T` row `k`

@@ -68,7 +68,8 @@ fn is_standard(t: MatRef<'_, f64>, k: usize) -> bool {
 ///
 /// # Panics
 /// If `p` or `q` is not 1 or 2, or the window `j..j + p + q` does not fit.
-pub(crate) fn swap_adjacent(
+#[cfg(test)]
+fn swap_adjacent(
     mut t: MatMut<'_, f64>,
     mut u: MatMut<'_, f64>,
     j: usize,

@@ -15,13 +15,13 @@ pub mod signals;
 pub use closed_loop_sim::{
     simulate, Control, Integrator, NullSink, OutputRow, Recorder, Sample, Scenario, SimOptions, Sink,
 };
+pub use discretize::{foh, zoh, Foh};
 pub use eigen::{simulate_outputs, simulate_outputs_into, Channels, EigenStepper, SignalGrid};
 pub use integrators::{Method, OdeSystem, RungeKutta, Tableau};
 pub use lsim::{lsim, LsimMethod, Lti};
 pub use prefilter::PrefilteredController;
 pub use request::{Controller, Length, RunRequest};
 pub use signals::{ChirpKind, Noise, Signal};
-pub use discretize::{foh, zoh, Foh};
 
 /// What is wrong with a simulation request.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
