@@ -4,7 +4,9 @@
 //!
 //! Run with `cargo run -p modal-core --example quickstart`.
 
-use modal_core::analysis::{closed_loop, peak_reductions, settling_time, signal_stats, PeakSearch, SettlingReference};
+use modal_core::analysis::{
+    closed_loop::closed_loop, peak_reductions, settling_time, signal_stats, PeakSearch, SettlingReference,
+};
 use modal_core::design::{coupled_lqr, Allocation, ImscDesign, ImscTarget};
 use modal_core::model::Dof;
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};

@@ -29,7 +29,7 @@
 //! modal-core --example quickstart` prints more.
 //!
 //! ```
-//! use modal_core::analysis::{closed_loop, peak_reductions, signal_stats, PeakSearch};
+//! use modal_core::analysis::{closed_loop::closed_loop, peak_reductions, signal_stats, PeakSearch};
 //! use modal_core::design::{Allocation, ImscDesign, ImscTarget};
 //! use modal_core::model::Dof;
 //! use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
@@ -79,13 +79,13 @@
 //! [`io::read_uff`], [`plant::ModalPlant::new`],
 //! [`design::ImscDesign::pole_placement`], [`design::lqr()`],
 //! [`design::coupled_lqr`], [`design::place()`],
-//! [`analysis::closed_loop()`], [`analysis::plant_frf`],
+//! [`analysis::closed_loop::closed_loop`], [`analysis::plant_frf`],
 //! [`analysis::peak_reductions`], [`sim::simulate`].
 //!
 //! ## Public surface
 //!
 //! Each module re-exports its main items at its root (`design::lqr`,
-//! `design::care`, `analysis::closed_loop`, `sim::lsim`, `io::read_uff`);
+//! `design::care`, `analysis::plant_frf`, `sim::lsim`, `io::read_uff`);
 //! the submodules stay public for their less common items. Numerical
 //! building blocks (Schur and QZ forms and their reordering, balancing,
 //! eigenbases) and tuning constants (tolerances, iteration caps,

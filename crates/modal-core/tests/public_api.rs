@@ -3,7 +3,9 @@
 //! moves), and a few calls with closed-form results.
 
 use faer::{c64, mat, Mat};
-use modal_core::analysis::{self, closed_loop, ctrb, gram, obsv, peak_reductions, plant_frf, PeakSearch, PlantInput};
+use modal_core::analysis::{
+    self, closed_loop::closed_loop, ctrb, gram, obsv, peak_reductions, plant_frf, PeakSearch, PlantInput,
+};
 use modal_core::design::{
     self, care, dare, lqe, lqr, place, Allocation, CareMethod, ImscDesign, ImscTarget, RiccatiSettings,
 };

@@ -131,7 +131,7 @@ fn state_positions(plant: &ModalPlant, modes: &[u32]) -> Vec<usize> {
 /// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
 /// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
 /// # })?;
-/// use modal_core::analysis::closed_loop;
+/// use modal_core::analysis::closed_loop::closed_loop;
 /// use modal_core::design::{luenberger, Allocation, ImscDesign, ImscTarget, PlaceOptions};
 ///
 /// let (mode1, _) = plant.split(&[1])?;

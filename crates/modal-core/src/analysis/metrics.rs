@@ -143,7 +143,7 @@ pub struct ModePeak {
 /// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
 /// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
 /// # })?;
-/// use modal_core::analysis::{closed_loop, peak_reductions, PeakSearch};
+/// use modal_core::analysis::{closed_loop::closed_loop, peak_reductions, PeakSearch};
 /// use modal_core::design::{Allocation, ImscDesign, ImscTarget};
 ///
 /// let (mode1, _) = plant.split(&[1])?;

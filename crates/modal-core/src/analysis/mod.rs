@@ -7,7 +7,7 @@ pub mod metrics;
 pub mod robust;
 pub mod spectral;
 
-pub use closed_loop::{closed_loop, ClosedLoop, ClosedLoopError, ClosedLoopPole};
+pub use closed_loop::{ClosedLoop, ClosedLoopError, ClosedLoopPole};
 pub use filters::{
     butter_lowpass_analog, butter_lowpass_sos, closed_loop_filtered, AnalogFilter, Band, BandKind, Butterworth,
 };

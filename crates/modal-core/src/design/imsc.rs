@@ -261,7 +261,7 @@ impl ImscDesign {
     /// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
     /// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
     /// # })?;
-    /// use modal_core::analysis::closed_loop;
+    /// use modal_core::analysis::closed_loop::closed_loop;
     /// use modal_core::design::{Allocation, ImscDesign, ImscTarget};
     ///
     /// let (mode1, _) = plant.split(&[1])?; // the controlled plant

@@ -198,7 +198,7 @@ pub fn energy_weighting(plant: &ModalPlant) -> Mat<f64> {
 /// #     disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
 /// #     sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
 /// # })?;
-/// use modal_core::analysis::closed_loop;
+/// use modal_core::analysis::closed_loop::closed_loop;
 /// use modal_core::design::coupled_lqr;
 ///
 /// let (modes12, _) = plant.split(&[1, 2])?;

@@ -22,7 +22,7 @@ use faer::{Mat, MatRef};
 /// The diagonal `D = diag(d)` (powers of two) of a balancing, and its
 /// application to the matrices that go with the balanced one.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) struct Balancing {
+pub struct Balancing {
     d: Vec<f64>,
 }
 
@@ -190,7 +190,7 @@ impl Groups for Hamiltonian {
 
 impl Balancing {
     /// Balances the square matrix `a`: returns `(D^-1 A D, D)`.
-    pub(crate) fn of_matrix(a: MatRef<'_, f64>) -> (Mat<f64>, Self) {
+    pub fn of_matrix(a: MatRef<'_, f64>) -> (Mat<f64>, Self) {
         let mut m = Square(a.to_owned());
         let d = parlett_reinsch(&mut m, Band::Eispack);
         (m.0, Self { d })
@@ -202,7 +202,7 @@ impl Balancing {
     /// For the Riccati equation `A^T X + X A - X G X + Q = 0` this
     /// corresponds to the data `A' = D1^-1 A D1`, `B' = D1^-1 B`,
     /// `Q' = D1 Q D1`, `S' = D1 S` and solution `X' = D1 X D1`.
-    pub(crate) fn symplectic(a: MatRef<'_, f64>, g: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Self {
+    pub fn symplectic(a: MatRef<'_, f64>, g: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Self {
         let n = a.nrows();
         let abs = |m: MatRef<'_, f64>| Mat::from_fn(n, n, |i, j| m[(i, j)].abs());
         let mut h = Hamiltonian {
@@ -216,46 +216,46 @@ impl Balancing {
     }
 
     /// No scaling (`D = I`) of size `n`.
-    pub(crate) fn identity(n: usize) -> Self {
+    pub fn identity(n: usize) -> Self {
         Self { d: vec![1.0; n] }
     }
 
     /// The diagonal of `D`.
-    pub(crate) fn d(&self) -> &[f64] {
+    pub fn d(&self) -> &[f64] {
         &self.d
     }
 
     /// The diagonal of `D`, by value.
-    pub(crate) fn into_d(self) -> Vec<f64> {
+    pub fn into_d(self) -> Vec<f64> {
         self.d
     }
 
     /// `D^-1 A D`.
-    pub(crate) fn similarity(&self, a: MatRef<'_, f64>) -> Mat<f64> {
+    pub fn similarity(&self, a: MatRef<'_, f64>) -> Mat<f64> {
         let d = &self.d;
         Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] * d[j] / d[i])
     }
 
     /// `D^-1 B`: the input matrix of the balanced system.
-    pub(crate) fn input(&self, b: MatRef<'_, f64>) -> Mat<f64> {
+    pub fn input(&self, b: MatRef<'_, f64>) -> Mat<f64> {
         let d = &self.d;
         Mat::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] / d[i])
     }
 
     /// `C D`: the output matrix of the balanced system.
-    pub(crate) fn output(&self, c: MatRef<'_, f64>) -> Mat<f64> {
+    pub fn output(&self, c: MatRef<'_, f64>) -> Mat<f64> {
         let d = &self.d;
         Mat::from_fn(c.nrows(), c.ncols(), |i, j| c[(i, j)] * d[j])
     }
 
     /// `D Q D`.
-    pub(crate) fn congruence(&self, q: MatRef<'_, f64>) -> Mat<f64> {
+    pub fn congruence(&self, q: MatRef<'_, f64>) -> Mat<f64> {
         let d = &self.d;
         Mat::from_fn(q.nrows(), q.ncols(), |i, j| q[(i, j)] * d[i] * d[j])
     }
 
     /// `D^-1 G D^-1`.
-    pub(crate) fn inverse_congruence(&self, g: MatRef<'_, f64>) -> Mat<f64> {
+    pub fn inverse_congruence(&self, g: MatRef<'_, f64>) -> Mat<f64> {
         let d = &self.d;
         Mat::from_fn(g.nrows(), g.ncols(), |i, j| g[(i, j)] / (d[i] * d[j]))
     }
@@ -263,8 +263,7 @@ impl Balancing {
 
 /// Returns `d` (length `n`, powers of two) balancing the Hamiltonian built
 /// from `a`, `g`, `q`: [`Balancing::symplectic`], as a vector.
-#[cfg(test)]
-fn symplectic_scaling(a: MatRef<'_, f64>, g: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Vec<f64> {
+pub fn symplectic_scaling(a: MatRef<'_, f64>, g: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Vec<f64> {
     Balancing::symplectic(a, g, q).into_d()
 }
 

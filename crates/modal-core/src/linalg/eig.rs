@@ -20,7 +20,7 @@ pub(crate) fn balance(a: MatRef<'_, f64>) -> (Mat<f64>, Vec<f64>) {
     (m, bal.into_d())
 }
 
-/// Eigenvalues of a square real matrix after [`balance`]; `None` when the
+/// Eigenvalues of a square real matrix after exact balancing; `None` when the
 /// matrix has non-finite entries or the eigensolver fails.
 pub fn eigenvalues(m: MatRef<'_, f64>) -> Option<Vec<c64>> {
     let finite = (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()));

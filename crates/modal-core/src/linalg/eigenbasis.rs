@@ -29,7 +29,7 @@ pub const MAX_CONDITION: f64 = 1e8;
 
 /// Why a matrix has no usable conjugate eigenbasis.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub(crate) enum EigenbasisError {
+pub enum EigenbasisError {
     /// The eigenvalue solver failed.
     #[error("the eigendecomposition did not converge")]
     NoConvergence,
@@ -49,7 +49,7 @@ pub(crate) enum EigenbasisError {
 /// One kept coordinate: a real eigenvalue, or the upper member
 /// (`Im lambda > 0`) of a conjugate pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Kept {
+pub struct Kept {
     /// The eigenvalue (1/s for a state matrix).
     pub lambda: c64,
     /// `true` for the upper member of a pair (its conjugate is implied).
@@ -58,8 +58,9 @@ pub(crate) struct Kept {
 
 /// The balanced conjugate eigenbasis (module docs).
 #[derive(Clone, Debug)]
-pub(crate) struct ConjugateEigenbasis {
+pub struct ConjugateEigenbasis {
     balancing: Balancing,
+    balanced: Mat<f64>,
     eigenvalues: Vec<c64>,
     kept: Vec<Kept>,
     v: Mat<c64>,
@@ -70,14 +71,14 @@ pub(crate) struct ConjugateEigenbasis {
 impl ConjugateEigenbasis {
     /// Balances the square matrix `a` and diagonalises it (module docs for
     /// when it refuses).
-    pub(crate) fn new(a: MatRef<'_, f64>) -> Result<Self, EigenbasisError> {
+    pub fn new(a: MatRef<'_, f64>) -> Result<Self, EigenbasisError> {
         let (balanced, balancing) = Balancing::of_matrix(a);
         Self::from_balanced(balanced, balancing)
     }
 
     /// [`new`](Self::new) for a matrix already balanced: `balanced` is
     /// `D^-1 A D` with `D` of `balancing`.
-    pub(crate) fn from_balanced(balanced: Mat<f64>, balancing: Balancing) -> Result<Self, EigenbasisError> {
+    pub fn from_balanced(balanced: Mat<f64>, balancing: Balancing) -> Result<Self, EigenbasisError> {
         let n = balanced.nrows();
         let evd = balanced.eigen().map_err(|_| EigenbasisError::NoConvergence)?;
         let (u, s) = (evd.U(), evd.S());
@@ -123,6 +124,7 @@ impl ConjugateEigenbasis {
         }
         Ok(Self {
             balancing,
+            balanced,
             eigenvalues,
             kept: kept_at.into_iter().map(|(k, _)| k).collect(),
             v,
@@ -131,40 +133,61 @@ impl ConjugateEigenbasis {
         })
     }
 
+    /// The balancing `D`.
+    pub fn balancing(&self) -> &Balancing {
+        &self.balancing
+    }
+
+    /// The balanced matrix `D^-1 A D`.
+    pub fn balanced(&self) -> MatRef<'_, f64> {
+        self.balanced.as_ref()
+    }
+
     /// Every eigenvalue, in the eigensolver's order.
-    pub(crate) fn eigenvalues(&self) -> &[c64] {
+    pub fn eigenvalues(&self) -> &[c64] {
         &self.eigenvalues
     }
 
     /// The kept coordinates: the first `kept().len()` columns of `V` and
     /// rows of `V^-1`.
-    pub(crate) fn kept(&self) -> &[Kept] {
+    pub fn kept(&self) -> &[Kept] {
         &self.kept
+    }
+
+    /// `V` (`n x n`) of the balanced matrix: the kept vectors, then the
+    /// conjugates of the pair members.
+    pub fn v(&self) -> MatRef<'_, c64> {
+        self.v.as_ref()
+    }
+
+    /// `V^-1`.
+    pub fn v_inv(&self) -> MatRef<'_, c64> {
+        self.vinv.as_ref()
     }
 
     /// Largest eigenvalue condition number `|v_k| |w_k|` (`w_k^T` row `k`
     /// of `V^-1`, so `w_k^T v_k = 1`) of the balanced matrix, below
     /// [`MAX_CONDITION`].
-    pub(crate) fn condition(&self) -> f64 {
+    pub fn condition(&self) -> f64 {
         self.condition
     }
 
     /// `V^-1 D^-1 B` (`n x n_in`): the inputs in eigen-coordinates.
-    pub(crate) fn input(&self, b: MatRef<'_, f64>) -> Mat<c64> {
+    pub fn input(&self, b: MatRef<'_, f64>) -> Mat<c64> {
         let bb = self.balancing.input(b);
         let bc = Mat::<c64>::from_fn(bb.nrows(), bb.ncols(), |i, j| c64::new(bb[(i, j)], 0.0));
         &self.vinv * &bc
     }
 
     /// `C D V` (`n_out x n`): the outputs of the eigen-coordinates.
-    pub(crate) fn output(&self, c: MatRef<'_, f64>) -> Mat<c64> {
+    pub fn output(&self, c: MatRef<'_, f64>) -> Mat<c64> {
         let cb = self.balancing.output(c);
         let cc = Mat::<c64>::from_fn(cb.nrows(), cb.ncols(), |i, j| c64::new(cb[(i, j)], 0.0));
         &cc * &self.v
     }
 
     /// Entry `(q, j)` of `V^-1 D^-1`: eigen-coordinate `q` of the unit vector `e_j`.
-    pub(crate) fn coordinate(&self, q: usize, j: usize) -> c64 {
+    pub fn coordinate(&self, q: usize, j: usize) -> c64 {
         self.vinv[(q, j)] / self.balancing.d()[j]
     }
 }

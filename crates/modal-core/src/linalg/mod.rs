@@ -17,9 +17,12 @@
 //!
 //! All functions take `faer::MatRef<'_, f64>` and return `faer::Mat<f64>`.
 
-pub(crate) mod balance;
+// Hidden, not API: public only while `sim::eigen` re-exports and links them.
+#[doc(hidden)]
+pub mod balance;
 pub(crate) mod eig;
-pub(crate) mod eigenbasis;
+#[doc(hidden)]
+pub mod eigenbasis;
 mod expm;
 pub(crate) mod gen_sym_eigen;
 pub(crate) mod lyapunov;

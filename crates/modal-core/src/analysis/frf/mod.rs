@@ -29,7 +29,7 @@
 //! from the control input (u = -K x_hat + v) and to the actuator forces.
 //!
 //! **[`StateSpaceFrf`], the general route**: any real (A, B, C, D), after an
-//! exact power-of-two balancing of A ([`Balancing`](crate::linalg::balance::Balancing)). Kernels:
+//! exact power-of-two balancing of A (`Balancing`). Kernels:
 //!
 //! - [`ResolventMethod::Eigen`]: A = V diag(lambda) V^-1, H = D + sum_k
 //!   (C v_k)(w_k^T B) / (jw - lambda_k), summed per conjugate pair as one
@@ -65,10 +65,10 @@
 //!
 //! # Layout
 //!
-//! [`modal`] (the open-loop modal sum), [`structured`] ([`LoopFrf`]),
-//! [`state_space`] ([`StateSpaceFrf`] and its `Auto` choice) with its
-//! kernels [`eigen`] and [`hessenberg`] (the dense one is in
-//! `state_space`), [`response`] (the sampled [`Frf`] and frequency grids)
+//! `modal` (the open-loop modal sum), `structured` ([`LoopFrf`]),
+//! `state_space` ([`StateSpaceFrf`] and its `Auto` choice) with its
+//! kernels `eigen` and `hessenberg` (the dense one is in
+//! `state_space`), `response` (the sampled [`Frf`] and frequency grids)
 //! and `solve` (the small allocation-free complex solver shared with
 //! `analysis::robust`).
 

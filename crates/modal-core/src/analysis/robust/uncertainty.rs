@@ -14,7 +14,7 @@
 //! | `sensor_gain` | reading of sensor i -> (1 + e) y_i | sensor |
 //! | `delay_s` | u(t) -> u(t - tau), tau = \|e\| (s) | loop (one for all actuators) |
 //!
-//! Sampling is counter-based ([`crate::linalg::random`]): sample `i` of seed
+//! Sampling is counter-based (SplitMix64): sample `i` of seed
 //! `s` has its own stream, keyed by [`sample_seed`]`(s, i)`, and draws its
 //! values in the table's order. The same (seed, index) gives the same
 //! perturbation whatever the thread count or the split over processes.

@@ -15,7 +15,7 @@ pub enum CareMethod {
     Schur,
     /// Eigenvector basis of the stable subspace + Newton-Kleinman.
     EigenNewton,
-    /// Structured doubling algorithm (SDA, [`super::doubling`]) +
+    /// Structured doubling algorithm (SDA) +
     /// Newton-Kleinman refinement.
     Doubling,
 }
