@@ -127,7 +127,7 @@ pub enum PlaceError {
         eigenvalue: c64,
         /// Its PBH measure.
         measure: f64,
-        /// The threshold ([`PBH_TOL`]).
+        /// The threshold (`1e-10`).
         tol: f64,
     },
     /// `(A, C)` is not observable: some eigenvalue of `A` fails the PBH test.
@@ -140,7 +140,7 @@ pub enum PlaceError {
         eigenvalue: c64,
         /// Its PBH measure.
         measure: f64,
-        /// The threshold ([`PBH_TOL`]).
+        /// The threshold (`1e-10`).
         tol: f64,
     },
     /// The closed-loop eigenvector matrix is numerically singular, so no
@@ -209,7 +209,7 @@ impl From<AnalysisError> for PlaceError {
 ///
 /// ```
 /// use faer::{c64, Mat};
-/// use modal_core::design::place::place;
+/// use modal_core::design::place;
 ///
 /// let a = Mat::from_fn(2, 2, |i, j| if (i, j) == (0, 1) { 1.0 } else { 0.0 });
 /// let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 1.0 } else { 0.0 });

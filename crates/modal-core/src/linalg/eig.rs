@@ -15,12 +15,12 @@ use faer::{c64, Mat, MatRef};
 /// Returns `(D^-1 A D, d)` with `D = diag(d)`. The transformation is exact in
 /// floating point, so the eigenvalues are unchanged; their computed accuracy
 /// improves for badly scaled matrices.
-pub fn balance(a: MatRef<'_, f64>) -> (Mat<f64>, Vec<f64>) {
+pub(crate) fn balance(a: MatRef<'_, f64>) -> (Mat<f64>, Vec<f64>) {
     let (m, bal) = Balancing::of_matrix(a);
     (m, bal.into_d())
 }
 
-/// Eigenvalues of a square real matrix after [`balance`]; `None` when the
+/// Eigenvalues of a square real matrix after exact balancing; `None` when the
 /// matrix has non-finite entries or the eigensolver fails.
 pub fn eigenvalues(m: MatRef<'_, f64>) -> Option<Vec<c64>> {
     let finite = (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()));

@@ -2,7 +2,7 @@
 //!
 //! The plant carries every modelled mode; the controller and observer know
 //! only their own modes, so control and observation spillover act as on the
-//! real structure (see [`crate::analysis::closed_loop`] for the equations).
+//! real structure (see [`crate::analysis::closed_loop`](mod@crate::analysis::closed_loop) for the equations).
 //!
 //! Time grid: step k covers [t_k, t_k + dt), t_k = k dt. At t_k the loop
 //! (1) applies impulses due, (2) samples the sensors, (3) runs the
