@@ -152,7 +152,7 @@ def test_bad_input_to_design_functions(thesis_plant):
     with pytest.raises(ms.InputError, match="not controllable"):
         ms.place(np.diag([1.0, 2.0]), np.array([[1.0], [0.0]]), [-1, -2])
     plant = thesis_plant
-    with pytest.raises(ms.InputError, match="unknown mode 9"):
+    with pytest.raises(ms.InputError, match='`mode`: unknown "9"'):
         ms.imsc_optimal(plant, [9])
     with pytest.raises(ms.InputError, match="`R` = -1 is out of range"):
         ms.imsc_optimal(plant, [1], R=-1.0)

@@ -18,9 +18,9 @@ PYTHON_CLASS = {"input": ms.InputError, "computation": ms.ComputationError}
 EXIT_CODE = {"input": 2, "computation": 1}
 
 
-def plant(damping=0.01, sensor=10):
+def plant(damping=0.01, sensor=10, actuator=(11, "y")):
     beam = ms.simply_supported_beam(n_modes=6, damping=damping)
-    return beam.state_space(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(sensor, "y", "displacement")])
+    return beam.state_space(actuators=[actuator], disturbances=[(6, "y")], sensors=[(sensor, "y", "displacement")])
 
 
 PYTHON = {
@@ -35,10 +35,12 @@ PYTHON = {
     "kalman-sensor-noise-wrong-length": lambda: ms.kalman(plant(), [1], process_noise=1.0, sensor_noise=[1.0, 2.0]),
     "imsc-damping-wrong-length": lambda: ms.imsc_pole_placement(plant(), [1], damping=[0.7, 0.5]),
     "imsc-damping-nan": lambda: ms.imsc_pole_placement(plant(), [1], damping=float("nan")),
+    "actuator-unknown-node": lambda: plant(actuator=(99, "y")),
+    "actuator-unknown-dof": lambda: plant(actuator=(11, "z")),
 }
 
 
-def case_file(damping=0.01, sensor=10, modes="[1]", observer=None, controller_damping=0.7):
+def case_file(damping=0.01, sensor=10, modes="[1]", observer=None, controller_damping=0.7, actuator=(11, "y")):
     obs = f"observer = {observer}\n" if observer else ""
     return f"""title = "error kinds"
 [model]
@@ -48,8 +50,8 @@ damping = {damping}
 
 [[actuators]]
 name = "actuator"
-node = 11
-dof = "y"
+node = {actuator[0]}
+dof = "{actuator[1]}"
 
 [[disturbances]]
 name = "disturbance"
@@ -87,6 +89,8 @@ CLI = {
     ),
     "imsc-damping-wrong-length": case_file(controller_damping="[0.7, 0.5]"),
     "imsc-damping-nan": case_file(controller_damping="nan"),
+    "actuator-unknown-node": case_file(actuator=(99, "y")),
+    "actuator-unknown-dof": case_file(actuator=(11, "z")),
 }
 
 

@@ -106,9 +106,9 @@ def test_moment_couple_pattern():
 @pytest.mark.parametrize(
     "kwargs, exc, text",
     [
-        (dict(frequencies_hz=[np.nan, 2.0]), ms.InputError, "non-finite"),
-        (dict(frequencies_hz=[-1.0, 2.0]), ms.InputError, "negative natural frequency"),
-        (dict(damping=1.2), ms.InputError, "damping ratio 1.2"),
+        (dict(frequencies_hz=[np.nan, 2.0]), ms.InputError, r"`frequencies_hz\[mode 1\]` contains NaN or infinite"),
+        (dict(frequencies_hz=[-1.0, 2.0]), ms.InputError, r"`frequencies_hz\[mode 1\]` = -1 is out of range"),
+        (dict(damping=1.2), ms.InputError, r"`damping\[mode 1\]` = 1.2 is out of range: expected a damping ratio"),
         (dict(node_ids=[1, 1, 2]), ms.InputError, "node id 1 appears more than once"),
         (dict(shapes=np.zeros((3, 2, 5))), ValueError, "shapes: expected shape"),
         (dict(shapes=np.zeros((3, 2))), ValueError, "shapes: expected a 3-D array"),
@@ -127,17 +127,17 @@ def test_bad_input_names_the_offender(kwargs, exc, text):
 
 def test_bad_lookups_and_patterns(thesis_beam):
     beam = thesis_beam
-    with pytest.raises(ms.InputError, match="unknown node 99"):
+    with pytest.raises(ms.InputError, match=r'`node`: unknown "99", expected a node id of the model \(nearest: 17, 18, 19, 20, 21\)'):
         beam.mode_shape(99, "y")
-    with pytest.raises(ms.InputError, match="unknown DOF z at node 3"):
+    with pytest.raises(ms.InputError, match=r'`dof`: unknown "z", expected a DOF the model carries at node 3 \(y\)'):
         beam.mode_shape(3, "z")
-    with pytest.raises(ms.InputError, match='actuator "y@42": unknown node 42'):
+    with pytest.raises(ms.InputError, match='actuator "y@42": `node`: unknown "42"'):
         beam.state_space(actuators=[(42, "y")])
     with pytest.raises(ms.InputError, match='unknown "jerk", expected "displacement", "velocity" or "acceleration"'):
         beam.state_space(sensors=[(3, "y", "jerk")])
-    with pytest.raises(ms.InputError, match="unknown mode 9"):
+    with pytest.raises(ms.InputError, match='`mode`: unknown "9"'):
         beam.state_space(modes=[9])
-    with pytest.raises(ms.InputError, match="unknown mode 7"):
+    with pytest.raises(ms.InputError, match='`mode`: unknown "7"'):
         beam.state_space().split([7])
     with pytest.raises(ms.InputError, match="`length_m` = -1 is out of range: expected finite and > 0"):
         ms.fe_beam(length_m=-1)

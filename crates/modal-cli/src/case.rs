@@ -584,11 +584,8 @@ impl PrefilterSpec {
             (BandKind::BandPass, _) => return Err(("cutoff_hz", format!("expected [low_hz, high_hz], got {f:?}"))),
         };
         filter.validate(None).map_err(|e| {
-            let leaf = if matches!(e, FilterError::Order(_)) {
-                "order"
-            } else {
-                "cutoff_hz"
-            };
+            let FilterError::Argument(a) = &e;
+            let leaf = if a.arg() == "order" { "order" } else { "cutoff_hz" };
             (leaf, e.to_string())
         })?;
         Ok(filter)
@@ -1206,7 +1203,7 @@ impl Case {
                     } else {
                         format!("{key}.entries")
                     };
-                    return Err(self.err(&k, err));
+                    return Err(self.core_err(&k, &err));
                 }
             }
             Ok(())
@@ -1229,7 +1226,7 @@ impl Case {
                 sensors: &sensors,
             },
         )
-        .map_err(|e| self.err("model", e))?;
+        .map_err(|e| self.core_err("model", &e))?;
         Ok(Built {
             model,
             plant,

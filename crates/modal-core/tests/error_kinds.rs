@@ -23,11 +23,16 @@ fn beam(damping: f64) -> ModalModel {
 }
 
 fn plant(model: &ModalModel, sensor_node: u64) -> Result<ModalPlant, Box<dyn Classify>> {
+    plant_acting_at(model, sensor_node, (11, Dof::Y))
+}
+
+/// The plant with the actuator at (node, DOF).
+fn plant_acting_at(model: &ModalModel, sensor_node: u64, actuator: (u64, Dof)) -> Result<ModalPlant, Box<dyn Classify>> {
     ModalPlant::new(
         model,
         &PlantSpec {
             modes: None,
-            actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
+            actuators: &[LoadPattern::point("actuator", actuator.0, actuator.1)],
             disturbances: &[LoadPattern::point("disturbance", 6, Dof::Y)],
             sensors: &[Sensor::point("sensor", sensor_node, Dof::Y, Quantity::Displacement)],
         },
@@ -75,6 +80,8 @@ fn run(name: &str) -> Result<(), Box<dyn Classify>> {
             &[ImscTarget::Damping(f64::NAN)],
             Allocation::RequireExact,
         )),
+        "actuator-unknown-node" => plant_acting_at(&nominal, 10, (99, Dof::Y)).map(|_| ()),
+        "actuator-unknown-dof" => plant_acting_at(&nominal, 10, (11, Dof::Z)).map(|_| ()),
         other => panic!("case {other:?} of the table has no Rust call here"),
     }
 }
@@ -83,7 +90,7 @@ fn run(name: &str) -> Result<(), Box<dyn Classify>> {
 fn every_case_of_the_table_has_the_tables_kind_in_rust() {
     let table: serde_json::Value = serde_json::from_str(TABLE).unwrap();
     let cases = table["cases"].as_array().unwrap();
-    assert!(cases.len() >= 11, "the table holds {} cases", cases.len());
+    assert!(cases.len() >= 13, "the table holds {} cases", cases.len());
     for case in cases {
         let name = case["name"].as_str().unwrap();
         let want = match case["kind"].as_str().unwrap() {

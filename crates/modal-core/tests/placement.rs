@@ -229,7 +229,7 @@ fn placement_errors_name_the_problem() {
         PlacementProblem::new(&model, t, r, c, Role::Actuator, s)
     };
     assert!(matches!(new(&[], None, None, s), Err(PlacementError::NoTargets)));
-    assert!(matches!(new(&[9], None, None, s), Err(PlacementError::Model(_))));
+    assert!(matches!(new(&[9], None, None, s), Err(PlacementError::Argument(e)) if e.arg() == "mode"));
     assert!(matches!(
         new(&[1], Some(&[1]), None, s),
         Err(PlacementError::Overlap(1))

@@ -225,10 +225,10 @@ fn controlled_and_residual_parts_add_up() {
     assert_eq!(ac[(3, 1)], -plant.omega()[2].powi(2));
     let (_, none) = plant.split(&[1, 2, 3, 4, 5, 6]).unwrap();
     assert!(none.is_none());
-    assert!(matches!(
-        plant.split(&[7]),
-        Err(PlantError::Modes(ModelError::UnknownMode { mode: 7, .. }))
-    ));
+    assert_eq!(
+        plant.split(&[7]).unwrap_err().to_string(),
+        "`mode`: unknown \"7\", expected one of the modes 1, 2, 3, 4, 5, 6"
+    );
 }
 
 #[test]
@@ -248,26 +248,26 @@ fn bad_patterns_name_the_offender() {
     let e = spec_err(&[LoadPattern::point("shaker", 99, Dof::Y)], &[]);
     assert_eq!(
         e.to_string(),
-        "actuator \"shaker\": unknown node 99: the model has no node with this id"
+        "actuator \"shaker\": `node`: unknown \"99\", expected a node id of the model (nearest: ?)"
     );
     let e = spec_err(&[], &[Sensor::point("s", 3, Dof::Z, Quantity::Velocity)]);
     assert_eq!(
         e.to_string(),
-        "sensor \"s\": unknown DOF z at node 3: the model carries only y"
+        "sensor \"s\": `dof`: unknown \"z\", expected a DOF the model carries at node 3 (y)"
     );
     let e = spec_err(&[LoadPattern::new("empty", vec![])], &[]);
     assert!(matches!(e, PlantError::EmptyPattern { kind: "actuator", .. }));
     let mut bad = LoadPattern::point("nan", 3, Dof::Y);
     bad.entries[0].weight = f64::NAN;
-    assert!(matches!(
-        spec_err(&[bad], &[]),
-        PlantError::NonFinite { what: "weight", .. }
-    ));
+    assert_eq!(
+        spec_err(&[bad], &[]).to_string(),
+        "actuator \"nan\": `weight` contains NaN or infinite entries"
+    );
     let mut s = Sensor::point("g", 3, Dof::Y, Quantity::Displacement);
     s.gain = f64::INFINITY;
     assert!(matches!(
         spec_err(&[], &[s]),
-        PlantError::NonFinite { what: "gain", .. }
+        PlantError::Pattern { kind: "sensor", source, .. } if source.arg() == "gain"
     ));
     let e = ModalPlant::new(
         &model,

@@ -111,42 +111,31 @@ fn sos_design_matches_scipy_butter() {
             }
         }
     }
-    assert_eq!(butter_lowpass_sos(0, 10.0, 100.0), Err(FilterError::Order(0)));
-    assert!(matches!(
-        butter_lowpass_sos(2, 60.0, 100.0),
-        Err(FilterError::AboveNyquist { name: "cutoff_hz", .. })
-    ));
-    assert!(matches!(
-        butter_lowpass_sos(2, 50.0, 100.0),
-        Err(FilterError::AboveNyquist { name: "cutoff_hz", .. })
-    ));
-    assert!(matches!(
-        butter_lowpass_sos(2, f64::NAN, 100.0),
-        Err(FilterError::Frequency { name: "cutoff_hz", .. })
-    ));
-    assert!(matches!(
-        butter_lowpass_sos(2, 10.0, f64::NAN),
-        Err(FilterError::Frequency { name: "fs_hz", .. })
-    ));
+    let arg = |r: Result<_, FilterError>| match r {
+        Err(FilterError::Argument(e)) => e.arg().to_string(),
+        Ok(_) => panic!("no error"),
+    };
     assert_eq!(
-        Butterworth::bandpass(2, 80.0, 40.0).sos(1000.0),
-        Err(FilterError::Band {
-            low_hz: 80.0,
-            high_hz: 40.0
-        })
+        butter_lowpass_sos(0, 10.0, 100.0).unwrap_err().to_string(),
+        "`order` = 0 is out of range: expected >= 1"
     );
-    assert!(matches!(
-        Butterworth::bandpass(2, 40.0, 40.0).analog(),
-        Err(FilterError::Band { .. })
-    ));
-    assert!(matches!(
-        Butterworth::bandpass(2, 40.0, 600.0).sos(1000.0),
-        Err(FilterError::AboveNyquist { name: "high_hz", .. })
-    ));
-    assert!(matches!(
-        Butterworth::bandpass(2, -1.0, 60.0).analog(),
-        Err(FilterError::Frequency { name: "low_hz", .. })
-    ));
+    assert_eq!(
+        butter_lowpass_sos(2, 60.0, 100.0).unwrap_err().to_string(),
+        "`cutoff_hz` = 60 is out of range: expected < the Nyquist frequency 50 Hz"
+    );
+    assert_eq!(arg(butter_lowpass_sos(2, 50.0, 100.0)), "cutoff_hz");
+    assert_eq!(
+        butter_lowpass_sos(2, f64::NAN, 100.0).unwrap_err().to_string(),
+        "`cutoff_hz` = NaN is out of range: expected finite and > 0 (Hz)"
+    );
+    assert_eq!(arg(butter_lowpass_sos(2, 10.0, f64::NAN)), "fs_hz");
+    assert_eq!(
+        Butterworth::bandpass(2, 80.0, 40.0).sos(1000.0).unwrap_err().to_string(),
+        "`high_hz` = 40 is out of range: expected > low_hz = 80 Hz (low_hz < high_hz)"
+    );
+    assert_eq!(arg(Butterworth::bandpass(2, 40.0, 40.0).analog()), "high_hz");
+    assert_eq!(arg(Butterworth::bandpass(2, 40.0, 600.0).sos(1000.0)), "high_hz");
+    assert_eq!(arg(Butterworth::bandpass(2, -1.0, 60.0).analog()), "low_hz");
 }
 
 /// C (j w I - A)^-1 B + D by complex Gaussian elimination (w in rad/s).

@@ -18,7 +18,7 @@ fn placement_error(py: Python<'_>, e: PlacementError) -> PyErr {
     let arg = match &e {
         PlacementError::NoTargets | PlacementError::Overlap(_) | PlacementError::Unreachable(_) => "targets",
         PlacementError::NoCandidates | PlacementError::Plant(_) => "candidates",
-        PlacementError::Undamped(_) | PlacementError::Model(_) => "model",
+        PlacementError::Undamped(_) => "model",
         PlacementError::Argument(_) | PlacementError::Solver(_) => return core_error(py, &e),
     };
     core_error_at(py, arg, &e)
@@ -194,14 +194,14 @@ pub fn closed_loop_filtered(
     Ok(crate::design::PyClosedLoop { inner })
 }
 
-/// A [`FilterError`] as an InputError naming the argument.
+/// A [`FilterError`] as an InputError; a band edge (`low_hz`, `high_hz`)
+/// is also named by its Python argument, `cutoff_hz`.
 pub(crate) fn filter_error(py: Python<'_>, e: FilterError) -> PyErr {
-    let arg = match &e {
-        FilterError::Order(_) => "order",
-        FilterError::Frequency { name: "fs_hz", .. } => "fs_hz",
-        _ => "cutoff_hz",
-    };
-    core_error_at(py, arg, &e)
+    let FilterError::Argument(a) = &e;
+    match a.arg() {
+        "low_hz" | "high_hz" => core_error_at(py, "cutoff_hz", &e),
+        _ => core_error(py, &e),
+    }
 }
 
 fn sos_to_numpy<'py>(py: Python<'py>, rows: &[[f64; 6]]) -> PyResult<Bound<'py, PyArray2<f64>>> {

@@ -16,7 +16,7 @@
 //! [1, 2, 1] (low-pass), [1, 1, 0] (first order) and [1, 0, -1] (band-pass).
 
 use super::closed_loop::{ClosedLoop, ClosedLoopError};
-use crate::error::name_enum;
+use crate::error::{name_enum, ArgumentError};
 use crate::plant::ModalPlant;
 use core::f64::consts::PI;
 use faer::{c64, Mat};
@@ -24,43 +24,20 @@ use faer::{c64, Mat};
 /// What is wrong with a filter request.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum FilterError {
-    /// Order 0.
-    #[error("order = {0} is invalid: expected >= 1")]
-    Order(usize),
-    /// A frequency that is not finite and > 0.
-    #[error("{name} = {value} Hz is invalid: expected {expected}")]
-    Frequency {
-        /// "cutoff_hz", "low_hz", "high_hz" or "fs_hz".
-        name: &'static str,
-        /// Value (Hz).
-        value: f64,
-        /// Range.
-        expected: &'static str,
-    },
-    /// A cutoff at or above the Nyquist frequency fs / 2.
-    #[error("{name} = {value_hz} Hz is invalid: expected < the Nyquist frequency {nyquist_hz} Hz")]
-    AboveNyquist {
-        /// "cutoff_hz", "low_hz" or "high_hz".
-        name: &'static str,
-        /// Value (Hz).
-        value_hz: f64,
-        /// fs / 2 (Hz).
-        nyquist_hz: f64,
-    },
-    /// A band whose low edge is not below its high edge.
-    #[error("band [{low_hz}, {high_hz}] Hz is invalid: expected low_hz < high_hz")]
-    Band {
-        /// Low edge (Hz).
-        low_hz: f64,
-        /// High edge (Hz).
-        high_hz: f64,
-    },
+    /// A bad argument, named: order 0 (`order`), an edge or sample rate
+    /// that is not finite and > 0, a band edge at or above the Nyquist
+    /// frequency or `high_hz` not above `low_hz` (`cutoff_hz`, `low_hz`,
+    /// `high_hz`, `fs_hz`; Hz).
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
 }
 
 impl crate::error::Classify for FilterError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
-        ErrorKind::Input
+        match self {
+            Self::Argument(_) => ErrorKind::Input,
+        }
     }
 }
 
@@ -124,15 +101,12 @@ enum Kind {
     BandPass(f64),
 }
 
-fn positive(name: &'static str, value: f64) -> Result<(), FilterError> {
+/// A frequency `arg` (Hz): finite and > 0.
+fn positive(arg: &'static str, value: f64) -> Result<(), ArgumentError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(FilterError::Frequency {
-            name,
-            value,
-            expected: "finite and > 0",
-        })
+        Err(ArgumentError::out_of_range(arg, value, "finite and > 0 (Hz)"))
     }
 }
 
@@ -157,7 +131,7 @@ impl Butterworth {
     /// below the Nyquist frequency.
     pub fn validate(&self, fs_hz: Option<f64>) -> Result<(), FilterError> {
         if self.order == 0 {
-            return Err(FilterError::Order(0));
+            return Err(ArgumentError::out_of_range("order", 0, ">= 1").into());
         }
         let edges: [(&'static str, f64); 2] = match self.band {
             Band::LowPass { cutoff_hz } => [("cutoff_hz", cutoff_hz), ("cutoff_hz", cutoff_hz)],
@@ -168,18 +142,16 @@ impl Butterworth {
         }
         if let Band::BandPass { low_hz, high_hz } = self.band {
             if low_hz >= high_hz {
-                return Err(FilterError::Band { low_hz, high_hz });
+                let expected = format!("> low_hz = {low_hz} Hz (low_hz < high_hz)");
+                return Err(ArgumentError::out_of_range("high_hz", high_hz, expected).into());
             }
         }
         if let Some(fs) = fs_hz {
             positive("fs_hz", fs)?;
             for (name, f) in edges {
                 if f >= 0.5 * fs {
-                    return Err(FilterError::AboveNyquist {
-                        name,
-                        value_hz: f,
-                        nyquist_hz: 0.5 * fs,
-                    });
+                    let expected = format!("< the Nyquist frequency {} Hz", 0.5 * fs);
+                    return Err(ArgumentError::out_of_range(name, f, expected).into());
                 }
             }
         }

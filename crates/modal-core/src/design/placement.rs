@@ -28,7 +28,7 @@
 
 use crate::analysis::gramian::{modal_controllability, modal_observability};
 use crate::error::{name_enum, ArgumentError};
-use crate::model::{Dof, ModalModel, ModelError};
+use crate::model::{Dof, ModalModel};
 use crate::plant::{LoadPattern, ModalPlant, PlantError, PlantSpec, Quantity, Sensor};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -49,7 +49,8 @@ pub enum PlacementError {
     /// No candidate locations.
     #[error("no candidate locations")]
     NoCandidates,
-    /// A bad argument (`k`, an index of `set`, a setting out of range), named.
+    /// A bad argument (`k`, an index of `set`, a setting out of range, a
+    /// mode or location the model lacks), named.
     #[error(transparent)]
     Argument(#[from] ArgumentError),
     /// A mode with zero damping (its Gramian is infinite).
@@ -58,9 +59,6 @@ pub enum PlacementError {
     /// A target mode zero at every candidate.
     #[error("target mode {0} is zero at every candidate location: no choice can reach it")]
     Unreachable(u32),
-    /// A mode or location the model lacks.
-    #[error(transparent)]
-    Model(#[from] ModelError),
     /// The candidate plant could not be assembled.
     #[error(transparent)]
     Plant(#[from] PlantError),
@@ -73,7 +71,6 @@ impl crate::error::Classify for PlacementError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
         match self {
-            Self::Model(e) => crate::error::Classify::kind(e),
             Self::Plant(e) => crate::error::Classify::kind(e),
             Self::Solver(_) => ErrorKind::Computation,
             Self::Argument(_)

@@ -25,6 +25,7 @@ mod error;
 pub use dof::Dof;
 pub use error::ModelError;
 
+use crate::error::ArgumentError;
 use std::collections::HashMap;
 
 /// Natural frequencies below this (Hz) mark a rigid-body mode.
@@ -68,25 +69,31 @@ pub struct ModalModel {
     amplitude: Vec<f64>,
 }
 
-fn check_finite(what: &'static str, v: f64, location: impl FnOnce() -> String) -> Result<(), ModelError> {
+/// `Err(non_finite(arg()))` unless `v` is finite; `arg` names the entry
+/// (`"coordinates[node 3]"`) and is built only on failure.
+fn check_finite(v: f64, arg: impl FnOnce() -> String) -> Result<(), ArgumentError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(ModelError::NonFinite {
-            what,
-            location: location(),
-            value: v,
-        })
+        Err(ArgumentError::non_finite(arg()))
     }
 }
 
-fn check_damping(mode: u32, zeta: f64) -> Result<(), ModelError> {
-    check_finite("damping", zeta, || format!("mode {mode}"))?;
-    if (0.0..1.0).contains(&zeta) {
+/// A damping ratio `zeta` for the argument `arg`: finite and in [0, 1).
+fn check_damping(arg: impl Into<crate::error::ArgName>, zeta: f64) -> Result<(), ArgumentError> {
+    if zeta.is_finite() && (0.0..1.0).contains(&zeta) {
         Ok(())
     } else {
-        Err(ModelError::DampingOutOfRange { mode, value: zeta })
+        Err(ArgumentError::out_of_range(arg, zeta, "a damping ratio in [0, 1)"))
     }
+}
+
+/// Position of `mode` in `numbers` (mode numbers in model or state order);
+/// an unknown mode is an error about `mode` listing the numbers.
+pub(crate) fn mode_position(numbers: &[u32], mode: u32) -> Result<usize, ArgumentError> {
+    numbers.iter().position(|&n| n == mode).ok_or_else(|| {
+        ArgumentError::unknown("mode", mode, format!("one of the modes {}", short_list(numbers)))
+    })
 }
 
 fn short_list<T: core::fmt::Display>(items: &[T]) -> String {
@@ -160,13 +167,7 @@ impl ModalModel {
             return Err(ModelError::Empty { what: "dofs" });
         }
         let mode_numbers = match mode_numbers {
-            Some(n) if n.len() != m => {
-                return Err(ModelError::ShapeMismatch {
-                    what: "mode_numbers",
-                    expected: m,
-                    got: n.len(),
-                })
-            }
+            Some(n) if n.len() != m => return Err(ArgumentError::length("mode_numbers", m, n.len()).into()),
             Some(n) => n,
             None => (1..=m as u32).collect(),
         };
@@ -179,9 +180,10 @@ impl ModalModel {
         let mut omega = Vec::with_capacity(m);
         for (j, &f) in frequencies_hz.iter().enumerate() {
             let mode = mode_numbers[j];
-            check_finite("frequencies_hz", f, || format!("mode {mode}"))?;
+            let arg = || format!("frequencies_hz[mode {mode}]");
+            check_finite(f, arg)?;
             if f < 0.0 {
-                return Err(ModelError::NegativeFrequency { mode, value_hz: f });
+                return Err(ArgumentError::out_of_range(arg(), f, "a natural frequency >= 0 (Hz)").into());
             }
             omega.push(TWO_PI * f);
         }
@@ -189,15 +191,16 @@ impl ModalModel {
             1 => vec![damping[0]; m],
             n if n == m => damping,
             n => {
-                return Err(ModelError::ShapeMismatch {
-                    what: "damping (one value, or one per mode)",
-                    expected: m,
-                    got: n,
-                })
+                return Err(ArgumentError::Shape {
+                    arg: "damping".into(),
+                    expected: format!("length 1 or {m} (one value, or one per mode)"),
+                    found: format!("length {n}"),
+                }
+                .into())
             }
         };
-        for (j, &z) in zeta.iter().enumerate() {
-            check_damping(mode_numbers[j], z)?;
+        for (&n, &z) in mode_numbers.iter().zip(&zeta) {
+            check_damping(format!("damping[mode {n}]"), z)?;
         }
         for (k, d) in dofs.iter().enumerate() {
             if dofs[..k].contains(d) {
@@ -213,21 +216,19 @@ impl ModalModel {
         }
         let expected = n_nodes * dofs.len() * m;
         if shapes.len() != expected {
-            return Err(ModelError::ShapeMismatch {
-                what: "shapes (n_nodes * n_dofs * n_modes)",
-                expected,
-                got: shapes.len(),
-            });
+            return Err(ArgumentError::Shape {
+                arg: "shapes".into(),
+                expected: format!("length {expected} (n_nodes * n_dofs * n_modes)"),
+                found: format!("length {}", shapes.len()),
+            }
+            .into());
         }
         if let Some(pos) = shapes.iter().position(|v| !v.is_finite()) {
             let j = pos % m;
             let k = (pos / m) % dofs.len();
             let i = pos / (m * dofs.len());
-            return Err(ModelError::NonFinite {
-                what: "shapes",
-                location: format!("node {}, DOF {}, mode {}", node_ids[i], dofs[k], mode_numbers[j]),
-                value: shapes[pos],
-            });
+            let arg = format!("shapes[node {}, DOF {}, mode {}]", node_ids[i], dofs[k], mode_numbers[j]);
+            return Err(ArgumentError::non_finite(arg).into());
         }
         let mut amplitude = vec![0.0f64; m];
         for row in shapes.chunks_exact(m) {
@@ -237,15 +238,11 @@ impl ModalModel {
         }
         if let Some(c) = &coordinates {
             if c.len() != n_nodes {
-                return Err(ModelError::ShapeMismatch {
-                    what: "coordinates",
-                    expected: n_nodes,
-                    got: c.len(),
-                });
+                return Err(ArgumentError::length("coordinates", n_nodes, c.len()).into());
             }
             for (i, xyz) in c.iter().enumerate() {
                 for &v in xyz {
-                    check_finite("coordinates", v, || format!("node {}", node_ids[i]))?;
+                    check_finite(v, || format!("coordinates[node {}]", node_ids[i]))?;
                 }
             }
         }
@@ -318,38 +315,36 @@ impl ModalModel {
         &self.shapes
     }
 
-    /// Position of a mode number in model order.
-    pub fn mode_index(&self, mode: u32) -> Result<usize, ModelError> {
-        self.mode_numbers
-            .iter()
-            .position(|&n| n == mode)
-            .ok_or_else(|| ModelError::UnknownMode {
-                mode,
-                available: short_list(&self.mode_numbers),
-            })
+    /// Position of a mode number in model order; an unknown mode is an
+    /// error about `mode` listing the model's modes.
+    pub fn mode_index(&self, mode: u32) -> Result<usize, ArgumentError> {
+        mode_position(&self.mode_numbers, mode)
     }
 
-    /// Position of a node id in model order.
-    pub fn node_index(&self, node: u64) -> Result<usize, ModelError> {
-        self.node_index
-            .get(&node)
-            .copied()
-            .ok_or(ModelError::UnknownNode { node })
+    /// Position of a node id in model order; an unknown id is an error
+    /// about `node` listing the model's ids nearest to it.
+    pub fn node_index(&self, node: u64) -> Result<usize, ArgumentError> {
+        self.node_index.get(&node).copied().ok_or_else(|| {
+            let mut near = self.node_ids.clone();
+            near.sort_by_key(|&id| (id.abs_diff(node), id));
+            near.truncate(5);
+            near.sort_unstable();
+            ArgumentError::unknown("node", node, format!("a node id of the model (nearest: {})", short_list(&near)))
+        })
     }
 
     /// Values of every mode at (node, dof): a slice of length m, in model
-    /// order (1/sqrt(kg) for translations).
-    pub fn mode_shape(&self, node: u64, dof: Dof) -> Result<&[f64], ModelError> {
+    /// order (1/sqrt(kg) for translations). An unknown node or DOF is an
+    /// error about `node` or `dof`.
+    pub fn mode_shape(&self, node: u64, dof: Dof) -> Result<&[f64], ArgumentError> {
         let i = self.node_index(node)?;
-        let k = self
-            .dofs
-            .iter()
-            .position(|&d| d == dof)
-            .ok_or_else(|| ModelError::UnknownDof {
-                node,
+        let k = self.dofs.iter().position(|&d| d == dof).ok_or_else(|| {
+            ArgumentError::unknown(
+                "dof",
                 dof,
-                available: short_list(&self.dofs),
-            })?;
+                format!("a DOF the model carries at node {node} ({})", short_list(&self.dofs)),
+            )
+        })?;
         let m = self.n_modes();
         let start = (i * self.dofs.len() + k) * m;
         Ok(&self.shapes[start..start + m])
@@ -399,10 +394,8 @@ impl ModalModel {
     /// The first `n` modes in model order.
     pub fn truncate(&self, n: usize) -> Result<Self, ModelError> {
         if n > self.n_modes() {
-            return Err(ModelError::UnknownMode {
-                mode: n as u32,
-                available: short_list(&self.mode_numbers),
-            });
+            let expected = format!("at most {} (the number of modes)", self.n_modes());
+            return Err(ArgumentError::out_of_range("n", n, expected).into());
         }
         self.select_modes(&self.mode_numbers[..n])
     }
@@ -422,14 +415,14 @@ impl ModalModel {
     /// Sets the damping ratio of one mode.
     pub fn set_damping(&mut self, mode: u32, zeta: f64) -> Result<(), ModelError> {
         let j = self.mode_index(mode)?;
-        check_damping(mode, zeta)?;
+        check_damping(format!("damping[mode {mode}]"), zeta)?;
         self.zeta[j] = zeta;
         Ok(())
     }
 
     /// Sets the same damping ratio on every mode.
     pub fn set_damping_all(&mut self, zeta: f64) -> Result<(), ModelError> {
-        check_damping(self.mode_numbers[0], zeta)?;
+        check_damping("damping", zeta)?;
         self.zeta.iter_mut().for_each(|z| *z = zeta);
         Ok(())
     }
@@ -469,10 +462,16 @@ mod tests {
         assert_eq!(s.mode_numbers(), &[3, 2]);
         assert_eq!(s.mode_shape(7, Dof::Y).unwrap(), &[8.0, 7.0]);
         assert_eq!(s.mode_index(2).unwrap(), 1);
-        assert!(matches!(s.mode_index(1), Err(ModelError::UnknownMode { mode: 1, .. })));
+        assert_eq!(
+            s.mode_index(1).unwrap_err().to_string(),
+            "`mode`: unknown \"1\", expected one of the modes 3, 2"
+        );
         let t = m.truncate(2).unwrap();
         assert_eq!(t.mode_numbers(), &[1, 2]);
-        assert!(m.truncate(4).is_err());
+        assert_eq!(
+            m.truncate(4).unwrap_err().to_string(),
+            "`n` = 4 is out of range: expected at most 3 (the number of modes)"
+        );
         assert!(matches!(
             m.select_modes(&[2, 2]),
             Err(ModelError::DuplicateMode { mode: 2 })
@@ -488,10 +487,10 @@ mod tests {
         assert!(f.rigid_body_modes().is_empty());
         let mut d = two_node_model();
         d.frequencies_hz[0] = -1e-9;
-        assert!(matches!(
-            ModalModel::new(d),
-            Err(ModelError::NegativeFrequency { mode: 1, .. })
-        ));
+        assert_eq!(
+            ModalModel::new(d).unwrap_err().to_string(),
+            "`frequencies_hz[mode 1]` = -0.000000001 is out of range: expected a natural frequency >= 0 (Hz)"
+        );
     }
 
     #[test]
@@ -499,14 +498,17 @@ mod tests {
         let mut m = ModalModel::new(two_node_model()).unwrap();
         m.set_damping(2, 0.05).unwrap();
         assert_eq!(m.damping(), &[0.02, 0.05, 0.02]);
-        assert!(matches!(
-            m.set_damping(2, 1.0),
-            Err(ModelError::DampingOutOfRange { mode: 2, .. })
-        ));
+        assert_eq!(
+            m.set_damping(2, 1.0).unwrap_err().to_string(),
+            "`damping[mode 2]` = 1 is out of range: expected a damping ratio in [0, 1)"
+        );
         assert!(m.set_damping(9, 0.1).is_err());
         m.set_damping_all(0.01).unwrap();
         assert_eq!(m.damping(), &[0.01; 3]);
-        assert!(m.set_damping_all(f64::NAN).is_err());
+        assert!(matches!(
+            m.set_damping_all(f64::NAN),
+            Err(ModelError::Argument(e)) if e.arg() == "damping"
+        ));
     }
 
     #[test]
@@ -516,7 +518,7 @@ mod tests {
         let e = ModalModel::new(d).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "shapes has a non-finite value (NaN) at node 7, DOF y, mode 2"
+            "`shapes[node 7, DOF y, mode 2]` contains NaN or infinite entries"
         );
 
         let mut d = two_node_model();
@@ -525,35 +527,31 @@ mod tests {
 
         let mut d = two_node_model();
         d.shapes.pop();
-        assert!(matches!(
-            ModalModel::new(d),
-            Err(ModelError::ShapeMismatch {
-                expected: 12,
-                got: 11,
-                ..
-            })
-        ));
+        assert_eq!(
+            ModalModel::new(d).unwrap_err().to_string(),
+            "`shapes` has shape length 11, expected length 12 (n_nodes * n_dofs * n_modes)"
+        );
 
         let mut d = two_node_model();
         d.damping = vec![0.1, 0.2];
-        assert!(matches!(ModalModel::new(d), Err(ModelError::ShapeMismatch { .. })));
+        assert_eq!(
+            ModalModel::new(d).unwrap_err().to_string(),
+            "`damping` has shape length 2, expected length 1 or 3 (one value, or one per mode)"
+        );
 
         let mut d = two_node_model();
         d.damping = vec![-0.1];
         assert!(matches!(
             ModalModel::new(d),
-            Err(ModelError::DampingOutOfRange { mode: 1, .. })
+            Err(ModelError::Argument(e)) if e.arg() == "damping[mode 1]"
         ));
 
         let mut d = two_node_model();
         d.frequencies_hz[1] = f64::INFINITY;
-        assert!(matches!(
-            ModalModel::new(d),
-            Err(ModelError::NonFinite {
-                what: "frequencies_hz",
-                ..
-            })
-        ));
+        assert_eq!(
+            ModalModel::new(d).unwrap_err(),
+            ArgumentError::non_finite("frequencies_hz[mode 2]").into()
+        );
 
         let mut d = two_node_model();
         d.dofs = vec![Dof::Y, Dof::Y];
@@ -568,12 +566,12 @@ mod tests {
 
         let m = ModalModel::new(two_node_model()).unwrap();
         assert_eq!(
-            m.mode_shape(8, Dof::Y).unwrap_err(),
-            ModelError::UnknownNode { node: 8 }
+            m.mode_shape(8, Dof::Y).unwrap_err().to_string(),
+            "`node`: unknown \"8\", expected a node id of the model (nearest: 7, 101)"
         );
         assert_eq!(
             m.mode_shape(7, Dof::Z).unwrap_err().to_string(),
-            "unknown DOF z at node 7: the model carries only y, rz"
+            "`dof`: unknown \"z\", expected a DOF the model carries at node 7 (y, rz)"
         );
         assert!(ModalModel::new(ModalData::default()).is_err());
     }

@@ -15,21 +15,26 @@
 //! O(entries x modes), never O(n_dof^2).
 
 use super::pattern::{LoadPattern, PatternEntry, Quantity, Sensor};
-use crate::model::{ModalModel, ModelError};
+use crate::error::ArgumentError;
+use crate::model::{mode_position, ModalModel, ModelError};
 use faer::Mat;
 
 /// What is wrong with a plant definition.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum PlantError {
-    /// A pattern refers to a node, DOF or mode the model lacks.
+    /// A bad argument, named: a mode the model or plant lacks.
+    #[error(transparent)]
+    Argument(#[from] ArgumentError),
+    /// A bad entry of a pattern, named by the pattern: a node or DOF the
+    /// model lacks (`node`, `dof`), a non-finite `weight` or `gain`.
     #[error("{kind} {name:?}: {source}")]
-    Location {
+    Pattern {
         /// "actuator", "disturbance" or "sensor".
         kind: &'static str,
         /// The pattern's name.
         name: String,
-        /// The lookup failure.
-        source: ModelError,
+        /// The bad entry.
+        source: ArgumentError,
     },
     /// A pattern with no entries.
     #[error("{kind} {name:?} has no (node, dof) entries")]
@@ -39,19 +44,7 @@ pub enum PlantError {
         /// The pattern's name.
         name: String,
     },
-    /// A non-finite weight or gain.
-    #[error("{kind} {name:?} has a non-finite {what} ({value})")]
-    NonFinite {
-        /// "actuator", "disturbance" or "sensor".
-        kind: &'static str,
-        /// The pattern's name.
-        name: String,
-        /// "weight" or "gain".
-        what: &'static str,
-        /// The value.
-        value: f64,
-    },
-    /// A mode list that does not fit the model or the plant.
+    /// A mode list that is empty or repeats a mode.
     #[error(transparent)]
     Modes(#[from] ModelError),
 }
@@ -59,7 +52,10 @@ pub enum PlantError {
 impl crate::error::Classify for PlantError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
-        ErrorKind::Input
+        match self {
+            Self::Modes(e) => crate::error::Classify::kind(e),
+            Self::Argument(_) | Self::Pattern { .. } | Self::EmptyPattern { .. } => ErrorKind::Input,
+        }
     }
 }
 
@@ -133,25 +129,16 @@ fn pattern_row(
             name: name.to_string(),
         });
     }
-    let non_finite = |what, value| PlantError::NonFinite {
+    let pattern = |source| PlantError::Pattern {
         kind,
         name: name.to_string(),
-        what,
-        value,
+        source,
     };
-    if !gain.is_finite() {
-        return Err(non_finite("gain", gain));
-    }
+    ArgumentError::check_finite("gain", &[gain]).map_err(pattern)?;
     let mut row = vec![0.0; cols.len()];
     for e in entries {
-        if !e.weight.is_finite() {
-            return Err(non_finite("weight", e.weight));
-        }
-        let shape = model.mode_shape(e.node, e.dof).map_err(|source| PlantError::Location {
-            kind,
-            name: name.to_string(),
-            source,
-        })?;
+        ArgumentError::check_finite("weight", &[e.weight]).map_err(pattern)?;
+        let shape = model.mode_shape(e.node, e.dof).map_err(pattern)?;
         for (r, &j) in row.iter_mut().zip(cols) {
             *r += gain * e.weight * shape[j];
         }
@@ -406,20 +393,7 @@ impl ModalPlant {
             if modes[..k].contains(&n) {
                 return Err(ModelError::DuplicateMode { mode: n }.into());
             }
-            let j = self
-                .mode_numbers
-                .iter()
-                .position(|&x| x == n)
-                .ok_or_else(|| ModelError::UnknownMode {
-                    mode: n,
-                    available: self
-                        .mode_numbers
-                        .iter()
-                        .map(|x| x.to_string())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                })?;
-            idx.push(j);
+            idx.push(mode_position(&self.mode_numbers, n)?);
         }
         let rows = |mat: &Mat<f64>| Mat::from_fn(idx.len(), mat.ncols(), |i, j| mat[(idx[i], j)]);
         Ok(Self {

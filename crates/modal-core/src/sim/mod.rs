@@ -50,9 +50,6 @@ pub enum SimError {
     /// A mode list that does not fit the plant.
     #[error(transparent)]
     Plant(#[from] crate::plant::PlantError),
-    /// A (node, dof) the model lacks.
-    #[error(transparent)]
-    Model(#[from] crate::model::ModelError),
 }
 
 impl crate::error::Classify for SimError {
@@ -60,7 +57,6 @@ impl crate::error::Classify for SimError {
         use crate::error::ErrorKind;
         match self {
             Self::Plant(e) => crate::error::Classify::kind(e),
-            Self::Model(e) => crate::error::Classify::kind(e),
             Self::Shape { .. } | Self::Invalid(_) | Self::Argument(_) | Self::Unsupported { .. } => ErrorKind::Input,
         }
     }
