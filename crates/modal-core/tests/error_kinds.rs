@@ -27,7 +27,11 @@ fn plant(model: &ModalModel, sensor_node: u64) -> Result<ModalPlant, Box<dyn Cla
 }
 
 /// The plant with the actuator at (node, DOF).
-fn plant_acting_at(model: &ModalModel, sensor_node: u64, actuator: (u64, Dof)) -> Result<ModalPlant, Box<dyn Classify>> {
+fn plant_acting_at(
+    model: &ModalModel,
+    sensor_node: u64,
+    actuator: (u64, Dof),
+) -> Result<ModalPlant, Box<dyn Classify>> {
     ModalPlant::new(
         model,
         &PlantSpec {

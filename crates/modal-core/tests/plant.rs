@@ -248,7 +248,7 @@ fn bad_patterns_name_the_offender() {
     let e = spec_err(&[LoadPattern::point("shaker", 99, Dof::Y)], &[]);
     assert_eq!(
         e.to_string(),
-        "actuator \"shaker\": `node`: unknown \"99\", expected a node id of the model (nearest: ?)"
+        "actuator \"shaker\": `node`: unknown \"99\", expected a node id of the model (nearest: 17, 18, 19, 20, 21)"
     );
     let e = spec_err(&[], &[Sensor::point("s", 3, Dof::Z, Quantity::Velocity)]);
     assert_eq!(

@@ -111,10 +111,13 @@ fn sos_design_matches_scipy_butter() {
             }
         }
     }
-    let arg = |r: Result<_, FilterError>| match r {
-        Err(FilterError::Argument(e)) => e.arg().to_string(),
-        Ok(_) => panic!("no error"),
-    };
+    /// The argument a filter error names.
+    fn arg<T>(r: Result<T, FilterError>) -> String {
+        match r {
+            Err(FilterError::Argument(e)) => e.arg().to_string(),
+            Ok(_) => panic!("no error"),
+        }
+    }
     assert_eq!(
         butter_lowpass_sos(0, 10.0, 100.0).unwrap_err().to_string(),
         "`order` = 0 is out of range: expected >= 1"
@@ -130,7 +133,10 @@ fn sos_design_matches_scipy_butter() {
     );
     assert_eq!(arg(butter_lowpass_sos(2, 10.0, f64::NAN)), "fs_hz");
     assert_eq!(
-        Butterworth::bandpass(2, 80.0, 40.0).sos(1000.0).unwrap_err().to_string(),
+        Butterworth::bandpass(2, 80.0, 40.0)
+            .sos(1000.0)
+            .unwrap_err()
+            .to_string(),
         "`high_hz` = 40 is out of range: expected > low_hz = 80 Hz (low_hz < high_hz)"
     );
     assert_eq!(arg(Butterworth::bandpass(2, 40.0, 40.0).analog()), "high_hz");

@@ -91,9 +91,10 @@ fn check_damping(arg: impl Into<crate::error::ArgName>, zeta: f64) -> Result<(),
 /// Position of `mode` in `numbers` (mode numbers in model or state order);
 /// an unknown mode is an error about `mode` listing the numbers.
 pub(crate) fn mode_position(numbers: &[u32], mode: u32) -> Result<usize, ArgumentError> {
-    numbers.iter().position(|&n| n == mode).ok_or_else(|| {
-        ArgumentError::unknown("mode", mode, format!("one of the modes {}", short_list(numbers)))
-    })
+    numbers
+        .iter()
+        .position(|&n| n == mode)
+        .ok_or_else(|| ArgumentError::unknown("mode", mode, format!("one of the modes {}", short_list(numbers))))
 }
 
 fn short_list<T: core::fmt::Display>(items: &[T]) -> String {
@@ -227,7 +228,10 @@ impl ModalModel {
             let j = pos % m;
             let k = (pos / m) % dofs.len();
             let i = pos / (m * dofs.len());
-            let arg = format!("shapes[node {}, DOF {}, mode {}]", node_ids[i], dofs[k], mode_numbers[j]);
+            let arg = format!(
+                "shapes[node {}, DOF {}, mode {}]",
+                node_ids[i], dofs[k], mode_numbers[j]
+            );
             return Err(ArgumentError::non_finite(arg).into());
         }
         let mut amplitude = vec![0.0f64; m];
@@ -329,7 +333,11 @@ impl ModalModel {
             near.sort_by_key(|&id| (id.abs_diff(node), id));
             near.truncate(5);
             near.sort_unstable();
-            ArgumentError::unknown("node", node, format!("a node id of the model (nearest: {})", short_list(&near)))
+            ArgumentError::unknown(
+                "node",
+                node,
+                format!("a node id of the model (nearest: {})", short_list(&near)),
+            )
         })
     }
 
