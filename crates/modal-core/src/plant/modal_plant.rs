@@ -33,8 +33,8 @@ pub enum PlantError {
         kind: &'static str,
         /// The pattern's name.
         name: String,
-        /// The bad entry.
-        source: ArgumentError,
+        /// The bad entry (boxed: keeps the plant's errors small).
+        source: Box<ArgumentError>,
     },
     /// A pattern with no entries.
     #[error("{kind} {name:?} has no (node, dof) entries")]
@@ -132,7 +132,7 @@ fn pattern_row(
     let pattern = |source| PlantError::Pattern {
         kind,
         name: name.to_string(),
-        source,
+        source: Box::new(source),
     };
     ArgumentError::check_finite("gain", &[gain]).map_err(pattern)?;
     let mut row = vec![0.0; cols.len()];
