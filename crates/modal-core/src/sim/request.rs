@@ -12,8 +12,8 @@
 //!   `seed ^ ACTUATOR_SEED_SALT`, so one seed gives independent streams;
 //! - the stepper: a continuous linear loop (true-state feedback or a
 //!   continuous observer) with [`Integrator::Exact`] is stepped exactly in
-//!   its eigenbasis ([`simulate_outputs_into`](super::simulate_outputs_into));
-//!   everything else through [`simulate`](super::simulate);
+//!   its eigenbasis ([`simulate_outputs_into`]);
+//!   everything else through [`simulate`];
 //! - which combinations cannot be: a digital prefilter without a sampled
 //!   controller, force limits on a sampled controller (it applies its own),
 //!   noise, limits or extra outputs on the exact continuous loop.
