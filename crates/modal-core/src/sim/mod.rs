@@ -40,9 +40,6 @@ pub enum SimError {
     /// A mode list that does not fit the plant.
     #[error(transparent)]
     Plant(#[from] crate::plant::PlantError),
-    /// A (node, dof) the model lacks.
-    #[error(transparent)]
-    Model(#[from] crate::model::ModelError),
     /// The continuous loop could not be formed.
     #[error(transparent)]
     ClosedLoop(#[from] crate::analysis::closed_loop::ClosedLoopError),
@@ -60,7 +57,6 @@ impl crate::error::Classify for SimError {
         match self {
             Self::Argument(_) | Self::Unsupported { .. } => ErrorKind::Input,
             Self::Plant(e) => e.kind(),
-            Self::Model(e) => e.kind(),
             Self::ClosedLoop(e) => e.kind(),
             Self::Eigenbasis(e) => e.kind(),
             Self::Linalg(e) => e.kind(),
