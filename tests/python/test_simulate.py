@@ -271,7 +271,8 @@ def test_cli_and_python_run_the_same_request(tmp_path):
     """The ssb-modes12 example (coupled pole placement of modes 1-2, a Kalman
     observer on all 6 modes, a 1 N step, RK4 at 0.1 ms for 0.5 s) through the
     CLI and rebuilt through `simulate`: one run request in the core, so the
-    recorded sensors agree to rounding (1e-12 of the peak)."""
+    recorded sensors agree to rounding (measured 2.8e-15 of the peak; bound
+    3e-14)."""
     import shutil
     import subprocess
 
@@ -304,4 +305,4 @@ def test_cli_and_python_run_the_same_request(tmp_path):
         solver="ode4",
     )
     assert r.y.shape == y_cli.shape == (5000, 2)
-    np.testing.assert_allclose(r.y, y_cli, rtol=0, atol=1e-12 * np.abs(y_cli).max())
+    np.testing.assert_allclose(r.y, y_cli, rtol=0, atol=3e-14 * np.abs(y_cli).max())
