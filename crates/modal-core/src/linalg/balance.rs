@@ -261,12 +261,6 @@ impl Balancing {
     }
 }
 
-/// Returns `d` (length `n`, powers of two) balancing the Hamiltonian built
-/// from `a`, `g`, `q`: [`Balancing::symplectic`], as a vector.
-pub fn symplectic_scaling(a: MatRef<'_, f64>, g: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Vec<f64> {
-    Balancing::symplectic(a, g, q).into_d()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -278,7 +272,7 @@ mod tests {
         let a = faer::mat![[0.0, 1.0], [-w * w, -0.02 * w]];
         let g = faer::mat![[0.0, 0.0], [0.0, 1.0]];
         let q = faer::mat![[w * w, 0.0], [0.0, 1.0]];
-        let d = symplectic_scaling(a.as_ref(), g.as_ref(), q.as_ref());
+        let d = Balancing::symplectic(a.as_ref(), g.as_ref(), q.as_ref()).into_d();
         for v in &d {
             assert_eq!(v.log2().fract(), 0.0, "power of two");
         }

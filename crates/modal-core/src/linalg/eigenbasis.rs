@@ -73,7 +73,6 @@ pub struct Kept {
 #[derive(Clone, Debug)]
 pub struct ConjugateEigenbasis {
     balancing: Balancing,
-    balanced: Mat<f64>,
     eigenvalues: Vec<c64>,
     kept: Vec<Kept>,
     v: Mat<c64>,
@@ -137,23 +136,12 @@ impl ConjugateEigenbasis {
         }
         Ok(Self {
             balancing,
-            balanced,
             eigenvalues,
             kept: kept_at.into_iter().map(|(k, _)| k).collect(),
             v,
             vinv,
             condition,
         })
-    }
-
-    /// The balancing `D`.
-    pub fn balancing(&self) -> &Balancing {
-        &self.balancing
-    }
-
-    /// The balanced matrix `D^-1 A D`.
-    pub fn balanced(&self) -> MatRef<'_, f64> {
-        self.balanced.as_ref()
     }
 
     /// Every eigenvalue, in the eigensolver's order.
@@ -165,17 +153,6 @@ impl ConjugateEigenbasis {
     /// rows of `V^-1`.
     pub fn kept(&self) -> &[Kept] {
         &self.kept
-    }
-
-    /// `V` (`n x n`) of the balanced matrix: the kept vectors, then the
-    /// conjugates of the pair members.
-    pub fn v(&self) -> MatRef<'_, c64> {
-        self.v.as_ref()
-    }
-
-    /// `V^-1`.
-    pub fn v_inv(&self) -> MatRef<'_, c64> {
-        self.vinv.as_ref()
     }
 
     /// Largest eigenvalue condition number `|v_k| |w_k|` (`w_k^T` row `k`

@@ -17,12 +17,9 @@
 //!
 //! All functions take `faer::MatRef<'_, f64>` and return `faer::Mat<f64>`.
 
-// Hidden, not API: public only while `sim::eigen` re-exports and links them.
-#[doc(hidden)]
-pub mod balance;
+pub(crate) mod balance;
 pub(crate) mod eig;
-#[doc(hidden)]
-pub mod eigenbasis;
+pub(crate) mod eigenbasis;
 mod expm;
 pub(crate) mod gen_sym_eigen;
 pub(crate) mod lyapunov;
@@ -35,6 +32,7 @@ pub(crate) mod schur_reorder;
 mod small;
 
 pub use eig::eigenvalues;
+pub use eigenbasis::EigenbasisError;
 pub use expm::expm;
 pub use gen_sym_eigen::GenEigenError;
 pub use lyapunov::{dlyap, lyap};

@@ -25,11 +25,6 @@ use crate::linalg::eigenbasis::{ConjugateEigenbasis, Kept};
 use crate::plant::ModalPlant;
 use faer::{c64, Mat, MatRef};
 
-/// Largest accepted eigenvalue condition number of the (balanced)
-/// eigenvector basis: the one threshold of
-/// [`ConjugateEigenbasis`].
-pub use crate::linalg::eigenbasis::MAX_CONDITION as MAX_BASIS_CONDITION;
-
 /// phi_1, phi_2, phi_3 of z: phi_j(z) = sum_k z^k / (k + j)!, so that
 /// int_0^h e^(lambda (h - s)) (s / h)^j ds = h j! phi_(j+1)(lambda h).
 fn phi123(z: c64) -> [c64; 3] {

@@ -45,7 +45,7 @@ pub enum SimError {
     ClosedLoop(#[from] crate::analysis::closed_loop::ClosedLoopError),
     /// The loop has no usable eigenvector basis for the exact stepper.
     #[error("the loop: {0}; use a Runge-Kutta integrator")]
-    Eigenbasis(#[from] crate::linalg::eigenbasis::EigenbasisError),
+    Eigenbasis(#[from] crate::linalg::EigenbasisError),
     /// The exact discretisation of `lsim` failed.
     #[error("discretisation failed: {0}")]
     Linalg(#[from] crate::linalg::LinalgError),
