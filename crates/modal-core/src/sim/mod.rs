@@ -7,7 +7,7 @@ pub mod discretize;
 pub mod eigen;
 pub mod integrators;
 pub mod lsim;
-pub mod modal;
+pub(crate) mod modal;
 pub mod prefilter;
 pub mod request;
 pub mod signals;

@@ -110,16 +110,6 @@ impl OutputMap {
         )
     }
 
-    /// Number of rows.
-    pub fn len(&self) -> usize {
-        self.quantities.len()
-    }
-
-    /// Whether there are no rows.
-    pub fn is_empty(&self) -> bool {
-        self.quantities.is_empty()
-    }
-
     /// Whether any row reads an acceleration (which needs x').
     pub fn needs_derivative(&self) -> bool {
         self.quantities.contains(&Quantity::Acceleration)
