@@ -93,6 +93,25 @@ pub enum ArgumentError {
         /// The names it knows, in words.
         expected: String,
     },
+    /// A size whose memory is over the limit ([`crate::memory`]): refused
+    /// before anything is allocated.
+    #[error(
+        "`{arg}` asks for {what} = {}, over the memory limit of {} ({hint})",
+        crate::memory::human_bytes(*bytes),
+        crate::memory::human_bytes(*limit as u128)
+    )]
+    TooLarge {
+        /// The argument whose value sets the size.
+        arg: ArgName,
+        /// The size in words: `"30000001 records of 88 B"`.
+        what: String,
+        /// The memory it implies (bytes).
+        bytes: u128,
+        /// The limit (bytes).
+        limit: u64,
+        /// What to change: `"record fewer samples with decimation"`.
+        hint: String,
+    },
 }
 
 impl ArgumentError {
@@ -175,7 +194,8 @@ impl ArgumentError {
         | Self::NonFinite { arg }
         | Self::NotSymmetric { arg }
         | Self::OutOfRange { arg, .. }
-        | Self::UnknownName { arg, .. }) = &mut self;
+        | Self::UnknownName { arg, .. }
+        | Self::TooLarge { arg, .. }) = &mut self;
         *arg = name.into();
         self
     }
@@ -187,7 +207,8 @@ impl ArgumentError {
             | Self::NonFinite { arg }
             | Self::NotSymmetric { arg }
             | Self::OutOfRange { arg, .. }
-            | Self::UnknownName { arg, .. } => arg,
+            | Self::UnknownName { arg, .. }
+            | Self::TooLarge { arg, .. } => arg,
         }
     }
 }

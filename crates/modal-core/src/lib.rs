@@ -127,6 +127,8 @@ pub mod io;
 #[cfg(feature = "std")]
 pub mod linalg;
 #[cfg(feature = "std")]
+pub mod memory;
+#[cfg(feature = "std")]
 pub mod model;
 #[cfg(feature = "std")]
 pub mod plant;

@@ -101,6 +101,11 @@ enum Kind {
     BandPass(f64),
 }
 
+/// The highest Butterworth order: its poles lie 90/order degrees apart on
+/// the circle, and past this a filter is no design a rig runs (scipy's
+/// `butter` takes any order; 64 gives 32 second-order sections).
+pub const MAX_ORDER: usize = 64;
+
 /// A frequency `arg` (Hz): finite and > 0.
 fn positive(arg: &'static str, value: f64) -> Result<(), ArgumentError> {
     if value.is_finite() && value > 0.0 {
@@ -130,8 +135,9 @@ impl Butterworth {
     /// Checks the order and band; with `fs_hz`, also that every edge is
     /// below the Nyquist frequency.
     pub fn validate(&self, fs_hz: Option<f64>) -> Result<(), FilterError> {
-        if self.order == 0 {
-            return Err(ArgumentError::out_of_range("order", 0, ">= 1").into());
+        if self.order == 0 || self.order > MAX_ORDER {
+            let expected = format!("1 ..= {MAX_ORDER} (a section per pole pair, each a multiply-add chain per sample)");
+            return Err(ArgumentError::out_of_range("order", self.order, expected).into());
         }
         let edges: [(&'static str, f64); 2] = match self.band {
             Band::LowPass { cutoff_hz } => [("cutoff_hz", cutoff_hz), ("cutoff_hz", cutoff_hz)],

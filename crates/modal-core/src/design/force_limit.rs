@@ -95,6 +95,11 @@ impl FamilyName {
     }
 }
 
+/// The most integration steps a search may take over all its simulations
+/// (1e9: minutes of CPU on a small plant); past it, the request is refused
+/// instead of running for hours.
+pub const MAX_SEARCH_STEPS: u128 = 1_000_000_000;
+
 /// A force-limited design request.
 #[derive(Clone, Copy, Debug)]
 pub struct ForceLimitProblem<'a> {
@@ -262,6 +267,17 @@ impl ForceLimitProblem<'_> {
         }
         if !(settings.tolerance.is_finite() && settings.tolerance > 0.0) {
             return Err(invalid("tolerance", settings.tolerance, "finite and > 0"));
+        }
+        let steps = (self.sim.n_steps as u128).saturating_mul(settings.max_simulations as u128);
+        if steps > MAX_SEARCH_STEPS {
+            let expected = format!(
+                "at most {MAX_SEARCH_STEPS:.0e} steps over the search's up to {} simulations, i.e. <= {} steps each \
+                 (shorten duration_s or lengthen dt_s)",
+                settings.max_simulations,
+                MAX_SEARCH_STEPS / (settings.max_simulations.max(1) as u128)
+            );
+            let value = format!("{} steps of dt_s", self.sim.n_steps);
+            return Err(ArgumentError::out_of_range("duration_s", value, expected).into());
         }
         // (safe end, aggressive end, geometric?)
         let (safe, aggressive, geometric) = match self.family {

@@ -2,7 +2,9 @@
 //! ode1-ode8 as Butcher tableaux, run by one generic stepper with an
 //! explicit workspace (no allocation per step).
 
+use super::SimError;
 use crate::error::name_enum;
+use faer::c64;
 
 /// A Butcher tableau of an explicit Runge-Kutta method with `s` stages.
 #[derive(Debug)]
@@ -72,7 +74,66 @@ impl Method {
     pub fn order(self) -> u32 {
         self.tableau().order
     }
+
+    /// The stability function R(z): one step of y' = lambda y from y = 1
+    /// with z = lambda dt (the step multiplies y by R(z); exact is e^z).
+    pub fn amplification(self, z: c64) -> c64 {
+        let tab = self.tableau();
+        let mut k = [c64::new(0.0, 0.0); MAX_STAGES];
+        for i in 0..tab.stages() {
+            let mut stage = c64::new(1.0, 0.0);
+            for (j, &aij) in tab.a[i].iter().enumerate() {
+                stage += k[j] * aij;
+            }
+            k[i] = z * stage;
+        }
+        let mut y = c64::new(1.0, 0.0);
+        for (i, &bi) in tab.b.iter().enumerate() {
+            y += k[i] * bi;
+        }
+        y
+    }
+
+    /// Refuses a step `dt_s` (s) at which the method amplifies a decaying
+    /// pole (|R(pole dt_s)| > 1 for Re pole < 0, 1/s): the numerical
+    /// solution would grow, then overflow, where the true one decays. The
+    /// error names the pole with the smallest stable step, that step and
+    /// `alternative` (a solver that has no such limit).
+    /// Poles with Re >= 0 (an unstable or undamped loop) grow anyway.
+    pub fn check_step(self, dt_s: f64, poles: &[c64], alternative: &str) -> Result<(), SimError> {
+        let grows = |p: c64, dt: f64| self.amplification(p * dt).norm() > 1.0 + 1e-12;
+        // |R| <= 1 near dt = 0 for a decaying pole: bisect for the edge.
+        let edge = |p: c64| {
+            let (mut lo, mut hi) = (0.0, dt_s);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if grows(p, mid) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            lo
+        };
+        let offending = poles.iter().copied().filter(|p| p.re < 0.0 && grows(*p, dt_s));
+        // The pole with the smallest edge decides the limit.
+        let Some((pole, max_dt_s)) = offending.map(|p| (p, edge(p))).min_by(|a, b| a.1.total_cmp(&b.1)) else {
+            return Ok(());
+        };
+        Err(SimError::StepTooLarge {
+            solver: self.to_string(),
+            dt_s,
+            pole_re: pole.re,
+            pole_im: pole.im.abs(),
+            amplification: self.amplification(pole * dt_s).norm(),
+            max_dt_s,
+            alternative: alternative.into(),
+        })
+    }
 }
+
+/// The most stages of any tableau (ode8: 13).
+const MAX_STAGES: usize = 13;
 
 // The Simulink names ("ode1" .. "ode5", "ode8"), and the aliases "euler",
 // "heun", "bs3", "rk4", "dp5", "dp8".

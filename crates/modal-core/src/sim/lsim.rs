@@ -150,14 +150,20 @@ pub fn lsim(
     }
     let mut x = match x0 {
         Some(v) if v.len() != n => return Err(shape("X0", format!("{n} values"), v.len().to_string())),
+        Some(v) if v.iter().any(|x| !x.is_finite()) => return Err(ArgumentError::non_finite("X0").into()),
         Some(v) => v.to_vec(),
         None => vec![0.0; n],
     };
+    // The state and output records (the product C x makes a second of y).
+    crate::memory::check("T", nt as u128, "samples", 8 * (n + 2 * p) as u128, "simulate fewer samples")?;
     let mut xs = Mat::zeros(nt, n);
-    let row = |k: usize| (0..m).map(|j| u[(k, j)]).collect::<Vec<f64>>();
-    let mut uk = row(0);
+    let row = |k: usize, into: &mut [f64]| into.iter_mut().enumerate().for_each(|(j, v)| *v = u[(k, j)]);
+    let (mut uk, mut uk1) = (vec![0.0; m], vec![0.0; m]);
+    row(0, &mut uk);
     match method {
         LsimMethod::RungeKutta(meth) => {
+            let poles = crate::linalg::eig::eigenvalues(a).ok_or_else(|| ArgumentError::non_finite("A"))?;
+            meth.check_step(dt, &poles, "method \"foh\" or \"zoh\" (no step limit)")?;
             let mut rk = RungeKutta::new(meth, n);
             for k in 0..nt {
                 for (i, v) in x.iter().enumerate() {
@@ -166,7 +172,7 @@ pub fn lsim(
                 if k + 1 == nt {
                     break;
                 }
-                let uk1 = row(k + 1);
+                row(k + 1, &mut uk1);
                 let mut sys = Dense {
                     a,
                     b,
@@ -176,7 +182,7 @@ pub fn lsim(
                     dt,
                 };
                 rk.step(&mut sys, t[k], dt, &mut x);
-                uk = uk1;
+                std::mem::swap(&mut uk, &mut uk1);
             }
         }
         LsimMethod::Zoh | LsimMethod::Foh => {
@@ -195,7 +201,7 @@ pub fn lsim(
                 if k + 1 == nt {
                     break;
                 }
-                let uk1 = row(k + 1);
+                row(k + 1, &mut uk1);
                 for (i, nx) in next.iter_mut().enumerate() {
                     let mut v = 0.0;
                     for (j, xj) in x.iter().enumerate() {
@@ -207,11 +213,18 @@ pub fn lsim(
                     *nx = v;
                 }
                 std::mem::swap(&mut x, &mut next);
-                uk = uk1;
+                std::mem::swap(&mut uk, &mut uk1);
             }
         }
     }
     let y = &xs * c.transpose() + u * d.transpose();
+    if let Some((k, j)) = (0..nt).find_map(|k| (0..p).find(|&j| !y[(k, j)].is_finite()).map(|j| (k, j))) {
+        return Err(SimError::Overflow {
+            t_s: t[k],
+            channel: format!("output {j}"),
+            value: y[(k, j)].to_string(),
+        });
+    }
     Ok((y, xs))
 }
 

@@ -49,10 +49,11 @@ use super::eigen::{simulate_outputs_into, Channels};
 use super::prefilter::PrefilteredController;
 use super::signals::{Noise, Signal};
 use super::SimError;
+use crate::analysis::closed_loop::closed_loop;
 use crate::error::{ArgName, ArgumentError};
 use crate::plant::{widen_gain, ModalPlant};
 use crate::runtime::ControllerStep;
-use faer::Mat;
+use faer::{c64, Mat};
 
 /// XOR-ed into the request's seed for the actuator noise.
 pub const ACTUATOR_SEED_SALT: u64 = 0x0005_eed0_fac7;
@@ -194,6 +195,46 @@ impl<'a> RunRequest<'a> {
         }
     }
 
+    /// Refuses a record of `n_rec` samples whose memory is over the limit
+    /// ([`crate::memory`]), before anything is allocated: per sample the
+    /// time, disturbances, sensors, forces and extra outputs, and with
+    /// `keep_states` the plant states and the largest estimate (twice that
+    /// on the exact stepper, which splits its rows into columns).
+    fn check_memory(&self, plant: &ModalPlant, n_rec: usize) -> Result<(), SimError> {
+        let n_obs = match &self.controller {
+            Controller::Observer { observer_modes, .. } => 2 * observer_modes.len(),
+            _ => 0,
+        };
+        let mut per_sample = 1
+            + plant.disturbance_names().len()
+            + plant.sensor_names().len()
+            + plant.actuator_names().len()
+            + self.outputs.len();
+        if self.keep_states {
+            per_sample += plant.n_states() + n_obs.max(plant.n_states());
+        }
+        // The exact stepper fills row-major rows, then splits them into columns.
+        let exact_loop = self.solver == Integrator::Exact
+            && matches!(
+                self.controller,
+                Controller::StateFeedback { .. } | Controller::Observer { .. }
+            );
+        if exact_loop {
+            per_sample *= 2;
+        }
+        let arg = match self.length {
+            Length::Steps(_) => "n_steps",
+            Length::DurationS(_) => "duration_s",
+        };
+        let hint = if self.keep_states {
+            "record fewer samples with decimation, or drop the states with keep_states=False"
+        } else {
+            "record fewer samples with decimation"
+        };
+        crate::memory::check(arg, n_rec as u128, "recorded samples", 8 * per_sample as u128, hint)?;
+        Ok(())
+    }
+
     /// Checks the request against `plant` and runs it. The record holds
     /// ceil(n_steps / decimation) samples; `x` and `x_hat` are empty
     /// without `keep_states`, `extra` holds the `outputs`.
@@ -227,7 +268,9 @@ impl<'a> RunRequest<'a> {
             x0: self.x0,
             x_hat0: self.x_hat0,
         };
-        let mut keep = Keep::new(self.keep_states, options.n_steps.div_ceil(options.decimation));
+        let n_rec = options.n_steps.div_ceil(options.decimation);
+        self.check_memory(plant, n_rec)?;
+        let mut keep = Keep::new(self.keep_states, n_rec);
         let widened;
         let control = match self.controller {
             Controller::Open => Control::Open,
@@ -265,6 +308,8 @@ impl<'a> RunRequest<'a> {
                 prefilter,
             } => {
                 let substeps = substeps(sample_time_s, self.dt_s)?;
+                // The solver integrates the plant alone, its force held.
+                check_step(self.solver, self.dt_s, &plant_poles(plant))?;
                 if options.limits.is_some() {
                     return Err(unsupported(
                         "u_min_n, u_max_n",
@@ -286,7 +331,7 @@ impl<'a> RunRequest<'a> {
                         Control::Discrete { controller, substeps },
                         &mut keep,
                     )?;
-                    return Ok(keep.rec);
+                    return finite(keep.rec, plant);
                 };
                 check_sections(rows)?;
                 let mut filtered = PrefilteredController::from_rows(controller, rows);
@@ -295,12 +340,13 @@ impl<'a> RunRequest<'a> {
                     substeps,
                 };
                 simulate(plant, self.outputs, &scenario, &options, control, &mut keep)?;
-                return Ok(keep.rec);
+                return finite(keep.rec, plant);
             }
         };
         if matches!(control, Control::Open) || self.solver != Integrator::Exact {
+            check_step(self.solver, self.dt_s, &loop_poles(plant, &control)?)?;
             simulate(plant, self.outputs, &scenario, &options, control, &mut keep)?;
-            return Ok(keep.rec);
+            return finite(keep.rec, plant);
         }
         for (given, arg) in [
             (options.sensor_noise.is_some(), "sensor_noise"),
@@ -316,7 +362,10 @@ impl<'a> RunRequest<'a> {
                 ));
             }
         }
-        exact_loop(plant, &scenario, &options, control, self.keep_states)
+        finite(
+            exact_loop(plant, &scenario, &options, control, self.keep_states)?,
+            plant,
+        )
     }
 }
 
@@ -377,6 +426,76 @@ fn exact_loop(
         x_hat,
         extra: Vec::new(),
     })
+}
+
+/// The poles of the open plant (1/s): -zeta w +/- i w sqrt(1 - zeta^2) per mode.
+fn plant_poles(plant: &ModalPlant) -> Vec<c64> {
+    plant
+        .omega()
+        .iter()
+        .zip(plant.damping())
+        .flat_map(|(&w, &z)| {
+            let (re, im) = (-z * w, w * (1.0 - z * z).max(0.0).sqrt());
+            match z < 1.0 {
+                true => [c64::new(re, im), c64::new(re, -im)],
+                // Overdamped: two real poles.
+                false => {
+                    let r = w * (z * z - 1.0).sqrt();
+                    [c64::new(re + r, 0.0), c64::new(re - r, 0.0)]
+                }
+            }
+        })
+        .collect()
+}
+
+/// The poles of the continuous loop a Runge-Kutta solver integrates (1/s):
+/// the plant's in open loop, the closed loop's (observer included) otherwise.
+fn loop_poles(plant: &ModalPlant, control: &Control<'_>) -> Result<Vec<c64>, SimError> {
+    let cl = match *control {
+        Control::StateFeedback { modes, k } => closed_loop(plant, modes, k, None)?,
+        Control::Observer { modes, k, l } => closed_loop(plant, modes, k, Some(l))?,
+        _ => return Ok(plant_poles(plant)),
+    };
+    Ok(cl.eigenvalues)
+}
+
+/// Refuses a Runge-Kutta step past the solver's stability limit on `poles`.
+fn check_step(solver: Integrator, dt_s: f64, poles: &[c64]) -> Result<(), SimError> {
+    match solver {
+        Integrator::RungeKutta(method) => method.check_step(dt_s, poles, "solver \"exact\" (no step limit)"),
+        Integrator::Exact => Ok(()),
+    }
+}
+
+/// The record, or [`SimError::Overflow`] at its first non-finite sample.
+fn finite(rec: Recorder, plant: &ModalPlant) -> Result<Recorder, SimError> {
+    let (ny, nu) = (plant.sensor_names().len(), plant.actuator_names().len());
+    let bad = |v: &[f64], width: usize| {
+        v.iter()
+            .position(|x| !x.is_finite())
+            .map(|i| (i / width.max(1), i % width.max(1)))
+    };
+    let y = bad(&rec.y, ny).map(|(k, j)| (k, format!("sensor {:?}", plant.sensor_names()[j]), rec.y[k * ny + j]));
+    let u = bad(&rec.u, nu).map(|(k, j)| {
+        (
+            k,
+            format!("actuator {:?}", plant.actuator_names()[j]),
+            rec.u[k * nu + j],
+        )
+    });
+    // The earlier of the two; a sensor first at a tie.
+    let found = match (y, u) {
+        (Some(y), Some(u)) => Some(if u.0 < y.0 { u } else { y }),
+        (y, u) => y.or(u),
+    };
+    match found {
+        None => Ok(rec),
+        Some((k, channel, v)) => Err(SimError::Overflow {
+            t_s: rec.t[k],
+            channel,
+            value: v.to_string(),
+        }),
+    }
 }
 
 /// Keeps the samples, states only when asked.

@@ -94,6 +94,11 @@ impl EndCondition {
     }
 }
 
+/// The most elements [`FeBeam`] takes: its K and M are dense, so memory
+/// grows as (2 (n_elements + 1))^2 and the eigen solve as its cube (2000
+/// elements: 4002 DOF, 128 MB per matrix).
+pub const MAX_ELEMENTS: usize = 2000;
+
 /// A finite-element beam model definition.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FeBeam {
@@ -214,10 +219,19 @@ impl FeBeam {
         if self.n_elements < 1 {
             return Err(ArgumentError::out_of_range("n_elements", self.n_elements, ">= 1").into());
         }
+        if self.n_elements > MAX_ELEMENTS {
+            let expected = format!(
+                "<= {MAX_ELEMENTS}: K and M are dense (2 (n_elements + 1))^2 matrices and their eigen solve is O(n^3)"
+            );
+            return Err(ArgumentError::out_of_range("n_elements", self.n_elements, expected).into());
+        }
         if let BeamTheory::Timoshenko { shear_factor } = self.theory {
             super::beam::positive("shear_factor", shear_factor)?;
         }
         let n = 2 * (self.n_elements + 1);
+        // K, M, their free-DOF copies and the eigen solve's workspace.
+        let dense = (n as u128) * (n as u128);
+        crate::memory::check("n_elements", 8 * dense, "dense matrix entries", 8, "use fewer elements")?;
         let le = self.beam.length_m / self.n_elements as f64;
         let (ke, me) = element_matrices(self, le);
         let mut k = Mat::<f64>::zeros(n, n);

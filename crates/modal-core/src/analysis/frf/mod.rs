@@ -104,6 +104,18 @@ pub enum FrfError {
         /// the most negative -zeta_r omega_r.
         max_real_part: f64,
     },
+    /// A frequency at the resonance of an undamped mode, where the
+    /// response is infinite.
+    #[error(
+        "`frequencies_hz`: {frequency_hz} Hz is the resonance of mode {mode}, which has no damping: the response \
+         is infinite there; give the mode damping or leave that frequency out"
+    )]
+    UndampedResonance {
+        /// The frequency (Hz).
+        frequency_hz: f64,
+        /// The mode number.
+        mode: u32,
+    },
     /// The eigenvalue solver failed.
     #[error("the eigendecomposition failed")]
     NoConvergence,
@@ -114,14 +126,18 @@ impl crate::error::Classify for FrfError {
         use crate::error::ErrorKind;
         match self {
             Self::NoConvergence => ErrorKind::Computation,
-            Self::Argument(_) | Self::Unstable { .. } => ErrorKind::Input,
+            Self::Argument(_) | Self::Unstable { .. } | Self::UndampedResonance { .. } => ErrorKind::Input,
         }
     }
 }
 
-/// The frequencies (Hz) must be finite.
-pub(crate) fn check_frequencies(freqs_hz: &[f64]) -> Result<(), FrfError> {
-    Ok(ArgumentError::check_finite("frequencies_hz", freqs_hz)?)
+/// The frequencies (Hz) must be finite, and the (n_freq, n_out, n_in)
+/// complex response within the memory limit.
+pub(crate) fn check_frequencies(freqs_hz: &[f64], n_out: usize, n_in: usize) -> Result<(), FrfError> {
+    ArgumentError::check_finite("frequencies_hz", freqs_hz)?;
+    let per = 16 * (n_out as u128) * (n_in as u128) + 8;
+    crate::memory::check("frequencies_hz", freqs_hz.len() as u128, "frequencies", per, "ask for fewer frequencies")?;
+    Ok(())
 }
 
 pub(crate) fn row_major(m: MatRef<'_, f64>) -> Vec<f64> {

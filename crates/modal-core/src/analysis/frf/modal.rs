@@ -51,7 +51,6 @@ pub enum PlantInput {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn plant_frf(plant: &ModalPlant, input: PlantInput, freqs_hz: &[f64]) -> Result<Frf, FrfError> {
-    check_frequencies(freqs_hz)?;
     let (omega, zeta) = (plant.omega(), plant.damping());
     if let Some(r) = zeta.iter().position(|&z| z < 0.0) {
         return Err(FrfError::Unstable {
@@ -64,6 +63,7 @@ pub fn plant_frf(plant: &ModalPlant, input: PlantInput, freqs_hz: &[f64]) -> Res
     };
     let phi_s = plant.modal_output();
     let (ns, ni, m) = (phi_s.nrows(), b.ncols(), plant.n_modes());
+    check_frequencies(freqs_hz, ns, ni)?;
     // Residue products phi_s[i, r] b[r, j], (i, j, r) contiguous in r.
     let res: Vec<f64> = (0..ns)
         .flat_map(|i| (0..ni).flat_map(move |j| (0..m).map(move |r| phi_s[(i, r)] * b[(r, j)])))
@@ -73,7 +73,14 @@ pub fn plant_frf(plant: &ModalPlant, input: PlantInput, freqs_hz: &[f64]) -> Res
     for &f in freqs_hz {
         let w = 2.0 * PI * f;
         for r in 0..m {
-            g[r] = c64::new(omega[r] * omega[r] - w * w, 2.0 * zeta[r] * omega[r] * w).inv();
+            let den = c64::new(omega[r] * omega[r] - w * w, 2.0 * zeta[r] * omega[r] * w);
+            if den == c64::new(0.0, 0.0) && w != 0.0 {
+                return Err(FrfError::UndampedResonance {
+                    frequency_hz: f,
+                    mode: plant.mode_numbers()[r],
+                });
+            }
+            g[r] = den.inv();
         }
         for i in 0..ns {
             let q = match plant.quantities()[i] {

@@ -149,7 +149,7 @@ impl StateSpaceFrf {
     /// The (n_out, n_in) frequency response at `freqs_hz` (Hz). With `Auto`,
     /// the first call picks the kernel (module docs).
     pub fn eval(&mut self, freqs_hz: &[f64]) -> Result<Frf, FrfError> {
-        check_frequencies(freqs_hz)?;
+        check_frequencies(freqs_hz, self.n_out, self.n_in)?;
         if self.method == ResolventMethod::Auto {
             self.resolve_auto(freqs_hz);
         }

@@ -311,8 +311,9 @@ impl LoopFrf {
 
     /// The closed-loop responses at `freqs_hz` (Hz).
     pub fn eval(&self, freqs_hz: &[f64]) -> Result<LoopResponse, FrfError> {
-        check_frequencies(freqs_hz)?;
         let (ns, na, nw) = (self.ns, self.na, self.nw);
+        // Every response block (sensors and forces, from w, v and the sums).
+        check_frequencies(freqs_hz, ns + na, nw + ns + na)?;
         let nf = freqs_hz.len();
         let w: Vec<f64> = freqs_hz.iter().map(|f| 2.0 * PI * f).collect();
         let (re, im) = self.sums(&w);
