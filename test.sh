@@ -55,4 +55,14 @@ cargo test --release -p modal-core --test carex
 step "pytest"
 
 python3 -m pytest -q tests
+
+# python-control answers some oracle calls through slycot when it is importable (many of its
+# users have it), with other round-off: the tests that use python-control run once more with
+# slycot installed, in a venv of their own on top of this environment.
+step "pytest of the python-control oracles, with slycot"
+rm -rf target/venv-slycot
+python3 -m venv --system-site-packages target/venv-slycot
+target/venv-slycot/bin/python -m pip install -q "slycot>=0.5"
+target/venv-slycot/bin/python -c "import slycot, control, modalspace"
+target/venv-slycot/bin/python -m pytest -q $(grep -l "^import control" tests/python/test_*.py)
 step "done"

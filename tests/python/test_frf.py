@@ -53,17 +53,23 @@ def test_closed_loop_against_python_control(thesis_plant):
     design = ms.imsc_pole_placement(p, [1], damping=ZD)
     obs = ms.luenberger(p, [1], factor=2.0)
     a, b, c = numpy_observer_loop(p, design.K, obs.L, [1])
+    # The numpy resolvent is the tight oracle: python-control's own answer
+    # depends on its backend (slycot's tb05ad when importable is accurate to
+    # 1.016e-7 here, its numpy path to ~1e-9), so it is held to 1e-6 only.
+    ref = resolvent(a, b, c, np.zeros((1, 1)), F)[:, 0, 0]
     sys = control.ss(a, b, c, np.zeros((1, 1)))
-    ref = control.frequency_response(sys, 2 * np.pi * F).complex.reshape(-1)
+    ref_pc = control.frequency_response(sys, 2 * np.pi * F).complex.reshape(-1)
+    assert rel_err(ref_pc, ref) < 1e-6
     h = ms.frf(p, F, controller=design, observer=obs)
     assert rel_err(h.response[:, 0, 0], ref) < 1e-7
+    assert rel_err(h.response[:, 0, 0], ref_pc) < 1e-6
     # The same loop as a ClosedLoop object and as (A, B, C, D).
     cl = ms.closed_loop(p, [1], design.K, obs.L)
     assert rel_err(ms.frf(cl, F).response[:, 0, 0], ref) < 1e-6
     assert rel_err(ms.frf((a, b, c, np.zeros((1, 1))), F, method="lu").response[:, 0, 0], ref) < 1e-6
     # Forces: u = -K x_hat.
-    sys_u = control.ss(a, b, np.hstack([np.zeros((1, 12)), -design.K]), np.zeros((1, 1)))
-    ref_u = control.frequency_response(sys_u, 2 * np.pi * F).complex.reshape(-1)
+    c_u = np.hstack([np.zeros((1, 12)), -design.K])
+    ref_u = resolvent(a, b, c_u, np.zeros((1, 1)), F)[:, 0, 0]
     assert rel_err(ms.frf(p, F, controller=design, observer=obs, output="actuators").response[:, 0, 0], ref_u) < 1e-7
 
 

@@ -210,7 +210,7 @@ fn coupled_pole_placement_controls_two_modes_with_one_actuator() {
     let plant11 = plant_5221(&model, 11);
     let (ctrl11, _) = plant11.split(&[1, 2]).unwrap();
     let e = coupled_pole_placement(&ctrl11, &[ImscTarget::Damping(ZETA_D)], &PlaceOptions::default()).unwrap_err();
-    assert!(matches!(e, DesignError::Place(_)), "{e:?}");
+    assert!(matches!(e, DesignError::Uncontrollable { mode: 2, .. }), "{e:?}");
 }
 
 #[test]

@@ -35,6 +35,7 @@ pub fn coupled_pole_placement(
         return Err(DesignError::NoActuators);
     }
     let per_mode = super::one_or_each(targets, m, "targets", "controlled mode")?;
+    super::error::require_reach(plant)?;
     let mut poles = Vec::with_capacity(2 * m);
     for (r, t) in per_mode.iter().enumerate() {
         let p = target_pole(plant.omega()[r], *t)?;

@@ -2,7 +2,7 @@
 
 use super::place::PlaceError;
 use crate::error::ArgumentError;
-use crate::plant::PlantError;
+use crate::plant::{ModalPlant, PlantError};
 
 /// Why a modal design could not be made, naming the offending mode or
 /// parameter.
@@ -80,4 +80,46 @@ impl crate::error::Classify for DesignError {
             | Self::InexactAllocation { .. } => ErrorKind::Input,
         }
     }
+}
+
+/// Refuses a design on `plant` (the designed modes) when some mode no
+/// actuator reaches ([`ModalPlant::actuator_reaches`]): its gain would be
+/// that of a practically uncontrollable mode (1e14 N/m on a node).
+pub(crate) fn require_reach(plant: &ModalPlant) -> Result<(), DesignError> {
+    let b_l = plant.modal_input();
+    for r in 0..plant.n_modes() {
+        if !(0..b_l.ncols()).any(|j| plant.actuator_reaches(r, j)) {
+            let reach = (0..b_l.ncols()).fold(0.0f64, |a, j| a.max(b_l[(r, j)].abs()));
+            let mode = plant.mode_numbers()[r];
+            return Err(DesignError::Uncontrollable {
+                mode,
+                detail: format!(
+                    "no actuator can act on mode {mode} (its mode shape is {reach:.1e} at every actuator: an \
+                     actuator sits on a node of the mode); leave the mode out or move an actuator"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Refuses an observer on `plant` when some mode no sensor sees
+/// ([`ModalPlant::sensor_sees`]): its gain would be that of a practically
+/// unobservable mode.
+pub(crate) fn require_seen(plant: &ModalPlant) -> Result<(), DesignError> {
+    let phi_s = plant.modal_output();
+    for r in 0..plant.n_modes() {
+        if !(0..phi_s.nrows()).any(|i| plant.sensor_sees(i, r)) {
+            let seen = (0..phi_s.nrows()).fold(0.0f64, |a, i| a.max(phi_s[(i, r)].abs()));
+            let mode = plant.mode_numbers()[r];
+            return Err(DesignError::Unobservable {
+                mode,
+                detail: format!(
+                    "no sensor can see mode {mode} (its mode shape is {seen:.1e} at every sensor: a sensor sits \
+                     on a node of the mode); leave the mode out of the observer or move a sensor"
+                ),
+            });
+        }
+    }
+    Ok(())
 }

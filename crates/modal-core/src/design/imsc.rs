@@ -192,18 +192,7 @@ impl ImscDesign {
             return Err(DesignError::NoActuators);
         }
         // A mode no actuator reaches cannot be controlled at all.
-        for (r, g) in gains.iter().enumerate() {
-            if !(0..b_l.ncols()).any(|j| plant.actuator_reaches(r, j)) {
-                let reach = (0..b_l.ncols()).fold(0.0f64, |a, j| a.max(b_l[(r, j)].abs()));
-                return Err(DesignError::Uncontrollable {
-                    mode: g.mode,
-                    detail: format!(
-                        "no actuator can act on mode {} (its mode shape is {reach:.1e} at every actuator: an actuator sits on a node of the mode)",
-                        g.mode
-                    ),
-                });
-            }
-        }
+        super::error::require_reach(plant)?;
         let modal_gain = Mat::from_fn(m, 2 * m, |i, j| {
             if j == i {
                 gains[i].g

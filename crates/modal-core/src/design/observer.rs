@@ -53,6 +53,7 @@ pub fn luenberger_at(plant: &ModalPlant, poles: &[c64], options: &PlaceOptions) 
     if plant.sensor_names().is_empty() {
         return Err(DesignError::NoSensors);
     }
+    super::error::require_seen(plant)?;
     let res = place_observer_with(plant.a().as_ref(), plant.c().as_ref(), poles, options)?;
     Ok(ObserverDesign {
         modes: plant.mode_numbers().to_vec(),

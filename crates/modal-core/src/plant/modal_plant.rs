@@ -111,6 +111,8 @@ pub struct ModalPlant {
     amplitude: Vec<f64>,
     /// Sum of |weight| of each actuator's entries.
     actuator_weight: Vec<f64>,
+    /// |gain| times the sum of |weight| of each sensor's entries.
+    sensor_weight: Vec<f64>,
 }
 
 /// Weighted sum of shape rows over a pattern's entries, restricted to the
@@ -234,6 +236,11 @@ impl ModalPlant {
                 .iter()
                 .map(|p| p.entries.iter().map(|e| e.weight.abs()).sum())
                 .collect(),
+            sensor_weight: spec
+                .sensors
+                .iter()
+                .map(|s| s.gain.abs() * s.entries.iter().map(|e| e.weight.abs()).sum::<f64>())
+                .collect(),
         })
     }
 
@@ -243,6 +250,14 @@ impl ModalPlant {
     /// actuator sits on a node of the mode.
     pub fn actuator_reaches(&self, r: usize, j: usize) -> bool {
         self.phi_a[(r, j)].abs() > 1e-9 * self.amplitude[r] * self.actuator_weight[j]
+    }
+
+    /// Whether sensor `i` sees the mode at state position `r`: its modal
+    /// reading |phi_s[i, r]| is more than 1e-9 of what the same pattern
+    /// would read at the mode's largest amplitude. False when the sensor
+    /// sits on a node of the mode.
+    pub fn sensor_sees(&self, i: usize, r: usize) -> bool {
+        self.phi_s[(i, r)].abs() > 1e-9 * self.amplitude[r] * self.sensor_weight[i]
     }
 
     /// Number of modes m (the state has 2m entries).
@@ -409,6 +424,7 @@ impl ModalPlant {
             phi_s: Mat::from_fn(self.phi_s.nrows(), idx.len(), |i, j| self.phi_s[(i, idx[j])]),
             amplitude: idx.iter().map(|&j| self.amplitude[j]).collect(),
             actuator_weight: self.actuator_weight.clone(),
+            sensor_weight: self.sensor_weight.clone(),
         })
     }
 

@@ -155,7 +155,13 @@ pub fn lsim(
         None => vec![0.0; n],
     };
     // The state and output records (the product C x makes a second of y).
-    crate::memory::check("T", nt as u128, "samples", 8 * (n + 2 * p) as u128, "simulate fewer samples")?;
+    crate::memory::check(
+        "T",
+        nt as u128,
+        "samples",
+        8 * (n + 2 * p) as u128,
+        "simulate fewer samples",
+    )?;
     let mut xs = Mat::zeros(nt, n);
     let row = |k: usize, into: &mut [f64]| into.iter_mut().enumerate().for_each(|(j, v)| *v = u[(k, j)]);
     let (mut uk, mut uk1) = (vec![0.0; m], vec![0.0; m]);

@@ -73,9 +73,19 @@ pub fn simply_supported_beam(beam: &Beam, opts: &AnalyticBeamOptions) -> Result<
     }
     // The shape table, and the model's copy of it.
     let values = (opts.n_nodes as u128) * (1 + opts.rotations as u128);
-    let arg = if opts.n_modes as u128 >= values { "n_modes" } else { "n_nodes" };
+    let arg = if opts.n_modes as u128 >= values {
+        "n_modes"
+    } else {
+        "n_nodes"
+    };
     let table = values.saturating_mul(opts.n_modes as u128);
-    crate::memory::check(arg, table, "mode-shape values (twice: built and kept)", 16, "ask for fewer modes or nodes")?;
+    crate::memory::check(
+        arg,
+        table,
+        "mode-shape values (twice: built and kept)",
+        16,
+        "ask for fewer modes or nodes",
+    )?;
     let l = beam.length_m;
     let amp = (2.0 / (beam.mass_per_length() * l)).sqrt();
     let dofs = if opts.rotations {

@@ -136,7 +136,13 @@ impl crate::error::Classify for FrfError {
 pub(crate) fn check_frequencies(freqs_hz: &[f64], n_out: usize, n_in: usize) -> Result<(), FrfError> {
     ArgumentError::check_finite("frequencies_hz", freqs_hz)?;
     let per = 16 * (n_out as u128) * (n_in as u128) + 8;
-    crate::memory::check("frequencies_hz", freqs_hz.len() as u128, "frequencies", per, "ask for fewer frequencies")?;
+    crate::memory::check(
+        "frequencies_hz",
+        freqs_hz.len() as u128,
+        "frequencies",
+        per,
+        "ask for fewer frequencies",
+    )?;
     Ok(())
 }
 

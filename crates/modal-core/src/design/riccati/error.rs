@@ -42,6 +42,23 @@ pub enum RiccatiError {
         /// of the closed-loop eigenvalues.
         margin: f64,
     },
+    /// The best solution found misses the accepted residual
+    /// ([`RiccatiSettings::max_residual`](super::RiccatiSettings::max_residual)).
+    #[error(
+        "no solution within the accepted relative residual {max_residual:.1e}: the best found ({method:?}) has \
+         {residual:.1e} (condition estimate rcond {rcond:.1e}); the equation is badly scaled or ill-conditioned: \
+         rescale the states, or accept a larger residual with RiccatiSettings::max_residual"
+    )]
+    Inaccurate {
+        /// The best relative residual found.
+        residual: f64,
+        /// The accepted one.
+        max_residual: f64,
+        /// The condition estimate of that solution.
+        rcond: f64,
+        /// The method that found it.
+        method: super::CareMethod,
+    },
     /// Bad input shared with the dense kernels (wrong shape, NaN or
     /// infinite entries, `Q` or `R` not symmetric; the argument is named),
     /// or a dense kernel failed (QR/QZ non-convergence, rejected swap).

@@ -103,6 +103,7 @@ mod tests;
 pub use error::RiccatiError;
 pub use settings::{CareMethod, RiccatiSettings, RiccatiSolution};
 
+use crate::error::ArgumentError;
 use data::{care_boundary_norm, validate, Data};
 use eigen::care_eigen_initial;
 use faer::MatRef;
@@ -186,29 +187,67 @@ pub fn care_with(
     settings: &RiccatiSettings,
 ) -> Result<RiccatiSolution, RiccatiError> {
     let d = validate(a, b, q, r, s)?;
-    match settings.method {
+    if !(settings.max_residual.is_finite() && settings.max_residual > 0.0) {
+        return Err(ArgumentError::out_of_range("max_residual", settings.max_residual, "finite and > 0").into());
+    }
+    let sol = match settings.method {
         CareMethod::Schur => care_schur(&d, settings),
         CareMethod::EigenNewton => care_eigen_newton(&d, settings),
         CareMethod::Doubling => care_doubling(&d, settings, f64::INFINITY),
-        CareMethod::Auto => {
-            let accept =
-                |r: Result<RiccatiSolution, RiccatiError>| r.ok().filter(|s| s.residual <= AUTO_FALLBACK_RESIDUAL);
-            let spread = if d.n < DOUBLING_MAX_N {
-                f64::INFINITY
-            } else {
-                doubling::DOUBLING_MAX_SPREAD
-            };
-            let first = accept(care_doubling(&d, settings, spread));
-            match first {
-                Some(sol) => Ok(sol),
-                None if d.n >= EIGEN_NEWTON_MIN_N => match accept(care_eigen_newton(&d, settings)) {
-                    Some(sol) => Ok(sol),
-                    None => care_schur(&d, settings),
-                },
-                None => care_schur(&d, settings),
+        CareMethod::Auto => care_auto(&d, settings),
+    }?;
+    accurate(sol, settings)
+}
+
+/// The [`CareMethod::Auto`] chain: each path until one reaches
+/// [`AUTO_FALLBACK_RESIDUAL`]; when none does, the result of least residual
+/// (the last path's error when every path failed).
+fn care_auto(d: &Data<'_>, settings: &RiccatiSettings) -> Result<RiccatiSolution, RiccatiError> {
+    let spread = if d.n < DOUBLING_MAX_N {
+        f64::INFINITY
+    } else {
+        doubling::DOUBLING_MAX_SPREAD
+    };
+    let mut best: Option<RiccatiSolution> = None;
+    // An accurate result ends the chain; an inaccurate one is kept if best so far.
+    let mut accept = |r: Result<RiccatiSolution, RiccatiError>| match r {
+        Ok(sol) if sol.residual <= AUTO_FALLBACK_RESIDUAL => Some(sol),
+        Ok(sol) => {
+            if best.as_ref().is_none_or(|b| sol.residual < b.residual) {
+                best = Some(sol);
             }
+            None
+        }
+        Err(_) => None,
+    };
+    if let Some(sol) = accept(care_doubling(d, settings, spread)) {
+        return Ok(sol);
+    }
+    if d.n >= EIGEN_NEWTON_MIN_N {
+        if let Some(sol) = accept(care_eigen_newton(d, settings)) {
+            return Ok(sol);
         }
     }
+    // Schur's eigenvalue tests give the typed error when no stabilising
+    // solution exists; an inaccurate result of an earlier path still counts.
+    match care_schur(d, settings) {
+        Ok(sol) if best.as_ref().is_none_or(|b| sol.residual <= b.residual) => Ok(sol),
+        Ok(_) => best.ok_or(RiccatiError::NotStabilizing { margin: f64::NAN }),
+        Err(e) => best.ok_or(e),
+    }
+}
+
+/// `sol`, unless its residual is above the accepted one.
+fn accurate(sol: RiccatiSolution, settings: &RiccatiSettings) -> Result<RiccatiSolution, RiccatiError> {
+    if sol.residual <= settings.max_residual {
+        return Ok(sol);
+    }
+    Err(RiccatiError::Inaccurate {
+        residual: sol.residual,
+        max_residual: settings.max_residual,
+        rcond: sol.rcond,
+        method: sol.method,
+    })
 }
 
 /// Solves the discrete-time algebraic Riccati equation
@@ -247,5 +286,5 @@ pub fn dare_with(
     let d = validate(a, b, q, r, s)?;
     let (x0, hnorm) = dare_schur_initial(&d, settings.balance)?;
     let refined = refine(&d, x0, settings.refine_steps, false, true)?;
-    finish(&d, refined, CareMethod::Schur, hnorm, true)
+    accurate(finish(&d, refined, CareMethod::Schur, hnorm, true)?, settings)
 }

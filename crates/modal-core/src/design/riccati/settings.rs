@@ -32,6 +32,12 @@ pub struct RiccatiSettings {
     pub refine_steps: usize,
     /// Maximum number of Newton steps of [`CareMethod::EigenNewton`].
     pub newton_max_iter: usize,
+    /// The largest relative residual ([`RiccatiSolution::residual`]) a
+    /// result may have (default 1e-8); a worse one is refused as
+    /// [`RiccatiError::Inaccurate`](super::RiccatiError::Inaccurate). Every
+    /// path aims at 1e-12; badly scaled equations can miss it (SciPy then
+    /// returns its result silently).
+    pub max_residual: f64,
 }
 
 impl Default for RiccatiSettings {
@@ -41,6 +47,7 @@ impl Default for RiccatiSettings {
             balance: true,
             refine_steps: 2,
             newton_max_iter: 12,
+            max_residual: 1e-8,
         }
     }
 }
