@@ -16,13 +16,14 @@ CLI = ROOT / "crates" / "modal-cli" / "src"
 
 # modal-core's layers, lowest first: a module may use only modules of a lower layer
 # (and its own). `runtime` (the no_std kernel) and `error` (the error vocabulary) use nothing.
-LAYERS = [["runtime", "error"], ["linalg"], ["model"], ["structures"], ["io"], ["plant"], ["analysis"], ["sim"], ["design"], ["export"]]
+LAYERS = [["runtime", "error"], ["memory", "linalg"], ["model"], ["structures"], ["io"], ["plant"], ["analysis"], ["sim"], ["design"], ["export"]]
 RANK = {m: i for i, layer in enumerate(LAYERS) for m in layer}
 
 
 def strip_comments(text):
     text = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
-    text = re.sub(r'"(?:\\.|[^"\\])*"', '""', text)  # string literals may hold `crate::` text
+    # String literals may hold `crate::` text; a `\` may end a line inside one.
+    text = re.sub(r'"(?:\\.|[^"\\])*"', '""', text, flags=re.S)
     return "\n".join(line.split("//", 1)[0] for line in text.splitlines())
 
 

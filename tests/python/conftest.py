@@ -48,3 +48,26 @@ def thesis_design(thesis_plant):
 def thesis_observer(thesis_plant):
     """Luenberger observer on mode 1 at 2x the plant poles (stable by the spillover analysis)."""
     return ms.luenberger(thesis_plant, [1], factor=2.0)
+
+
+#: What test_probe found, for the terminal summary.
+_PROBE = {}
+
+
+@pytest.fixture
+def probe_report():
+    """A dict the boundary probe fills with its counts (printed at the end of the run)."""
+    return _PROBE
+
+
+def pytest_terminal_summary(terminalreporter):
+    counts = _PROBE.get("counts")
+    if not counts:
+        return
+    terminalreporter.section("boundary probe (tests/python/test_probe.py)")
+    cols = ["tried", "clean", "panic", "kill", "hang", "wrong"]
+    terminalreporter.write_line(f"{'category':<16}" + "".join(f"{c:>7}" for c in cols))
+    for category, row in counts.items():
+        terminalreporter.write_line(f"{category:<16}" + "".join(f"{row[c]:>7}" for c in cols))
+    for c, n, o, m in _PROBE.get("failures", []):
+        terminalreporter.write_line(f"  [{c}] {n}: {o}: {m[:300]}")

@@ -93,12 +93,12 @@ pub enum ArgumentError {
         /// The names it knows, in words.
         expected: String,
     },
-    /// A size whose memory is over the limit ([`crate::memory`]): refused
+    /// A size whose memory is over the limit (`modal_core::memory`): refused
     /// before anything is allocated.
     #[error(
         "`{arg}` asks for {what} = {}, over the memory limit of {} ({hint})",
-        crate::memory::human_bytes(*bytes),
-        crate::memory::human_bytes(*limit as u128)
+        human_bytes(*bytes),
+        human_bytes(*limit as u128)
     )]
     TooLarge {
         /// The argument whose value sets the size.
@@ -279,4 +279,22 @@ mod tests {
             .to_string()
             .ends_with("expected \"a\""));
     }
+}
+
+/// `bytes` in words, decimal units: `"56.0 GB"`, `"512 B"`.
+fn human_bytes(bytes: u128) -> String {
+    const UNITS: [&str; 6] = ["kB", "MB", "GB", "TB", "PB", "EB"];
+    if bytes < 1000 {
+        return format!("{bytes} B");
+    }
+    let mut v = bytes as f64 / 1000.0;
+    let mut unit = 0;
+    while v >= 1000.0 && unit + 1 < UNITS.len() {
+        v /= 1000.0;
+        unit += 1;
+    }
+    if v >= 1000.0 {
+        return format!("{:.1e} B", bytes as f64);
+    }
+    format!("{v:.1} {}", UNITS[unit])
 }

@@ -103,13 +103,14 @@
 //! |---|---|---|
 //! | `runtime` | (nothing: no_std, no allocation) | the controller step the rig runs |
 //! | `error` | (nothing) | [`error::ErrorKind`], [`error::Classify`], [`error::ArgumentError`] |
+//! | `memory` | `error` | the memory limit every size is checked against before allocating |
 //! | `linalg` | `error` | Schur/QZ, Lyapunov, balancing, `pinv`, eigenbases, random numbers |
 //! | `model` | `error` | [`model::ModalModel`]: frequencies, damping, shapes at user node ids |
-//! | `structures` | `error`, `linalg`, `model` | analytic and FE beams |
+//! | `structures` | `error`, `memory`, `linalg`, `model` | analytic and FE beams |
 //! | `io` | `error`, `model` | UFF, Nastran, CalculiX, NPZ, JSON, CSV readers |
 //! | `plant` | `error`, `model` | the modal state space, actuators, sensors |
-//! | `analysis` | `error`, `linalg`, `plant` | closed loops, FRFs, metrics, filters, robustness |
-//! | `sim` | `runtime`, `error`, `linalg`, `model`, `plant`, `analysis` | integrators, signals, the closed-loop simulation |
+//! | `analysis` | `error`, `memory`, `linalg`, `plant` | closed loops, FRFs, metrics, filters, robustness |
+//! | `sim` | `runtime`, `error`, `memory`, `linalg`, `model`, `plant`, `analysis` | integrators, signals, the closed-loop simulation |
 //! | `design` | `runtime`, `error`, `linalg`, `model`, `plant`, `analysis`, `sim` | Riccati, pole placement, IMSC, LQR, observers, the discrete design, allocation, force-limited design |
 //! | `export` | `design` | generated Rust and C controllers |
 #![cfg_attr(not(feature = "std"), no_std)]

@@ -82,21 +82,3 @@ pub fn check(arg: &'static str, count: u128, what: &str, bytes_each: u128, hint:
         },
     })
 }
-
-/// `bytes` in words, decimal units: `"56.0 GB"`, `"512 B"`.
-pub fn human_bytes(bytes: u128) -> String {
-    const UNITS: [&str; 6] = ["kB", "MB", "GB", "TB", "PB", "EB"];
-    if bytes < 1000 {
-        return format!("{bytes} B");
-    }
-    let mut v = bytes as f64 / 1000.0;
-    let mut unit = 0;
-    while v >= 1000.0 && unit + 1 < UNITS.len() {
-        v /= 1000.0;
-        unit += 1;
-    }
-    if v >= 1000.0 {
-        return format!("{:.1e} B", bytes as f64);
-    }
-    format!("{v:.1} {}", UNITS[unit])
-}

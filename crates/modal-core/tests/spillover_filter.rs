@@ -120,7 +120,7 @@ fn sos_design_matches_scipy_butter() {
     }
     assert_eq!(
         butter_lowpass_sos(0, 10.0, 100.0).unwrap_err().to_string(),
-        "`order` = 0 is out of range: expected >= 1"
+        "`order` = 0 is out of range: expected 1 ..= 64 (a section per pole pair, each a multiply-add chain per sample)"
     );
     assert_eq!(
         butter_lowpass_sos(2, 60.0, 100.0).unwrap_err().to_string(),
