@@ -78,11 +78,12 @@ pub fn simply_supported_beam(beam: &Beam, opts: &AnalyticBeamOptions) -> Result<
     } else {
         "n_nodes"
     };
+    // Built here, then kept by the model: two copies of 8 B each.
     let table = values.saturating_mul(opts.n_modes as u128);
     crate::memory::check(
         arg,
         table,
-        "mode-shape values (twice: built and kept)",
+        "mode-shape values, built and kept,",
         16,
         "ask for fewer modes or nodes",
     )?;
