@@ -96,23 +96,27 @@ pub enum ArgumentError {
     /// A size whose memory is over the limit (`modal_core::memory`): refused
     /// before anything is allocated.
     #[error(
-        "`{arg}` asks for {what} = {}, over the memory limit of {} ({hint})",
+        "`{arg}` asks for {what} = {}, over the memory limit of {} ({hint}, or raise the limit with {})",
         human_bytes(*bytes),
-        human_bytes(*limit as u128)
+        human_bytes(*limit),
+        MEMORY_LIMIT_ENV
     )]
     TooLarge {
         /// The argument whose value sets the size.
         arg: ArgName,
-        /// The size in words: `"30000001 records of 88 B"`.
+        /// The size in words: `"30000001 recorded samples of 88 B"`.
         what: String,
-        /// The memory it implies (bytes).
-        bytes: u128,
+        /// The memory it implies (bytes; u64::MAX for more).
+        bytes: u64,
         /// The limit (bytes).
         limit: u64,
         /// What to change: `"record fewer samples with decimation"`.
-        hint: String,
+        hint: &'static str,
     },
 }
+
+/// The environment variable that sets the memory limit (`modal_core::memory`).
+pub const MEMORY_LIMIT_ENV: &str = "MODALSPACE_MEMORY_LIMIT_BYTES";
 
 impl ArgumentError {
     /// A matrix `arg` of shape `found` (rows, cols) where `expected` was required.
@@ -260,6 +264,24 @@ macro_rules! name_enum {
 }
 pub(crate) use name_enum;
 
+/// `bytes` in words, decimal units: `"56.0 GB"`, `"512 B"`.
+fn human_bytes(bytes: u64) -> String {
+    const UNITS: [&str; 6] = ["kB", "MB", "GB", "TB", "PB", "EB"];
+    if bytes < 1000 {
+        return format!("{bytes} B");
+    }
+    let mut v = bytes as f64 / 1000.0;
+    let mut unit = 0;
+    while v >= 1000.0 && unit + 1 < UNITS.len() {
+        v /= 1000.0;
+        unit += 1;
+    }
+    if v >= 1000.0 {
+        return format!("{:.1e} B", bytes as f64);
+    }
+    format!("{v:.1} {}", UNITS[unit])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -279,22 +301,4 @@ mod tests {
             .to_string()
             .ends_with("expected \"a\""));
     }
-}
-
-/// `bytes` in words, decimal units: `"56.0 GB"`, `"512 B"`.
-fn human_bytes(bytes: u128) -> String {
-    const UNITS: [&str; 6] = ["kB", "MB", "GB", "TB", "PB", "EB"];
-    if bytes < 1000 {
-        return format!("{bytes} B");
-    }
-    let mut v = bytes as f64 / 1000.0;
-    let mut unit = 0;
-    while v >= 1000.0 && unit + 1 < UNITS.len() {
-        v /= 1000.0;
-        unit += 1;
-    }
-    if v >= 1000.0 {
-        return format!("{:.1e} B", bytes as f64);
-    }
-    format!("{v:.1} {}", UNITS[unit])
 }

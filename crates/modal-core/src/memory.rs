@@ -19,7 +19,7 @@
 //! let e = memory::check("n_steps", 1_000_000_000, "records", 7 * 8, "record fewer with decimation").unwrap_err();
 //! assert_eq!(e.arg(), "n_steps");
 //! assert!(e.to_string().contains("56.0 GB"), "{e}");
-//! assert!(memory::check("n_steps", 1000, "records", 56, "").is_ok());
+//! assert!(memory::check("n_steps", 1000, "records", 56, "record fewer").is_ok());
 //! ```
 
 use crate::error::ArgumentError;
@@ -30,7 +30,7 @@ pub const DEFAULT_LIMIT_BYTES: u64 = 4 << 30;
 
 /// The environment variable read once, at the first check, when
 /// [`set_limit_bytes`] has not been called.
-pub const LIMIT_ENV: &str = "MODALSPACE_MEMORY_LIMIT_BYTES";
+pub use crate::error::MEMORY_LIMIT_ENV as LIMIT_ENV;
 
 /// 0: not set yet (read the environment at the first check).
 static LIMIT: AtomicU64 = AtomicU64::new(0);
@@ -63,8 +63,14 @@ pub fn set_limit_bytes(bytes: u64) -> Result<(), ArgumentError> {
 
 /// `Ok(count * bytes_each)` when that fits the limit, else the error about
 /// `arg` stating `count` `what` of `bytes_each` B, the total and the limit,
-/// with `hint` (what the caller can change).
-pub fn check(arg: &'static str, count: u128, what: &str, bytes_each: u128, hint: &str) -> Result<u128, ArgumentError> {
+/// with `hint` (what the caller can change, never empty).
+pub fn check(
+    arg: &'static str,
+    count: u128,
+    what: &str,
+    bytes_each: u128,
+    hint: &'static str,
+) -> Result<u128, ArgumentError> {
     let bytes = count.saturating_mul(bytes_each);
     let limit = limit_bytes();
     if bytes <= limit as u128 {
@@ -73,12 +79,8 @@ pub fn check(arg: &'static str, count: u128, what: &str, bytes_each: u128, hint:
     Err(ArgumentError::TooLarge {
         arg: arg.into(),
         what: format!("{count} {what} of {bytes_each} B"),
-        bytes,
+        bytes: u64::try_from(bytes).unwrap_or(u64::MAX),
         limit,
-        hint: if hint.is_empty() {
-            format!("raise it with {LIMIT_ENV}")
-        } else {
-            format!("{hint}, or raise it with {LIMIT_ENV}")
-        },
+        hint,
     })
 }

@@ -23,7 +23,7 @@ use modal_core::model::Dof;
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
 use modal_core::sim::{
     lsim, simulate, Control, Controller, Integrator, Length, LsimMethod, Lti, Method, Recorder, RunRequest, Scenario,
-    Signal, SimError, SimOptions,
+    Signal, SimError, SimOptions, StepLimit,
 };
 use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam, FeBeam};
 
@@ -171,16 +171,16 @@ fn explicit_step_past_the_stability_limit_is_refused_with_the_pole() {
     // RK4 at 10 ms (the reproducer), Euler at 0.1 ms.
     for (dt, solver) in [(1e-2, "rk4"), (1e-4, "ode1")] {
         let e = request(dt, solver).unwrap_err();
-        let SimError::StepTooLarge {
+        let SimError::StepTooLarge(limit) = &e else {
+            panic!("{e}");
+        };
+        let StepLimit {
             pole_re,
             pole_im,
             max_dt_s,
             amplification,
             ..
-        } = e
-        else {
-            panic!("{e}");
-        };
+        } = **limit;
         assert_eq!(e.kind(), ErrorKind::Input);
         // Mode 6, the fastest, decides; the message says which step and solver work.
         assert!((pole_re - pole6.re).abs() <= 1e-9 * w6 && (pole_im - pole6.im).abs() <= 1e-9 * w6);
@@ -239,7 +239,7 @@ fn lsim_refuses_a_non_finite_start_and_an_unstable_step() {
     let euler = LsimMethod::RungeKutta(Method::Euler);
     let e = lsim(sys, u.as_ref(), &times(2.5), Some(&[1.0]), euler).unwrap_err();
     match e {
-        SimError::StepTooLarge { max_dt_s, .. } => assert!((max_dt_s - 2.0).abs() < 1e-9, "{max_dt_s}"),
+        SimError::StepTooLarge(limit) => assert!((limit.max_dt_s - 2.0).abs() < 1e-9, "{}", limit.max_dt_s),
         other => panic!("{other}"),
     }
     let (y, _) = lsim(sys, u.as_ref(), &times(1.5), Some(&[1.0]), euler).unwrap();

@@ -120,7 +120,7 @@ impl Method {
         let Some((pole, max_dt_s)) = offending.map(|p| (p, edge(p))).min_by(|a, b| a.1.total_cmp(&b.1)) else {
             return Ok(());
         };
-        Err(SimError::StepTooLarge {
+        Err(SimError::StepTooLarge(Box::new(super::StepLimit {
             solver: self.to_string(),
             dt_s,
             pole_re: pole.re,
@@ -128,7 +128,7 @@ impl Method {
             amplification: self.amplification(pole * dt_s).norm(),
             max_dt_s,
             alternative: alternative.into(),
-        })
+        })))
     }
 }
 

@@ -47,28 +47,8 @@ pub enum SimError {
     #[error("the loop: {0}; use a Runge-Kutta integrator")]
     Eigenbasis(#[from] crate::linalg::EigenbasisError),
     /// An explicit solver past its stability limit on a decaying pole.
-    #[error(
-        "`dt_s` = {dt_s} s is past the stability limit of {solver} for the pole {pole_re:.4} +/- {pole_im:.4}i 1/s \
-         ({hz:.4} Hz): each step multiplies it by {amplification:.4} where the true response decays, so the \
-         result would grow and overflow; {solver} needs dt_s < {max_dt_s:.4e} s for every pole, or use {alternative}",
-        hz = (pole_re * pole_re + pole_im * pole_im).sqrt() / (2.0 * std::f64::consts::PI)
-    )]
-    StepTooLarge {
-        /// The solver's name.
-        solver: String,
-        /// The step asked for (s).
-        dt_s: f64,
-        /// Real part of the pole (1/s).
-        pole_re: f64,
-        /// |imaginary part| of the pole (1/s).
-        pole_im: f64,
-        /// |R(pole dt_s)| > 1.
-        amplification: f64,
-        /// A step below which every decaying pole is damped (s).
-        max_dt_s: f64,
-        /// What would work instead, in words.
-        alternative: String,
-    },
+    #[error(transparent)]
+    StepTooLarge(Box<StepLimit>),
     /// The record holds NaN or infinity although every argument was
     /// finite: the loop grew until it overflowed.
     #[error(
@@ -87,11 +67,37 @@ pub enum SimError {
     Linalg(#[from] crate::linalg::LinalgError),
 }
 
+/// Why a Runge-Kutta step is refused: the pole it would amplify, and the
+/// step that works ([`Method::check_step`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "`dt_s` = {dt_s} s is past the stability limit of {solver} for the pole {pole_re:.4} +/- {pole_im:.4}i 1/s \
+     ({hz:.4} Hz): each step multiplies it by {amplification:.4} where the true response decays, so the \
+     result would grow and overflow; {solver} needs dt_s < {max_dt_s:.4e} s for every pole, or use {alternative}",
+    hz = (pole_re * pole_re + pole_im * pole_im).sqrt() / (2.0 * std::f64::consts::PI)
+)]
+pub struct StepLimit {
+    /// The solver's name.
+    pub solver: String,
+    /// The step asked for (s).
+    pub dt_s: f64,
+    /// Real part of the pole (1/s).
+    pub pole_re: f64,
+    /// |imaginary part| of the pole (1/s).
+    pub pole_im: f64,
+    /// |R(pole dt_s)| > 1.
+    pub amplification: f64,
+    /// A step below which every decaying pole is damped (s).
+    pub max_dt_s: f64,
+    /// What would work instead, in words.
+    pub alternative: String,
+}
+
 impl crate::error::Classify for SimError {
     fn kind(&self) -> crate::error::ErrorKind {
         use crate::error::ErrorKind;
         match self {
-            Self::Argument(_) | Self::Unsupported { .. } | Self::StepTooLarge { .. } => ErrorKind::Input,
+            Self::Argument(_) | Self::Unsupported { .. } | Self::StepTooLarge(_) => ErrorKind::Input,
             Self::Overflow { .. } => ErrorKind::Computation,
             Self::Plant(e) => e.kind(),
             Self::ClosedLoop(e) => e.kind(),
