@@ -55,8 +55,8 @@ class ModalModel:
         damping: float = 0.01,
     ) -> "ModalModel": ...
     @staticmethod
-    def from_file(path: Union[str, "os.PathLike[str]"]) -> "ModalModel":
-        """A model from UFF, Nastran f06/pch, CalculiX frd, NPZ, JSON or CSV (detected from content)."""
+    def from_file(path: Union[str, "os.PathLike[str]"], strict: bool = False) -> "ModalModel":
+        """A model from UFF, Nastran f06/pch, CalculiX frd, NPZ, JSON or CSV (detected from content); strict as read_model."""
     @property
     def frequencies_hz(self) -> npt.NDArray[np.float64]:
         """(m,) natural frequencies in Hz."""
@@ -265,8 +265,12 @@ def lsim(
     A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, U: ArrayLike, T: ArrayLike, *, X0: Optional[ArrayLike] = None, method: str = "rk4"
 ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """(y (n_t, p), x (n_t, n)); U linear between samples except for "zoh"."""
-def read_model(path: Union[str, "os.PathLike[str]"]) -> Tuple[ModalModel, dict[str, Any]]:
-    """(model, report): format, mass normalisation, coordinate systems, notes."""
+def read_model(path: Union[str, "os.PathLike[str]"], strict: bool = False) -> Tuple[ModalModel, dict[str, Any]]:
+    """(model, report): format, mass normalisation, coordinate systems, notes, incomplete.
+
+    A file with fewer records than its own structure implies (truncated) is read
+    with a UserWarning per shortfall (also in report["incomplete"]); strict=True
+    raises InputError instead."""
 def cli_main(argv: Sequence[str]) -> int: ...
 
 # --- simulation, FRF and the runtime controller (issue 6) -------------------

@@ -71,6 +71,10 @@ pub struct Case {
     /// [`Case::line_of_key`].
     #[serde(skip)]
     lines: HashMap<String, usize>,
+    /// `--strict`: a model file the reader finds incomplete (fewer records
+    /// than its own structure implies) is an error, not a warning.
+    #[serde(skip)]
+    pub strict: bool,
 }
 
 /// Time simulation: every run drives the open loop and each controller.
@@ -771,43 +775,70 @@ named_fields! {
     de_family("family") -> FamilyName as FamilyName;
 }
 
-/// 1-based line of byte offset `pos` in `text`.
-fn line_of(text: &str, pos: usize) -> usize {
-    text[..pos.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
-}
-
 /// Where the keys of a parsed document are: the line of every key and
 /// array element, and the byte span of every value with its key.
-#[derive(Default)]
 struct KeyIndex {
     /// "model.n_modes", "actuators[1]" .. -> line.
     lines: HashMap<String, usize>,
     /// (span of the value, its key).
     values: Vec<(Range<usize>, String)>,
+    /// Byte offsets of the text's line ends, for [`KeyIndex::line_of`].
+    newlines: Vec<usize>,
 }
 
 impl KeyIndex {
+    /// An empty index of `text`.
+    fn new(text: &str) -> Self {
+        Self {
+            lines: HashMap::new(),
+            values: Vec::new(),
+            newlines: text
+                .bytes()
+                .enumerate()
+                .filter(|&(_, b)| b == b'\n')
+                .map(|(i, _)| i)
+                .collect(),
+        }
+    }
+
+    /// 1-based line of byte offset `pos` (a binary search: a case of
+    /// 100 000 values is indexed in linear time).
+    fn line_of(&self, pos: usize) -> usize {
+        self.newlines.partition_point(|&n| n < pos) + 1
+    }
+
     /// Records `here` (its line at `key_start`) and everything under its
     /// `value`: `path.key` at the key's own line (for a `[table]` or
     /// `[[array]]` header, the header naming it), `path[i]` at the
     /// element's line (an `[[array]]` element's header). Inline tables,
     /// dotted keys and arrays nest to any depth.
-    fn add(&mut self, text: &str, here: String, key_start: usize, value: &toml::Spanned<toml::de::DeValue<'_>>) {
-        self.lines.insert(here.clone(), line_of(text, key_start));
+    fn add(&mut self, here: String, key_start: usize, value: &toml::Spanned<toml::de::DeValue<'_>>) {
+        let line = self.line_of(key_start);
+        self.lines.insert(here.clone(), line);
         self.values.push((value.span(), here.clone()));
         match value.get_ref() {
             toml::de::DeValue::Table(table) => {
                 for (key, v) in table.iter() {
-                    self.add(text, format!("{here}.{}", key.get_ref()), key.span().start, v);
+                    self.add(format!("{here}.{}", key.get_ref()), key.span().start, v);
                 }
             }
             toml::de::DeValue::Array(array) => {
                 for (i, v) in array.iter().enumerate() {
-                    self.add(text, format!("{here}[{i}]"), v.span().start, v);
+                    self.add(format!("{here}[{i}]"), v.span().start, v);
                 }
             }
             _ => {}
         }
+    }
+
+    /// The key whose value spans exactly `span` (the span toml gives a
+    /// value of the wrong type), the innermost if several do.
+    fn key_of_value(&self, span: &Range<usize>) -> Option<&str> {
+        self.values
+            .iter()
+            .filter(|(s, _)| s == span)
+            .max_by_key(|(_, key)| key.len())
+            .map(|(_, key)| key.as_str())
     }
 
     /// The value of a bad name ([`by_name`]'s "`leaf`: unknown \"x\", ...")
@@ -835,14 +866,17 @@ impl KeyIndex {
 impl Case {
     /// Parses a case file's text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Self, CliError> {
-        let mut index = KeyIndex::default();
+        let mut index = KeyIndex::new(text);
         // A bad name ([`by_name`]) is reported at its own line and key.
         let located = |index: &KeyIndex, e: toml::de::Error| {
-            let mut line = e.span().map(|s| line_of(text, s.start));
+            let mut line = e.span().map(|s| index.line_of(s.start));
             let mut msg = e.message().trim().to_string();
             if let Some((named, span)) = e.span().and_then(|s| index.named_value(text, s.start, &msg)) {
-                line = Some(line_of(text, span.start));
+                line = Some(index.line_of(span.start));
                 msg = named;
+            } else if let Some(key) = e.span().and_then(|s| index.key_of_value(&s)) {
+                // A type error: the key whose value it is.
+                msg = format!("{key}: {msg}");
             }
             match line {
                 Some(l) => CliError::Input(format!("{origin}:{l}: {msg}")),
@@ -853,11 +887,12 @@ impl Case {
         // deserialized into the case.
         let document = toml::de::DeTable::parse(text).map_err(|e| located(&index, e))?;
         for (key, value) in document.get_ref().iter() {
-            index.add(text, key.get_ref().to_string(), key.span().start, value);
+            index.add(key.get_ref().to_string(), key.span().start, value);
         }
         let mut case = Case::deserialize(toml::de::Deserializer::from(document)).map_err(|e| located(&index, e))?;
         case.origin = origin.to_string();
         case.lines = index.lines;
+        case.validate()?;
         Ok(case)
     }
 
@@ -896,6 +931,23 @@ impl Case {
         CliError::from_kind(e.kind(), self.message(key, e))
     }
 
+    /// A modal-core error raised while building or running the case, `what`
+    /// (e.g. "simulation step") before its message. Bad input (exit 2) is
+    /// located like [`Case::err`] at the case key of the core argument the
+    /// message names first ([`CORE_ARGS`]), else at `key`; a failed
+    /// computation (exit 1) is `what: message`.
+    pub fn run_err(&self, key: &str, what: &str, e: &impl modal_core::error::Classify) -> CliError {
+        if e.kind() == modal_core::error::ErrorKind::Computation {
+            return CliError::Computation(format!("{what}: {e}"));
+        }
+        let text = e.to_string();
+        let named = text.strip_prefix('`').and_then(|r| r.split_once('`')).map(|(a, _)| a);
+        let key = named
+            .and_then(|a| CORE_ARGS.iter().find(|(core, _)| *core == a))
+            .map_or(key, |(_, case_key)| *case_key);
+        CliError::Input(self.message(key, format!("{what}: {text}")))
+    }
+
     /// The located message of [`Case::err`].
     pub fn message(&self, key: &str, msg: impl std::fmt::Display) -> String {
         match self.line_of_key(key) {
@@ -912,7 +964,7 @@ impl Case {
                 csv: o.csv,
                 npz: o.npz,
                 plots: o.plots,
-                decimation: o.decimation.max(1),
+                decimation: o.decimation,
             })
     }
 }
@@ -1001,6 +1053,21 @@ fn entries(
     }
 }
 
+/// The modal-core arguments the case sets under another name, with the
+/// case key each comes from (see [`Case::run_err`]).
+const CORE_ARGS: &[(&str, &str)] = &[
+    ("n_steps", "simulation.dt_s"),
+    ("dt", "simulation.dt_s"),
+    ("dt_s", "simulation.dt_s"),
+    ("duration_s", "simulation.duration_s"),
+    ("n_elements", "model.n_elements"),
+    ("n_modes", "model.n_modes"),
+    ("n_nodes", "model.n_nodes"),
+    ("freqs_hz", "frf.points"),
+    ("frequencies_hz", "frf.points"),
+    ("order", "control.prefilter.order"),
+];
+
 /// The built model and plant of a case.
 pub struct Built {
     /// The modal model.
@@ -1038,15 +1105,26 @@ pub fn bracket_model() -> Result<(ModalModel, Vec<String>), String> {
         .map_err(|e| e.to_string())
 }
 
-/// Reads a model file of any supported format.
-pub fn file_model(path: &Path) -> Result<(ModalModel, Vec<String>), String> {
-    let (model, report) = modal_core::io::read_model(path).map_err(|e| e.to_string())?;
+/// Reads a model file of any supported format. Errors name the file (and
+/// the line or array the reader names). What the reader found incomplete
+/// (fewer records than the file's own structure implies) is a note starting
+/// "warning:", or with `strict` the error.
+pub fn file_model(path: &Path, strict: bool) -> Result<(ModalModel, Vec<String>), String> {
+    let at = |e: modal_core::io::IoError| format!("{}: {e}", path.display());
+    let (model, report) = modal_core::io::read_model(path).map_err(at)?;
+    let report = if strict { report.strict().map_err(at)? } else { report };
     let mut notes = vec![format!(
         "{}: {:?}, mass normalisation {:?}",
         path.display(),
         report.format,
         report.mass_normalisation
     )];
+    notes.extend(
+        report
+            .incomplete
+            .iter()
+            .map(|w| format!("warning: {}: {w}", path.display())),
+    );
     notes.extend(report.notes);
     Ok((model, notes))
 }
@@ -1096,7 +1174,8 @@ impl Case {
                     damping: 0.0,
                     rotations: m.rotations.unwrap_or(false),
                 };
-                let model = simply_supported_beam(&beam(), &opts).map_err(|e| bad("source", e.to_string()))?;
+                let model =
+                    simply_supported_beam(&beam(), &opts).map_err(|e| self.run_err("model.source", "beam", &e))?;
                 (
                     model,
                     format!("analytic simply supported beam, {n_nodes} nodes"),
@@ -1116,7 +1195,10 @@ impl Case {
                     left: m.left.unwrap_or(EndCondition::Pinned),
                     right: m.right.unwrap_or(EndCondition::Pinned),
                 };
-                let model = fe.solve(n_modes, 0.0).map_err(|e| bad("source", e.to_string()))?.model;
+                let model = fe
+                    .solve(n_modes, 0.0)
+                    .map_err(|e| self.run_err("model.source", "FE beam", &e))?
+                    .model;
                 (model, format!("FE beam, {n_elements} elements"), vec![])
             }
             ModelSource::Bracket => {
@@ -1131,7 +1213,7 @@ impl Case {
                 let Some(path) = &m.path else {
                     return Err(bad("source", "source = \"file\" needs `path`".into()));
                 };
-                let (model, notes) = file_model(&base.join(path)).map_err(|e| bad("path", e))?;
+                let (model, notes) = file_model(&base.join(path), self.strict).map_err(|e| bad("path", e))?;
                 let model = match keep {
                     Some(n) => model.truncate(n).map_err(|e| bad("n_modes", e.to_string()))?,
                     None => model,
@@ -1275,6 +1357,15 @@ r = [1.0, 2.0]
 name = \"hit\"
 signal = { type = \"chirp\",
   f0_hz = 5.0, f1_hz = 50.0 }
+
+[[disturbances]]
+node = 2
+dof = \"y\"
+
+[[sensors]]
+node = 3
+dof = \"y\"
+quantity = \"velocity\"
 ";
 
     #[test]
@@ -1309,7 +1400,7 @@ signal = { type = \"chirp\",
 
     #[test]
     fn dotted_keys_are_located_at_their_line() {
-        let text = "[model]\nsource = \"beam\"\nn_modes = 4\n\n[control]\nmodes = [1]\nobserver.type = \"kalman\"\nobserver.sensor_noise = 0.1\n";
+        let text = "[model]\nsource = \"beam\"\nn_modes = 4\n\n[control]\nmodes = [1]\nobserver.type = \"kalman\"\nobserver.sensor_noise = 0.1\n\n[[sensors]]\nnode = 3\ndof = \"y\"\nquantity = \"velocity\"\n";
         let case = Case::parse(text, "t.toml").unwrap();
         assert_eq!(case.line_of_key("control.observer.sensor_noise"), Some(8));
         assert_eq!(case.line_of_key("control.observer.type"), Some(7));

@@ -171,7 +171,7 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                     family: fam,
                 };
                 let sol = problem.solve(&ForceLimitSettings::default()).map_err(|e| match e {
-                    ForceLimitError::Sim(_) | ForceLimitError::ClosedLoop(_) => CliError::core(&key, &e),
+                    ForceLimitError::Sim(_) | ForceLimitError::ClosedLoop(_) => case.run_err(&key, &key, &e),
                     _ => case.core_err(&format!("{key}.limit_n"), &e),
                 })?;
                 let what = if *family == FamilyName::ImscDamping {
@@ -192,19 +192,20 @@ pub fn design_all(case: &Case, plant: &ModalPlant) -> Result<(Vec<Loop>, Option<
                 vec![(format!("coupled-lqr R={}", fmt_plain(&r.values())), d.gain)]
             }
         };
+        let ctrl_key = format!("control.controllers[{i}]");
         for (label, k_c) in designs {
             let regulator = closed_loop(&cplant, &controlled, &k_c, None)
-                .map_err(|e| CliError::core(&format!("{label}: regulator"), &e))?;
+                .map_err(|e| case.run_err(&ctrl_key, &format!("{label}: regulator"), &e))?;
             // The observer holds every controlled mode (checked in `observer`).
             let k = widen_gain(&k_c, &controlled, &state_modes)
                 .ok_or_else(|| CliError::Computation(format!("{label}: gain does not fit the observer state")))?;
             let closed = closed_loop(plant, &state_modes, &k, obs.as_ref().map(|o| &o.l))
-                .map_err(|e| CliError::core(&format!("{label}: closed loop"), &e))?;
+                .map_err(|e| case.run_err(&ctrl_key, &format!("{label}: closed loop"), &e))?;
             let (closed, unfiltered) = match &prefilter {
                 None => (closed, None),
                 Some((filter, l)) => (
                     closed_loop_filtered(plant, &state_modes, &k, l, filter)
-                        .map_err(|e| CliError::core(&format!("{label}: filtered closed loop"), &e))?,
+                        .map_err(|e| case.run_err(&ctrl_key, &format!("{label}: filtered closed loop"), &e))?,
                     Some(closed),
                 ),
             };

@@ -22,6 +22,7 @@ mod robust;
 mod run;
 mod runs;
 mod ui;
+mod validate;
 
 use case::Case;
 use clap::{Args, Parser, Subcommand};
@@ -37,6 +38,11 @@ use ui::Ui;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Refuse a model file the reader finds incomplete (fewer modes, nodes
+    /// or values than the file's own structure implies; a truncated file)
+    /// instead of reading what is there with a warning.
+    #[arg(long, global = true)]
+    strict: bool,
 }
 
 /// A case: a TOML file or a built-in example.
@@ -208,9 +214,9 @@ enum Command {
     },
 }
 
-fn load(arg: &CaseArg) -> Result<(Case, PathBuf), CliError> {
-    match (&arg.case, &arg.example) {
-        (Some(path), _) => Ok((Case::read(path)?, path.parent().unwrap_or(Path::new(".")).to_path_buf())),
+fn load(arg: &CaseArg, strict: bool) -> Result<(Case, PathBuf), CliError> {
+    let (mut case, base) = match (&arg.case, &arg.example) {
+        (Some(path), _) => (Case::read(path)?, path.parent().unwrap_or(Path::new(".")).to_path_buf()),
         (None, name) => {
             let name = name.as_deref().unwrap_or(examples::DEFAULT);
             let text = examples::lookup(name).ok_or_else(|| {
@@ -220,18 +226,20 @@ fn load(arg: &CaseArg) -> Result<(Case, PathBuf), CliError> {
                     names.join(", ")
                 ))
             })?;
-            Ok((Case::parse(text, &format!("example {name}"))?, PathBuf::from(".")))
+            (Case::parse(text, &format!("example {name}"))?, PathBuf::from("."))
         }
-    }
+    };
+    case.strict = strict;
+    Ok((case, base))
 }
 
-fn run_case(arg: &CaseArg, output: &OutputArgs, work: Work) -> Result<(), CliError> {
-    let (case, base) = load(arg)?;
+fn run_case(arg: &CaseArg, output: &OutputArgs, work: Work, strict: bool) -> Result<(), CliError> {
+    let (case, base) = load(arg, strict)?;
     let ui = Ui::new(output.json, output.quiet);
     run::run(&case, &base, &ui, output.out.as_deref(), work)
 }
 
-fn execute(command: Command) -> Result<(), CliError> {
+fn execute(command: Command, strict: bool) -> Result<(), CliError> {
     match command {
         Command::Run { case, output } => run_case(
             &case,
@@ -240,6 +248,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                 simulate: true,
                 frf: true,
             },
+            strict,
         ),
         Command::Simulate { case, output } => run_case(
             &case,
@@ -248,6 +257,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                 simulate: true,
                 frf: false,
             },
+            strict,
         ),
         Command::Frf { case, output } => run_case(
             &case,
@@ -256,10 +266,11 @@ fn execute(command: Command) -> Result<(), CliError> {
                 simulate: false,
                 frf: true,
             },
+            strict,
         ),
         Command::Modes { model, output } => {
             let ui = Ui::new(output.json, output.quiet);
-            modes::run(&model, &ui, output.out.as_deref())
+            modes::run(&model, strict, &ui, output.out.as_deref())
         }
         Command::Place {
             case,
@@ -277,7 +288,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                 .as_ref()
                 .map(|p| p.display().to_string())
                 .unwrap_or_else(|| format!("example {}", case.example.as_deref().unwrap_or(examples::DEFAULT)));
-            let (c, base) = load(&case)?;
+            let (c, base) = load(&case, strict)?;
             let ui = Ui::new(output.json, output.quiet);
             let req = place::PlaceRequest {
                 targets,
@@ -311,12 +322,12 @@ fn execute(command: Command) -> Result<(), CliError> {
             seed,
             output,
         } => {
-            let (c, base) = load(&case)?;
+            let (c, base) = load(&case, strict)?;
             let ui = Ui::new(output.json, output.quiet);
             robust::run(&c, &base, &ui, output.out.as_deref(), samples, seed)
         }
         Command::Check(arg) => {
-            let (case, base) = load(&arg)?;
+            let (case, base) = load(&arg, strict)?;
             let built = case.build(&base)?;
             let (text, warnings, _) = check::check_report(&case, &built.plant)?;
             print!("{text}");
@@ -332,7 +343,7 @@ fn execute(command: Command) -> Result<(), CliError> {
             sample_time_s,
             c_scalar,
         } => {
-            let (case, base) = load(&case)?;
+            let (case, base) = load(&case, strict)?;
             let built = case.build(&base)?;
             print!(
                 "{}",
@@ -340,6 +351,24 @@ fn execute(command: Command) -> Result<(), CliError> {
             );
             Ok(())
         }
+    }
+}
+
+/// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT).
+pub const INTERRUPTED: i32 = 130;
+
+/// Makes SIGINT and SIGTERM (Ctrl-C, `kill`) end the process at once with
+/// exit code [`INTERRUPTED`], after removing the hidden staging folder of
+/// `--out` being written. For the binary only: a host process (Python)
+/// keeps its own handlers.
+pub fn handle_interrupts() {
+    let installed = ctrlc::set_handler(|| {
+        let _held = outdir::remove_staging();
+        eprintln!("modalspace: interrupted");
+        std::process::exit(INTERRUPTED);
+    });
+    if let Err(e) = installed {
+        eprintln!("modalspace: warning: no interrupt handler ({e}); an interrupt may leave a hidden staging folder");
     }
 }
 
@@ -362,7 +391,7 @@ where
         case: CaseArg::default(),
         output: OutputArgs::default(),
     });
-    match execute(command) {
+    match execute(command, cli.strict) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("modalspace: error: {e}");

@@ -48,7 +48,8 @@ fn beam_generalised_mass_error(model: &ModalModel, mass_per_length: f64, length_
 }
 
 /// Resolves MODEL and builds its report.
-pub fn report(name: &str) -> Result<(ModalModel, ModesReport), CliError> {
+/// `strict`: see [`file_model`].
+pub fn report(name: &str, strict: bool) -> Result<(ModalModel, ModesReport), CliError> {
     let (model, source, check, notes) = match name {
         "beam" | "ssb" => {
             let case = Case::parse("[model]\nsource = \"beam\"\n", "built-in beam")?;
@@ -96,7 +97,7 @@ pub fn report(name: &str) -> Result<(ModalModel, ModesReport), CliError> {
             )
         }
         path => {
-            let (m, mut notes) = file_model(Path::new(path)).map_err(CliError::Input)?;
+            let (m, mut notes) = file_model(Path::new(path), strict).map_err(CliError::Input)?;
             let check = notes.remove(0);
             (m, format!("file {path}"), check, notes)
         }
@@ -120,8 +121,8 @@ pub fn report(name: &str) -> Result<(ModalModel, ModesReport), CliError> {
 }
 
 /// `modalspace modes`.
-pub fn run(name: &str, ui: &Ui, out: Option<&Path>) -> Result<(), CliError> {
-    let (model, rep) = report(name)?;
+pub fn run(name: &str, strict: bool, ui: &Ui, out: Option<&Path>) -> Result<(), CliError> {
+    let (model, rep) = report(name, strict)?;
     let json = serde_json::to_string_pretty(&rep).map_err(|e| CliError::Computation(e.to_string()))?;
     if let Some(dir) = out {
         crate::outdir::stage(dir, |tmp| {

@@ -1,7 +1,15 @@
 //! The output folder of `--out DIR`: summary.json, time series (CSV, NPZ),
-//! FRFs (CSV) and plots. Everything is written to a temporary sibling
-//! folder that is renamed to DIR at the end, so a failure never leaves a
-//! half-written DIR.
+//! FRFs (CSV) and plots. Everything is written to a hidden staging sibling
+//! folder (`.DIR.tmp-PID`) that is renamed to DIR at the end, so a failure
+//! never leaves a half-written DIR. The folder's [`MANIFEST`] lists every
+//! file this program wrote: an existing DIR is replaced only when it is
+//! empty or every file in it is in its manifest. A DIR that is a symbolic
+//! link stays one: the folder it points to is replaced.
+//!
+//! An interrupt (SIGINT, SIGTERM) removes the staging folder being written
+//! ([`remove_staging`], called by the binary's handler); staging folders
+//! left by processes that died otherwise (SIGKILL, power loss) are removed
+//! by the next run writing beside them (their PID is in their name).
 
 use crate::case::{Built, Case};
 use crate::error::CliError;
@@ -10,6 +18,35 @@ use modal_core::io::npz::{f64_bytes, npy_bytes};
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
+
+/// The manifest of an output folder: the name of every file this program
+/// wrote there, one a line.
+pub const MANIFEST: &str = ".modalspace-manifest";
+
+/// The staging folder being written, for [`remove_staging`].
+static STAGING: Mutex<Option<PathBuf>> = Mutex::new(None);
+
+fn staging() -> MutexGuard<'static, Option<PathBuf>> {
+    STAGING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes the staging folder being written, if any, and keeps the lock
+/// so that no rename into place follows: for the interrupt handler, which
+/// then ends the process.
+pub fn remove_staging() -> MutexGuard<'static, Option<PathBuf>> {
+    let guard = staging();
+    if let Some(p) = guard.as_ref() {
+        // A file being created while the folder is removed fails the first
+        // pass; the next one finds it.
+        for _ in 0..5 {
+            if std::fs::remove_dir_all(p).is_ok() || !p.exists() {
+                break;
+            }
+        }
+    }
+    guard
+}
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> CliError {
     CliError::Input(format!("{}: {e}", path.display()))
@@ -23,16 +60,105 @@ struct Staging {
 
 impl Drop for Staging {
     fn drop(&mut self) {
+        let mut registered = staging();
         if !self.done {
             let _ = std::fs::remove_dir_all(&self.path);
+        }
+        *registered = None;
+    }
+}
+
+/// The PID in a staging folder's name `.NAME.tmp-PID`.
+fn staging_pid(name: &str) -> Option<u32> {
+    let (head, pid) = name.rsplit_once(".tmp-")?;
+    if !head.starts_with('.') || pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    pid.parse().ok()
+}
+
+/// Whether process `pid` runs (unknown is "yes": nothing is removed).
+fn alive(pid: u32) -> bool {
+    #[cfg(unix)]
+    {
+        let Ok(pid) = libc::pid_t::try_from(pid) else {
+            return true;
+        };
+        // SAFETY: kill with signal 0 only checks that the process exists.
+        let r = unsafe { libc::kill(pid, 0) };
+        r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = pid;
+        true
+    }
+}
+
+/// Removes the staging folders in `parent` whose process is dead.
+fn remove_stale_staging(parent: &Path) {
+    let Ok(entries) = std::fs::read_dir(parent) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(staging_pid) else {
+            continue;
+        };
+        if pid != std::process::id() && e.file_type().is_ok_and(|t| t.is_dir()) && !alive(pid) {
+            let _ = std::fs::remove_dir_all(e.path());
         }
     }
 }
 
-/// Runs `fill` on a fresh temporary sibling of `dir` and renames it to
-/// `dir` when it succeeds (replacing an earlier output folder, one holding
-/// a summary.json, or an empty one). On failure nothing is left.
+/// Refuses an existing `dir` unless it is empty or every file in it is in
+/// its manifest.
+fn check_replaceable(dir: &Path) -> Result<(), CliError> {
+    let refuse = |why: String| {
+        CliError::Input(format!(
+            "--out {}: {why}; not replacing it (choose another folder, or move those files away)",
+            dir.display()
+        ))
+    };
+    let meta = std::fs::metadata(dir).map_err(|e| io_err(dir, e))?;
+    if !meta.is_dir() {
+        return Err(refuse("exists and is not a folder".into()));
+    }
+    let mut names = Vec::new();
+    for e in std::fs::read_dir(dir).map_err(|e| io_err(dir, e))? {
+        let e = e.map_err(|e| io_err(dir, e))?;
+        names.push(e.file_name().to_string_lossy().into_owned());
+    }
+    if names.is_empty() {
+        return Ok(());
+    }
+    let manifest = std::fs::read_to_string(dir.join(MANIFEST)).map_err(|_| {
+        refuse(format!(
+            "holds files and no {MANIFEST} (the list of files modalspace wrote), e.g. {:?}",
+            names.iter().min().expect("not empty")
+        ))
+    })?;
+    let ours: std::collections::HashSet<&str> = manifest.lines().collect();
+    names.sort();
+    match names
+        .iter()
+        .find(|n| n.as_str() != MANIFEST && !ours.contains(n.as_str()))
+    {
+        Some(foreign) => Err(refuse(format!(
+            "holds {foreign:?}, a file modalspace did not write (not in its {MANIFEST})"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Runs `fill` on a fresh staging sibling of `dir`, writes its manifest
+/// and renames it to `dir` when it succeeds (replacing an empty folder or
+/// an earlier output folder, see [`check_replaceable`]). On failure nothing
+/// is left.
 pub fn stage(dir: &Path, fill: impl FnOnce(&Path) -> Result<(), CliError>) -> Result<(), CliError> {
+    // A link to an earlier output folder stays a link: its target is replaced.
+    let dir = match std::fs::symlink_metadata(dir) {
+        Ok(m) if m.file_type().is_symlink() => std::fs::canonicalize(dir).map_err(|e| io_err(dir, e))?,
+        _ => dir.to_path_buf(),
+    };
     let name = dir
         .file_name()
         .ok_or_else(|| CliError::Input(format!("--out {}: not a folder name", dir.display())))?;
@@ -40,26 +166,40 @@ pub fn stage(dir: &Path, fill: impl FnOnce(&Path) -> Result<(), CliError>) -> Re
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
+    remove_stale_staging(&parent);
     if dir.exists() {
-        let ours = dir.join("summary.json").is_file()
-            || std::fs::read_dir(dir).map(|mut d| d.next().is_none()).unwrap_or(false);
-        if !ours {
-            return Err(CliError::Input(format!(
-                "--out {}: exists and is not a modalspace output folder (no summary.json); not replacing it",
-                dir.display()
-            )));
-        }
+        check_replaceable(&dir)?;
     }
     let tmp = parent.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp).map_err(|e| io_err(&tmp, e))?;
-    let mut guard = Staging { path: tmp, done: false };
+    let mut guard = {
+        let mut registered = staging();
+        std::fs::create_dir_all(&tmp).map_err(|e| io_err(&tmp, e))?;
+        *registered = Some(tmp.clone());
+        Staging { path: tmp, done: false }
+    };
     fill(&guard.path)?;
-    if dir.exists() {
-        std::fs::remove_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    let mut written = Vec::new();
+    for e in std::fs::read_dir(&guard.path).map_err(|e| io_err(&guard.path, e))? {
+        written.push(
+            e.map_err(|e| io_err(&guard.path, e))?
+                .file_name()
+                .to_string_lossy()
+                .into_owned(),
+        );
     }
-    std::fs::rename(&guard.path, dir).map_err(|e| io_err(dir, e))?;
+    written.sort();
+    let list: String = written.iter().map(|n| format!("{n}\n")).collect();
+    write_file(&guard.path.join(MANIFEST), list.as_bytes())?;
+    // Under the lock: an interrupt either removes the staging folder before
+    // this or finds it renamed.
+    let registered = staging();
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
+    }
+    std::fs::rename(&guard.path, &dir).map_err(|e| io_err(&dir, e))?;
     guard.done = true;
+    drop(registered);
     Ok(())
 }
 

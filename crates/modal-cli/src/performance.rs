@@ -73,7 +73,7 @@ pub fn simulate_run(
         let design = design.with_limits(&lo, limits_n).map_err(|e| CliError::of(&e))?;
         let mut ctrl = design.to_dyn();
         let rec = run_sampled(plant, &signals, &options, &mut ctrl, rows.as_deref())
-            .map_err(|e| CliError::core(&format!("simulation {}", run.name), &e))?;
+            .map_err(|e| case.run_err("simulation", &format!("simulation {}", run.name), &e))?;
         return figures(plant, lp, run, rec, dt_s);
     }
     let controller = match (lp, obs) {
@@ -95,7 +95,7 @@ pub fn simulate_run(
         ..request(&signals, &options)
     }
     .run(plant)
-    .map_err(|e| CliError::core(&format!("simulation {}", run.name), &e))?;
+    .map_err(|e| case.run_err("simulation", &format!("simulation {}", run.name), &e))?;
     figures(plant, lp, run, rec, dt_s)
 }
 
@@ -191,7 +191,7 @@ fn filtered_run(
         d: d.as_ref(),
     };
     let (out, x) = lsim(sys, w.as_ref(), &t, None, LsimMethod::RungeKutta(method))
-        .map_err(|e| CliError::core(&format!("simulation {}", run.name), &e))?;
+        .map_err(|e| case.run_err("simulation", &format!("simulation {}", run.name), &e))?;
     let rows = |m: &Mat<f64>, cols: std::ops::Range<usize>| -> Vec<f64> {
         (0..nt).flat_map(|k| cols.clone().map(move |j| m[(k, j)])).collect()
     };

@@ -258,14 +258,15 @@ pub fn compute(case: &Case, built: &Built, work: Work, ui: &Ui) -> Result<Outcom
         }
         let freqs = logspace(f0, f1, points);
         let ns = plant.sensor_names().len();
-        let open = plant_frf(plant, PlantInput::Disturbance, &freqs).map_err(|e| CliError::of(&e))?;
+        let open =
+            plant_frf(plant, PlantInput::Disturbance, &freqs).map_err(|e| case.run_err("frf", "open-loop FRF", &e))?;
         let mut curves = vec![(
             "open loop".to_string(),
             (0..ns).map(|s| open.magnitude_db(s, 0)).collect(),
         )];
         for l in loops.iter().filter(|l| l.closed.is_stable(1e-9)) {
             let h = closed_loop_frf(&l.closed, ClosedLoopOutput::Sensors, &freqs, ResolventMethod::Auto)
-                .map_err(|e| CliError::core(&format!("{}: FRF", l.label), &e))?;
+                .map_err(|e| case.run_err("frf", &format!("{}: FRF", l.label), &e))?;
             curves.push((l.label.clone(), (0..ns).map(|s| h.magnitude_db(s, 0)).collect()));
         }
         bar.inc(1);

@@ -19,9 +19,8 @@ pub struct Run {
 /// The runs of a case (the default: a 1 N step on the first disturbance).
 pub fn runs(case: &Case, plant: &ModalPlant) -> Result<Vec<Run>, CliError> {
     let Some(sim) = &case.simulation else { return Ok(vec![]) };
-    if plant.disturbance_names().is_empty() || plant.sensor_names().is_empty() {
-        return Ok(vec![]);
-    }
+    let n_steps = steps(case)?;
+    case.check_record_size(plant, n_steps, sim.runs.len().max(1))?;
     if sim.runs.is_empty() {
         return Ok(vec![Run {
             name: "step".into(),
@@ -72,20 +71,28 @@ pub fn runs(case: &Case, plant: &ModalPlant) -> Result<Vec<Run>, CliError> {
     Ok(out)
 }
 
-/// The disturbance signals (one per plant disturbance, zero but the run's)
-/// and the simulation options (time grid, integrator; no limits) of `run`.
-pub fn run_setup(case: &Case, plant: &ModalPlant, run: &Run) -> Result<(Vec<Signal>, SimOptions), CliError> {
-    let sim = case.simulation.as_ref().expect("runs exist only with [simulation]");
-    if !(sim.dt_s > 0.0 && sim.duration_s > sim.dt_s) {
+/// The number of steps of every run, duration_s / dt_s rounded (as f64:
+/// not yet checked against any limit).
+fn steps(case: &Case) -> Result<f64, CliError> {
+    let sim = case.simulation.as_ref().expect("steps exist only with [simulation]");
+    if !(sim.dt_s > 0.0 && sim.duration_s > sim.dt_s && sim.duration_s.is_finite()) {
         return Err(case.err(
             "simulation.dt_s",
             format!(
-                "need 0 < dt_s < duration_s, got dt_s = {}, duration_s = {}",
+                "need 0 < dt_s < duration_s (finite), got dt_s = {}, duration_s = {}",
                 sim.dt_s, sim.duration_s
             ),
         ));
     }
-    let n_steps = (sim.duration_s / sim.dt_s).round() as usize;
+    Ok((sim.duration_s / sim.dt_s).round())
+}
+
+/// The disturbance signals (one per plant disturbance, zero but the run's)
+/// and the simulation options (time grid, integrator; no limits) of `run`.
+pub fn run_setup(case: &Case, plant: &ModalPlant, run: &Run) -> Result<(Vec<Signal>, SimOptions), CliError> {
+    let sim = case.simulation.as_ref().expect("runs exist only with [simulation]");
+    // Within the record limit (checked by `runs`), so it fits a usize.
+    let n_steps = steps(case)? as usize;
     let mut signals = vec![Signal::Zero; plant.disturbance_names().len()];
     signals[run.disturbance] = run
         .spec

@@ -201,11 +201,13 @@ impl PyModalModel {
             .map_err(|e| structure_error(py, e))
     }
 
-    /// from_file(path) -> ModalModel from any supported file (see
-    /// `modalspace.read_model` for the formats and the read report).
+    /// from_file(path, strict=False) -> ModalModel from any supported file
+    /// (see `modalspace.read_model` for the formats, the read report and
+    /// `strict`).
     #[staticmethod]
-    fn from_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
-        read_model(py, path).map(|(m, _)| m)
+    #[pyo3(signature = (path, strict = false))]
+    fn from_file(py: Python<'_>, path: std::path::PathBuf, strict: bool) -> PyResult<Self> {
+        read_model(py, path, strict).map(|(m, _)| m)
     }
 
     /// Natural frequencies (Hz), shape (m,).
@@ -602,14 +604,31 @@ impl PyStateSpace {
 /// CSV; the format is detected from the content). `report` is a dict:
 /// "format", "mass_normalisation" ("stated", "rescaled" or "unknown"),
 /// "modal_masses" (when rescaled), "coordinate_systems" ("global",
-/// "transformed-to-global" or "local") with "local_nodes", and "notes".
+/// "transformed-to-global" or "local") with "local_nodes", "notes", and
+/// "incomplete": what the reader found missing (fewer records than the
+/// file's own structure implies, e.g. a truncated file), each also issued
+/// as a `UserWarning`; with `strict=True` that is an `InputError` instead.
 #[pyfunction]
-pub fn read_model<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<(PyModalModel, Bound<'py, PyDict>)> {
+#[pyo3(signature = (path, strict = false))]
+pub fn read_model<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+    strict: bool,
+) -> PyResult<(PyModalModel, Bound<'py, PyDict>)> {
     use modal_core::io::{CoordinateSystems, IoError, MassNormalisation};
-    let (inner, report) = py.detach(|| modal_core::io::read_model(&path)).map_err(|e| match e {
+    let read = || {
+        let (m, r) = modal_core::io::read_model(&path)?;
+        Ok::<_, IoError>((m, if strict { r.strict()? } else { r }))
+    };
+    let (inner, report) = py.detach(read).map_err(|e| match e {
         IoError::Io(_) => pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())),
         _ => core_error_at(py, &path.display().to_string(), &e),
     })?;
+    for w in &report.incomplete {
+        let msg = std::ffi::CString::new(format!("{}: incomplete file: {w}", path.display()))
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
+    }
     let d = PyDict::new(py);
     d.set_item("format", format!("{:?}", report.format))?;
     match &report.mass_normalisation {
@@ -628,5 +647,6 @@ pub fn read_model<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<(P
     d.set_item("coordinate_systems", kind)?;
     d.set_item("local_nodes", nodes)?;
     d.set_item("notes", report.notes.clone())?;
+    d.set_item("incomplete", report.incomplete.clone())?;
     Ok((PyModalModel { inner }, d))
 }

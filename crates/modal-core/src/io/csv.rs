@@ -22,6 +22,10 @@
 //!   are those of first appearance.
 //! - No coordinates. Fields are split at commas (no quoting); spaces around
 //!   fields are ignored.
+//! - A comment `# rows = N` (written by [`write_csv`]) states the number of
+//!   shape rows: a file with fewer (cut short) is read with the shortfall in
+//!   [`ReadReport::incomplete`], one with more is an error. A last line
+//!   without its line end is noted there too.
 
 use std::io::{BufRead, Write};
 
@@ -49,6 +53,18 @@ fn values(fields: &[&str], m: usize, line: usize, what: &str) -> Result<Vec<f64>
         .collect()
 }
 
+/// N of a `# rows = N` comment (the text after `#`).
+fn rows_comment(comment: &str) -> Option<usize> {
+    let rest = comment.trim().strip_prefix("rows")?.trim_start().strip_prefix('=')?;
+    rest.trim().parse().ok()
+}
+
+/// Whether a table line is the `freq_hz` or `damping` row (not a shape row).
+fn fields_start_with_key(t: &str) -> bool {
+    let first = t.split(',').next().unwrap_or("").trim().to_ascii_lowercase();
+    first == "freq_hz" || first == "damping"
+}
+
 /// Reads a CSV table (see the [module docs](self)).
 pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoError> {
     let mut lines = Lines::new(reader);
@@ -60,14 +76,24 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
     let mut dofs: Vec<Dof> = Vec::new();
     // Per node, per DOF slot: the values.
     let mut rows: Vec<Vec<Option<Vec<f64>>>> = Vec::new();
+    // The `# rows = N` comment (N, its line), and the shape rows read.
+    let mut declared: Option<(usize, usize)> = None;
+    let mut shape_rows = 0usize;
     loop {
         let no = lines.line_no() + 1;
         let Some(raw) = lines.next_line()? else { break };
         let text = std::str::from_utf8(raw).map_err(|_| perr(no, "UTF-8 text", show(raw)))?;
         let t = text.trim();
-        if t.is_empty() || t.starts_with('#') {
+        if t.is_empty() {
             continue;
         }
+        if let Some(comment) = t.strip_prefix('#') {
+            if let Some(n) = rows_comment(comment) {
+                declared = Some((n, no));
+            }
+            continue;
+        }
+        shape_rows += usize::from(numbers.is_some() && !fields_start_with_key(t));
         let fields: Vec<&str> = t.split(',').map(str::trim).collect();
         let Some(nums) = &numbers else {
             if fields.len() < 3 || !fields[0].eq_ignore_ascii_case("node") || !fields[1].eq_ignore_ascii_case("dof") {
@@ -158,6 +184,25 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
     }
     let mut report = ReadReport::new(Format::Csv);
     report.notes.push("CSV carries no coordinates".to_string());
+    if let Some((n, at)) = declared {
+        if shape_rows > n {
+            return Err(super::error::invalid(
+                at,
+                format!("`# rows = {n}`, but the file holds {shape_rows} shape rows"),
+            ));
+        }
+        if shape_rows < n {
+            report.incomplete.push(format!(
+                "line {at} states {n} shape rows, the file ends at line {end} after {shape_rows} ({} nodes read)",
+                node_ids.len()
+            ));
+        }
+    }
+    if lines.unterminated() {
+        report.incomplete.push(format!(
+            "line {end}, the last, has no line end: the file may be cut short"
+        ));
+    }
     let damping = damping.unwrap_or_else(|| {
         report.notes.push("no damping row: damping ratio 0 used".to_string());
         vec![0.0]
@@ -199,6 +244,7 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), IoErr
 /// exactly (`{:e}`).
 pub fn write_csv<W: Write>(model: &ModalModel, mut w: W) -> Result<(), IoError> {
     let m = model.n_modes();
+    writeln!(w, "# rows = {}", model.n_nodes() * model.dofs().len())?;
     write!(w, "node,dof")?;
     for n in model.mode_numbers() {
         write!(w, ",mode_{n}")?;

@@ -70,6 +70,13 @@ pub enum IoError {
     /// The file parsed, but its data do not make a valid modal model.
     #[error("invalid modal data: {0}")]
     Model(#[from] ModelError),
+    /// Strict reading ([`ReadReport::strict`](super::ReadReport::strict)):
+    /// the file holds fewer records than its own structure implies.
+    #[error("incomplete file (strict reading): {what}")]
+    Incomplete {
+        /// What is missing, with its line.
+        what: String,
+    },
     /// A format this build recognises but cannot read.
     #[error("{format:?} files are not supported here: {reason}")]
     Unsupported {

@@ -13,6 +13,7 @@ pub(crate) struct Lines<R> {
     buf: Vec<u8>,
     line: usize,
     bytes: u64,
+    unterminated: bool,
 }
 
 impl<R: BufRead> Lines<R> {
@@ -22,6 +23,7 @@ impl<R: BufRead> Lines<R> {
             buf: Vec::with_capacity(256),
             line: 0,
             bytes: 0,
+            unterminated: false,
         }
     }
 
@@ -33,6 +35,12 @@ impl<R: BufRead> Lines<R> {
     /// Number of bytes read so far (line ends included).
     pub(crate) fn bytes_read(&self) -> u64 {
         self.bytes
+    }
+
+    /// Whether the line last returned ended the file without a line end
+    /// (`\n`): the mark of a file cut short, as every writer ends its lines.
+    pub(crate) fn unterminated(&self) -> bool {
+        self.unterminated
     }
 
     /// The next line, without its end-of-line bytes; `None` at end of file.
@@ -49,7 +57,8 @@ impl<R: BufRead> Lines<R> {
         }
         self.line += 1;
         self.bytes += n as u64;
-        if self.buf.last() == Some(&b'\n') {
+        self.unterminated = self.buf.last() != Some(&b'\n');
+        if !self.unterminated {
             self.buf.pop();
         }
         if self.buf.last() == Some(&b'\r') {

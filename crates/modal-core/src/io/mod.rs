@@ -151,6 +151,13 @@ pub struct ReadReport {
     /// reason when the mass normalisation is unknown, and the rigid-body
     /// modes, which [`ModalModel::rigid_body_modes`] lists).
     pub notes: Vec<String>,
+    /// What the reader found missing: fewer records than the file's own
+    /// structure implies (an eigenvector block that ends before its first
+    /// record, fewer CSV rows than its `# rows = N` line states, a last line
+    /// without its line end), each with its line. The model holds what was
+    /// there; a truncated file shows here. [`ReadReport::strict`] turns
+    /// these into an error.
+    pub incomplete: Vec<String>,
 }
 
 impl ReadReport {
@@ -162,6 +169,19 @@ impl ReadReport {
             coordinate_systems: CoordinateSystems::Global,
             local_cd_grids: Vec::new(),
             notes: Vec::new(),
+            incomplete: Vec::new(),
+        }
+    }
+
+    /// The report, or [`IoError::Incomplete`] when the reader found the
+    /// file incomplete (see [`ReadReport::incomplete`]): strict reading.
+    pub fn strict(self) -> Result<Self, IoError> {
+        if self.incomplete.is_empty() {
+            Ok(self)
+        } else {
+            Err(IoError::Incomplete {
+                what: self.incomplete.join("; "),
+            })
         }
     }
 
@@ -256,6 +276,9 @@ pub fn detect_format(head: &[u8]) -> Format {
 /// Reads a modal model from a file of any supported format, detected from
 /// its content (see [`detect_format`]).
 ///
+/// The errors name the line (or NPZ array) but not the file: the caller,
+/// who knows how the user named it, prefixes the path.
+///
 /// # Examples
 ///
 /// Writes the thesis beam as NPZ ([`write_model`] picks the format from the
@@ -305,8 +328,7 @@ pub fn read_model(path: impl AsRef<Path>) -> Result<(ModalModel, ReadReport), Io
         Format::Unknown => Err(IoError::Unsupported {
             format,
             reason: format!(
-                "{}: not UFF, NPZ, JSON, CSV, Nastran or CalculiX (first bytes {})",
-                path.as_ref().display(),
+                "not UFF, NPZ, JSON, CSV, Nastran or CalculiX (first bytes {})",
                 show(&head[..head.len().min(40)])
             ),
         }),

@@ -993,6 +993,17 @@ pub fn read_pch<R: BufRead>(reader: R) -> Result<(ModalModel, ReadReport), FeRea
     let mut report = ReadReport::new(Format::NastranPunch);
     let (p, n_lines) = scan_pch(reader)?;
     p.note_skipped(&mut report);
+    if let Some(at) = p.open_block {
+        report.incomplete.push(format!(
+            "the block headed at line {at} ends with the file (line {n_lines}) before its first record: output after mode {} is cut off",
+            p.order.last().copied().unwrap_or(0)
+        ));
+    }
+    if p.unterminated {
+        report.incomplete.push(format!(
+            "line {n_lines}, the last, has no line end: the file may be cut short"
+        ));
+    }
     let modes = &p.order;
     let grid_ids = common_grids(modes, &p.vectors, n_lines, PCH_WORDS, |_| true)?;
     let max_eig = modes
@@ -1048,6 +1059,11 @@ struct Pch {
     /// A grid record waiting for its -CONT- record: (id, T1..T3, line).
     pending: Option<(u64, [f64; 3], usize)>,
     scalar_points: HashSet<u64>,
+    /// The first line of `$` header records not yet followed by a data
+    /// record: at the end of the file, a block cut off after its header.
+    open_block: Option<usize>,
+    /// The last line has no line end.
+    unterminated: bool,
 }
 
 /// Reads a punch file to its end: the scan and the number of lines.
@@ -1065,6 +1081,8 @@ fn scan_pch<R: BufRead>(reader: R) -> Result<(Pch, usize), FeReadError> {
         order: Vec::new(),
         pending: None,
         scalar_points: HashSet::new(),
+        open_block: None,
+        unterminated: false,
     };
     loop {
         let ln = lines.line_no() + 1;
@@ -1074,12 +1092,17 @@ fn scan_pch<R: BufRead>(reader: R) -> Result<(Pch, usize), FeReadError> {
             continue;
         }
         if let Some(head) = line.strip_prefix('$') {
+            p.open_block.get_or_insert(ln);
             p.header(head.trim(), line, ln)?;
-        } else if let Some(mode) = p.current {
+            continue;
+        }
+        p.open_block = None;
+        if let Some(mode) = p.current {
             p.record(line, ln, mode)?;
         }
     }
     let n_lines = lines.line_no();
+    p.unterminated = lines.unterminated();
     if let Some((id, _, _)) = p.pending {
         return Err(FeReadError::Truncated {
             line: n_lines,

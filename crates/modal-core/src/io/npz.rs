@@ -60,25 +60,48 @@ struct Npy {
     data: Vec<u8>,
 }
 
-/// Parses the `.npy` bytes of array `name`.
-fn parse_npy(name: &str, bytes: Vec<u8>) -> Result<Npy, IoError> {
-    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+/// Reads the `.npy` header of array `name` from `r`: the header text.
+fn read_header(name: &str, r: &mut impl Read) -> Result<String, IoError> {
+    let bad = |e: std::io::Error| aerr(name, "a complete .npy header", e.to_string());
+    let mut pre = [0u8; 8];
+    r.read_exact(&mut pre).map_err(bad)?;
+    if &pre[..6] != b"\x93NUMPY" {
         return Err(aerr(name, "an .npy file (magic \\x93NUMPY)", "other bytes"));
     }
-    let (hlen, hstart) = match bytes[6] {
-        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10usize),
-        2 | 3 if bytes.len() >= 12 => (
-            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
-            12,
-        ),
+    let hlen = match pre[6] {
+        1 => {
+            let mut l = [0u8; 2];
+            r.read_exact(&mut l).map_err(bad)?;
+            u16::from_le_bytes(l) as u64
+        }
+        2 | 3 => {
+            let mut l = [0u8; 4];
+            r.read_exact(&mut l).map_err(bad)?;
+            u32::from_le_bytes(l) as u64
+        }
         v => return Err(aerr(name, ".npy format version 1, 2 or 3", format!("version {v}"))),
     };
-    let hend = hstart
-        .checked_add(hlen)
-        .filter(|&e| e <= bytes.len())
-        .ok_or_else(|| aerr(name, "a complete .npy header", "a truncated file"))?;
-    let header =
-        std::str::from_utf8(&bytes[hstart..hend]).map_err(|_| aerr(name, "an ASCII .npy header", "non-ASCII bytes"))?;
+    if hlen > MAX_HEADER {
+        return Err(aerr(
+            name,
+            format!("a .npy header of at most {MAX_HEADER} bytes"),
+            format!("{hlen} bytes"),
+        ));
+    }
+    let mut header = Vec::with_capacity(hlen as usize);
+    r.take(hlen).read_to_end(&mut header).map_err(bad)?;
+    if header.len() as u64 != hlen {
+        return Err(aerr(name, "a complete .npy header", "a truncated file"));
+    }
+    String::from_utf8(header).map_err(|_| aerr(name, "an ASCII .npy header", "non-ASCII bytes"))
+}
+
+/// Reads array `name` from `r` (an `.npy` stream): the header first, then
+/// exactly the data bytes its shape and dtype imply, refused before any of
+/// them is read when that is more than [`MAX_ENTRY`].
+fn read_npy(name: &str, r: &mut impl Read) -> Result<Npy, IoError> {
+    let header = read_header(name, r)?;
+    let header = header.as_str();
     let descr =
         dict_str(header, "descr").ok_or_else(|| aerr(name, "a header with 'descr': '<type>'", header.trim()))?;
     let fortran = match dict_raw(header, "fortran_order").map(|s| s.trim_start()) {
@@ -120,20 +143,38 @@ fn parse_npy(name: &str, bytes: Vec<u8>) -> Result<Npy, IoError> {
         ));
     }
     let item = if kind == Kind::Unicode { 4 * size } else { size };
-    let count = shape.iter().try_fold(1usize, |a, &s| a.checked_mul(s));
-    let nbytes = count.and_then(|c| c.checked_mul(item));
-    let data = &bytes[hend..];
-    if nbytes != Some(data.len()) {
+    let count = shape.iter().try_fold(1u64, |a, &s| a.checked_mul(s as u64));
+    let nbytes = count
+        .and_then(|c| c.checked_mul(item as u64))
+        .filter(|&n| n <= MAX_ENTRY);
+    let Some(nbytes) = nbytes else {
         return Err(aerr(
             name,
+            format!("at most {MAX_ENTRY} bytes (1 GiB) of data per array"),
             format!(
-                "{} bytes of data for shape {shape:?}",
-                nbytes.map_or("too many".to_string(), |n| n.to_string())
+                "shape {shape:?} of {item}-byte items: {} bytes",
+                count
+                    .and_then(|c| c.checked_mul(item as u64))
+                    .map_or("more than 2^64".into(), |n| n.to_string())
             ),
-            format!("{} bytes", data.len()),
+        ));
+    };
+    // Grown as the bytes come: a header may claim more than the entry holds.
+    let mut data = Vec::with_capacity(nbytes.min(1 << 24) as usize);
+    r.take(nbytes + 1)
+        .read_to_end(&mut data)
+        .map_err(|e| aerr(name, "a readable zip entry", e.to_string()))?;
+    if data.len() as u64 != nbytes {
+        return Err(aerr(
+            name,
+            format!("{nbytes} bytes of data for shape {shape:?}"),
+            if (data.len() as u64) > nbytes {
+                "more".to_string()
+            } else {
+                format!("{} bytes", data.len())
+            },
         ));
     }
-    let data = data.to_vec();
     Ok(Npy {
         kind,
         little,
@@ -303,8 +344,13 @@ impl Npy {
     }
 }
 
-/// Largest `.npy` entry read (bytes): a guard against zip bombs.
-const MAX_ENTRY: u64 = 1 << 36;
+/// Largest data of one `.npy` entry (bytes, 1 GiB: 134 million f8 values,
+/// e.g. 220 000 nodes x 6 DOFs x 100 modes): a larger shape is refused
+/// from its header, before anything is inflated (a guard against zip bombs).
+pub const MAX_ENTRY: u64 = 1 << 30;
+
+/// Largest `.npy` header (bytes).
+const MAX_HEADER: u64 = 1 << 16;
 
 /// The array `name` (entry `name.npy`), `None` if the archive has no such entry.
 fn entry<R: Read + Seek>(zip: &mut zip::ZipArchive<R>, name: &str) -> Result<Option<Npy>, IoError> {
@@ -314,12 +360,7 @@ fn entry<R: Read + Seek>(zip: &mut zip::ZipArchive<R>, name: &str) -> Result<Opt
         Err(zip::result::ZipError::FileNotFound) => return Ok(None),
         Err(e) => return Err(aerr(name, "a readable zip entry", e.to_string())),
     };
-    let mut bytes = Vec::with_capacity(f.size().min(1 << 24) as usize);
-    (&mut f)
-        .take(MAX_ENTRY)
-        .read_to_end(&mut bytes)
-        .map_err(|e| aerr(name, "a readable zip entry", e.to_string()))?;
-    parse_npy(name, bytes).map(Some)
+    read_npy(name, &mut f).map(Some)
 }
 
 /// Reads an NPZ model (see the [module docs](self)).
@@ -526,6 +567,11 @@ pub fn write_npz<W: Write + Seek>(model: &ModalModel, writer: W) -> Result<(), I
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`read_npy`] on the bytes of one `.npy` file.
+    fn parse_npy(name: &str, bytes: Vec<u8>) -> Result<Npy, IoError> {
+        read_npy(name, &mut bytes.as_slice())
+    }
     use std::io::Cursor;
 
     #[test]
