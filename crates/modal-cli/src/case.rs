@@ -1410,6 +1410,30 @@ quantity = \"velocity\"
     }
 
     #[test]
+    fn core_argument_errors_are_located_at_the_case_key_they_come_from() {
+        let text = "[model]\nsource = \"beam\"\n\n[[disturbances]]\nnode = 2\ndof = \"y\"\n\n[[sensors]]\nnode = 3\ndof = \"y\"\nquantity = \"velocity\"\n\n[simulation]\nduration_s = 1.0\ndt_s = 1e-9\n";
+        let case = Case::parse(text, "t.toml").unwrap();
+        // The core's `n_steps` is the case's dt_s (and duration_s).
+        let e = ArgumentError::out_of_range("n_steps", 1e9, "at most 1e8 steps");
+        match case.run_err("simulation", "simulation step", &e) {
+            CliError::Input(m) => assert!(
+                m.starts_with("t.toml:15: simulation.dt_s: simulation step: `n_steps` = 1000000000"),
+                "{m}"
+            ),
+            other => panic!("{other:?}"),
+        }
+        // An argument the case does not rename: at the given key.
+        let e = ArgumentError::non_finite("k");
+        match case.run_err("control.controllers[0]", "imsc-optimal: closed loop", &e) {
+            CliError::Input(m) => assert!(
+                m.starts_with("t.toml: control.controllers[0]: imsc-optimal: closed loop: `k` contains NaN"),
+                "{m}"
+            ),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
     fn syntax_and_schema_errors_keep_their_line() {
         let e = Case::parse("[model]\nsource = \"beam\"\nn_modes = = 4\n", "t.toml").unwrap_err();
         assert!(e.to_string().starts_with("t.toml:3: "), "{e}");

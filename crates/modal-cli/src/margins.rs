@@ -349,7 +349,7 @@ pub fn margins_all(
         .map(|l| {
             problem(case, plant, None, l, obs, Uncertainty::default())?
                 .margins()
-                .map_err(|e| CliError::core(&format!("{}: margins", l.label), &e))
+                .map_err(|e| case.run_err("robustness", &format!("{}: margins", l.label), &e))
         })
         .collect()
 }

@@ -155,10 +155,10 @@ pub fn run(
         let p = problem(case, &built.plant, residual.as_ref(), l, obs.as_ref(), u)?;
         let m = p
             .margins()
-            .map_err(|e| CliError::core(&format!("{}: margins", l.label), &e))?;
+            .map_err(|e| case.run_err("robustness", &format!("{}: margins", l.label), &e))?;
         let (mc, s) = p
             .monte_carlo(n, seed)
-            .map_err(|e| CliError::core(&format!("{}: Monte-Carlo", l.label), &e))?;
+            .map_err(|e| case.run_err("robustness", &format!("{}: Monte-Carlo", l.label), &e))?;
         let wc = mc.worst.as_ref().map(|w| p.worst_case(&p.sample_perturbation(w.seed)));
         if let Some(w) = fragile_warning(&l.label, &m) {
             warnings.push(w);

@@ -217,7 +217,7 @@ impl Case {
             + 4 * plant.mode_numbers().len();
         let records = (n_runs as f64) * (self.n_designs() as f64 + 1.0);
         let bytes = (n_steps + 1.0) * records * per_sample as f64 * 8.0;
-        if !(bytes <= MAX_RECORD_BYTES as f64) {
+        if bytes > MAX_RECORD_BYTES as f64 {
             let sim = self.simulation.as_ref();
             return Err(self.err(
                 "simulation.dt_s",
