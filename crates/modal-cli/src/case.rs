@@ -470,13 +470,43 @@ impl ModelSection {
 }
 
 /// A scalar or a list.
-#[derive(Debug, Deserialize, Clone)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum OneOrMany {
     /// One value for all.
     One(f64),
     /// One value each.
     Many(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for OneOrMany {
+    /// A number or a list of numbers, read in place (not buffered as an
+    /// untagged enum would), so that a wrong type says what it found.
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = OneOrMany;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or a list of numbers")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<OneOrMany, E> {
+                Ok(OneOrMany::One(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<OneOrMany, E> {
+                Ok(OneOrMany::One(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<OneOrMany, E> {
+                Ok(OneOrMany::One(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<OneOrMany, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                Ok(OneOrMany::Many(v))
+            }
+        }
+        d.deserialize_any(Visit)
+    }
 }
 
 impl OneOrMany {
@@ -841,6 +871,32 @@ impl KeyIndex {
             .map(|(_, key)| key.as_str())
     }
 
+    /// The key of the wrong-typed value a message of a buffered table (a
+    /// tagged enum, whose errors carry the table's span) names: the first
+    /// leaf, under the innermost key whose value holds `pos`, whose text is
+    /// the literal of "invalid type: string \"x\"" / "integer `1`" /
+    /// "boolean `true`". The key and the value's span.
+    fn typed_value(&self, text: &str, pos: usize, msg: &str) -> Option<(&str, &Range<usize>)> {
+        let found = msg.strip_prefix("invalid type: ")?;
+        let literal = if let Some(rest) = found.strip_prefix("string ") {
+            rest.split_once(", expected")?.0.to_string()
+        } else {
+            let (_, rest) = found.split_once('`')?;
+            rest.split_once('`')?.0.to_string()
+        };
+        let (_, under) = self
+            .values
+            .iter()
+            .filter(|(span, _)| span.contains(&pos))
+            .min_by_key(|(span, key)| (span.len(), key.len()))?;
+        self.values
+            .iter()
+            .find(|(span, key)| {
+                key.starts_with(under.as_str()) && key != under && text.get(span.clone()) == Some(&literal)
+            })
+            .map(|(span, key)| (key.as_str(), span))
+    }
+
     /// The value of a bad name ([`by_name`]'s "`leaf`: unknown \"x\", ...")
     /// at byte `pos`: the first `leaf` value whose text is the name under
     /// the innermost key whose value holds `pos` (the name itself, or the
@@ -875,8 +931,15 @@ impl Case {
                 line = Some(index.line_of(span.start));
                 msg = named;
             } else if let Some(key) = e.span().and_then(|s| index.key_of_value(&s)) {
-                // A type error: the key whose value it is.
-                msg = format!("{key}: {msg}");
+                // A type error: the key whose value it is, or in a buffered
+                // table the leaf whose text the message quotes.
+                match e.span().and_then(|s| index.typed_value(text, s.start, &msg)) {
+                    Some((leaf, span)) => {
+                        line = Some(index.line_of(span.start));
+                        msg = format!("{leaf}: {msg}");
+                    }
+                    None => msg = format!("{key}: {msg}"),
+                }
             }
             match line {
                 Some(l) => CliError::Input(format!("{origin}:{l}: {msg}")),

@@ -137,6 +137,44 @@ fn type_errors_name_the_key() {
     assert_input_error(&dir, "node.toml", &node, 6, &["actuators[0].node: invalid type"]);
     let gain = BASE.replace("quantity = \"displacement\"", "quantity = \"displacement\"\ngain = [1]");
     assert_input_error(&dir, "gain.toml", &gain, 17, &["sensors[0].gain: invalid type"]);
+    // Inside tables read as tagged enums (controllers, observers, signals).
+    let r = BASE.replace("r = 1e-3", "r = \"x\"");
+    assert_input_error(
+        &dir,
+        "r.toml",
+        &r,
+        23,
+        &["control.controllers[0].r: invalid type: string \"x\""],
+    );
+    let r1 = BASE.replace("r = 1e-3", "r = [1e-3, true]");
+    assert_input_error(
+        &dir,
+        "r1.toml",
+        &r1,
+        23,
+        &["control.controllers[0].r[1]: invalid type: boolean"],
+    );
+    let factor = BASE.replace(
+        "modes = [1]\n",
+        "modes = [1]\nobserver = { type = \"luenberger\", factor = \"big\" }\n",
+    );
+    assert_input_error(
+        &dir,
+        "factor.toml",
+        &factor,
+        20,
+        &["control.observer.factor: invalid type"],
+    );
+    let amp = format!(
+        "{BASE}\n[simulation]\n\n[[simulation.runs]]\nname = \"s\"\nsignal = {{ type = \"step\",\n  amplitude_n = \"x\" }}\n"
+    );
+    assert_input_error(
+        &dir,
+        "amp.toml",
+        &amp,
+        30,
+        &["simulation.runs[0].signal.amplitude_n: invalid type"],
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
