@@ -16,7 +16,7 @@ CLI = ROOT / "crates" / "modal-cli" / "src"
 
 # modal-core's layers, lowest first: a module may use only modules of a lower layer
 # (and its own). `runtime` (the no_std kernel) and `error` (the error vocabulary) use nothing.
-LAYERS = [["runtime", "error"], ["linalg"], ["model"], ["structures"], ["io"], ["plant"], ["analysis"], ["sim"], ["design"], ["export"]]
+LAYERS = [["runtime", "error", "cancel"], ["linalg"], ["model"], ["structures"], ["io"], ["plant"], ["analysis"], ["sim"], ["design"], ["export"]]
 RANK = {m: i for i, layer in enumerate(LAYERS) for m in layer}
 
 

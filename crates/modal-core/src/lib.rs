@@ -102,6 +102,7 @@
 //! | module | uses | holds |
 //! |---|---|---|
 //! | `runtime` | (nothing: no_std, no allocation) | the controller step the rig runs |
+//! | `cancel` | (nothing) | [`cancel::Cancel`]: the flag long loops poll to stop early |
 //! | `error` | (nothing) | [`error::ErrorKind`], [`error::Classify`], [`error::ArgumentError`] |
 //! | `linalg` | `error` | Schur/QZ, Lyapunov, balancing, `pinv`, eigenbases, random numbers |
 //! | `model` | `error` | [`model::ModalModel`]: frequencies, damping, shapes at user node ids |
@@ -116,6 +117,7 @@
 
 #[cfg(feature = "std")]
 pub mod analysis;
+pub mod cancel;
 #[cfg(feature = "std")]
 pub mod design;
 #[cfg(feature = "std")]

@@ -2,7 +2,8 @@
 //! (python-control's `gram`), and the per-mode closed form of a lightly
 //! damped modal system.
 
-use crate::linalg::{lyap, LinalgError};
+use crate::error::ArgumentError;
+use crate::linalg::{check_matrix, eigenvalues, lyap, LinalgError};
 use crate::plant::{ModalPlant, Quantity};
 use faer::{Mat, MatRef};
 
@@ -17,7 +18,28 @@ pub enum GramKind {
 
 /// The Gramian of a stable system (A Hurwitz); `bc` is B (n, m) for
 /// [`GramKind::Controllability`] or C (p, n) for [`GramKind::Observability`].
+///
+/// # Errors
+/// An [`ArgumentError`] naming `A` (not square, non-finite, or unstable: an
+/// eigenvalue with Re >= 0 1/s, where the Lyapunov solution is not the
+/// Gramian; python-control refuses it too) or `BC` (wrong shape,
+/// non-finite); a singular Lyapunov operator as [`lyap`].
 pub fn gram(a: MatRef<'_, f64>, bc: MatRef<'_, f64>, kind: GramKind) -> Result<Mat<f64>, LinalgError> {
+    let n = a.nrows();
+    check_matrix(a, "A", n, n)?;
+    match kind {
+        GramKind::Controllability => check_matrix(bc, "BC", n, bc.ncols())?,
+        GramKind::Observability => check_matrix(bc, "BC", bc.nrows(), n)?,
+    }
+    let eigs = eigenvalues(a).ok_or(LinalgError::NoConvergence)?;
+    if let Some(z) = eigs.iter().find(|z| z.re >= 0.0) {
+        return Err(ArgumentError::out_of_range(
+            "A",
+            format!("a system with the eigenvalue {:e}{:+e}i 1/s", z.re, z.im),
+            "a stable system (every eigenvalue with Re < 0) for a Gramian",
+        )
+        .into());
+    }
     match kind {
         GramKind::Controllability => lyap(a, (bc * bc.transpose()).as_ref()),
         GramKind::Observability => lyap(a.transpose(), (bc.transpose() * bc).as_ref()),
@@ -86,5 +108,22 @@ mod tests {
         let wo = gram(a.as_ref(), c.as_ref(), GramKind::Observability).unwrap();
         let res = a.transpose() * &wo + &wo * &a + c.transpose() * &c;
         assert!(res.norm_max() < 1e-10 * wo.norm_max());
+    }
+
+    #[test]
+    fn gram_of_an_unstable_system_is_refused_naming_a() {
+        // An unstable mode (negative damping): the Lyapunov solution exists
+        // but is negative definite, not a Gramian.
+        let a = faer::mat![[0.0, 1.0], [-4.0, 0.1]];
+        let b = faer::mat![[0.0], [1.0]];
+        let e = gram(a.as_ref(), b.as_ref(), GramKind::Controllability).unwrap_err();
+        assert!(
+            matches!(&e, LinalgError::Argument(ArgumentError::OutOfRange { arg, .. }) if arg == "A"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("stable"), "{e}");
+        let c = faer::mat![[1.0, 0.0, 0.0]];
+        let e = gram(a.as_ref(), c.as_ref(), GramKind::Observability).unwrap_err();
+        assert!(matches!(&e, LinalgError::Argument(ArgumentError::Shape { arg, .. }) if arg == "BC"), "{e}");
     }
 }

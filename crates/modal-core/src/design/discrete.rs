@@ -7,7 +7,7 @@ use super::DesignError;
 use crate::error::ArgumentError;
 use crate::plant::ModalPlant;
 use crate::plant::ModeTransition;
-use crate::runtime::{step_slices, ControllerStep, Float, ModalController};
+use crate::runtime::{check_matrices, step_slices, ControllerStep, Float, ModalController};
 use faer::{c64, Mat};
 
 /// How the discrete observer gain Ld is chosen.
@@ -122,6 +122,15 @@ impl DiscreteDesign {
                 place(&ad, &cd, &z_poles(&s), options)?
             }
         };
+        check_matrices(&[
+            ("Ad", &row_major(&ad)),
+            ("Bd", &row_major(&bd)),
+            ("Ld", &row_major(&ld)),
+            ("Cd", &row_major(&cd)),
+            ("Dd", &row_major(&dd)),
+            ("K", &row_major(k)),
+        ])
+        .map_err(|e| ArgumentError::non_finite(e.matrix))?;
         Ok(Self {
             modes: obs_plant.mode_numbers().to_vec(),
             ts,
@@ -197,19 +206,14 @@ impl DiscreteDesign {
     /// A heap-backed controller of run-time size running the runtime's
     /// kernel (the same arithmetic as [`ModalController`]).
     pub fn to_dyn(&self) -> DynController {
-        let flat = |m: &Mat<f64>| -> Vec<f64> {
-            (0..m.nrows())
-                .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
-                .collect()
-        };
         let (nx, ny, _) = self.sizes();
         DynController {
-            ad: flat(&self.ad),
-            bd: flat(&self.bd),
-            ld: flat(&self.ld),
-            cd: flat(&self.cd),
-            dd: flat(&self.dd),
-            k: flat(&self.k),
+            ad: row_major(&self.ad),
+            bd: row_major(&self.bd),
+            ld: row_major(&self.ld),
+            cd: row_major(&self.cd),
+            dd: row_major(&self.dd),
+            k: row_major(&self.k),
             u_min: self.u_min.clone(),
             u_max: self.u_max.clone(),
             x_hat: vec![0.0; nx],
@@ -217,6 +221,13 @@ impl DiscreteDesign {
             innov: vec![0.0; ny],
         }
     }
+}
+
+/// The entries of `m`, row by row.
+fn row_major(m: &Mat<f64>) -> Vec<f64> {
+    (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+        .collect()
 }
 
 fn place(ad: &Mat<f64>, cd: &Mat<f64>, z: &[c64], options: &PlaceOptions) -> Result<Mat<f64>, DesignError> {

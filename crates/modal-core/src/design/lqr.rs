@@ -5,7 +5,7 @@
 use super::riccati::{care, dare, RiccatiError, RiccatiSolution};
 use super::DesignError;
 use crate::error::ArgumentError;
-use crate::linalg::LinalgError;
+use crate::linalg::{check_matrix, is_symmetric, LinalgError};
 use crate::plant::ModalPlant;
 use faer::{c64, Mat, MatRef};
 
@@ -74,7 +74,35 @@ pub fn lqr(
     r: MatRef<'_, f64>,
     n: Option<MatRef<'_, f64>>,
 ) -> Result<GainSolution, RiccatiError> {
-    care(a, b, q, r, n).map(from_regulator)
+    care(a, b, q, r, n)
+        .map(from_regulator)
+        .map_err(|e| renamed(e, &REGULATOR_NAMES))
+}
+
+/// The Riccati solvers' argument names (`a`, `b`, `q`, `r`, `s`) and the
+/// python-control names of the regulators' arguments they stand for.
+const REGULATOR_NAMES: [(&str, &str); 5] = [("a", "A"), ("b", "B"), ("q", "Q"), ("r", "R"), ("s", "N")];
+
+/// The same for the estimators, which solve the dual regulator
+/// (A', C', G QN G', RN, G NN): [`estimator`] checks G, QN and NN itself,
+/// so an error of the dual `q` or `s` is one of `QN` or `NN`.
+const ESTIMATOR_NAMES: [(&str, &str); 5] = [("a", "A"), ("b", "C"), ("q", "QN"), ("r", "RN"), ("s", "NN")];
+
+/// `e` with the Riccati solver's argument name replaced by the caller's
+/// (`names`: solver name, caller name), so the user reads the name they
+/// wrote.
+fn renamed(e: RiccatiError, names: &[(&'static str, &'static str)]) -> RiccatiError {
+    let caller = |arg: &str| names.iter().find(|(solver, _)| *solver == arg).map(|(_, c)| *c);
+    match e {
+        RiccatiError::NotPositiveDefinite { arg } => RiccatiError::NotPositiveDefinite {
+            arg: caller(arg).unwrap_or(arg),
+        },
+        RiccatiError::Linalg(LinalgError::Argument(a)) => match caller(a.arg()) {
+            Some(c) => LinalgError::Argument(a.with_arg(c)).into(),
+            None => LinalgError::Argument(a).into(),
+        },
+        other => other,
+    }
 }
 
 /// `dlqr(A, B, Q, R, N)`: the discrete-time regulator,
@@ -86,7 +114,9 @@ pub fn dlqr(
     r: MatRef<'_, f64>,
     n: Option<MatRef<'_, f64>>,
 ) -> Result<GainSolution, RiccatiError> {
-    dare(a, b, q, r, n).map(from_regulator)
+    dare(a, b, q, r, n)
+        .map(from_regulator)
+        .map_err(|e| renamed(e, &REGULATOR_NAMES))
 }
 
 fn noise_weight(g: MatRef<'_, f64>, qn: MatRef<'_, f64>) -> Mat<f64> {
@@ -102,7 +132,8 @@ type Solver = fn(
 ) -> Result<RiccatiSolution, RiccatiError>;
 
 /// The estimator as the dual regulator: solve(A', C', G QN G', RN, G NN),
-/// gain transposed.
+/// gain transposed. G, QN and NN are checked (shapes, finite, QN
+/// symmetric) before any product; errors name the python-control arguments.
 fn estimator(
     solve: Solver,
     a: MatRef<'_, f64>,
@@ -112,7 +143,7 @@ fn estimator(
     rn: MatRef<'_, f64>,
     nn: Option<MatRef<'_, f64>>,
 ) -> Result<GainSolution, RiccatiError> {
-    check_g(g, qn)?;
+    check_noise(a, g, c, qn, nn)?;
     let q = noise_weight(g, qn);
     let s = nn.map(|nn| g * nn);
     solve(
@@ -123,6 +154,7 @@ fn estimator(
         s.as_ref().map(|s| s.as_ref()),
     )
     .map(from_dual)
+    .map_err(|e| renamed(e, &ESTIMATOR_NAMES))
 }
 
 /// `lqe(A, G, C, QN, RN, NN)`: the steady-state Kalman gain of
@@ -153,14 +185,26 @@ pub fn dlqe(
     estimator(dare, a, g, c, qn, rn, nn)
 }
 
-fn check_g(g: MatRef<'_, f64>, qn: MatRef<'_, f64>) -> Result<(), RiccatiError> {
-    if qn.nrows() != g.ncols() || qn.ncols() != g.ncols() {
-        return Err(LinalgError::from(crate::error::ArgumentError::shape(
-            "QN",
-            (g.ncols(), g.ncols()),
-            (qn.nrows(), qn.ncols()),
-        ))
-        .into());
+/// A (n, n), C (p, n), G (n, k), QN (k, k) symmetric, NN (k, p); all
+/// finite (the dual problem holds A' and C', whose shapes would read
+/// transposed in an error).
+fn check_noise(
+    a: MatRef<'_, f64>,
+    g: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+    qn: MatRef<'_, f64>,
+    nn: Option<MatRef<'_, f64>>,
+) -> Result<(), RiccatiError> {
+    let (n, k) = (a.nrows(), g.ncols());
+    check_matrix(a, "A", n, n)?;
+    check_matrix(c, "C", c.nrows(), n)?;
+    check_matrix(g, "G", n, k)?;
+    check_matrix(qn, "QN", k, k)?;
+    if !is_symmetric(qn) {
+        return Err(ArgumentError::not_symmetric("QN").into());
+    }
+    if let Some(nn) = nn {
+        check_matrix(nn, "NN", k, c.nrows())?;
     }
     Ok(())
 }
@@ -260,4 +304,78 @@ pub fn kalman_observer(
         None,
     )
     .map_err(DesignError::from)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn arg_of(e: &RiccatiError) -> &str {
+        match e {
+            RiccatiError::NotPositiveDefinite { arg } => arg,
+            RiccatiError::Linalg(LinalgError::Argument(a)) => a.arg(),
+            other => panic!("not an argument error: {other}"),
+        }
+    }
+
+    fn eye(n: usize) -> Mat<f64> {
+        Mat::identity(n, n)
+    }
+
+    /// A stable 2-state system with one input and one output.
+    fn system() -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+        (
+            faer::mat![[0.0, 1.0], [-4.0, -0.4]],
+            faer::mat![[0.0], [1.0]],
+            faer::mat![[1.0, 0.0]],
+        )
+    }
+
+    #[test]
+    fn lqe_and_dlqe_name_their_own_arguments() {
+        let (a, g, c) = system();
+        let (qn, rn) = (eye(1), eye(1));
+        for solve in [lqe, dlqe] {
+            let bad_g = Mat::<f64>::zeros(3, 1);
+            let e = solve(a.as_ref(), bad_g.as_ref(), c.as_ref(), qn.as_ref(), rn.as_ref(), None).unwrap_err();
+            assert_eq!(arg_of(&e), "G", "{e}");
+            let bad_c = Mat::<f64>::zeros(1, 3);
+            let e = solve(a.as_ref(), g.as_ref(), bad_c.as_ref(), qn.as_ref(), rn.as_ref(), None).unwrap_err();
+            assert_eq!(arg_of(&e), "C", "{e}");
+            let bad_qn = faer::mat![[f64::NAN]];
+            let e = solve(a.as_ref(), g.as_ref(), c.as_ref(), bad_qn.as_ref(), rn.as_ref(), None).unwrap_err();
+            assert_eq!(arg_of(&e), "QN", "{e}");
+            let bad_rn = faer::mat![[-1.0]];
+            let e = solve(a.as_ref(), g.as_ref(), c.as_ref(), qn.as_ref(), bad_rn.as_ref(), None).unwrap_err();
+            assert_eq!(arg_of(&e), "RN", "{e}");
+            let nn = faer::mat![[0.1]];
+            assert!(solve(a.as_ref(), g.as_ref(), c.as_ref(), qn.as_ref(), rn.as_ref(), Some(nn.as_ref())).is_ok());
+        }
+    }
+
+    #[test]
+    fn lqe_with_a_wrong_shape_nn_is_an_error_naming_nn_not_a_panic() {
+        let (a, g, c) = system();
+        let (qn, rn) = (eye(1), eye(1));
+        let nn = Mat::<f64>::zeros(3, 2);
+        for solve in [lqe, dlqe] {
+            let e = solve(a.as_ref(), g.as_ref(), c.as_ref(), qn.as_ref(), rn.as_ref(), Some(nn.as_ref())).unwrap_err();
+            assert_eq!(arg_of(&e), "NN", "{e}");
+        }
+    }
+
+    #[test]
+    fn lqr_and_dlqr_name_n_and_r() {
+        let (a, b, _) = system();
+        let (q, r) = (eye(2), eye(1));
+        for solve in [lqr, dlqr] {
+            let n = Mat::<f64>::zeros(3, 1);
+            let e = solve(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), Some(n.as_ref())).unwrap_err();
+            assert_eq!(arg_of(&e), "N", "{e}");
+            assert!(e.to_string().contains("`N`"), "{e}");
+            let bad_r = faer::mat![[0.0]];
+            let e = solve(a.as_ref(), b.as_ref(), q.as_ref(), bad_r.as_ref(), None).unwrap_err();
+            assert_eq!(arg_of(&e), "R", "{e}");
+        }
+    }
 }

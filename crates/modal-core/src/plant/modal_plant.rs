@@ -14,7 +14,7 @@
 //! Only the rows of Phi at the pattern entries are read, so assembly costs
 //! O(entries x modes), never O(n_dof^2).
 
-use super::pattern::{LoadPattern, PatternEntry, Quantity, Sensor};
+use super::pattern::{check_unique_names, LoadPattern, PatternEntry, Quantity, Sensor};
 use crate::error::ArgumentError;
 use crate::model::{mode_position, ModalModel, ModelError};
 use faer::Mat;
@@ -134,10 +134,10 @@ fn pattern_row(
         name: name.to_string(),
         source: Box::new(source),
     };
-    ArgumentError::check_finite("gain", &[gain]).map_err(pattern)?;
+    Sensor::check_gain(gain).map_err(pattern)?;
     let mut row = vec![0.0; cols.len()];
     for e in entries {
-        ArgumentError::check_finite("weight", &[e.weight]).map_err(pattern)?;
+        e.check_weight().map_err(pattern)?;
         let shape = model.mode_shape(e.node, e.dof).map_err(pattern)?;
         for (r, &j) in row.iter_mut().zip(cols) {
             *r += gain * e.weight * shape[j];
@@ -197,6 +197,9 @@ impl ModalPlant {
                 cols
             }
         };
+        check_unique_names("actuators", spec.actuators.iter().map(|p| p.name.as_str()))?;
+        check_unique_names("disturbances", spec.disturbances.iter().map(|p| p.name.as_str()))?;
+        check_unique_names("sensors", spec.sensors.iter().map(|s| s.name.as_str()))?;
         let m = cols.len();
         let input_matrix = |kind, pats: &[LoadPattern]| -> Result<Mat<f64>, PlantError> {
             let mut mat = Mat::zeros(m, pats.len());

@@ -1,6 +1,6 @@
 //! Actuators, disturbances and sensors: weighted sets of (node, DOF).
 
-use crate::error::name_enum;
+use crate::error::{name_enum, ArgumentError};
 use crate::model::Dof;
 
 /// One weighted entry of a pattern: `weight` at (node id, DOF).
@@ -13,6 +13,40 @@ pub struct PatternEntry {
     /// Weight (dimensionless): the load or reading at this DOF per unit of
     /// the pattern's input or output.
     pub weight: f64,
+}
+
+impl PatternEntry {
+    /// The rule for an entry's weight: finite and non-zero (a zero weight
+    /// is an entry that does nothing, most likely a typo).
+    pub fn check_weight(&self) -> Result<(), ArgumentError> {
+        nonzero_finite("weight", self.weight)
+    }
+}
+
+/// `value` of `arg` is finite and non-zero.
+fn nonzero_finite(arg: &'static str, value: f64) -> Result<(), ArgumentError> {
+    if value.is_finite() && value != 0.0 {
+        Ok(())
+    } else {
+        Err(ArgumentError::out_of_range(arg, value, "finite and non-zero"))
+    }
+}
+
+/// The rule for the names of one list of patterns (`arg`: "actuators",
+/// "disturbances" or "sensors"): each name once, since results, reports
+/// and the CLI's outputs are keyed by name.
+pub fn check_unique_names<'a>(arg: &'static str, names: impl IntoIterator<Item = &'a str>) -> Result<(), ArgumentError> {
+    let names: Vec<&str> = names.into_iter().collect();
+    for (k, name) in names.iter().enumerate() {
+        if names[..k].contains(name) {
+            return Err(ArgumentError::out_of_range(
+                arg,
+                format!("two entries named {name:?}"),
+                "a different name for each",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A load pattern: how one input (an actuator command or a disturbance, in N
@@ -95,6 +129,12 @@ pub struct Sensor {
 }
 
 impl Sensor {
+    /// The rule for a sensor's gain: finite and non-zero (a zero gain
+    /// reads nothing).
+    pub fn check_gain(gain: f64) -> Result<(), ArgumentError> {
+        nonzero_finite("gain", gain)
+    }
+
     /// A unit-gain point sensor at (node, dof).
     pub fn point(name: impl Into<String>, node: u64, dof: Dof, quantity: Quantity) -> Self {
         Self {
@@ -103,5 +143,28 @@ impl Sensor {
             gain: 1.0,
             entries: vec![PatternEntry { node, dof, weight: 1.0 }],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zero_weights_and_gains_and_repeated_names_are_refused_by_name() {
+        let e = PatternEntry {
+            node: 3,
+            dof: Dof::Y,
+            weight: 0.0,
+        };
+        assert_eq!(e.check_weight().unwrap_err().arg(), "weight");
+        assert!(PatternEntry { weight: -2.0, ..e }.check_weight().is_ok());
+        assert_eq!(Sensor::check_gain(0.0).unwrap_err().arg(), "gain");
+        assert_eq!(Sensor::check_gain(f64::NAN).unwrap_err().arg(), "gain");
+        assert!(Sensor::check_gain(-1e3).is_ok());
+        let err = check_unique_names("sensors", ["a", "b", "a"]).unwrap_err();
+        assert_eq!(err.arg(), "sensors");
+        assert!(err.to_string().contains("\"a\""), "{err}");
+        assert!(check_unique_names("sensors", ["a", "b"]).is_ok());
     }
 }

@@ -21,6 +21,31 @@ pub trait ControllerStep<T: Float> {
     fn estimate(&self) -> &[T];
 }
 
+/// A controller matrix with a NaN or infinite entry, refused by
+/// [`check_matrices`] and [`ModalController::try_new`]: a step would turn
+/// it into NaN forces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NonFiniteMatrix {
+    /// The matrix, by its name in the [module docs](super): `"Ad"`, `"Bd"`,
+    /// `"Ld"`, `"Cd"`, `"Dd"` or `"K"`.
+    pub matrix: &'static str,
+}
+
+impl core::fmt::Display for NonFiniteMatrix {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "`{}` contains NaN or infinite entries", self.matrix)
+    }
+}
+
+/// `Err` naming the first of the `named` matrices (any layout) that has a
+/// NaN or infinite entry: the check every controller constructor runs.
+pub fn check_matrices<T: Float>(named: &[(&'static str, &[T])]) -> Result<(), NonFiniteMatrix> {
+    match named.iter().find(|(_, m)| !m.iter().all(|v| v.is_finite())) {
+        Some((matrix, _)) => Err(NonFiniteMatrix { matrix }),
+        None => Ok(()),
+    }
+}
+
 /// One sample of the predictor-form modal observer controller on flat
 /// row-major slices. Sizes: `ad` nx*nx, `bd` nx*nu, `ld` nx*ny, `cd` ny*nx,
 /// `dd` ny*nu, `k` nu*nx, `u_min`/`u_max`/`u` nu, `y`/`innov` ny, `x`/`x_next` nx.
@@ -120,7 +145,9 @@ pub struct ModalController<T: Float, const NX: usize, const NY: usize, const NU:
 
 impl<T: Float, const NX: usize, const NY: usize, const NU: usize> ModalController<T, NX, NY, NU> {
     /// A controller from its matrices, without force limits and with a zero
-    /// initial estimate.
+    /// initial estimate. The matrices are taken as they are (a `const fn`
+    /// for generated firmware, whose matrices the design checked);
+    /// [`Self::try_new`] refuses non-finite ones.
     pub const fn new(
         ad: [[T; NX]; NX],
         bd: [[T; NU]; NX],
@@ -142,6 +169,27 @@ impl<T: Float, const NX: usize, const NY: usize, const NU: usize> ModalControlle
             x_next: [T::ZERO; NX],
             innov: [T::ZERO; NY],
         }
+    }
+
+    /// [`Self::new`] after [`check_matrices`]: refuses a matrix with a NaN
+    /// or infinite entry, naming it.
+    pub fn try_new(
+        ad: [[T; NX]; NX],
+        bd: [[T; NU]; NX],
+        ld: [[T; NY]; NX],
+        cd: [[T; NX]; NY],
+        dd: [[T; NU]; NY],
+        k: [[T; NX]; NU],
+    ) -> Result<Self, NonFiniteMatrix> {
+        check_matrices(&[
+            ("Ad", ad.as_flattened()),
+            ("Bd", bd.as_flattened()),
+            ("Ld", ld.as_flattened()),
+            ("Cd", cd.as_flattened()),
+            ("Dd", dd.as_flattened()),
+            ("K", k.as_flattened()),
+        ])?;
+        Ok(Self::new(ad, bd, ld, cd, dd, k))
     }
 
     /// Sets symmetric or asymmetric force limits (N or N m).
@@ -209,5 +257,32 @@ impl<T: Float, const NX: usize, const NY: usize, const NU: usize> ControllerStep
     }
     fn estimate(&self) -> &[T] {
         &self.x_hat
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn try_new_refuses_a_non_finite_ld_naming_it() {
+        let (ad, bd, cd, dd, k) = ([[0.9, 0.0], [0.0, 0.9]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]], [[0.1, 0.2]]);
+        for bad in [f64::NAN, f64::INFINITY] {
+            let ld = [[bad], [0.1]];
+            let e = ModalController::<f64, 2, 1, 1>::try_new(ad, bd, ld, cd, dd, k).unwrap_err();
+            assert_eq!(e, NonFiniteMatrix { matrix: "Ld" });
+            assert_eq!(e.to_string(), "`Ld` contains NaN or infinite entries");
+        }
+        let e = ModalController::<f32, 2, 1, 1>::try_new(
+            [[0.9, 0.0], [0.0, 0.9]],
+            [[0.0], [1.0]],
+            [[0.1], [0.1]],
+            [[1.0, 0.0]],
+            [[0.0]],
+            [[f32::NAN, 0.2]],
+        )
+        .unwrap_err();
+        assert_eq!(e.matrix, "K");
+        assert!(ModalController::<f64, 2, 1, 1>::try_new(ad, bd, [[0.1], [0.1]], cd, dd, k).is_ok());
     }
 }

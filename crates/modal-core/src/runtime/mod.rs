@@ -23,6 +23,6 @@ mod controller;
 mod float;
 pub mod sos;
 
-pub use controller::{step_slices, ControllerStep, ModalController};
+pub use controller::{check_matrices, step_slices, ControllerStep, ModalController, NonFiniteMatrix};
 pub use float::Float;
 pub use sos::Sos;

@@ -624,6 +624,9 @@ pub fn simulate(
     let mut w_next = vec![0.0; nw];
     let mut sample_index = 0u64;
     for k in 0..options.n_steps {
+        if crate::cancel::requested(k) {
+            break;
+        }
         let t = k as f64 * dt;
         for &(j, ks, area) in &kicks {
             if ks == k {

@@ -667,6 +667,9 @@ impl Stepping<'_> {
         st.set_state(z0, w0);
         let (mut next_kick, mut next_out) = (0, 0);
         for k in 0..self.n_steps {
+            if crate::cancel::requested(k) {
+                break;
+            }
             while let Some(&(j, _, area)) = self.kicks.get(next_kick).filter(|kick| kick.1 == k) {
                 st.kick_plant(j, area, self.b, self.n_plant);
                 next_kick += 1;

@@ -163,7 +163,7 @@ pub fn lsim(
                 for (i, v) in x.iter().enumerate() {
                     xs[(k, i)] = *v;
                 }
-                if k + 1 == nt {
+                if k + 1 == nt || crate::cancel::requested(k + 1) {
                     break;
                 }
                 let uk1 = row(k + 1);
@@ -192,7 +192,7 @@ pub fn lsim(
                 for (i, v) in x.iter().enumerate() {
                     xs[(k, i)] = *v;
                 }
-                if k + 1 == nt {
+                if k + 1 == nt || crate::cancel::requested(k + 1) {
                     break;
                 }
                 let uk1 = row(k + 1);

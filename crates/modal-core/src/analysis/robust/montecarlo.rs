@@ -269,11 +269,15 @@ impl RobustProblem {
         .clamp(1, count.max(1));
         let chunk = count.div_ceil(threads);
         let mut out: Vec<Option<Sample>> = vec![None; count];
+        let cancel = crate::cancel::current();
         std::thread::scope(|scope| {
             for (t, slot) in out.chunks_mut(chunk.max(1)).enumerate() {
                 scope.spawn(move || {
                     let mut w = self.work();
                     for (k, s) in slot.iter_mut().enumerate() {
+                        if crate::cancel::with_current(cancel, crate::cancel::cancelled) {
+                            break;
+                        }
                         let index = start + (t * chunk + k) as u64;
                         *s = Some(self.sample_with(index, sample_seed(seed, index), &mut w));
                     }
