@@ -1,8 +1,8 @@
 //! Beyond the thesis: sensor/actuator placement, Butterworth prefilter
 //! design and constrained control allocation. Conversions only.
 
-use crate::convert::{computation_error, f64_matrix, f64_vector, input_error, vector_to_numpy};
-use crate::convert::{core_error, core_error_at, parse_name};
+use crate::convert::{computation_error, f64_limits, f64_matrix, f64_vector, input_error, vector_to_numpy};
+use crate::convert::{core_error, core_error_at, modes_arg, parse_name, usize_arg};
 use crate::model::PyModalModel;
 use modal_core::analysis::filters::{BandKind, Butterworth, FilterError};
 use modal_core::design::allocation::{AllocationError, AllocationMethod, Allocator};
@@ -36,21 +36,24 @@ fn placement_error(py: Python<'_>, e: PlacementError) -> PyErr {
 /// beam), "chosen_nodes", "chosen_dofs", "measure" and "upper_bound" (the
 /// clarabel relaxation's bound; None for method="greedy").
 #[pyfunction]
-#[pyo3(signature = (model, targets, *, k=1, residual=None, candidates=None, role="actuator",
+#[pyo3(signature = (model, targets, *, k=None, residual=None, candidates=None, role="actuator",
     quantity="displacement", method="relaxed", criterion="geometric_mean", spillover_weight=0.25))]
 pub fn placement<'py>(
     py: Python<'py>,
     model: &PyModalModel,
-    targets: Vec<u32>,
-    k: usize,
-    residual: Option<Vec<u32>>,
-    candidates: Option<Vec<(u64, String)>>,
+    targets: &Bound<'_, PyAny>,
+    k: Option<&Bound<'_, PyAny>>,
+    residual: Option<&Bound<'_, PyAny>>,
+    candidates: Option<&Bound<'_, PyAny>>,
     role: &str,
     quantity: &str,
     method: &str,
     criterion: &str,
     spillover_weight: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let targets = modes_arg(targets, "targets")?;
+    let k = k.map(|k| usize_arg(k, "k")).transpose()?.unwrap_or(1);
+    let residual = residual.map(|r| modes_arg(r, "residual")).transpose()?;
     let role = match role {
         "actuator" => Role::Actuator,
         "sensor" => Role::Sensor(parse_name(py, "quantity", quantity)?),
@@ -65,8 +68,19 @@ pub fn placement<'py>(
     let cands = match candidates {
         None => None,
         Some(list) => Some(
-            list.into_iter()
-                .map(|(node, dof)| parse_name(py, "candidates", &dof).map(|dof| Candidate { node, dof }))
+            list.try_iter()?
+                .enumerate()
+                .map(|(i, item)| {
+                    let label = format!("candidates[{i}]");
+                    let t = crate::model::tuple_items(&item?, &label, "(node, dof)")?;
+                    if t.len() != 2 {
+                        return Err(input_error(py, format!("{label}: expected (node, dof), got {} items", t.len())));
+                    }
+                    Ok(Candidate {
+                        node: crate::model::parse_node(&t[0], &label)?,
+                        dof: crate::model::parse_dof(&t[1], &label)?,
+                    })
+                })
                 .collect::<PyResult<Vec<_>>>()?,
         ),
     };
@@ -126,12 +140,12 @@ pub fn placement<'py>(
 #[pyo3(signature = (order, cutoff_hz, *, fs_hz, btype="lowpass"))]
 pub fn butter_sos<'py>(
     py: Python<'py>,
-    order: usize,
+    order: &Bound<'_, PyAny>,
     cutoff_hz: &Bound<'_, PyAny>,
     fs_hz: f64,
     btype: &str,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let filter = butterworth(py, order, cutoff_hz, btype)?;
+    let filter = butterworth(py, usize_arg(order, "order")?, cutoff_hz, btype)?;
     let rows = filter.sos(fs_hz).map_err(|e| filter_error(py, e))?;
     sos_to_numpy(py, &rows)
 }
@@ -176,16 +190,17 @@ pub(crate) fn butterworth(
 pub fn closed_loop_filtered(
     py: Python<'_>,
     plant: &crate::model::PyStateSpace,
-    modes: Vec<u32>,
+    modes: &Bound<'_, PyAny>,
     K: &Bound<'_, PyAny>,
     L: &Bound<'_, PyAny>,
-    order: usize,
+    order: &Bound<'_, PyAny>,
     cutoff_hz: &Bound<'_, PyAny>,
     btype: &str,
 ) -> PyResult<crate::design::PyClosedLoop> {
+    let modes = modes_arg(modes, "modes")?;
     let k = f64_matrix(K, "K")?;
     let l = f64_matrix(L, "L")?;
-    let filter = butterworth(py, order, cutoff_hz, btype)?
+    let filter = butterworth(py, usize_arg(order, "order")?, cutoff_hz, btype)?
         .analog()
         .map_err(|e| filter_error(py, e))?;
     let inner = py
@@ -228,7 +243,7 @@ pub fn allocate<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let b = f64_matrix(B_L, "B_L")?;
     let demand = f64_vector(f, "f")?;
-    let limits = f64_vector(F_max, "F_max")?;
+    let limits = f64_limits(F_max, "F_max")?;
     let method: AllocationMethod = parse_name(py, "method", method)?;
     let err = |e: AllocationError| core_error(py, &e);
     let mut alloc = Allocator::new(&b, &limits, method).map_err(err)?;
@@ -259,7 +274,7 @@ pub fn allocate<'py>(
 pub fn force_limited_design<'py>(
     py: Python<'py>,
     plant: &crate::model::PyStateSpace,
-    modes: Vec<u32>,
+    modes: &Bound<'_, PyAny>,
     limit_n: f64,
     disturbances: &Bound<'py, PyAny>,
     dt_s: f64,
@@ -271,6 +286,7 @@ pub fn force_limited_design<'py>(
     tolerance: f64,
     allow_inexact: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let modes = modes_arg(modes, "modes")?;
     use modal_core::design::force_limit::{FamilyName, ForceLimitError, ForceLimitProblem, ForceLimitSettings};
     use modal_core::sim::{Length, SimOptions};
     if !(duration_s.is_finite() && duration_s > 0.0) {

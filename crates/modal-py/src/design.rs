@@ -1,7 +1,7 @@
 //! Design and analysis functions for Python: python-control names for the
 //! low-level ones (`place`, `ctrb`, `obsv`), modal ones on a `StateSpace`.
 
-use crate::convert::{core_error, parse_name};
+use crate::convert::{core_error, modes_arg, parse_name};
 use crate::convert::{f64_matrix, f64_vector, matrix_to_numpy};
 use crate::model::PyStateSpace;
 use faer::{c64, MatRef};
@@ -15,7 +15,6 @@ use modal_core::design::observer::{luenberger as core_luenberger, luenberger_at,
 use modal_core::design::place::{place_observer_with, place_with, PlaceOptions};
 use modal_core::design::riccati::{self, RiccatiError};
 use numpy::PyArray2;
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
 
@@ -238,12 +237,13 @@ pub(crate) fn allocation(allow_inexact: bool) -> Allocation {
 pub fn imsc_pole_placement(
     py: Python<'_>,
     plant: &PyStateSpace,
-    modes: Vec<u32>,
+    modes: &Bound<'_, PyAny>,
     damping: Option<&Bound<'_, PyAny>>,
     keep: &str,
     poles: Option<&Bound<'_, PyAny>>,
     allow_inexact: bool,
 ) -> PyResult<PyImscDesign> {
+    let modes = modes_arg(modes, "modes")?;
     let ctrl = controlled(py, plant, &modes)?;
     let targets: Vec<ImscTarget> = match poles {
         Some(p) => complex_vector(p, "poles")?
@@ -275,10 +275,11 @@ pub fn imsc_pole_placement(
 pub fn imsc_optimal(
     py: Python<'_>,
     plant: &PyStateSpace,
-    modes: Vec<u32>,
+    modes: &Bound<'_, PyAny>,
     R: Option<&Bound<'_, PyAny>>,
     allow_inexact: bool,
 ) -> PyResult<PyImscDesign> {
+    let modes = modes_arg(modes, "modes")?;
     let ctrl = controlled(py, plant, &modes)?;
     let r = match R {
         Some(r) => f64_vector(r, "R")?,
@@ -346,11 +347,12 @@ impl PyObserver {
 pub fn luenberger(
     py: Python<'_>,
     plant: &PyStateSpace,
-    modes: Vec<u32>,
+    modes: &Bound<'_, PyAny>,
     factor: f64,
     poles: Option<&Bound<'_, PyAny>>,
     pole_tol: Option<f64>,
 ) -> PyResult<PyObserver> {
+    let modes = modes_arg(modes, "modes")?;
     let obs_plant = controlled(py, plant, &modes)?;
     let opts = options(pole_tol);
     let inner = match poles {
@@ -463,10 +465,11 @@ impl PyClosedLoop {
 pub fn closed_loop(
     py: Python<'_>,
     plant: &PyStateSpace,
-    modes: Vec<u32>,
+    modes: &Bound<'_, PyAny>,
     K: &Bound<'_, PyAny>,
     L: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyClosedLoop> {
+    let modes = modes_arg(modes, "modes")?;
     let k = f64_matrix(K, "K")?;
     let l = L.map(|l| f64_matrix(l, "L")).transpose()?;
     let inner = py
@@ -661,9 +664,10 @@ pub fn gram<'py>(
         "c" => GramKind::Controllability,
         "o" => GramKind::Observability,
         t => {
-            return Err(PyValueError::new_err(format!(
-                "type: expected \"c\" or \"o\", got {t:?}"
-            )))
+            return Err(core_error(
+                py,
+                &modal_core::error::ArgumentError::unknown_name("type", t, &["c", "o"]),
+            ))
         }
     };
     let (a, bc) = (f64_matrix(A, "A")?, f64_matrix(BC, "BC")?);
@@ -724,10 +728,11 @@ impl PyStateFeedback {
 pub fn coupled_pole_placement(
     py: Python<'_>,
     plant: &PyStateSpace,
-    modes: Vec<u32>,
+    modes: &Bound<'_, PyAny>,
     damping: Option<&Bound<'_, PyAny>>,
     pole_tol: Option<f64>,
 ) -> PyResult<PyStateFeedback> {
+    let modes = modes_arg(modes, "modes")?;
     let ctrl = controlled(py, plant, &modes)?;
     let z = match damping {
         Some(d) => f64_vector(d, "damping")?,
@@ -753,9 +758,10 @@ pub fn coupled_pole_placement(
 pub fn coupled_lqr(
     py: Python<'_>,
     plant: &PyStateSpace,
-    modes: Vec<u32>,
+    modes: &Bound<'_, PyAny>,
     R: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyStateFeedback> {
+    let modes = modes_arg(modes, "modes")?;
     let ctrl = controlled(py, plant, &modes)?;
     let r = match R {
         Some(r) => f64_vector(r, "R")?,
@@ -781,10 +787,11 @@ pub fn coupled_lqr(
 pub fn kalman(
     py: Python<'_>,
     plant: &PyStateSpace,
-    modes: Vec<u32>,
+    modes: &Bound<'_, PyAny>,
     process_noise: Option<&Bound<'_, PyAny>>,
     sensor_noise: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyObserver> {
+    let modes = modes_arg(modes, "modes")?;
     let obs_plant = controlled(py, plant, &modes)?;
     let qn = process_noise
         .map(|p| f64_vector(p, "process_noise"))

@@ -9,6 +9,7 @@ mod beyond;
 mod convert;
 mod design;
 mod frf;
+mod interrupt;
 mod model;
 mod robust;
 mod runtime;
@@ -27,6 +28,10 @@ fn cli_main(py: Python<'_>, argv: Vec<String>) -> i32 {
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // NumPy's C API now, not in the first long call: fetched there while a
+    // Ctrl-C is pending, its import fails ("Failed to access NumPy array API
+    // capsule").
+    numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
     m.add_class::<model::PyModalModel>()?;
     m.add_class::<model::PyStateSpace>()?;
     m.add_class::<design::PyImscDesign>()?;

@@ -1,14 +1,15 @@
 //! `ModalModel` and `StateSpace` for Python.
 
-use crate::convert::{computation_error, core_error_at, f64_array, f64_vector, matrix_to_numpy, vector_to_numpy};
-use crate::convert::{core_error, parse_name};
+use crate::convert::{computation_error, core_error_at, f64_array, f64_array_any, matrix_to_numpy, vector_to_numpy};
+use crate::convert::{core_error, input_error, mode_arg, modes_arg, parse_name, u64_arg, usize_arg};
 use modal_core::model::{Dof, ModalData, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PatternEntry, PlantSpec, Quantity, Sensor};
 use modal_core::structures::{
     simply_supported_beam, AnalyticBeamOptions, Beam, BeamTheory, FeBeam, Material, RectangularSection, StructureError,
 };
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use modal_core::error::ArgumentError;
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict, PyList, PyTuple};
 
@@ -20,13 +21,7 @@ pub(crate) fn parse_dof(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Dof> {
 }
 
 pub(crate) fn parse_node(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<u64> {
-    let v: i128 = obj.extract().map_err(|_| {
-        PyTypeError::new_err(format!(
-            "{what}: a node id must be an integer, got {}",
-            obj.repr().map(|r| r.to_string()).unwrap_or_default()
-        ))
-    })?;
-    u64::try_from(v).map_err(|_| PyValueError::new_err(format!("{what}: node id {v} is out of range (0 .. 2^64)")))
+    u64_arg(obj, what)
 }
 
 fn structure_error(py: Python<'_>, e: StructureError) -> PyErr {
@@ -62,11 +57,16 @@ impl PyModalModel {
         node_ids: &Bound<'_, PyAny>,
         dofs: &Bound<'_, PyAny>,
         coordinates: Option<&Bound<'_, PyAny>>,
-        mode_numbers: Option<Vec<u32>>,
+        mode_numbers: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let freqs = f64_array(frequencies_hz, "frequencies_hz", 1)?.0;
-        let damping = f64_vector(damping, "damping")?;
-        let (shape_data, shape_dims) = f64_array(shapes, "shapes", 3)?;
+        let mode_numbers = mode_numbers.map(|m| modes_arg(m, "mode_numbers")).transpose()?;
+        // ModalModel::new checks every value, naming the mode.
+        let freqs = f64_array_any(frequencies_hz, "frequencies_hz", 1)?.0;
+        let damping = match damping.extract::<f64>() {
+            Ok(d) => vec![d],
+            Err(_) => f64_array_any(damping, "damping", 1)?.0,
+        };
+        let (shape_data, shape_dims) = f64_array_any(shapes, "shapes", 3)?;
         let ids: Vec<u64> = node_ids
             .try_iter()
             .map_err(|_| PyTypeError::new_err("node_ids: expected a sequence of integers"))?
@@ -82,7 +82,7 @@ impl PyModalModel {
         };
         let expect = [ids.len(), dofs.len(), freqs.len()];
         if shape_dims != expect {
-            return Err(PyValueError::new_err(format!(
+            return Err(input_error(py, format!(
                 "shapes: expected shape (n_nodes, n_dofs, n_modes) = {:?} from node_ids, dofs and frequencies_hz, got {:?}",
                 expect, shape_dims
             )));
@@ -92,7 +92,7 @@ impl PyModalModel {
             Some(c) => {
                 let (data, dims) = f64_array(c, "coordinates", 2)?;
                 if dims != [ids.len(), 3] {
-                    return Err(PyValueError::new_err(format!(
+                    return Err(input_error(py, format!(
                         "coordinates: expected shape ({}, 3), got {:?}",
                         ids.len(),
                         dims
@@ -120,7 +120,7 @@ impl PyModalModel {
     /// phi_r(x) = sqrt(2/(m L)) sin(r pi x / L) at n_nodes equally spaced
     /// nodes, ids 1..n_nodes; DOF "y" (and "rz", the slope, if rotations).
     #[staticmethod]
-    #[pyo3(signature = (length_m=1.0, width_m=0.1, height_m=0.01, youngs_modulus_pa=70e9, density_kg_m3=2700.0, n_modes=6, n_nodes=21, damping=0.01, rotations=false))]
+    #[pyo3(signature = (length_m=1.0, width_m=0.1, height_m=0.01, youngs_modulus_pa=70e9, density_kg_m3=2700.0, n_modes=None, n_nodes=None, damping=0.01, rotations=false))]
     fn simply_supported_beam(
         py: Python<'_>,
         length_m: f64,
@@ -128,11 +128,13 @@ impl PyModalModel {
         height_m: f64,
         youngs_modulus_pa: f64,
         density_kg_m3: f64,
-        n_modes: usize,
-        n_nodes: usize,
+        n_modes: Option<&Bound<'_, PyAny>>,
+        n_nodes: Option<&Bound<'_, PyAny>>,
         damping: f64,
         rotations: bool,
     ) -> PyResult<Self> {
+        let n_modes = n_modes.map(|n| usize_arg(n, "n_modes")).transpose()?.unwrap_or(6);
+        let n_nodes = n_nodes.map(|n| usize_arg(n, "n_nodes")).transpose()?.unwrap_or(21);
         let beam = Beam {
             length_m,
             section: RectangularSection { width_m, height_m },
@@ -160,7 +162,7 @@ impl PyModalModel {
     /// "pinned", "clamped" or "free". Nodes 1..n_elements+1, DOFs "y", "rz";
     /// modes mass-normalised (Phi^T M Phi = I).
     #[staticmethod]
-    #[pyo3(signature = (length_m=1.0, width_m=0.1, height_m=0.01, youngs_modulus_pa=70e9, density_kg_m3=2700.0, poisson_ratio=0.33, n_elements=20, theory="timoshenko", shear_factor=5.0/6.0, left="pinned", right="pinned", n_modes=6, damping=0.01))]
+    #[pyo3(signature = (length_m=1.0, width_m=0.1, height_m=0.01, youngs_modulus_pa=70e9, density_kg_m3=2700.0, poisson_ratio=0.33, n_elements=None, theory="timoshenko", shear_factor=5.0/6.0, left="pinned", right="pinned", n_modes=None, damping=0.01))]
     fn fe_beam(
         py: Python<'_>,
         length_m: f64,
@@ -169,14 +171,16 @@ impl PyModalModel {
         youngs_modulus_pa: f64,
         density_kg_m3: f64,
         poisson_ratio: f64,
-        n_elements: usize,
+        n_elements: Option<&Bound<'_, PyAny>>,
         theory: &str,
         shear_factor: f64,
         left: &str,
         right: &str,
-        n_modes: usize,
+        n_modes: Option<&Bound<'_, PyAny>>,
         damping: f64,
     ) -> PyResult<Self> {
+        let n_elements = n_elements.map(|n| usize_arg(n, "n_elements")).transpose()?.unwrap_or(20);
+        let n_modes = n_modes.map(|n| usize_arg(n, "n_modes")).transpose()?.unwrap_or(6);
         let theory = match parse_name(py, "theory", theory)? {
             BeamTheory::Timoshenko { .. } => BeamTheory::Timoshenko { shear_factor },
             BeamTheory::EulerBernoulli => BeamTheory::EulerBernoulli,
@@ -281,7 +285,8 @@ impl PyModalModel {
     }
 
     /// select_modes(modes) -> ModalModel with the given mode numbers, in that order.
-    fn select_modes(&self, py: Python<'_>, modes: Vec<u32>) -> PyResult<Self> {
+    fn select_modes(&self, py: Python<'_>, modes: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let modes = modes_arg(modes, "modes")?;
         self.inner
             .select_modes(&modes)
             .map(|inner| Self { inner })
@@ -289,7 +294,8 @@ impl PyModalModel {
     }
 
     /// truncate(n) -> ModalModel with the first n modes.
-    fn truncate(&self, py: Python<'_>, n: usize) -> PyResult<Self> {
+    fn truncate(&self, py: Python<'_>, n: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let n = usize_arg(n, "n")?;
         self.inner
             .truncate(n)
             .map(|inner| Self { inner })
@@ -304,7 +310,8 @@ impl PyModalModel {
     /// with_damping(damping, mode=None) -> a copy with the damping ratio set
     /// on one mode (by number) or, with mode=None, on every mode.
     #[pyo3(signature = (damping, mode=None))]
-    fn with_damping(&self, py: Python<'_>, damping: f64, mode: Option<u32>) -> PyResult<Self> {
+    fn with_damping(&self, py: Python<'_>, damping: f64, mode: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let mode = mode.map(|m| mode_arg(m, "mode")).transpose()?;
         let mut inner = self.inner.clone();
         match mode {
             Some(n) => inner.set_damping(n, damping),
@@ -330,8 +337,9 @@ impl PyModalModel {
         actuators: Option<&Bound<'_, PyAny>>,
         sensors: Option<&Bound<'_, PyAny>>,
         disturbances: Option<&Bound<'_, PyAny>>,
-        modes: Option<Vec<u32>>,
+        modes: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyStateSpace> {
+        let modes = modes.map(|m| modes_arg(m, "modes")).transpose()?;
         let act = load_patterns(actuators, "actuators")?;
         let dist = load_patterns(disturbances, "disturbances")?;
         let sens = sensor_list(sensors)?;
@@ -377,29 +385,54 @@ fn entry(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<PatternEntry> {
         .or_else(|_| obj.cast::<PyList>().cloned())
         .map_err(|_| PyTypeError::new_err(format!("{what}: an entry must be (node, dof, weight)")))?;
     if t.len() != 3 {
-        return Err(PyValueError::new_err(format!(
-            "{what}: an entry must be (node, dof, weight), got {} items",
-            t.len()
-        )));
+        return Err(input_error(
+            obj.py(),
+            format!("{what}: an entry must be (node, dof, weight), got {} items", t.len()),
+        ));
     }
     Ok(PatternEntry {
         node: parse_node(&t.get_item(0)?, what)?,
         dof: parse_dof(&t.get_item(1)?, what)?,
-        weight: t
-            .get_item(2)?
-            .extract()
-            .map_err(|_| PyTypeError::new_err(format!("{what}: weight must be a number")))?,
+        weight: number(&t.get_item(2)?, what, "weight")?,
     })
 }
 
-fn dict_entries(d: &Bound<'_, PyDict>, what: &str) -> PyResult<(Option<String>, Vec<PatternEntry>)> {
-    let name = d.get_item("name")?.map(|n| n.extract()).transpose()?;
+/// A float item `key` of `what` (a weight or a gain).
+fn number(obj: &Bound<'_, PyAny>, what: &str, key: &str) -> PyResult<f64> {
+    obj.extract()
+        .map_err(|_| PyTypeError::new_err(format!("{what}: {key} must be a number")))
+}
+
+/// The keys of a load pattern dict and of a sensor dict.
+const PATTERN_KEYS: &[&str] = &["name", "entries"];
+const SENSOR_KEYS: &[&str] = &["name", "quantity", "gain", "entries"];
+
+/// A pattern dict's "name" and "entries"; any key not in `keys` is an
+/// `InputError` naming it and the known keys (a typo such as "weigth"
+/// must not be ignored).
+fn dict_entries(d: &Bound<'_, PyDict>, what: &str, keys: &[&str]) -> PyResult<(Option<String>, Vec<PatternEntry>)> {
+    let py = d.py();
+    for key in d.keys() {
+        let k: String = key.str()?.to_string();
+        if !keys.contains(&k.as_str()) {
+            return Err(core_error(
+                py,
+                &ArgumentError::unknown_name(format!("{what} key"), &k, keys),
+            ));
+        }
+    }
+    let name = d
+        .get_item("name")?
+        .map(|n| n.extract())
+        .transpose()
+        .map_err(|_| PyTypeError::new_err(format!("{what}: \"name\" must be a string")))?;
     let entries = d
         .get_item("entries")?
-        .ok_or_else(|| PyValueError::new_err(format!("{what}: a pattern dict needs \"entries\"")))?;
+        .ok_or_else(|| input_error(py, format!("{what}: a pattern dict needs \"entries\"")))?;
     let entries = items(Some(&entries), what)?
         .iter()
-        .map(|e| entry(e, what))
+        .enumerate()
+        .map(|(i, e)| entry(e, &format!("{what}[\"entries\"][{i}]")))
         .collect::<PyResult<_>>()?;
     Ok((name, entries))
 }
@@ -417,20 +450,23 @@ fn load_patterns(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Vec<Loa
     for (k, item) in items(obj, what)?.iter().enumerate() {
         let label = format!("{what}[{k}]");
         if let Ok(d) = item.cast::<PyDict>() {
-            let (name, entries) = dict_entries(d, &label)?;
+            let (name, entries) = dict_entries(d, &label, PATTERN_KEYS)?;
             out.push(LoadPattern::new(name.unwrap_or_else(|| format!("{what}{k}")), entries));
             continue;
         }
         let t = tuple_items(item, &label, "(node, dof) or (node, dof, weight)")?;
         if !(2..=3).contains(&t.len()) {
-            return Err(PyValueError::new_err(format!(
-                "{label}: expected (node, dof) or (node, dof, weight), got {} items",
-                t.len()
-            )));
+            return Err(input_error(
+                item.py(),
+                format!(
+                    "{label}: expected (node, dof) or (node, dof, weight), got {} items",
+                    t.len()
+                ),
+            ));
         }
         let node = parse_node(&t[0], &label)?;
         let dof = parse_dof(&t[1], &label)?;
-        let weight = if t.len() == 3 { t[2].extract()? } else { 1.0 };
+        let weight = if t.len() == 3 { number(&t[2], &label, "weight")? } else { 1.0 };
         out.push(LoadPattern::new(
             format!("{dof}@{node}"),
             vec![PatternEntry { node, dof, weight }],
@@ -451,13 +487,17 @@ fn sensor_list(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Sensor>> {
     for (k, item) in items(obj, "sensors")?.iter().enumerate() {
         let label = format!("sensors[{k}]");
         if let Ok(d) = item.cast::<PyDict>() {
-            let (name, entries) = dict_entries(d, &label)?;
+            let (name, entries) = dict_entries(d, &label, SENSOR_KEYS)?;
             let quantity = parse_quantity(
                 &d.get_item("quantity")?
-                    .ok_or_else(|| PyValueError::new_err(format!("{label}: needs \"quantity\"")))?,
+                    .ok_or_else(|| input_error(item.py(), format!("{label}: needs \"quantity\"")))?,
                 &label,
             )?;
-            let gain = d.get_item("gain")?.map(|g| g.extract()).transpose()?.unwrap_or(1.0);
+            let gain = d
+                .get_item("gain")?
+                .map(|g| number(&g, &label, "gain"))
+                .transpose()?
+                .unwrap_or(1.0);
             out.push(Sensor {
                 name: name.unwrap_or_else(|| format!("sensor{k}")),
                 quantity,
@@ -468,17 +508,20 @@ fn sensor_list(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Sensor>> {
         }
         let t = tuple_items(item, &label, "(node, dof, quantity) or (node, dof, quantity, gain)")?;
         if !(3..=4).contains(&t.len()) {
-            return Err(PyValueError::new_err(format!(
-                "{label}: expected (node, dof, quantity) or (node, dof, quantity, gain), got {} items",
-                t.len()
-            )));
+            return Err(input_error(
+                item.py(),
+                format!(
+                    "{label}: expected (node, dof, quantity) or (node, dof, quantity, gain), got {} items",
+                    t.len()
+                ),
+            ));
         }
         let node = parse_node(&t[0], &label)?;
         let dof = parse_dof(&t[1], &label)?;
         let quantity = parse_quantity(&t[2], &label)?;
         let mut s = Sensor::point(format!("{}:{dof}@{node}", quantity.as_str()), node, dof, quantity);
         if t.len() == 4 {
-            s.gain = t[3].extract()?;
+            s.gain = number(&t[3], &label, "gain")?;
         }
         out.push(s);
     }
@@ -564,7 +607,8 @@ impl PyStateSpace {
     /// split(controlled) -> (controlled StateSpace, residual StateSpace or None)
     ///
     /// Thesis 4.4: the plant of the controlled modes and of the rest.
-    fn split(&self, py: Python<'_>, controlled: Vec<u32>) -> PyResult<(PyStateSpace, Option<PyStateSpace>)> {
+    fn split(&self, py: Python<'_>, controlled: &Bound<'_, PyAny>) -> PyResult<(PyStateSpace, Option<PyStateSpace>)> {
+        let controlled = modes_arg(controlled, "controlled")?;
         let (c, r) = self.plant.split(&controlled).map_err(|e| core_error(py, &e))?;
         Ok((PyStateSpace { plant: c }, r.map(|plant| PyStateSpace { plant })))
     }

@@ -4,7 +4,7 @@
 
 use crate::beyond::butterworth;
 use crate::convert::{computation_error, input_error, vector_to_numpy};
-use crate::convert::{core_error, parse_name};
+use crate::convert::{core_error, modes_arg, parse_name, u64_arg, usize_arg};
 use crate::design::{gain_of, PyObserver};
 use crate::model::PyStateSpace;
 use modal_core::analysis::robust::{
@@ -169,7 +169,7 @@ fn column<'py, T: Copy + numpy::Element>(py: Python<'py>, v: Vec<T>) -> Bound<'p
 #[pymethods]
 impl PyRobustProblem {
     #[new]
-    #[pyo3(signature = (plant, controller, observer=None, *, uncertainty=None, prefilter=None, controlled=None, disturbance=0, sensor=0, reductions=true, shift_range=(0.5, 2.0), threads=0, sample_time_s=None))]
+    #[pyo3(signature = (plant, controller, observer=None, *, uncertainty=None, prefilter=None, controlled=None, disturbance=None, sensor=None, reductions=true, shift_range=(0.5, 2.0), threads=None, sample_time_s=None))]
     fn new(
         py: Python<'_>,
         plant: &PyStateSpace,
@@ -177,14 +177,18 @@ impl PyRobustProblem {
         observer: Option<PyRef<'_, PyObserver>>,
         uncertainty: Option<&Bound<'_, PyAny>>,
         prefilter: Option<&Bound<'_, PyDict>>,
-        controlled: Option<Vec<u32>>,
-        disturbance: usize,
-        sensor: usize,
+        controlled: Option<&Bound<'_, PyAny>>,
+        disturbance: Option<&Bound<'_, PyAny>>,
+        sensor: Option<&Bound<'_, PyAny>>,
         reductions: bool,
         shift_range: (f64, f64),
-        threads: usize,
+        threads: Option<&Bound<'_, PyAny>>,
         sample_time_s: Option<f64>,
     ) -> PyResult<Self> {
+        let controlled = controlled.map(|c| modes_arg(c, "controlled")).transpose()?;
+        let disturbance = disturbance.map(|d| usize_arg(d, "disturbance")).transpose()?.unwrap_or(0);
+        let sensor = sensor.map(|s| usize_arg(s, "sensor")).transpose()?.unwrap_or(0);
+        let threads = threads.map(|t| usize_arg(t, "threads")).transpose()?.unwrap_or(0);
         let (k_c, modes) = gain_of(controller).ok_or_else(|| {
             PyTypeError::new_err(format!(
                 "controller: expected an ImscDesign or StateFeedback, got {}",
@@ -195,11 +199,11 @@ impl PyRobustProblem {
         let filter = match prefilter {
             None => None,
             Some(d) => {
-                let order: usize = d
-                    .get_item("order")?
-                    .ok_or_else(|| input_error(py, "prefilter: needs \"order\""))?
-                    .extract()
-                    .map_err(|_| input_error(py, "prefilter[\"order\"]: expected an integer >= 1"))?;
+                let order = usize_arg(
+                    &d.get_item("order")?
+                        .ok_or_else(|| input_error(py, "prefilter: needs \"order\""))?,
+                    "prefilter[\"order\"]",
+                )?;
                 let cutoff = d
                     .get_item("cutoff_hz")?
                     .ok_or_else(|| input_error(py, "prefilter: needs \"cutoff_hz\""))?;
@@ -329,14 +333,22 @@ impl PyRobustProblem {
     /// Samples start .. start + count of the run with `seed` as a dict of
     /// arrays: index, seed, max_real_part, delay_s, stable, reductions_db
     /// (n, n_controlled). The GIL is released.
-    fn samples<'py>(&self, py: Python<'py>, seed: u64, start: u64, count: usize) -> PyResult<Bound<'py, PyDict>> {
-        let s = py.detach(|| self.inner.samples(seed, start, count));
+    fn samples<'py>(
+        &self,
+        py: Python<'py>,
+        seed: &Bound<'py, PyAny>,
+        start: &Bound<'py, PyAny>,
+        count: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (seed, start, count) = (u64_arg(seed, "seed")?, u64_arg(start, "start")?, usize_arg(count, "count")?);
+        let s = crate::interrupt::interruptible(py, || self.inner.samples(seed, start, count))?;
         samples_dict(py, &s, self.inner.controlled().len())
     }
 
     /// The summary of a run's samples (the dict `samples` returns, for the
     /// whole run).
-    fn summarize<'py>(&self, py: Python<'py>, seed: u64, samples: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+    fn summarize<'py>(&self, py: Python<'py>, seed: &Bound<'py, PyAny>, samples: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+        let seed = u64_arg(seed, "seed")?;
         let s = samples_from(samples)?;
         let mc = self.inner.summarize(seed, &s);
         let d = PyDict::new(py);
@@ -371,7 +383,8 @@ impl PyRobustProblem {
 
     /// The worst case over the uncertainty box, searched from the sample of
     /// seed `seed`.
-    fn worst_case<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyDict>> {
+    fn worst_case<'py>(&self, py: Python<'py>, seed: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+        let seed = u64_arg(seed, "seed")?;
         let start = self.inner.sample_perturbation(seed);
         let w = py.detach(|| self.inner.worst_case(&start));
         let d = PyDict::new(py);
@@ -385,13 +398,15 @@ impl PyRobustProblem {
     }
 
     /// The errors of the sample of seed `seed` (a dict of lists, row-major).
-    fn perturbation<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyDict>> {
+    fn perturbation<'py>(&self, py: Python<'py>, seed: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+        let seed = u64_arg(seed, "seed")?;
         perturbation_dict(py, &self.inner.sample_perturbation(seed))
     }
 
     /// The closed-loop eigenvalues of the sample of seed `seed` (1/s), as the
     /// samples computed them.
-    fn sample_eigenvalues<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyAny>> {
+    fn sample_eigenvalues<'py>(&self, py: Python<'py>, seed: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let seed = u64_arg(seed, "seed")?;
         let e = self.inner.sample_eigenvalues(seed).map_err(|e| robust_error(py, e))?;
         crate::design::complex_to_numpy(py, &e)
     }
@@ -399,12 +414,13 @@ impl PyRobustProblem {
     /// The closed-loop state matrix of the sample of seed `seed` (seed None:
     /// the nominal structure).
     #[pyo3(signature = (seed=None))]
-    fn closed_matrix<'py>(&self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, numpy::PyArray2<f64>> {
+    fn closed_matrix<'py>(&self, py: Python<'py>, seed: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let seed = seed.map(|s| u64_arg(s, "seed")).transpose()?;
         let p = match seed {
             None => self.inner.nominal().clone(),
             Some(s) => self.inner.perturbed(&self.inner.sample_perturbation(s)),
         };
-        crate::convert::matrix_to_numpy(py, &self.inner.closed_matrix(&p))
+        Ok(crate::convert::matrix_to_numpy(py, &self.inner.closed_matrix(&p)))
     }
 
     /// Mode numbers whose reductions are reported.

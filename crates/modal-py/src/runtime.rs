@@ -3,7 +3,8 @@
 //! from a design, for prototyping the exact rig loop in Python.
 
 use crate::convert::core_error;
-use crate::convert::{f64_matrix, f64_vector, input_error, matrix_to_numpy, vector_to_numpy};
+use crate::convert::{f64_limits, f64_matrix, f64_vector, input_error, matrix_to_numpy, modal_space_error, vector_to_numpy};
+use std::sync::{Mutex, MutexGuard, TryLockError};
 use crate::design::{gain_of, PyObserver};
 use crate::model::PyStateSpace;
 use faer::Mat;
@@ -38,11 +39,29 @@ pub(crate) fn design_gain(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Mat<f
 /// feedthrough), and the observer uses the saturated force. The arithmetic is
 /// modal-core's `runtime::step_slices`, the kernel of the firmware and of
 /// `simulate`, so results agree to the bit.
-#[pyclass(name = "RuntimeController", module = "modalspace")]
-#[derive(Clone)]
+///
+/// Threads: one controller steps one loop at a time. A call that steps or
+/// changes the estimate (step, run, reset, set_estimate, simulate with it)
+/// while another thread is inside one raises `ModalSpaceError` ("in use by
+/// another thread"); build one controller per thread.
+#[pyclass(name = "RuntimeController", module = "modalspace", frozen)]
 pub struct PyRuntimeController {
     pub(crate) design: DiscreteDesign,
-    pub(crate) ctrl: DynController,
+    ctrl: Mutex<DynController>,
+}
+
+impl PyRuntimeController {
+    /// The controller's state, or `ModalSpaceError` while another thread
+    /// holds it (a `run` with the GIL released).
+    pub(crate) fn lock(&self, py: Python<'_>) -> PyResult<MutexGuard<'_, DynController>> {
+        self.ctrl.try_lock().map_err(|e| match e {
+            TryLockError::WouldBlock => modal_space_error(
+                py,
+                "RuntimeController: in use by another thread (a controller steps one loop at a time; build one per thread)",
+            ),
+            TryLockError::Poisoned(_) => modal_space_error(py, "RuntimeController: a previous call panicked; build a new one"),
+        })
+    }
 }
 
 #[pymethods]
@@ -113,7 +132,7 @@ impl PyRuntimeController {
         let nu = k.nrows();
         let limits = |obj: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Option<Vec<f64>>> {
             let Some(obj) = obj else { return Ok(None) };
-            let v = f64_vector(obj, name)?;
+            let v = f64_limits(obj, name)?;
             let v = match v.len() {
                 1 => vec![v[0]; nu],
                 n if n == nu => v,
@@ -142,7 +161,7 @@ impl PyRuntimeController {
                 .map_err(|e| input_error(py, format!("u_min_n, u_max_n: {e}")))?;
         }
         Ok(Self {
-            ctrl: d.to_dyn(),
+            ctrl: Mutex::new(d.to_dyn()),
             design: d,
         })
     }
@@ -150,19 +169,19 @@ impl PyRuntimeController {
     /// step(y) -> u: one sample. y: (n_sensors,) measurements (sensor
     /// units, finite); returns the (n_actuators,) forces (N) and advances
     /// the estimate.
-    fn step<'py>(&mut self, py: Python<'py>, y: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn step<'py>(&self, py: Python<'py>, y: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (_, ny, nu) = self.design.sizes();
         let y = f64_vector(y, "y")?;
         check_samples(py, &y, ny, "y")?;
         let mut u = vec![0.0; nu];
-        self.ctrl.step(&y, &mut u);
+        self.lock(py)?.step(&y, &mut u);
         Ok(PyArray1::from_vec(py, u))
     }
 
     /// run(Y) -> U: `step` over the rows of Y (n_samples, n_sensors),
     /// returning U (n_samples, n_actuators) (N); the GIL is released.
     #[allow(non_snake_case)]
-    fn run<'py>(&mut self, py: Python<'py>, Y: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn run<'py>(&self, py: Python<'py>, Y: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (_, ny, nu) = self.design.sizes();
         let (data, shape) = crate::convert::f64_array(Y, "Y", 2)?;
         if shape[1] != ny {
@@ -172,7 +191,8 @@ impl PyRuntimeController {
             ));
         }
         check_samples(py, &data, data.len(), "Y")?;
-        let ctrl = &mut self.ctrl;
+        let mut guard = self.lock(py)?;
+        let ctrl = &mut *guard;
         let u = py.detach(|| {
             let mut u = vec![0.0; shape[0] * nu];
             for (y, u) in data.chunks_exact(ny.max(1)).zip(u.chunks_exact_mut(nu.max(1))) {
@@ -186,21 +206,22 @@ impl PyRuntimeController {
     }
 
     /// Back to a zero estimate.
-    fn reset(&mut self) {
-        self.ctrl.reset();
+    fn reset(&self, py: Python<'_>) -> PyResult<()> {
+        self.lock(py)?.reset();
+        Ok(())
     }
 
     /// The (2 m,) estimate x_hat = [eta_hat; eta_hat'] the next step uses.
     #[getter]
-    fn estimate<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vector_to_numpy(py, self.ctrl.estimate())
+    fn estimate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(vector_to_numpy(py, self.lock(py)?.estimate()))
     }
 
     /// set_estimate(x_hat): sets the (2 m,) estimate.
-    fn set_estimate(&mut self, py: Python<'_>, x_hat: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn set_estimate(&self, py: Python<'_>, x_hat: &Bound<'_, PyAny>) -> PyResult<()> {
         let x = f64_vector(x_hat, "x_hat")?;
         check_samples(py, &x, self.design.sizes().0, "x_hat")?;
-        self.ctrl.set_estimate(&x);
+        self.lock(py)?.set_estimate(&x);
         Ok(())
     }
 

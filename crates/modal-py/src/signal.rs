@@ -1,7 +1,7 @@
 //! `Signal`: the input signals of a simulation (modal-core's
 //! `sim::Signal`), built by named constructors with units in the names.
 
-use crate::convert::{f64_vector, input_error};
+use crate::convert::{f64_vector, input_error, u64_arg};
 use modal_core::sim::{ChirpKind, Signal};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -123,8 +123,9 @@ impl PySignal {
     /// value normal with variance psd_n2s / sample_time_s (psd in N^2 s).
     /// Seeded and counter-based: the same seed gives the same values.
     #[staticmethod]
-    #[pyo3(signature = (psd_n2s, sample_time_s, *, seed=0))]
-    fn white_noise(py: Python<'_>, psd_n2s: f64, sample_time_s: f64, seed: u64) -> PyResult<Self> {
+    #[pyo3(signature = (psd_n2s, sample_time_s, *, seed=None))]
+    fn white_noise(py: Python<'_>, psd_n2s: f64, sample_time_s: f64, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let seed = seed.map(|s| u64_arg(s, "seed")).transpose()?.unwrap_or(0);
         if !(psd_n2s.is_finite() && psd_n2s >= 0.0) {
             return Err(input_error(
                 py,

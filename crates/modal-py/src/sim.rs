@@ -1,13 +1,15 @@
 //! Simulation functions for Python.
 
 use crate::convert::core_error;
-use crate::convert::{f64_array, f64_matrix, f64_vector, input_error, matrix_to_numpy};
+use crate::convert::{array_shape, f64_array, f64_limits, f64_matrix, f64_vector, input_error, matrix_to_numpy, parse_name, u64_arg, usize_arg};
 use crate::design::PyObserver;
+use crate::interrupt::interruptible;
 use crate::model::{parse_dof, parse_node, parse_quantity, tuple_items, PyModalModel, PyStateSpace};
 use crate::runtime::{design_gain, PyRuntimeController};
 use crate::signal::{sampled_signal, PySignal};
 use faer::Mat;
 use modal_core::design::DynController;
+use modal_core::error::ArgumentError;
 use modal_core::runtime::ControllerStep;
 use modal_core::sim::lsim::{lsim as core_lsim, LsimMethod, Lti};
 use modal_core::sim::request::prefilter_needs_sampled;
@@ -43,7 +45,7 @@ pub fn lsim<'py>(
     X0: Option<&Bound<'py, PyAny>>,
     method: &str,
 ) -> PyResult<Response<'py>> {
-    let meth: LsimMethod = method.parse().map_err(|e| core_error(py, &e))?;
+    let meth: LsimMethod = parse_name(py, "method", method)?;
 
     let (a, b, c, d) = (
         f64_matrix(A, "A")?,
@@ -52,6 +54,24 @@ pub fn lsim<'py>(
         f64_matrix(D, "D")?,
     );
     let t = f64_vector(T, "T")?;
+    // U's shape first: a broadcast view of many rows is never copied.
+    let u_shape = array_shape(U, "U")?;
+    let (nt, m) = (t.len(), b.ncols());
+    let fits = match u_shape[..] {
+        [rows] => m == 1 && rows == nt,
+        [rows, cols] => rows == nt && cols == m,
+        _ => false,
+    };
+    if !fits {
+        return Err(core_error(
+            py,
+            &ArgumentError::Shape {
+                arg: "U".into(),
+                expected: format!("({nt}, {m}) (one row per time of T, one column per input of B)"),
+                found: format!("{u_shape:?}"),
+            },
+        ));
+    }
     let np = py.import("numpy")?;
     let u_arr = np.call_method1("asarray", (U, "float64"))?;
     let u = if u_arr.getattr("ndim")?.extract::<usize>()? == 1 {
@@ -66,8 +86,7 @@ pub fn lsim<'py>(
         c: c.as_ref(),
         d: d.as_ref(),
     };
-    let (y, x) = py
-        .detach(|| core_lsim(sys, u.as_ref(), &t, x0.as_deref(), meth))
+    let (y, x) = interruptible(py, || core_lsim(sys, u.as_ref(), &t, x0.as_deref(), meth))?
         .map_err(|e| core_error(py, &e))?;
     Ok((matrix_to_numpy(py, &y), matrix_to_numpy(py, &x)))
 }
@@ -93,7 +112,7 @@ enum Loop {
 
 /// The integrator of a solver name.
 pub(crate) fn integrator(py: Python<'_>, solver: &str) -> PyResult<Integrator> {
-    solver.parse().map_err(|e| core_error(py, &e))
+    parse_name(py, "solver", solver)
 }
 
 /// A (rows, width) float64 array from row-major samples.
@@ -111,23 +130,23 @@ fn rows<'py>(py: Python<'py>, v: Vec<f64>, n: usize) -> PyResult<Bound<'py, PyAr
 /// SimulationResult. Steps t_k = k dt_s, k = 0 .. n_steps - 1 (n_steps, or
 /// duration_s / dt_s + 1). See modalspace.simulate for every argument.
 #[pyfunction]
-#[pyo3(signature = (plant, *, dt_s, duration_s=None, n_steps=None, disturbances=None, controller=None, observer=None, solver="rk4", x0=None, x_hat0=None, decimation=1, sensor_noise=None, actuator_noise_n=None, seed=0, u_min_n=None, u_max_n=None, keep_states=true, outputs=None, model=None, prefilter=None))]
+#[pyo3(signature = (plant, *, dt_s, duration_s=None, n_steps=None, disturbances=None, controller=None, observer=None, solver="rk4", x0=None, x_hat0=None, decimation=None, sensor_noise=None, actuator_noise_n=None, seed=None, u_min_n=None, u_max_n=None, keep_states=true, outputs=None, model=None, prefilter=None))]
 pub fn simulate<'py>(
     py: Python<'py>,
     plant: &PyStateSpace,
     dt_s: f64,
     duration_s: Option<f64>,
-    n_steps: Option<usize>,
+    n_steps: Option<&Bound<'py, PyAny>>,
     disturbances: Option<&Bound<'py, PyAny>>,
     controller: Option<&Bound<'py, PyAny>>,
     observer: Option<PyRef<'py, PyObserver>>,
     solver: &str,
     x0: Option<&Bound<'py, PyAny>>,
     x_hat0: Option<&Bound<'py, PyAny>>,
-    decimation: usize,
+    decimation: Option<&Bound<'py, PyAny>>,
     sensor_noise: Option<&Bound<'py, PyAny>>,
     actuator_noise_n: Option<&Bound<'py, PyAny>>,
-    seed: u64,
+    seed: Option<&Bound<'py, PyAny>>,
     u_min_n: Option<&Bound<'py, PyAny>>,
     u_max_n: Option<&Bound<'py, PyAny>>,
     keep_states: bool,
@@ -136,6 +155,9 @@ pub fn simulate<'py>(
     prefilter: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = &plant.plant;
+    let n_steps = n_steps.map(|n| usize_arg(n, "n_steps")).transpose()?;
+    let decimation = decimation.map(|d| usize_arg(d, "decimation")).transpose()?.unwrap_or(1);
+    let seed = seed.map(|s| u64_arg(s, "seed")).transpose()?.unwrap_or(0);
     let pre_rows = prefilter.map(|f| sos_rows(f)).transpose()?;
     let length = match (n_steps, duration_s) {
         (Some(_), Some(_)) => return Err(input_error(py, "duration_s, n_steps: give one, not both")),
@@ -153,7 +175,8 @@ pub fn simulate<'py>(
         vector(sensor_noise, "sensor_noise")?,
         vector(actuator_noise_n, "actuator_noise_n")?,
     );
-    let (u_min_n, u_max_n) = (vector(u_min_n, "u_min_n")?, vector(u_max_n, "u_max_n")?);
+    let limits = |v: Option<&Bound<'py, PyAny>>, name: &str| v.map(|v| f64_limits(v, name)).transpose();
+    let (u_min_n, u_max_n) = (limits(u_min_n, "u_min_n")?, limits(u_max_n, "u_max_n")?);
     let lp = match (controller, &observer) {
         (None, Some(_)) => return Err(input_error(py, "observer: needs a controller (a design)")),
         (None, None) => Loop::Open,
@@ -165,8 +188,8 @@ pub fn simulate<'py>(
                         "observer: a RuntimeController carries its own observer",
                     ));
                 }
-                let rt = rt.borrow();
-                let mut ctrl = rt.ctrl.clone();
+                let rt = rt.get();
+                let mut ctrl = rt.lock(py)?.clone();
                 if let Some(xh) = x_hat0.take() {
                     if xh.len() != ctrl.n_states() {
                         return Err(input_error(
@@ -198,8 +221,7 @@ pub fn simulate<'py>(
     if pre_rows.is_some() && !matches!(lp, Loop::Sampled { .. }) {
         return Err(core_error(py, &prefilter_needs_sampled()));
     }
-    let rec = py
-        .detach(|| {
+    let rec = interruptible(py, || {
             let mut lp = lp;
             let controller = match &mut lp {
                 Loop::Open => Controller::Open,
@@ -238,7 +260,7 @@ pub fn simulate<'py>(
                 ..RunRequest::new(dt_s, length)
             }
             .run(p)
-        })
+        })?
         .map_err(|e| core_error(py, &e))?;
     let nr = rec.t.len();
     let d = PyDict::new(py);
