@@ -301,6 +301,11 @@ class RuntimeController:
     """The firmware's discrete modal observer controller (predictor form), one step per sample.
 
     u = clip(-K x_hat, u_min_n, u_max_n); e = y - Cd x_hat - Dd u; x_hat <- Ad x_hat + Bd u + Ld e.
+
+    Threads: one controller steps one loop at a time. step, run, reset, estimate, set_estimate
+    (and simulate with it) while another thread is inside one of them raise ModalSpaceError
+    ("in use by another thread"); build one controller per thread. Non-finite matrices (Ld)
+    are refused with InputError naming the matrix.
     """
 
     def __init__(

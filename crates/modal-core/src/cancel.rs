@@ -1,8 +1,7 @@
 //! Cooperative cancellation of long computations: a front end (Python on
 //! Ctrl-C, a CLI on SIGINT) raises a [`Cancel`] flag from another thread,
-//! and the long loops (the simulation steppers, `lsim`, the FRF frequency
-//! loop, the Monte-Carlo samples) poll it every [`POLL_INTERVAL`]
-//! iterations and stop early.
+//! and the long loops (the simulation steppers, `lsim`, the Monte-Carlo
+//! samples) poll it every [`POLL_INTERVAL`] iterations and stop early.
 //!
 //! A loop that stops early returns what it holds so far as if it had
 //! finished: the caller that raised the flag knows it did and discards the
@@ -95,7 +94,7 @@ mod scope {
     /// token was cancelled, checked every [`POLL_INTERVAL`] iterations.
     #[inline]
     pub fn requested(k: usize) -> bool {
-        k % POLL_INTERVAL == 0 && cancelled()
+        k.is_multiple_of(POLL_INTERVAL) && cancelled()
     }
 
     /// Whether this thread's token was cancelled: the poll of a loop whose

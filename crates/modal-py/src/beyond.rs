@@ -74,7 +74,10 @@ pub fn placement<'py>(
                     let label = format!("candidates[{i}]");
                     let t = crate::model::tuple_items(&item?, &label, "(node, dof)")?;
                     if t.len() != 2 {
-                        return Err(input_error(py, format!("{label}: expected (node, dof), got {} items", t.len())));
+                        return Err(input_error(
+                            py,
+                            format!("{label}: expected (node, dof), got {} items", t.len()),
+                        ));
                     }
                     Ok(Candidate {
                         node: crate::model::parse_node(&t[0], &label)?,

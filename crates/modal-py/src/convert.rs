@@ -209,10 +209,17 @@ pub fn mode_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<u32> {
 /// A list of mode numbers (each as [`mode_arg`], named `name[i]`).
 pub fn modes_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<u32>> {
     if obj.is_instance_of::<pyo3::types::PyString>() {
-        return Err(PyTypeError::new_err(format!("{name}: expected a list of mode numbers, got a string")));
+        return Err(PyTypeError::new_err(format!(
+            "{name}: expected a list of mode numbers, got a string"
+        )));
     }
     obj.try_iter()
-        .map_err(|_| PyTypeError::new_err(format!("{name}: expected a list of mode numbers, got {}", type_name(obj))))?
+        .map_err(|_| {
+            PyTypeError::new_err(format!(
+                "{name}: expected a list of mode numbers, got {}",
+                type_name(obj)
+            ))
+        })?
         .enumerate()
         .map(|(i, m)| mode_arg(&m?, &format!("{name}[{i}]")))
         .collect()

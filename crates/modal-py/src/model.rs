@@ -2,13 +2,13 @@
 
 use crate::convert::{computation_error, core_error_at, f64_array, f64_array_any, matrix_to_numpy, vector_to_numpy};
 use crate::convert::{core_error, input_error, mode_arg, modes_arg, parse_name, u64_arg, usize_arg};
+use modal_core::error::ArgumentError;
 use modal_core::model::{Dof, ModalData, ModalModel};
 use modal_core::plant::{LoadPattern, ModalPlant, PatternEntry, PlantSpec, Quantity, Sensor};
 use modal_core::structures::{
     simply_supported_beam, AnalyticBeamOptions, Beam, BeamTheory, FeBeam, Material, RectangularSection, StructureError,
 };
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use modal_core::error::ArgumentError;
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict, PyList, PyTuple};
@@ -92,11 +92,10 @@ impl PyModalModel {
             Some(c) => {
                 let (data, dims) = f64_array(c, "coordinates", 2)?;
                 if dims != [ids.len(), 3] {
-                    return Err(input_error(py, format!(
-                        "coordinates: expected shape ({}, 3), got {:?}",
-                        ids.len(),
-                        dims
-                    )));
+                    return Err(input_error(
+                        py,
+                        format!("coordinates: expected shape ({}, 3), got {:?}", ids.len(), dims),
+                    ));
                 }
                 Some(data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
             }
@@ -179,7 +178,10 @@ impl PyModalModel {
         n_modes: Option<&Bound<'_, PyAny>>,
         damping: f64,
     ) -> PyResult<Self> {
-        let n_elements = n_elements.map(|n| usize_arg(n, "n_elements")).transpose()?.unwrap_or(20);
+        let n_elements = n_elements
+            .map(|n| usize_arg(n, "n_elements"))
+            .transpose()?
+            .unwrap_or(20);
         let n_modes = n_modes.map(|n| usize_arg(n, "n_modes")).transpose()?.unwrap_or(6);
         let theory = match parse_name(py, "theory", theory)? {
             BeamTheory::Timoshenko { .. } => BeamTheory::Timoshenko { shear_factor },
@@ -466,7 +468,11 @@ fn load_patterns(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Vec<Loa
         }
         let node = parse_node(&t[0], &label)?;
         let dof = parse_dof(&t[1], &label)?;
-        let weight = if t.len() == 3 { number(&t[2], &label, "weight")? } else { 1.0 };
+        let weight = if t.len() == 3 {
+            number(&t[2], &label, "weight")?
+        } else {
+            1.0
+        };
         out.push(LoadPattern::new(
             format!("{dof}@{node}"),
             vec![PatternEntry { node, dof, weight }],

@@ -186,7 +186,10 @@ impl PyRobustProblem {
         sample_time_s: Option<f64>,
     ) -> PyResult<Self> {
         let controlled = controlled.map(|c| modes_arg(c, "controlled")).transpose()?;
-        let disturbance = disturbance.map(|d| usize_arg(d, "disturbance")).transpose()?.unwrap_or(0);
+        let disturbance = disturbance
+            .map(|d| usize_arg(d, "disturbance"))
+            .transpose()?
+            .unwrap_or(0);
         let sensor = sensor.map(|s| usize_arg(s, "sensor")).transpose()?.unwrap_or(0);
         let threads = threads.map(|t| usize_arg(t, "threads")).transpose()?.unwrap_or(0);
         let (k_c, modes) = gain_of(controller).ok_or_else(|| {
@@ -340,14 +343,23 @@ impl PyRobustProblem {
         start: &Bound<'py, PyAny>,
         count: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let (seed, start, count) = (u64_arg(seed, "seed")?, u64_arg(start, "start")?, usize_arg(count, "count")?);
+        let (seed, start, count) = (
+            u64_arg(seed, "seed")?,
+            u64_arg(start, "start")?,
+            usize_arg(count, "count")?,
+        );
         let s = crate::interrupt::interruptible(py, || self.inner.samples(seed, start, count))?;
         samples_dict(py, &s, self.inner.controlled().len())
     }
 
     /// The summary of a run's samples (the dict `samples` returns, for the
     /// whole run).
-    fn summarize<'py>(&self, py: Python<'py>, seed: &Bound<'py, PyAny>, samples: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+    fn summarize<'py>(
+        &self,
+        py: Python<'py>,
+        seed: &Bound<'py, PyAny>,
+        samples: &Bound<'py, PyDict>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let seed = u64_arg(seed, "seed")?;
         let s = samples_from(samples)?;
         let mc = self.inner.summarize(seed, &s);
@@ -414,7 +426,11 @@ impl PyRobustProblem {
     /// The closed-loop state matrix of the sample of seed `seed` (seed None:
     /// the nominal structure).
     #[pyo3(signature = (seed=None))]
-    fn closed_matrix<'py>(&self, py: Python<'py>, seed: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    fn closed_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
         let seed = seed.map(|s| u64_arg(s, "seed")).transpose()?;
         let p = match seed {
             None => self.inner.nominal().clone(),

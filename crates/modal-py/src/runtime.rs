@@ -3,8 +3,9 @@
 //! from a design, for prototyping the exact rig loop in Python.
 
 use crate::convert::core_error;
-use crate::convert::{f64_limits, f64_matrix, f64_vector, input_error, matrix_to_numpy, modal_space_error, vector_to_numpy};
-use std::sync::{Mutex, MutexGuard, TryLockError};
+use crate::convert::{
+    f64_limits, f64_matrix, f64_vector, input_error, matrix_to_numpy, modal_space_error, vector_to_numpy,
+};
 use crate::design::{gain_of, PyObserver};
 use crate::model::PyStateSpace;
 use faer::Mat;
@@ -16,6 +17,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
+use std::sync::{Mutex, MutexGuard, TryLockError};
 
 /// The K (n_actuators, 2 m) and mode numbers of a design argument.
 pub(crate) fn design_gain(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Mat<f64>, Vec<u32>)> {

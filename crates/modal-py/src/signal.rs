@@ -124,7 +124,12 @@ impl PySignal {
     /// Seeded and counter-based: the same seed gives the same values.
     #[staticmethod]
     #[pyo3(signature = (psd_n2s, sample_time_s, *, seed=None))]
-    fn white_noise(py: Python<'_>, psd_n2s: f64, sample_time_s: f64, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    fn white_noise(
+        py: Python<'_>,
+        psd_n2s: f64,
+        sample_time_s: f64,
+        seed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let seed = seed.map(|s| u64_arg(s, "seed")).transpose()?.unwrap_or(0);
         if !(psd_n2s.is_finite() && psd_n2s >= 0.0) {
             return Err(input_error(

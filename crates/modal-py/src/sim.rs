@@ -1,7 +1,10 @@
 //! Simulation functions for Python.
 
 use crate::convert::core_error;
-use crate::convert::{array_shape, f64_array, f64_limits, f64_matrix, f64_vector, input_error, matrix_to_numpy, parse_name, u64_arg, usize_arg};
+use crate::convert::{
+    array_shape, f64_array, f64_limits, f64_matrix, f64_vector, input_error, matrix_to_numpy, parse_name, u64_arg,
+    usize_arg,
+};
 use crate::design::PyObserver;
 use crate::interrupt::interruptible;
 use crate::model::{parse_dof, parse_node, parse_quantity, tuple_items, PyModalModel, PyStateSpace};
@@ -86,8 +89,8 @@ pub fn lsim<'py>(
         c: c.as_ref(),
         d: d.as_ref(),
     };
-    let (y, x) = interruptible(py, || core_lsim(sys, u.as_ref(), &t, x0.as_deref(), meth))?
-        .map_err(|e| core_error(py, &e))?;
+    let (y, x) =
+        interruptible(py, || core_lsim(sys, u.as_ref(), &t, x0.as_deref(), meth))?.map_err(|e| core_error(py, &e))?;
     Ok((matrix_to_numpy(py, &y), matrix_to_numpy(py, &x)))
 }
 
@@ -222,46 +225,46 @@ pub fn simulate<'py>(
         return Err(core_error(py, &prefilter_needs_sampled()));
     }
     let rec = interruptible(py, || {
-            let mut lp = lp;
-            let controller = match &mut lp {
-                Loop::Open => Controller::Open,
-                Loop::TrueState { modes, k } => Controller::StateFeedback { modes, k },
-                Loop::Observer {
-                    modes,
-                    k,
-                    observer_modes,
-                    l,
-                } => Controller::Observer {
-                    modes,
-                    k,
-                    observer_modes,
-                    l,
-                },
-                Loop::Sampled { ctrl, ts } => Controller::Sampled {
-                    controller: ctrl,
-                    sample_time_s: *ts,
-                    prefilter: pre_rows.as_deref(),
-                },
-            };
-            RunRequest {
-                solver,
-                controller,
-                disturbances: &signals,
-                x0: x0.as_deref(),
-                x_hat0: x_hat0.as_deref(),
-                decimation,
-                sensor_noise: sensor_noise.as_deref(),
-                actuator_noise_n: actuator_noise_n.as_deref(),
-                seed,
-                u_min_n: u_min_n.as_deref(),
-                u_max_n: u_max_n.as_deref(),
-                outputs: &extra,
-                keep_states,
-                ..RunRequest::new(dt_s, length)
-            }
-            .run(p)
-        })?
-        .map_err(|e| core_error(py, &e))?;
+        let mut lp = lp;
+        let controller = match &mut lp {
+            Loop::Open => Controller::Open,
+            Loop::TrueState { modes, k } => Controller::StateFeedback { modes, k },
+            Loop::Observer {
+                modes,
+                k,
+                observer_modes,
+                l,
+            } => Controller::Observer {
+                modes,
+                k,
+                observer_modes,
+                l,
+            },
+            Loop::Sampled { ctrl, ts } => Controller::Sampled {
+                controller: ctrl,
+                sample_time_s: *ts,
+                prefilter: pre_rows.as_deref(),
+            },
+        };
+        RunRequest {
+            solver,
+            controller,
+            disturbances: &signals,
+            x0: x0.as_deref(),
+            x_hat0: x_hat0.as_deref(),
+            decimation,
+            sensor_noise: sensor_noise.as_deref(),
+            actuator_noise_n: actuator_noise_n.as_deref(),
+            seed,
+            u_min_n: u_min_n.as_deref(),
+            u_max_n: u_max_n.as_deref(),
+            outputs: &extra,
+            keep_states,
+            ..RunRequest::new(dt_s, length)
+        }
+        .run(p)
+    })?
+    .map_err(|e| core_error(py, &e))?;
     let nr = rec.t.len();
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_vec(py, rec.t))?;

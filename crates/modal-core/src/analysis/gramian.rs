@@ -124,6 +124,9 @@ mod tests {
         assert!(e.to_string().contains("stable"), "{e}");
         let c = faer::mat![[1.0, 0.0, 0.0]];
         let e = gram(a.as_ref(), c.as_ref(), GramKind::Observability).unwrap_err();
-        assert!(matches!(&e, LinalgError::Argument(ArgumentError::Shape { arg, .. }) if arg == "BC"), "{e}");
+        assert!(
+            matches!(&e, LinalgError::Argument(ArgumentError::Shape { arg, .. }) if arg == "BC"),
+            "{e}"
+        );
     }
 }

@@ -349,7 +349,15 @@ mod tests {
             let e = solve(a.as_ref(), g.as_ref(), c.as_ref(), qn.as_ref(), bad_rn.as_ref(), None).unwrap_err();
             assert_eq!(arg_of(&e), "RN", "{e}");
             let nn = faer::mat![[0.1]];
-            assert!(solve(a.as_ref(), g.as_ref(), c.as_ref(), qn.as_ref(), rn.as_ref(), Some(nn.as_ref())).is_ok());
+            assert!(solve(
+                a.as_ref(),
+                g.as_ref(),
+                c.as_ref(),
+                qn.as_ref(),
+                rn.as_ref(),
+                Some(nn.as_ref())
+            )
+            .is_ok());
         }
     }
 
@@ -359,7 +367,15 @@ mod tests {
         let (qn, rn) = (eye(1), eye(1));
         let nn = Mat::<f64>::zeros(3, 2);
         for solve in [lqe, dlqe] {
-            let e = solve(a.as_ref(), g.as_ref(), c.as_ref(), qn.as_ref(), rn.as_ref(), Some(nn.as_ref())).unwrap_err();
+            let e = solve(
+                a.as_ref(),
+                g.as_ref(),
+                c.as_ref(),
+                qn.as_ref(),
+                rn.as_ref(),
+                Some(nn.as_ref()),
+            )
+            .unwrap_err();
             assert_eq!(arg_of(&e), "NN", "{e}");
         }
     }

@@ -35,7 +35,10 @@ fn nonzero_finite(arg: &'static str, value: f64) -> Result<(), ArgumentError> {
 /// The rule for the names of one list of patterns (`arg`: "actuators",
 /// "disturbances" or "sensors"): each name once, since results, reports
 /// and the CLI's outputs are keyed by name.
-pub fn check_unique_names<'a>(arg: &'static str, names: impl IntoIterator<Item = &'a str>) -> Result<(), ArgumentError> {
+pub fn check_unique_names<'a>(
+    arg: &'static str,
+    names: impl IntoIterator<Item = &'a str>,
+) -> Result<(), ArgumentError> {
     let names: Vec<&str> = names.into_iter().collect();
     for (k, name) in names.iter().enumerate() {
         if names[..k].contains(name) {

@@ -266,7 +266,13 @@ mod tests {
 
     #[test]
     fn try_new_refuses_a_non_finite_ld_naming_it() {
-        let (ad, bd, cd, dd, k) = ([[0.9, 0.0], [0.0, 0.9]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]], [[0.1, 0.2]]);
+        let (ad, bd, cd, dd, k) = (
+            [[0.9, 0.0], [0.0, 0.9]],
+            [[0.0], [1.0]],
+            [[1.0, 0.0]],
+            [[0.0]],
+            [[0.1, 0.2]],
+        );
         for bad in [f64::NAN, f64::INFINITY] {
             let ld = [[bad], [0.1]];
             let e = ModalController::<f64, 2, 1, 1>::try_new(ad, bd, ld, cd, dd, k).unwrap_err();

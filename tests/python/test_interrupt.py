@@ -1,0 +1,83 @@
+"""Ctrl-C during long native calls (issue 16, "Interrupts"): the call stops with
+KeyboardInterrupt within a fraction of a second, never a PanicException (the
+NumPy capsule is fetched at import, not in the first long call).
+
+Each run is a subprocess: a ~10 s `simulate` as the process's first call that
+touches NumPy arrays, SIGINT 1 s into it; the test measures the time from the
+signal to the process's exit."""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+#: The child: the thesis plant, then a closed-loop run of 2e7 RK4 steps
+#: (about 10 s on the reference machine; decimated so memory stays small).
+CHILD = textwrap.dedent(
+    """
+    import sys, time
+    import modalspace as ms
+
+    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
+    plant = beam.state_space(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")])
+    design = ms.imsc_pole_placement(plant, [1], damping=0.7)
+    print("ready", flush=True)
+    start = time.monotonic()
+    try:
+        ms.simulate(plant, dt_s=1e-5, n_steps=20_000_000, controller=design,
+                    disturbances=[ms.Signal.step(1.0)], keep_states=False, decimation=1000)
+    except KeyboardInterrupt:
+        print("interrupted after %.3f s" % (time.monotonic() - start), flush=True)
+        # The process is usable afterwards: a short run completes.
+        r = ms.simulate(plant, dt_s=1e-5, n_steps=1000, controller=design, disturbances=[ms.Signal.step(1.0)])
+        print("after: %d samples" % len(r.t), flush=True)
+        raise
+    print("finished without interrupt", flush=True)
+    """
+)
+
+#: The bound on the latency from SIGINT to exit (s); measured about 0.05 s.
+MAX_LATENCY_S = 1.0
+
+
+def test_sigint_stops_a_long_simulate_with_keyboard_interrupt():
+    proc = subprocess.Popen(
+        [sys.executable, "-c", CHILD], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(1.0)
+        assert proc.poll() is None, "the run ended before the signal: not a long call"
+        sent = time.monotonic()
+        os.kill(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+        latency = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    print(f"SIGINT to exit: {latency:.3f} s")
+    assert "PanicException" not in err, err
+    assert "KeyboardInterrupt" in err.splitlines()[-1], err
+    assert "interrupted after" in out and "after: 1000 samples" in out, out
+    assert "finished without interrupt" not in out
+    assert latency < MAX_LATENCY_S, f"SIGINT to exit took {latency:.3f} s"
+
+
+def test_an_uninterrupted_call_returns_its_result():
+    # The worker thread and the signal checks change nothing without a signal.
+    import modalspace as ms
+
+    beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
+    plant = beam.state_space(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")])
+    r = ms.simulate(plant, dt_s=1e-4, n_steps=3000, disturbances=[ms.Signal.step(1.0)])
+    assert len(r.t) == 3000 and r.y.shape == (3000, 1)
+    assert abs(r.y[-1, 0]) > 0
+
+
+if __name__ == "__main__":
+    sys.exit(pytest.main([__file__, "-s", "-q"]))
