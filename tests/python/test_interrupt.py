@@ -2,9 +2,9 @@
 KeyboardInterrupt within a fraction of a second, never a PanicException (the
 NumPy capsule is fetched at import, not in the first long call).
 
-Each run is a subprocess: a ~10 s `simulate` as the process's first call that
-touches NumPy arrays, SIGINT 1 s into it; the test measures the time from the
-signal to the process's exit."""
+Each run is a subprocess: a ~10 s `simulate` (or state-space `frf`) as the
+process's first call that touches NumPy arrays, SIGINT 1 s into it; the test
+measures the time from the signal to the process's exit."""
 
 import os
 import signal
@@ -15,38 +15,55 @@ import time
 
 import pytest
 
-#: The child: the thesis plant, then a closed-loop run of 2e7 RK4 steps
-#: (about 10 s on the reference machine; decimated so memory stays small).
+#: The child: the thesis plant, then one long call (about 10 s on the reference machine) as the
+#: process's first call that touches NumPy arrays; after the KeyboardInterrupt a short call
+#: shows the process is usable.
 CHILD = textwrap.dedent(
     """
     import sys, time
+    import numpy as np
     import modalspace as ms
 
     beam = ms.simply_supported_beam(n_modes=6, damping=0.01)
     plant = beam.state_space(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "displacement")])
     design = ms.imsc_pole_placement(plant, [1], damping=0.7)
+
+    def simulate(n_steps):
+        # Closed loop, RK4, decimated so that memory stays small.
+        return ms.simulate(plant, dt_s=1e-5, n_steps=n_steps, controller=design,
+                           disturbances=[ms.Signal.step(1.0)], keep_states=False, decimation=1000)
+
+    def frf(n_f):
+        # A dense 200-state system on the LU kernel: about 2.5 ms per frequency.
+        rng = np.random.default_rng(1)
+        a = rng.standard_normal((200, 200)) / 20 - 2 * np.eye(200)
+        system = (a, np.ones((200, 1)), np.ones((1, 200)), np.zeros((1, 1)))
+        return ms.frf(system, np.linspace(1.0, 100.0, n_f), method="lu")
+
+    long_call, short_call = {"simulate": (lambda: simulate(20_000_000), lambda: simulate(1000)),
+                             "frf": (lambda: frf(4000), lambda: frf(3))}[sys.argv[1]]
     print("ready", flush=True)
     start = time.monotonic()
     try:
-        ms.simulate(plant, dt_s=1e-5, n_steps=20_000_000, controller=design,
-                    disturbances=[ms.Signal.step(1.0)], keep_states=False, decimation=1000)
+        long_call()
     except KeyboardInterrupt:
         print("interrupted after %.3f s" % (time.monotonic() - start), flush=True)
-        # The process is usable afterwards: a short run completes.
-        r = ms.simulate(plant, dt_s=1e-5, n_steps=1000, controller=design, disturbances=[ms.Signal.step(1.0)])
-        print("after: %d samples" % len(r.t), flush=True)
+        short_call()
+        print("usable after", flush=True)
         raise
     print("finished without interrupt", flush=True)
     """
 )
 
-#: The bound on the latency from SIGINT to exit (s); measured about 0.05 s.
+#: The bound on the latency from SIGINT to exit (s); measured 0.02 s (simulate) and 0.16 s (frf),
+#: each including the short call after the interrupt.
 MAX_LATENCY_S = 1.0
 
 
-def test_sigint_stops_a_long_simulate_with_keyboard_interrupt():
+@pytest.mark.parametrize("call", ["simulate", "frf"])
+def test_sigint_stops_a_long_call_with_keyboard_interrupt(call):
     proc = subprocess.Popen(
-        [sys.executable, "-c", CHILD], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-c", CHILD, call], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     try:
         assert proc.stdout.readline().strip() == "ready"
@@ -60,10 +77,10 @@ def test_sigint_stops_a_long_simulate_with_keyboard_interrupt():
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    print(f"SIGINT to exit: {latency:.3f} s")
+    print(f"{call}: SIGINT to exit {latency:.3f} s")
     assert "PanicException" not in err, err
     assert "KeyboardInterrupt" in err.splitlines()[-1], err
-    assert "interrupted after" in out and "after: 1000 samples" in out, out
+    assert "interrupted after" in out and "usable after" in out, out
     assert "finished without interrupt" not in out
     assert latency < MAX_LATENCY_S, f"SIGINT to exit took {latency:.3f} s"
 

@@ -1,11 +1,15 @@
 //! Cooperative cancellation of long computations: a front end (Python on
 //! Ctrl-C, a CLI on SIGINT) raises a [`Cancel`] flag from another thread,
 //! and the long loops (the simulation steppers, `lsim`, the Monte-Carlo
-//! samples) poll it every [`POLL_INTERVAL`] iterations and stop early.
+//! samples, the dense and Hessenberg FRF kernels) poll it, every
+//! [`POLL_INTERVAL`] cheap iterations ([`requested`]) or every expensive
+//! one ([`cancelled`]: a sample, a dense solve), and stop early.
 //!
 //! A loop that stops early returns what it holds so far as if it had
-//! finished: the caller that raised the flag knows it did and discards the
-//! result (`modalspace` raises `KeyboardInterrupt`). Without a token on
+//! finished (a simulation's record ends early, an FRF holds NaN at the
+//! frequencies it did not reach, a Monte-Carlo run has fewer samples): the
+//! caller that raised the flag knows it did and discards the result
+//! (`modalspace` raises `KeyboardInterrupt`). Without a token on
 //! the thread (every caller that never cancels), a poll is one relaxed
 //! atomic load every [`POLL_INTERVAL`] iterations.
 //!

@@ -109,8 +109,8 @@
 //! | `structures` | `error`, `linalg`, `model` | analytic and FE beams |
 //! | `io` | `error`, `model` | UFF, Nastran, CalculiX, NPZ, JSON, CSV readers |
 //! | `plant` | `error`, `model` | the modal state space, actuators, sensors |
-//! | `analysis` | `error`, `linalg`, `plant` | closed loops, FRFs, metrics, filters, robustness |
-//! | `sim` | `runtime`, `error`, `linalg`, `model`, `plant`, `analysis` | integrators, signals, the closed-loop simulation |
+//! | `analysis` | `cancel`, `error`, `linalg`, `plant` | closed loops, FRFs, metrics, filters, robustness |
+//! | `sim` | `runtime`, `cancel`, `error`, `linalg`, `model`, `plant`, `analysis` | integrators, signals, the closed-loop simulation |
 //! | `design` | `runtime`, `error`, `linalg`, `model`, `plant`, `analysis`, `sim` | Riccati, pole placement, IMSC, LQR, observers, the discrete design, allocation, force-limited design |
 //! | `export` | `design` | generated Rust and C controllers |
 #![cfg_attr(not(feature = "std"), no_std)]

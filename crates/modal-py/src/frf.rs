@@ -3,6 +3,7 @@
 use crate::convert::core_error;
 use crate::convert::{f64_matrix, f64_vector, input_error};
 use crate::design::{PyClosedLoop, PyObserver};
+use crate::interrupt::interruptible;
 use crate::model::PyStateSpace;
 use crate::runtime::design_gain;
 use modal_core::analysis::closed_loop::closed_loop as core_closed_loop;
@@ -57,9 +58,6 @@ pub fn frf<'py>(
     let f = f64_vector(frequencies_hz, "frequencies_hz")?;
     if f.is_empty() {
         return Err(input_error(py, "frequencies_hz: empty (need at least one frequency)"));
-    }
-    if let Some(i) = f.iter().position(|x| !x.is_finite()) {
-        return Err(input_error(py, format!("frequencies_hz: entry {i} is NaN or infinite")));
     }
     let meth = resolvent(py, method)?;
     let to_sensors = match output {
@@ -166,9 +164,7 @@ pub fn frf<'py>(
             };
             let cl = cl.borrow();
             let cl = &cl.inner;
-            let h = py
-                .detach(|| closed_loop_frf(cl, which, &f, meth))
-                .map_err(|e| core_error(py, &e))?;
+            let h = interruptible(py, || closed_loop_frf(cl, which, &f, meth))?.map_err(|e| core_error(py, &e))?;
             let (no, ni) = (h.n_outputs(), h.n_inputs());
             let outs = numbered(if to_sensors { "y" } else { "u" }, no);
             (h, outs, numbered("w", ni), "state space (closed loop)")
@@ -187,12 +183,11 @@ pub fn frf<'py>(
                 .enumerate()
                 .map(|(i, n)| f64_matrix(&t.get_item(i)?, n))
                 .collect::<PyResult<_>>()?;
-            let (h, used) = py
-                .detach(|| {
-                    let mut ss = StateSpaceFrf::new(m[0].as_ref(), m[1].as_ref(), m[2].as_ref(), m[3].as_ref(), meth)?;
-                    ss.eval(&f).map(|h| (h, ss.method()))
-                })
-                .map_err(|e| core_error(py, &e))?;
+            let (h, used) = interruptible(py, || {
+                let mut ss = StateSpaceFrf::new(m[0].as_ref(), m[1].as_ref(), m[2].as_ref(), m[3].as_ref(), meth)?;
+                ss.eval(&f).map(|h| (h, ss.method()))
+            })?
+            .map_err(|e| core_error(py, &e))?;
             let route = match used {
                 ResolventMethod::Eigen => "state space (eigen)",
                 ResolventMethod::Hessenberg => "state space (hessenberg)",

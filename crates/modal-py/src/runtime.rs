@@ -145,9 +145,6 @@ impl PyRuntimeController {
                     ))
                 }
             };
-            if v.iter().any(|x| x.is_nan()) {
-                return Err(input_error(py, format!("{name}: NaN")));
-            }
             Ok(Some(v))
         };
         let (lo, hi) = (limits(u_min_n, "u_min_n")?, limits(u_max_n, "u_max_n")?);
@@ -325,13 +322,11 @@ impl PyRuntimeController {
     }
 }
 
-/// `v` has `n` entries (a multiple of the row length for 2-D data), all finite.
+/// `v` (finite, as every converted array) has `n` entries (a multiple of
+/// the row length for 2-D data).
 fn check_samples(py: Python<'_>, v: &[f64], n: usize, name: &str) -> PyResult<()> {
     if v.len() != n {
         return Err(input_error(py, format!("{name}: expected {n} values, got {}", v.len())));
-    }
-    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(input_error(py, format!("{name}: entry {i} is NaN or infinite")));
     }
     Ok(())
 }

@@ -163,13 +163,11 @@ impl PySignal {
     }
 }
 
-/// A `Signal::Sampled` after checking its samples and spacing.
+/// A `Signal::Sampled` after checking its samples (finite, as converted:
+/// at least one) and spacing.
 pub(crate) fn sampled_signal(py: Python<'_>, values: Vec<f64>, name: &str, dt_s: f64, t0_s: f64) -> PyResult<Signal> {
     if values.is_empty() {
         return Err(input_error(py, format!("{name}: empty (need at least one sample)")));
-    }
-    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-        return Err(input_error(py, format!("{name}: sample {i} is NaN or infinite")));
     }
     Ok(Signal::Sampled {
         t0: finite(py, "t0_s", t0_s, false)?,

@@ -200,9 +200,6 @@ pub fn simulate<'py>(
                             format!("x_hat0: expected {} values, got {}", ctrl.n_states(), xh.len()),
                         ));
                     }
-                    if xh.iter().any(|x| !x.is_finite()) {
-                        return Err(input_error(py, "x_hat0: NaN or infinite entries"));
-                    }
                     ctrl.set_estimate(&xh);
                 }
                 Loop::Sampled { ctrl, ts: rt.design.ts }

@@ -25,11 +25,11 @@ impl PatternEntry {
 
 /// `value` of `arg` is finite and non-zero.
 fn nonzero_finite(arg: &'static str, value: f64) -> Result<(), ArgumentError> {
-    if value.is_finite() && value != 0.0 {
-        Ok(())
-    } else {
-        Err(ArgumentError::out_of_range(arg, value, "finite and non-zero"))
+    ArgumentError::check_finite(arg, &[value])?;
+    if value == 0.0 {
+        return Err(ArgumentError::out_of_range(arg, value, "non-zero"));
     }
+    Ok(())
 }
 
 /// The rule for the names of one list of patterns (`arg`: "actuators",

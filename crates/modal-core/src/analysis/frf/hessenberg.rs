@@ -90,6 +90,10 @@ impl HessenbergKernel {
         let mut x = vec![c64::new(0.0, 0.0); n * ni];
         let mut data = Vec::with_capacity(freqs_hz.len() * no * ni);
         for &f in freqs_hz {
+            if crate::cancel::cancelled() {
+                data.resize(freqs_hz.len() * no * ni, c64::new(f64::NAN, f64::NAN)); // cancelled: NaN from here
+                break;
+            }
             let w = 2.0 * PI * f;
             // M = jw I - H (upper Hessenberg, row-major), X = Q^T B.
             for i in 0..n {

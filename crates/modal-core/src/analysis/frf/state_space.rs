@@ -246,6 +246,10 @@ impl StateSpaceFrf {
         ]));
         let mut data = Vec::with_capacity(freqs_hz.len() * no * ni);
         for &f in freqs_hz {
+            if crate::cancel::cancelled() {
+                data.resize(freqs_hz.len() * no * ni, c64::new(f64::NAN, f64::NAN)); // cancelled: NaN from here
+                break;
+            }
             let w = 2.0 * PI * f;
             for j in 0..n {
                 for i in 0..n {
