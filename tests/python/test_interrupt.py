@@ -2,7 +2,8 @@
 KeyboardInterrupt within a fraction of a second, never a PanicException (the
 NumPy capsule is fetched at import, not in the first long call).
 
-Each run is a subprocess: a ~10 s `simulate` (or state-space `frf`) as the
+Each run is a subprocess: a ~10 s `simulate` (or state-space `frf`, or one
+native call of Monte-Carlo samples) as the
 process's first call that touches NumPy arrays, SIGINT 1 s into it; the test
 measures the time from the signal to the process's exit."""
 
@@ -40,8 +41,14 @@ CHILD = textwrap.dedent(
         system = (a, np.ones((200, 1)), np.ones((1, 200)), np.zeros((1, 1)))
         return ms.frf(system, np.linspace(1.0, 100.0, n_f), method="lu")
 
+    def monte_carlo(n):
+        # One native call of n Monte-Carlo samples (about 40 us each) on one thread.
+        observer = ms.luenberger(plant, [1], factor=2.0)
+        return ms.RobustProblem(plant, design, observer, threads=1).samples(0, 0, n)
+
     long_call, short_call = {"simulate": (lambda: simulate(20_000_000), lambda: simulate(1000)),
-                             "frf": (lambda: frf(4000), lambda: frf(3))}[sys.argv[1]]
+                             "frf": (lambda: frf(4000), lambda: frf(3)),
+                             "monte_carlo": (lambda: monte_carlo(250_000), lambda: monte_carlo(10))}[sys.argv[1]]
     print("ready", flush=True)
     start = time.monotonic()
     try:
@@ -55,12 +62,13 @@ CHILD = textwrap.dedent(
     """
 )
 
-#: The bound on the latency from SIGINT to exit (s); measured 0.02 s (simulate) and 0.16 s (frf),
+#: The bound on the latency from SIGINT to exit (s); measured 0.02-0.03 s (simulate), 0.15-0.17 s
+#: (frf) and 0.04 s (monte_carlo),
 #: each including the short call after the interrupt.
 MAX_LATENCY_S = 1.0
 
 
-@pytest.mark.parametrize("call", ["simulate", "frf"])
+@pytest.mark.parametrize("call", ["simulate", "frf", "monte_carlo"])
 def test_sigint_stops_a_long_call_with_keyboard_interrupt(call):
     proc = subprocess.Popen(
         [sys.executable, "-c", CHILD, call], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
