@@ -3,20 +3,23 @@
 //! explicit solvers refused past their stability limit (with the pole, the
 //! limit and what would work), overflowed records refused, an FRF at an
 //! undamped resonance refused, designs of practically uncontrollable or
-//! unobservable modes refused, the force-limited search bounded.
+//! unobservable modes refused, the force-limited search bounded, a
+//! discrete design with a non-finite observer gain refused (it would step
+//! NaN forces on the rig), and a cancelled simulation stopped early.
 //!
 //! `memory_is_bounded_by_what_is_kept` lowers the process-wide memory limit
-//! to 1 MB for its duration; every other test here stays well below 1 MB.
+//! to 1 MB for its duration; the tests that need more hold the same lock.
 
 mod common;
 
 use faer::{mat, Mat};
 use modal_core::analysis::filters::butter_lowpass_sos;
 use modal_core::analysis::frf::{plant_frf, FrfError, PlantInput};
+use modal_core::cancel::{with_token, Cancel};
 use modal_core::design::force_limit::{DesignFamily, ForceLimitProblem, ForceLimitSettings};
-use modal_core::design::imsc::{Allocation, ImscTarget};
+use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget};
 use modal_core::design::place::PlaceOptions;
-use modal_core::design::{coupled_pole_placement, luenberger, DesignError};
+use modal_core::design::{coupled_pole_placement, luenberger, DesignError, DiscreteDesign, DiscreteObserverGain};
 use modal_core::error::{ArgumentError, Classify, ErrorKind};
 use modal_core::memory;
 use modal_core::model::Dof;
@@ -344,4 +347,53 @@ fn the_force_limited_search_is_bounded() {
         e.to_string().starts_with("`duration_s` = 10000000000001 steps of dt_s"),
         "{e}"
     );
+}
+
+#[test]
+fn discrete_design_refuses_a_non_finite_ld_naming_it() {
+    let (ctrl, _) = common::thesis_plant().1.split(&[1]).unwrap();
+    let k = ImscDesign::pole_placement(&ctrl, &[ImscTarget::Damping(0.7)], Allocation::RequireExact)
+        .unwrap()
+        .k;
+    for bad in [f64::NAN, f64::INFINITY] {
+        let ld = Mat::from_fn(2, 1, |i, _| if i == 0 { bad } else { 0.1 });
+        let e = DiscreteDesign::new(
+            &ctrl,
+            &k,
+            DiscreteObserverGain::Gain(&ld),
+            1e-3,
+            &PlaceOptions::default(),
+        )
+        .unwrap_err();
+        assert!(e.is_input(), "{e}");
+        assert!(
+            matches!(&e, DesignError::Argument(ArgumentError::NonFinite { arg }) if arg == "Ld"),
+            "{e}"
+        );
+    }
+    let ld = Mat::from_fn(2, 1, |_, _| 0.1);
+    assert!(DiscreteDesign::new(
+        &ctrl,
+        &k,
+        DiscreteObserverGain::Gain(&ld),
+        1e-3,
+        &PlaceOptions::default()
+    )
+    .is_ok());
+}
+
+#[test]
+fn a_cancelled_simulation_stops_at_its_next_poll() {
+    let _limit = LIMIT.lock().unwrap_or_else(|e| e.into_inner());
+    let (_, p) = common::thesis_plant();
+    let request = || RunRequest {
+        solver: Integrator::RungeKutta(modal_core::sim::Method::Rk4),
+        ..RunRequest::new(1e-4, Length::Steps(100_000))
+    };
+    let full = request().run(&p).unwrap();
+    assert_eq!(full.t.len(), 100_000);
+    let token = Cancel::new();
+    token.cancel();
+    let cut = with_token(&token, || request().run(&p)).unwrap();
+    assert!(cut.t.len() < 100_000, "{} samples", cut.t.len());
 }

@@ -175,7 +175,7 @@ pub fn lsim(
                 for (i, v) in x.iter().enumerate() {
                     xs[(k, i)] = *v;
                 }
-                if k + 1 == nt {
+                if k + 1 == nt || crate::cancel::requested(k + 1) {
                     break;
                 }
                 row(k + 1, &mut uk1);
@@ -204,7 +204,7 @@ pub fn lsim(
                 for (i, v) in x.iter().enumerate() {
                     xs[(k, i)] = *v;
                 }
-                if k + 1 == nt {
+                if k + 1 == nt || crate::cancel::requested(k + 1) {
                     break;
                 }
                 row(k + 1, &mut uk1);
