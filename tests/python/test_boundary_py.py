@@ -233,13 +233,13 @@ def test_lsim_checks_u_shape_before_copying_a_broadcast_u():
 
 def test_nan_arrays_anywhere_are_input_errors(thesis_plant, thesis_design):
     with raises(ms.InputError, "x0"):
-        ms.simulate(thesis_plant, dt_s=1e-3, n_steps=10, x0=[np.nan] + [0.0] * 11)
+        ms.simulate(thesis_plant, dt_s=1e-4, n_steps=10, x0=[np.nan] + [0.0] * 11)
     with raises(ms.InputError, "A"):
         ms.place([[np.inf, 1.0], [0.0, 1.0]], B, [-1.0, -2.0])
     with raises(ms.InputError, "u_max_n[0]"):
-        ms.simulate(thesis_plant, dt_s=1e-3, n_steps=10, controller=thesis_design, u_max_n=np.nan)
+        ms.simulate(thesis_plant, dt_s=1e-4, n_steps=10, controller=thesis_design, u_max_n=np.nan)
     # Infinite force limits stay allowed (no limit).
-    ms.simulate(thesis_plant, dt_s=1e-3, n_steps=10, controller=thesis_design, u_max_n=np.inf)
+    ms.simulate(thesis_plant, dt_s=1e-4, n_steps=10, controller=thesis_design, u_max_n=np.inf)
 
 
 def test_signal_at_nan_time_is_an_input_error_naming_t():

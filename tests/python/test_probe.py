@@ -122,7 +122,7 @@ CASES = [
     ("errors", "pattern dict with an unknown key", "beam.state_space(actuators=[{'name': 'a', 'entries': [(11, 'y', 1.0)], 'weigth': 2.0}], sensors=[(10, 'y', 'displacement')])", ("InputError", "weigth")),
     ("errors", "sensor gain 0", "beam.state_space(actuators=[(11, 'y')], sensors=[{'entries': [(10, 'y', 1.0)], 'quantity': 'displacement', 'gain': 0.0}])", ("InputError", "gain")),
     ("errors", "actuator weight 0", "beam.state_space(actuators=[{'entries': [(11, 'y', 0.0)]}], sensors=[(10, 'y', 'displacement')])", ("InputError", "weight")),
-    ("errors", "duplicate actuator names", "beam.state_space(actuators=[{'name': 'a', 'entries': [(11, 'y', 1.0)]}, {'name': 'a', 'entries': [(12, 'y', 1.0)]}], sensors=[(10, 'y', 'displacement')])", ("InputError", "duplicate")),
+    ("errors", "duplicate actuator names", "beam.state_space(actuators=[{'name': 'a', 'entries': [(11, 'y', 1.0)]}, {'name': 'a', 'entries': [(12, 'y', 1.0)]}], sensors=[(10, 'y', 'displacement')])", ("InputError", "two entries named \"a\"")),
     ("errors", "mode number 0", "beam.select_modes([0])", ("InputError", "mode")),
 ]
 

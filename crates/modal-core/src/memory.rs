@@ -22,7 +22,7 @@
 //! assert!(memory::check("n_steps", 1000, "records", 56, "record fewer").is_ok());
 //! ```
 
-use crate::error::ArgumentError;
+use crate::error::{ArgName, ArgumentError};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The default limit (bytes): 4 GiB per call.
@@ -65,7 +65,7 @@ pub fn set_limit_bytes(bytes: u64) -> Result<(), ArgumentError> {
 /// `arg` stating `count` `what` of `bytes_each` B, the total and the limit,
 /// with `hint` (what the caller can change, never empty).
 pub fn check(
-    arg: &'static str,
+    arg: impl Into<ArgName>,
     count: u128,
     what: &str,
     bytes_each: u128,

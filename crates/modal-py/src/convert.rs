@@ -122,6 +122,10 @@ pub fn f64_array_any(obj: &Bound<'_, PyAny>, name: &str, ndim: usize) -> PyResul
             format!("{name}: expected a {ndim}-D array, got shape {shape:?}"),
         ));
     }
+    // A broadcast view of a billion entries is no copy until here.
+    let count = shape.iter().fold(1u128, |n, &d| n.saturating_mul(d as u128));
+    modal_core::memory::check(name.to_string(), count, "values", 8, "pass fewer values")
+        .map_err(|e| core_error(py, &e))?;
     let ro = arr.readonly();
     let data: Vec<f64> = ro.as_array().iter().copied().collect();
     Ok((data, shape))
