@@ -6,7 +6,8 @@ import sys
 def main() -> None:
     from ._native import cli_main
 
-    sys.exit(cli_main(["modalspace", *sys.argv[1:]]))
+    # The process is the command's: it stops on SIGINT/SIGTERM without a staging folder left.
+    sys.exit(cli_main(["modalspace", *sys.argv[1:]], handle_interrupts=True))
 
 
 if __name__ == "__main__":

@@ -271,7 +271,9 @@ def read_model(path: Union[str, "os.PathLike[str]"], strict: bool = False) -> Tu
     A file with fewer records than its own structure implies (truncated) is read
     with a UserWarning per shortfall (also in report["incomplete"]); strict=True
     raises InputError instead."""
-def cli_main(argv: Sequence[str]) -> int: ...
+def cli_main(argv: Sequence[str], *, handle_interrupts: bool = False) -> int:
+    """The CLI in this process; with handle_interrupts (the console script), SIGINT/SIGTERM exit 130 after removing
+    the staging folder of --out."""
 
 # --- simulation, FRF and the runtime controller (issue 6) -------------------
 

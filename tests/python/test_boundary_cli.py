@@ -3,7 +3,10 @@ is read with a warning (`strict=True` / `--strict`: refused), and the CLI
 names the file of every reader error."""
 
 import shutil
+import signal
 import subprocess
+import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -61,3 +64,28 @@ def test_cli_modes_names_the_file_and_strict_refuses(tmp_path):
     r = run("modes", str(junk))
     assert r.returncode == 2
     assert str(junk) in r.stderr
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_the_console_script_stops_on_a_signal_without_a_staging_folder(tmp_path, sig):
+    # `python -m modalspace` is the console script: the same handler as the binary.
+    base = (Path(__file__).resolve().parents[2] / "crates" / "modal-cli" / "src" / "examples" / "ssb-mode1.toml").read_text()
+    case = tmp_path / "long.toml"
+    case.write_text(base.replace("dt_s = 1e-4", "dt_s = 1e-5").replace("duration_s = 1.0", "duration_s = 4.0"))
+    out = tmp_path / "out"
+    child = subprocess.Popen([sys.executable, "-m", "modalspace", "run", str(case), "--quiet", "--out", str(out)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    staging = tmp_path / f".out.tmp-{child.pid}"
+    t0 = time.monotonic()
+    while not staging.exists():
+        assert child.poll() is None, "finished before writing: " + child.stderr.read().decode()
+        assert time.monotonic() - t0 < 120, "no staging folder"
+        time.sleep(0.002)
+    child.send_signal(sig)
+    sent = time.monotonic()
+    code = child.wait(timeout=10)
+    assert code == 130, child.stderr.read().decode()
+    assert time.monotonic() - sent < 5
+    assert not staging.exists(), "staging folder left behind"
+    assert not out.exists(), "a half-written output folder"

@@ -19,9 +19,18 @@ mod sim;
 use pyo3::prelude::*;
 
 /// Runs the `modalspace` CLI (the same Rust code as the binary) on `argv`
-/// (program name first) and returns its exit code.
+/// (program name first) and returns its exit code. With
+/// `handle_interrupts` (the console script), SIGINT and SIGTERM end the
+/// process with exit code 130 after removing the hidden staging folder;
+/// without it, the host process keeps its own handlers.
 #[pyfunction]
-fn cli_main(py: Python<'_>, argv: Vec<String>) -> i32 {
+#[pyo3(signature = (argv, *, handle_interrupts = false))]
+fn cli_main(py: Python<'_>, argv: Vec<String>, handle_interrupts: bool) -> i32 {
+    if handle_interrupts {
+        // The console script owns its process: SIGINT/SIGTERM end it at once
+        // (exit 130) after removing the staging folder of `--out`, as the binary does.
+        modal_cli::handle_interrupts();
+    }
     py.detach(|| modal_cli::run(argv))
 }
 
