@@ -20,6 +20,7 @@ import control
 import numpy as np
 import pytest
 import scipy.optimize as so
+import scipy.signal
 import scipy.stats as st
 
 import modalspace as ms
@@ -393,8 +394,12 @@ def test_delay_margin_matches_pade_delayed_loops(thesis, mimo, case):
 
 
 def lneg_control(lp):
+    """-L for python-control's margins, as the transfer function scipy's ss2tf gives: the conversion
+    python-control makes without slycot. With slycot it converts by tb04ad, 2.2e-9 off on the thesis
+    loop (the numpy path agrees with ours to 4e-12): pinned, so the oracle does not depend on the backend."""
     al, bl, cl = lp.open_loop()
-    return control.ss(al, bl, -cl, np.zeros((cl.shape[0], bl.shape[1])))
+    num, den = scipy.signal.ss2tf(al, bl, -cl, np.zeros((cl.shape[0], bl.shape[1])))
+    return control.tf(num[0], den)
 
 
 def gain_db_from_control(gm):
