@@ -31,20 +31,23 @@ RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --quiet
 
 step "cargo build --no-default-features (modal-core as no_std, no alloc)"
 cargo build -p modal-core --no-default-features
+cargo build -p modal-runtime
 
 step "cargo test"
 cargo test --workspace
 
 step "the Rust quick start (crates/modal-core/examples/quickstart.rs)"
-cargo run -q -p modal-core --example quickstart
+# The binary `cargo test` built (examples build with the tests): `cargo run -p modal-core`
+# alone would resolve other features and rebuild modal-core (3.8 min on CI).
+"${CARGO_TARGET_DIR:-target}/debug/examples/quickstart"
 
 step "cargo package (the published crates; modal-cli verified against the packaged modal-core)"
 # In a target dir of its own, emptied first, and without the sources cargo unpacked from
 # its temporary registry last time: cargo never rebuilds or re-unpacks a registry crate of
 # an unchanged version, so a verify left from an earlier run would check modal-cli against
 # a stale modal-core. No debuginfo: the verify builds only need to compile.
-rm -rf target/package-check "${CARGO_HOME:-$HOME/.cargo}"/registry/src/-*/modal-c*-[0-9]*
-CARGO_PROFILE_DEV_DEBUG=0 cargo package -p modal-core -p modal-cli --allow-dirty --target-dir target/package-check
+rm -rf target/package-check "${CARGO_HOME:-$HOME/.cargo}"/registry/src/-*/modal-[cr]*-[0-9]*
+CARGO_PROFILE_DEV_DEBUG=0 cargo package -p modal-runtime -p modal-core -p modal-cli --allow-dirty --target-dir target/package-check
 
 step "pip install . (the Python package and the modalspace command)"
 python3 -m pip install -q .

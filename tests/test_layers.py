@@ -15,8 +15,9 @@ CORE = ROOT / "crates" / "modal-core" / "src"
 CLI = ROOT / "crates" / "modal-cli" / "src"
 
 # modal-core's layers, lowest first: a module may use only modules of a lower layer
-# (and its own). `runtime` (the no_std kernel) and `error` (the error vocabulary) use nothing.
-LAYERS = [["runtime", "error", "cancel"], ["memory", "linalg"], ["model"], ["structures"], ["io"], ["plant"], ["analysis"], ["sim"], ["design"], ["export"]]
+# (and its own). `error` (the error vocabulary) and `cancel` use nothing; the controller step is
+# the modal-runtime crate, outside this graph.
+LAYERS = [["error", "cancel"], ["memory", "linalg"], ["model"], ["structures"], ["io"], ["plant"], ["analysis"], ["sim"], ["design"], ["export"]]
 RANK = {m: i for i, layer in enumerate(LAYERS) for m in layer}
 
 

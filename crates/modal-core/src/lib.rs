@@ -98,10 +98,12 @@
 //! table is the graph as the code has it: `tests/test_layers.py` reads the
 //! imports from the source and fails when they and this table differ, when
 //! a module imports one above it, or when any import cycle appears.
+//! [`runtime`] is not a module of this crate but the `modal-runtime` crate
+//! (the controller step, `no_std`, depending on nothing), re-exported; `sim`,
+//! `design` and `export` use it.
 //!
 //! | module | uses | holds |
 //! |---|---|---|
-//! | `runtime` | (nothing: no_std, no allocation) | the controller step the rig runs |
 //! | `cancel` | (nothing) | [`cancel::Cancel`]: the flag long loops poll to stop early |
 //! | `error` | (nothing) | [`error::ErrorKind`], [`error::Classify`], [`error::ArgumentError`] |
 //! | `memory` | `error` | the memory limit every size is checked against before allocating |
@@ -111,8 +113,8 @@
 //! | `io` | `error`, `model` | UFF, Nastran, CalculiX, NPZ, JSON, CSV readers |
 //! | `plant` | `error`, `model` | the modal state space, actuators, sensors |
 //! | `analysis` | `cancel`, `error`, `memory`, `linalg`, `plant` | closed loops, FRFs, metrics, filters, robustness |
-//! | `sim` | `runtime`, `cancel`, `error`, `memory`, `linalg`, `model`, `plant`, `analysis` | integrators, signals, the closed-loop simulation |
-//! | `design` | `runtime`, `error`, `linalg`, `model`, `plant`, `analysis`, `sim` | Riccati, pole placement, IMSC, LQR, observers, the discrete design, allocation, force-limited design |
+//! | `sim` | `cancel`, `error`, `memory`, `linalg`, `model`, `plant`, `analysis` | integrators, signals, the closed-loop simulation |
+//! | `design` | `error`, `linalg`, `model`, `plant`, `analysis`, `sim` | Riccati, pole placement, IMSC, LQR, observers, the discrete design, allocation, force-limited design |
 //! | `export` | `design` | generated Rust and C controllers |
 #![cfg_attr(not(feature = "std"), no_std)]
 
@@ -135,7 +137,9 @@ pub mod memory;
 pub mod model;
 #[cfg(feature = "std")]
 pub mod plant;
-pub mod runtime;
+/// The controller step: the [`modal_runtime`] crate (`no_std`, no allocation),
+/// re-exported so that `modal_core::runtime::*` paths keep working.
+pub use modal_runtime as runtime;
 #[cfg(feature = "std")]
 pub mod sim;
 #[cfg(feature = "std")]

@@ -1,3 +1,4 @@
+#![cfg_attr(not(test), no_std)]
 //! The real-time controller runtime (firmware side): `no_std`, no heap, no
 //! `alloc`, generic over `f32` and `f64`.
 //!
@@ -16,7 +17,7 @@
 //! saturated force that was actually applied (no observer wind-up).
 //!
 //! The same kernel ([`step_slices`]) runs in the simulator
-//! (`crate::sim`), so a simulation reproduces the rig's arithmetic bit for
+//! (`modal_core::sim`), so a simulation reproduces the rig's arithmetic bit for
 //! bit.
 
 mod controller;
