@@ -5,7 +5,7 @@ use faer::c64;
 use modal_core::analysis::closed_loop::closed_loop;
 use modal_core::analysis::kalman::pbh_controllable_modes;
 use modal_core::design::imsc::{optimal_gain, Allocation, ImscDesign, ImscTarget};
-use modal_core::design::observer::{luenberger, plant_poles};
+use modal_core::design::observer::luenberger;
 use modal_core::design::place::PlaceOptions;
 use modal_core::design::DesignError;
 use modal_core::error::ArgumentError;
@@ -76,7 +76,7 @@ fn luenberger_error_dynamics_have_the_requested_poles() {
     let obs = luenberger(&obs_plant, 5.0, &PlaceOptions::default()).unwrap();
     let err = obs_plant.a() - &obs.l * obs_plant.c();
     let eig = modal_core::linalg::eigenvalues(err.as_ref()).unwrap();
-    for p in plant_poles(&obs_plant) {
+    for p in obs_plant.poles() {
         let want = p * 5.0;
         let best = eig.iter().map(|z| (z - want).norm()).fold(f64::INFINITY, f64::min);
         assert!(best < 1e-9 * want.norm(), "pole {want:?}: nearest at distance {best}");
@@ -164,11 +164,7 @@ fn true_state_feedback_leaves_uncontrolled_modes_alone() {
     let cl = closed_loop(&plant, &[1], &design.k, None).unwrap();
     // Control spillover onto modes 3 and 5 (node 11 moves in them) changes
     // nothing in their poles: A is block-triangular under true-state feedback.
-    for (j, p) in plant_poles(&plant)
-        .iter()
-        .enumerate()
-        .filter(|(j, _)| j % 2 == 0 && *j > 0)
-    {
+    for (j, p) in plant.poles().iter().enumerate().filter(|(j, _)| j % 2 == 0 && *j > 0) {
         let near = cl.nearest_pole(*p).unwrap();
         assert!(
             (near.pole - p).norm() < 1e-9 * p.norm(),

@@ -200,6 +200,29 @@ fn velocity_and_displacement_rows_and_disturbances() {
 }
 
 #[test]
+fn poles_are_the_eigenvalues_of_a() {
+    let plant = ModalPlant::new(
+        &complex_structure(),
+        &PlantSpec {
+            actuators: &[LoadPattern::point("a", 120, Dof::Z)],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut eig: Vec<faer::c64> = plant.a().eigenvalues().unwrap();
+    let mut poles = plant.poles();
+    assert_eq!(poles.len(), 10);
+    for v in [&mut eig, &mut poles] {
+        v.sort_by(|a, b| a.im.total_cmp(&b.im));
+    }
+    for (p, e) in poles.iter().zip(&eig) {
+        // Measured: 3e-12 relative at worst (faer's eigenvalues of the 10x10 A, whose
+        // 2x2 blocks are far from normal at 620 Hz).
+        assert!((p - e).norm() < 3e-11 * e.norm(), "{p:?} vs {e:?}");
+    }
+}
+
+#[test]
 fn controlled_and_residual_parts_add_up() {
     let model = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default()).unwrap();
     let act = [LoadPattern::point("a", 11, Dof::Y)];

@@ -115,10 +115,7 @@ impl DiscreteDesign {
             }
             DiscreteObserverGain::ContinuousPoles(s) => place(&ad, &cd, &z_poles(s), options)?,
             DiscreteObserverGain::PoleFactor(f) => {
-                let s: Vec<c64> = super::observer::plant_poles(obs_plant)
-                    .into_iter()
-                    .map(|p| p * f)
-                    .collect();
+                let s: Vec<c64> = obs_plant.poles().into_iter().map(|p| p * f).collect();
                 place(&ad, &cd, &z_poles(&s), options)?
             }
         };

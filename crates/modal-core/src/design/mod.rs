@@ -23,7 +23,7 @@ pub use force_limit::{
 };
 pub use imsc::{optimal_gain, Allocation, ImscDesign, ImscTarget, KeptFrequency, ModalGain};
 pub use lqr::{coupled_lqr, dlqe, dlqr, energy_weighting, kalman_observer, lqe, lqr, GainSolution};
-pub use observer::{luenberger, luenberger_at, plant_poles, ObserverDesign};
+pub use observer::{luenberger, luenberger_at, ObserverDesign};
 pub use place::{place, place_observer, place_observer_with, place_with, PlaceError, PlaceOptions, PlaceResult};
 pub use placement::{
     Candidate, Criterion, PlacementError, PlacementProblem, PlacementSettings, Ranking, Role, Selection,

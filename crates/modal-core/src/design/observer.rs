@@ -21,20 +21,6 @@ pub struct ObserverDesign {
     pub achieved_poles: Vec<c64>,
 }
 
-/// The poles of a modal plant: -zeta omega +- i omega sqrt(1 - zeta^2) per
-/// mode (upper one first), in state order.
-pub fn plant_poles(plant: &ModalPlant) -> Vec<c64> {
-    plant
-        .omega()
-        .iter()
-        .zip(plant.damping())
-        .flat_map(|(&w, &z)| {
-            let (re, im) = (-z * w, w * (1.0 - z * z).sqrt());
-            [c64::new(re, im), c64::new(re, -im)]
-        })
-        .collect()
-}
-
 /// A Luenberger observer on every mode of `plant` whose poles are `factor`
 /// times the plant's poles (the thesis uses 5-10). The placement is checked:
 /// a gain whose achieved poles miss the request (ill-conditioned placement
@@ -43,7 +29,7 @@ pub fn luenberger(plant: &ModalPlant, factor: f64, options: &PlaceOptions) -> Re
     if !(factor.is_finite() && factor > 0.0) {
         return Err(ArgumentError::out_of_range("factor", factor, "finite and > 0").into());
     }
-    let poles: Vec<c64> = plant_poles(plant).into_iter().map(|p| p * factor).collect();
+    let poles: Vec<c64> = plant.poles().into_iter().map(|p| p * factor).collect();
     luenberger_at(plant, &poles, options)
 }
 

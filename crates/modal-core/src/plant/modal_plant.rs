@@ -288,6 +288,20 @@ impl ModalPlant {
         &self.zeta
     }
 
+    /// The open-loop poles (1/s), two per mode in mode order: the conjugate
+    /// pair -zeta w +- i w sqrt(1 - zeta^2) (a model's damping ratios are
+    /// below 1).
+    pub fn poles(&self) -> Vec<faer::c64> {
+        self.omega
+            .iter()
+            .zip(&self.zeta)
+            .flat_map(|(&w, &z)| {
+                let (re, im) = (-z * w, w * (1.0 - z * z).sqrt());
+                [faer::c64::new(re, im), faer::c64::new(re, -im)]
+            })
+            .collect()
+    }
+
     /// Actuator names, in input order.
     pub fn actuator_names(&self) -> &[String] {
         &self.actuator_names

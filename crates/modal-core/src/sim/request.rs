@@ -309,7 +309,7 @@ impl<'a> RunRequest<'a> {
             } => {
                 let substeps = substeps(sample_time_s, self.dt_s)?;
                 // The solver integrates the plant alone, its force held.
-                check_step(self.solver, self.dt_s, &plant_poles(plant))?;
+                check_step(self.solver, self.dt_s, &plant.poles())?;
                 if options.limits.is_some() {
                     return Err(unsupported(
                         "u_min_n, u_max_n",
@@ -428,33 +428,13 @@ fn exact_loop(
     })
 }
 
-/// The poles of the open plant (1/s): -zeta w +/- i w sqrt(1 - zeta^2) per mode.
-fn plant_poles(plant: &ModalPlant) -> Vec<c64> {
-    plant
-        .omega()
-        .iter()
-        .zip(plant.damping())
-        .flat_map(|(&w, &z)| {
-            let (re, im) = (-z * w, w * (1.0 - z * z).max(0.0).sqrt());
-            match z < 1.0 {
-                true => [c64::new(re, im), c64::new(re, -im)],
-                // Overdamped: two real poles.
-                false => {
-                    let r = w * (z * z - 1.0).sqrt();
-                    [c64::new(re + r, 0.0), c64::new(re - r, 0.0)]
-                }
-            }
-        })
-        .collect()
-}
-
 /// The poles of the continuous loop a Runge-Kutta solver integrates (1/s):
 /// the plant's in open loop, the closed loop's (observer included) otherwise.
 fn loop_poles(plant: &ModalPlant, control: &Control<'_>) -> Result<Vec<c64>, SimError> {
     let cl = match *control {
         Control::StateFeedback { modes, k } => closed_loop(plant, modes, k, None)?,
         Control::Observer { modes, k, l } => closed_loop(plant, modes, k, Some(l))?,
-        _ => return Ok(plant_poles(plant)),
+        _ => return Ok(plant.poles()),
     };
     Ok(cl.eigenvalues)
 }
