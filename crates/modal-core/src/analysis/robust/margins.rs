@@ -452,7 +452,7 @@ impl RobustProblem {
                 .unwrap_or(0);
             let a = if k > 0 { grid[k - 1] } else { grid[0] };
             let b = if k + 1 < grid.len() { grid[k + 1] } else { grid[k] };
-            let (w, v) = golden_max(f, a, b, grid[k], vals[k]);
+            let (w, v) = golden_max(f, a, b, grid[k], vals[k], 200);
             (v, w)
         };
         let (mu, w) = peak(&multi);
@@ -539,7 +539,7 @@ pub(crate) fn mu_upper(m: &Mat<c64>) -> f64 {
                 ld[i] = x;
                 -eval(&ld)
             };
-            let (x, v) = golden_max(&f, logd[i] - 30.0, logd[i] + 30.0, logd[i], -best);
+            let (x, v) = golden_max(&f, logd[i] - 30.0, logd[i] + 30.0, logd[i], -best, 200);
             if -v < best {
                 logd[i] = x;
                 best = -v;
@@ -553,8 +553,10 @@ pub(crate) fn mu_upper(m: &Mat<c64>) -> f64 {
 }
 
 /// Golden-section search for the maximum of `f` on [a, b] (with a known
-/// value `fx` at `x` inside); returns (argmax, max), never below (x, fx).
-fn golden_max(f: &dyn Fn(f64) -> f64, a: f64, b: f64, x: f64, fx: f64) -> (f64, f64) {
+/// value `fx` at `x` inside), at most `max_iter` steps, stopping when the
+/// bracket is 1e-13 of its end points; returns (argmax, max), never below
+/// (x, fx).
+pub(super) fn golden_max(f: &dyn Fn(f64) -> f64, a: f64, b: f64, x: f64, fx: f64, max_iter: usize) -> (f64, f64) {
     let g = 0.5 * (5f64.sqrt() - 1.0);
     let (mut a, mut b) = (a, b);
     let mut best = (x, fx);
@@ -564,7 +566,7 @@ fn golden_max(f: &dyn Fn(f64) -> f64, a: f64, b: f64, x: f64, fx: f64) -> (f64, 
     let mut c = b - g * (b - a);
     let mut d = a + g * (b - a);
     let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..200 {
+    for _ in 0..max_iter {
         if (b - a) <= 1e-13 * (a.abs() + b.abs()).max(1e-300) {
             break;
         }

@@ -471,29 +471,9 @@ fn band_peak(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
     let w: Vec<f64> = (0..N).map(|k| lo + (hi - lo) * k as f64 / (N - 1) as f64).collect();
     let v: Vec<f64> = w.iter().map(|&x| f(x)).collect();
     let k = (0..N).max_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap_or(0);
-    let (mut a, mut b) = (w[k.saturating_sub(1)], w[(k + 1).min(N - 1)]);
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let mut best = v[k];
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..40 {
-        if fc > fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d);
-        }
-    }
-    best = best.max(fc).max(fd);
-    best
+    let (a, b) = (w[k.saturating_sub(1)], w[(k + 1).min(N - 1)]);
+    // 40 steps shrink the bracket to 4e-9 of itself, ahead of the 1e-13 stop.
+    super::margins::golden_max(f, a, b, w[k], v[k], 40).1
 }
 
 /// Wilson score interval of k successes in n trials at z standard errors.
