@@ -22,27 +22,20 @@ from ._native import (
     closed_loop,
     coupled_lqr,
     coupled_pole_placement,
-    ctrb,
     dare,
-    dlqe,
-    dlqr,
-    gram,
     imsc_optimal,
     imsc_pole_placement,
     kalman,
-    lqe,
-    lqr,
-    lsim,
     luenberger,
     lyap,
-    obsv,
     pbh,
     place,
     place_observer,
     read_model,
 )
 from ._native import RuntimeController, Signal
-from .errors import ComputationError, InputError, ModalSpaceError
+from ._conventions import ctrb, dlqe, dlqr, gram, lqe, lqr, lsim, obsv
+from .errors import ComputationError, InputError, LinAlgError, ModalSpaceError
 from .results import FrequencyResponse, SimulationResult, frf, simulate
 
 simply_supported_beam = ModalModel.simply_supported_beam
@@ -80,6 +73,7 @@ __all__ = [
     "ModalSpaceError",
     "InputError",
     "ComputationError",
+    "LinAlgError",
     "simply_supported_beam",
     "fe_beam",
     "__version__",

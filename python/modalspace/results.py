@@ -13,6 +13,8 @@ from typing import Any, Optional, Sequence, Union
 import numpy as np
 
 from . import _native
+from ._conventions import _as_abcd, _is_system
+from .errors import InputError
 
 __all__ = ["SimulationResult", "FrequencyResponse", "simulate", "frf"]
 
@@ -273,7 +275,9 @@ def frf(
       to the commanded force, u = -K x_hat + v) to `output` ("sensors" or
       "actuators", the forces in N), by modal-core's structured loop FRF;
     - a ClosedLoop (from closed_loop): from its disturbances to `output`;
-    - a tuple (A, B, C, D): C (jwI - A)^-1 B + D of any real stable system.
+    - a tuple (A, B, C, D): C (jwI - A)^-1 B + D of any real stable system;
+    - a python-control StateSpace, a SciPy StateSpace or lti: the same,
+      from its matrices (continuous time only).
     method ("auto", "eigen", "hessenberg", "lu") picks the resolvent
     kernel for the last two (see modal-core analysis::frf).
 
@@ -281,6 +285,11 @@ def frf(
     InputError for an unstable system (no steady-state response), bad
     shapes, NaN, empty frequencies; the GIL is released.
     """
+    if not isinstance(system, (_native.StateSpace, _native.ClosedLoop, tuple)) and _is_system(system):
+        a, b, c, d_mat, discrete = _as_abcd(system, "system", realize=True)
+        if discrete:
+            raise InputError("system: a discrete-time system; frf takes continuous-time systems")
+        system = (a, b, c, d_mat)
     d = _native.frf(
         system,
         frequencies_hz,

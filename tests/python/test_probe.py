@@ -39,13 +39,13 @@ io = dict(actuators=[(11, "y")], disturbances=[(6, "y")], sensors=[(10, "y", "di
 p = beam.state_space(**io)
 design = ms.imsc_pole_placement(p, [1], damping=0.7)
 step = [ms.Signal.step(1.0)]
-def done(kind, msg=""):
-    print("PROBE " + json.dumps({{"kind": kind, "msg": msg[:2000]}}), flush=True)
+def done(kind, msg="", classes=()):
+    print("PROBE " + json.dumps({{"kind": kind, "msg": msg[:2000], "classes": list(classes)}}), flush=True)
     sys.exit(0)
 try:
 {code}
 except BaseException as e:
-    done(type(e).__name__, str(e))
+    done(type(e).__name__, str(e), [c.__name__ for c in type(e).__mro__])
 done("returned")
 """
 
@@ -186,7 +186,8 @@ def _run(case):
     want, text = expected
     if want == "ok":
         return category, name, ("clean" if kind == "returned" else "wrong"), f"{kind}: {msg}"
-    if kind == want and text in msg:
+    # A subclass counts (a LinAlgError is a ComputationError).
+    if want in got.get("classes", [kind]) and text in msg:
         return category, name, "clean", msg
     return category, name, "wrong", f"wanted {want} naming {text!r}, got {kind}: {msg}"
 

@@ -21,9 +21,10 @@ def test_lsim_matches_scipy_lsim_on_the_thesis_beam():
     # ode5 3.2e-9. Bounds about 10x those (were 1e-9, 1e-9, -, 1e-7; rk4's
     # 1e-6 is within 4x already).
     for method, tol in [("foh", 1e-10), ("ode8", 1e-12), ("rk4", 1e-6), ("ode5", 3e-8)]:
-        y, x = ms.lsim(p.A, p.B, p.C, p.D, u, t, method=method)
-        assert y.shape == (len(t), 1) and x.shape == (len(t), 10)
-        err = np.abs(y[:, 0] - y_ref).max() / np.abs(y_ref).max()
+        y, t_out, x = ms.lsim(p.A, p.B, p.C, p.D, u, t, method=method)
+        # control.matlab.lsim's layout: one input and one output give a 1-D yout.
+        assert y.shape == (len(t),) and x.shape == (len(t), 10) and np.array_equal(t_out, t)
+        err = np.abs(y - y_ref).max() / np.abs(y_ref).max()
         assert err < tol, (method, err)
 
 
@@ -45,17 +46,17 @@ def test_lsim_sine_against_the_analytic_modal_solution():
     # lsim interpolates the sampled input linearly (scipy semantics): that
     # alone differs from the true sine by up to (W dt)^2 / 8 = 5e-6 relative.
     for method in ("ode8", "foh"):
-        y, _ = ms.lsim(p.A, p.B, p.C, p.D, u, t, method=method)
-        assert np.abs(y[:, 0] - y_exact).max() < 1e-5 * np.abs(y_exact).max()
+        y, _, _ = ms.lsim(p.A, p.B, p.C, p.D, u, t, method=method)
+        assert np.abs(y - y_exact).max() < 1e-5 * np.abs(y_exact).max()
 
 
 def test_zoh_holds_each_sample():
     a, b, c, d = np.array([[-2.0]]), np.array([[1.0]]), np.array([[1.0]]), np.array([[0.0]])
     t = np.linspace(0, 1, 11)
     u = (t >= 0.45).astype(float)
-    y, _ = ms.lsim(a, b, c, d, u, t, method="zoh")
+    y, _, _ = ms.lsim(a, b, c, d, u, t, method="zoh")
     _, yd, _ = scipy.signal.dlsim(scipy.signal.cont2discrete((a, b, c, d), 0.1, method="zoh"), u)
-    np.testing.assert_allclose(y[:, 0], yd[:, 0], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(y, yd[:, 0], rtol=1e-12, atol=1e-15)
 
 
 def test_lsim_bad_input():

@@ -25,10 +25,32 @@ pub fn core_error_at(py: Python<'_>, context: &str, e: &impl Classify) -> PyErr 
     classified(py, e.kind(), format!("{context}: {e}"))
 }
 
+/// The conversion of an error of a matrix equation (Riccati, Lyapunov):
+/// an `InputError` for bad input, otherwise a `LinAlgError` (a
+/// `ComputationError` that is also `numpy.linalg.LinAlgError`, the class
+/// SciPy raises when no stabilising solution exists).
+pub fn linalg_error(py: Python<'_>, e: &impl Classify) -> PyErr {
+    match e.kind() {
+        ErrorKind::Input => input_error(py, e.to_string()),
+        ErrorKind::Computation => error_instance(py, "LinAlgError", e.to_string()),
+    }
+}
+
 fn classified(py: Python<'_>, kind: ErrorKind, msg: String) -> PyErr {
     match kind {
         ErrorKind::Input => input_error(py, msg),
         ErrorKind::Computation => computation_error(py, msg),
+    }
+}
+
+/// An instance of the `modalspace.errors` class `name` with message `msg`.
+fn error_instance(py: Python<'_>, name: &str, msg: String) -> PyErr {
+    match error_class(py, name) {
+        Ok(cls) => PyErr::from_value(
+            cls.call1((msg,))
+                .unwrap_or_else(|e| e.into_value(py).into_bound(py).into_any()),
+        ),
+        Err(e) => e,
     }
 }
 
@@ -41,36 +63,18 @@ pub fn parse_name<T: std::str::FromStr<Err = ArgumentError>>(py: Python<'_>, arg
 
 /// An `InputError` (subclass of `ModalSpaceError` and `ValueError`).
 pub fn input_error(py: Python<'_>, msg: impl Into<String>) -> PyErr {
-    match error_class(py, "InputError") {
-        Ok(cls) => PyErr::from_value(
-            cls.call1((msg.into(),))
-                .unwrap_or_else(|e| e.into_value(py).into_bound(py).into_any()),
-        ),
-        Err(e) => e,
-    }
+    error_instance(py, "InputError", msg.into())
 }
 
 /// A `ModalSpaceError` (the base class), for errors that are neither the
 /// input's nor the computation's: an object in use by another thread.
 pub fn modal_space_error(py: Python<'_>, msg: impl Into<String>) -> PyErr {
-    match error_class(py, "ModalSpaceError") {
-        Ok(cls) => PyErr::from_value(
-            cls.call1((msg.into(),))
-                .unwrap_or_else(|e| e.into_value(py).into_bound(py).into_any()),
-        ),
-        Err(e) => e,
-    }
+    error_instance(py, "ModalSpaceError", msg.into())
 }
 
 /// A `ComputationError` (subclass of `ModalSpaceError` and `RuntimeError`).
 pub fn computation_error(py: Python<'_>, msg: impl Into<String>) -> PyErr {
-    match error_class(py, "ComputationError") {
-        Ok(cls) => PyErr::from_value(
-            cls.call1((msg.into(),))
-                .unwrap_or_else(|e| e.into_value(py).into_bound(py).into_any()),
-        ),
-        Err(e) => e,
-    }
+    error_instance(py, "ComputationError", msg.into())
 }
 
 /// A float64 array-like argument, copied to row-major order with its shape,

@@ -1,8 +1,8 @@
 //! Design and analysis functions for Python: python-control names for the
 //! low-level ones (`place`, `ctrb`, `obsv`), modal ones on a `StateSpace`.
 
-use crate::convert::{core_error, modes_arg, parse_name};
-use crate::convert::{f64_matrix, f64_vector, matrix_to_numpy};
+use crate::convert::{core_error, linalg_error, modes_arg, parse_name};
+use crate::convert::{f64_matrix, f64_vector, matrix_to_numpy, usize_arg};
 use crate::model::PyStateSpace;
 use faer::{c64, MatRef};
 use modal_core::analysis::closed_loop::{closed_loop as core_closed_loop, ClosedLoop};
@@ -84,6 +84,46 @@ pub fn place<'py>(
         .detach(|| place_with(a.as_ref(), b.as_ref(), &p, &opts))
         .map_err(|e| core_error(py, &e))?;
     Ok(matrix_to_numpy(py, &res.k))
+}
+
+/// place_poles(A, B, poles, *, rtol=1e-3, maxiter=30, pole_tol=1e-6) -> dict
+///
+/// The native part of `modalspace.signal.place_poles`: a dict with
+/// "gain_matrix" K (m, n), "computed_poles" (eig(A - B K), in the order of
+/// `poles`), "nb_iter" (KNV sweeps, 0 for one input) and "rtol" (relative
+/// change of |det X| over the last sweep). rtol stops the sweeps (SciPy's
+/// meaning), maxiter caps them; pole_tol as in `place`.
+#[pyfunction]
+#[pyo3(signature = (A, B, poles, *, rtol=1e-3, maxiter=None, pole_tol=None))]
+#[allow(non_snake_case)]
+pub fn place_poles<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    B: &Bound<'py, PyAny>,
+    poles: &Bound<'py, PyAny>,
+    rtol: f64,
+    maxiter: Option<&Bound<'py, PyAny>>,
+    pole_tol: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (a, b, p) = (
+        f64_matrix(A, "A")?,
+        f64_matrix(B, "B")?,
+        complex_vector(poles, "poles")?,
+    );
+    let mut opts = options(pole_tol);
+    opts.tol = rtol;
+    if let Some(m) = maxiter {
+        opts.max_iter = usize_arg(m, "maxiter")?;
+    }
+    let res = py
+        .detach(|| place_with(a.as_ref(), b.as_ref(), &p, &opts))
+        .map_err(|e| core_error(py, &e))?;
+    let d = PyDict::new(py);
+    d.set_item("gain_matrix", matrix_to_numpy(py, &res.k))?;
+    d.set_item("computed_poles", complex_to_numpy(py, &res.achieved_poles)?)?;
+    d.set_item("nb_iter", res.iterations)?;
+    d.set_item("rtol", res.rel_change)?;
+    Ok(d)
 }
 
 /// place_observer(A, C, poles, *, pole_tol=1e-6) -> L
@@ -494,7 +534,8 @@ fn opt_matrix(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<fae
 
 /// The shared body of the Riccati-based wrappers: converts the named matrix
 /// arguments and the optional last one (S, N or NN), runs `solve` with the
-/// GIL released and maps its error.
+/// GIL released and maps its error (no stabilising solution: a
+/// `LinAlgError`, also `numpy.linalg.LinAlgError`).
 fn riccati_call<'py, const N: usize, T: Send>(
     py: Python<'py>,
     args: [(&Bound<'py, PyAny>, &str); N],
@@ -512,7 +553,7 @@ fn riccati_call<'py, const N: usize, T: Send>(
             extra.as_ref().map(|m| m.as_ref()),
         )
     })
-    .map_err(|e| core_error(py, &e))
+    .map_err(|e| linalg_error(py, &e))
 }
 
 /// care(A, B, Q, R, S=None) -> X

@@ -48,6 +48,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<design::PyClosedLoop>()?;
     m.add_function(wrap_pyfunction!(design::place, m)?)?;
     m.add_function(wrap_pyfunction!(design::place_observer, m)?)?;
+    m.add_function(wrap_pyfunction!(design::place_poles, m)?)?;
     m.add_function(wrap_pyfunction!(design::ctrb, m)?)?;
     m.add_function(wrap_pyfunction!(design::obsv, m)?)?;
     m.add_function(wrap_pyfunction!(design::pbh, m)?)?;

@@ -87,6 +87,10 @@ pub struct PlaceResult {
     pub eigvec_cond: f64,
     /// Number of KNV sweeps performed (0 for single input).
     pub iterations: usize,
+    /// Relative change of `|det X|` over the last KNV sweep (0 when no
+    /// sweep ran): below [`PlaceOptions::tol`] when the sweeps converged,
+    /// SciPy's `place_poles(...).rtol`.
+    pub rel_change: f64,
 }
 
 /// Why a placement was refused. Each variant names the argument at fault.
@@ -297,6 +301,7 @@ struct Core {
     k: Mat<f64>,
     eigvec_cond: f64,
     iterations: usize,
+    rel_change: f64,
 }
 
 fn place_core(
@@ -381,9 +386,9 @@ fn place_core(
     }
 
     let mut x = initial_eigenvectors(n, &kinds, &bases);
-    let mut iterations = 0;
+    let (mut iterations, mut rel_change) = (0, 0.0);
     if r > 1 {
-        iterations = knv_sweeps(&mut x, &kinds, &bases, opts);
+        (iterations, rel_change) = knv_sweeps(&mut x, &kinds, &bases, opts);
     }
     let eigvec_cond = condition_number(x.as_ref())?;
 
@@ -433,6 +438,7 @@ fn place_core(
         k,
         eigvec_cond,
         iterations,
+        rel_change,
     })
 }
 
@@ -456,6 +462,7 @@ fn finish(closed: MatRef<'_, f64>, requested: &[c64], core: Core, pole_tol: f64)
         max_rel_error,
         eigvec_cond: core.eigvec_cond,
         iterations: core.iterations,
+        rel_change: core.rel_change,
     })
 }
 
@@ -590,15 +597,16 @@ fn initial_eigenvectors(n: usize, kinds: &[Kind], bases: &[Option<Mat<c64>>]) ->
     x
 }
 
-/// KNV method-0 sweeps; returns the number of sweeps. `x` is replaced by the
-/// best (largest `|det|`) matrix seen.
-fn knv_sweeps(x: &mut Mat<c64>, kinds: &[Kind], bases: &[Option<Mat<c64>>], opts: &PlaceOptions) -> usize {
+/// KNV method-0 sweeps; returns the number of sweeps and the relative
+/// change of `|det X|` over the last one. `x` is replaced by the best
+/// (largest `|det|`) matrix seen.
+fn knv_sweeps(x: &mut Mat<c64>, kinds: &[Kind], bases: &[Option<Mat<c64>>], opts: &PlaceOptions) -> (usize, f64) {
     let n = x.nrows();
     let Some((mut xinv, mut logdet)) = inverse_logdet(x.as_ref()) else {
-        return 0;
+        return (0, 0.0);
     };
     let mut best = (logdet, x.clone());
-    let mut sweeps = 0;
+    let (mut sweeps, mut change) = (0, 0.0);
     while sweeps < opts.max_iter {
         sweeps += 1;
         for (j, kind) in kinds.iter().enumerate() {
@@ -642,14 +650,14 @@ fn knv_sweeps(x: &mut Mat<c64>, kinds: &[Kind], bases: &[Option<Mat<c64>>], opts
             best = (new_logdet, x.clone());
         }
         // Relative change of |det X|.
-        let change = (1.0 - (logdet - new_logdet).exp()).abs();
+        change = (1.0 - (logdet - new_logdet).exp()).abs();
         logdet = new_logdet;
         if change <= opts.tol {
             break;
         }
     }
     *x = best.1;
-    sweeps
+    (sweeps, change)
 }
 
 /// Replace column `j` of `x` by `new` and update `xinv = x^-1` (rank one).

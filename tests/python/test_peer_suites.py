@@ -1,0 +1,192 @@
+"""The peers' own test suites run against modalspace (issue 17).
+
+Each peer test file (from the SciPy and python-control that test.sh pins)
+runs in a child pytest with tests/python/peers/plugin.py, which substitutes
+modalspace's functions for the peer's (only the functions under test) and
+records each test's outcome and how often it called a substitute. Per file:
+
+- pass: the test called modalspace and passed with the peer's own assertions
+  and tolerances;
+- not applicable: the test called modalspace and failed for a reason listed
+  in NOT_APPLICABLE below (a decision in docs/coming-from-python-control.md,
+  or "other branch:" for the matrix-equations branch's features). A listed
+  test that passes fails this harness, so the list stays honest;
+- unexercised: the test called none of the substitutes (their tests of
+  transfer functions, plotting, their own internals): not counted;
+- skipped: skipped by the peer itself (slycot not installed, ...).
+
+Any other failure fails the harness, and so does a pass count below the
+floor. The counts are printed and written to target/peer-suites.json; with
+MODALSPACE_PEER_TIMING=1 each file also runs without substitution, and the
+time of the exercised cases, ours vs the peer, is added (docs/benchmarks.md).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("scipy")
+pytest.importorskip("control")
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+PEERS = pathlib.Path(__file__).resolve().parent / "peers"
+
+
+def _peer_file(package: str, rel: str) -> pathlib.Path:
+    spec = importlib.util.find_spec(package)
+    assert spec is not None and spec.origin, package
+    return pathlib.Path(spec.origin).parent / rel
+
+
+# key: (package, test file inside it, -k selection or None, pass floor). The
+# selections keep the classes and tests that call the substituted functions
+# (the rest of those files tests other functions and would only cost time).
+FILES = {
+    "scipy_solvers": ("scipy", "linalg/tests/test_solvers.py", None, 0),
+    "scipy_ltisys": ("scipy", "signal/tests/test_ltisys.py", "TestPlacePoles or TestLsim", 0),
+    "control_mateqn": ("control", "tests/mateqn_test.py", None, 0),
+    "control_statefbk": ("control", "tests/statefbk_test.py", None, 0),
+    "control_stochsys": ("control", "tests/stochsys_test.py", None, 0),
+    "control_timeresp": (
+        "control",
+        "tests/timeresp_test.py",
+        "forced_response or lsim or squeeze or aliases or interpolation",
+        0,
+    ),
+}
+# SciPy's matrix-equation names come with the matrix-equations branch
+# (modalspace.linalg); without it that file has nothing to substitute.
+HAS_LINALG = importlib.util.find_spec("modalspace.linalg") is not None
+
+# Test id (file-relative, with or without its [parameters]) -> why it does not apply.
+NOT_APPLICABLE: dict[str, dict[str, str]] = {
+    "scipy_solvers": {},
+    "scipy_ltisys": {},
+    "control_mateqn": {},
+    "control_statefbk": {},
+    "control_stochsys": {},
+    "control_timeresp": {},
+}
+
+
+def _start(key: str, out: pathlib.Path, baseline: bool = False) -> subprocess.Popen:
+    package, rel, select, _ = FILES[key]
+    path = _peer_file(package, rel)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(PEERS)] + [p for p in [env.get("PYTHONPATH")] if p])
+    env["MODALSPACE_PEER_TABLE"] = key
+    env["MODALSPACE_PEER_OUT"] = str(out)
+    env["MODALSPACE_PEER_BASELINE"] = "1" if baseline else "0"
+    cmd = [sys.executable, "-m", "pytest", str(path), "-p", "plugin", "-q", "-p", "no:cacheprovider"]
+    cmd += ["-W", "ignore::DeprecationWarning", "--rootdir", str(path.parent), "-o", "addopts="]
+    if select:
+        cmd += ["-k", select]
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _finish(key: str, proc: subprocess.Popen, out: pathlib.Path) -> dict:
+    stdout, stderr = proc.communicate(timeout=600)
+    assert out.exists(), f"{key}: the child pytest wrote no results\n{stdout[-3000:]}\n{stderr[-3000:]}"
+    return json.loads(out.read_text())
+
+
+def _keys() -> list:
+    return [k for k in FILES if k != "scipy_solvers" or HAS_LINALG]
+
+
+def _short(nodeid: str) -> str:
+    return nodeid.split("::", 1)[1] if "::" in nodeid else nodeid
+
+
+def _reason(key: str, test_id: str):
+    listed = NOT_APPLICABLE[key]
+    return listed.get(test_id, listed.get(test_id.split("[", 1)[0]))
+
+
+def classify(key: str, results: dict) -> dict:
+    counts = {"passed": 0, "failed": [], "not_applicable": 0, "unexercised": 0, "skipped": 0, "stale": []}
+    for nodeid, r in sorted(results.items()):
+        test_id = _short(nodeid)
+        reason = _reason(key, test_id)
+        outcome = r.get("outcome")
+        if outcome in ("skipped", "xfailed"):
+            counts["skipped"] += 1
+        elif r.get("calls", 0) == 0:
+            counts["unexercised"] += 1
+            if reason is not None and not reason.startswith("other branch:"):
+                counts["stale"].append(f"{test_id}: listed, but calls no modalspace function")
+        elif outcome in ("passed", "xpassed"):
+            counts["passed"] += 1
+            if reason is not None:
+                counts["stale"].append(f"{test_id}: listed as not applicable ({reason}), but passes")
+        elif reason is not None:
+            counts["not_applicable"] += 1
+        else:
+            counts["failed"].append(f"{test_id}: {' '.join(r.get('message', []))}")
+    return counts
+
+
+_SUMMARY: dict = {}
+
+
+@pytest.fixture(scope="module")
+def children(tmp_path_factory):
+    """Every child run started at once (they wait mostly on imports), then the summary written."""
+    tmp = tmp_path_factory.mktemp("peers")
+    timing = os.environ.get("MODALSPACE_PEER_TIMING") == "1"
+    runs = {}
+    for key in _keys():
+        runs[key] = (_start(key, tmp / f"{key}.json"), tmp / f"{key}.json")
+        if timing:
+            runs[key + "-peer"] = (_start(key, tmp / f"{key}-peer.json", baseline=True), tmp / f"{key}-peer.json")
+    yield runs
+    for proc, _ in runs.values():
+        if proc.poll() is None:
+            proc.kill()
+    target = ROOT / "target"
+    target.mkdir(exist_ok=True)
+    (target / "peer-suites.json").write_text(json.dumps(_SUMMARY, indent=1, sort_keys=True))
+
+
+def test_solvers_need_the_matrix_equations_branch():
+    """Without modalspace.linalg, SciPy's test_solvers.py has nothing to substitute (counted 0)."""
+    if HAS_LINALG:
+        pytest.skip("modalspace.linalg present: test_solvers.py runs in test_peer_suite")
+    _SUMMARY["scipy_solvers"] = {"pass": 0, "fail": 0, "not_applicable": 0, "note": "other branch: modalspace.linalg"}
+
+
+@pytest.mark.parametrize("key", _keys())
+def test_peer_suite(key, children):
+    results = _finish(key, *children[key])
+    c = classify(key, results)
+    timing = {}
+    if key + "-peer" in children:
+        base = _finish(key, *children[key + "-peer"])
+        exercised = [n for n, r in results.items() if r.get("calls", 0) > 0]
+        timing = {
+            "cases": len(exercised),
+            "modalspace_s": sum(results[n].get("seconds", 0.0) for n in exercised),
+            "peer_s": sum(base.get(n, {}).get("seconds", 0.0) for n in exercised),
+        }
+    _SUMMARY[key] = {
+        "pass": c["passed"],
+        "fail": len(c["failed"]),
+        "not_applicable": c["not_applicable"],
+        "unexercised": c["unexercised"],
+        "skipped_by_peer": c["skipped"],
+        **({"timing": timing} if timing else {}),
+    }
+    print(
+        f"\n{key}: pass {c['passed']} / fail {len(c['failed'])} / n.a. {c['not_applicable']}"
+        f" (unexercised {c['unexercised']}, skipped by the peer {c['skipped']}) {timing or ''}"
+    )
+    assert not c["failed"], f"{key}: failures:\n" + "\n".join(c["failed"])
+    assert not c["stale"], f"{key}: stale not-applicable entries:\n" + "\n".join(c["stale"])
+    assert c["passed"] >= FILES[key][3], f"{key}: {c['passed']} passes, below the floor {FILES[key][3]}"
