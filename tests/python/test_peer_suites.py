@@ -8,7 +8,7 @@ records each test's outcome and how often it called a substitute. Per file:
 - pass: the test called modalspace and passed with the peer's own assertions
   and tolerances;
 - not applicable: the test called modalspace and failed for a reason listed
-  in NOT_APPLICABLE below (a decision in docs/coming-from-python-control.md,
+  in NOT_APPLICABLE below (by test id, parameters included) (a decision in docs/coming-from-python-control.md,
   or "other branch:" for the matrix-equations branch's features). A listed
   test that passes fails this harness, so the list stays honest;
 - unexercised: the test called none of the substitutes (their tests of
@@ -65,14 +65,161 @@ FILES = {
 # (modalspace.linalg); without it that file has nothing to substitute.
 HAS_LINALG = importlib.util.find_spec("modalspace.linalg") is not None
 
-# Test id (file-relative, with or without its [parameters]) -> why it does not apply.
+# Why a case does not apply: each a decision in docs/coming-from-python-control.md, or
+# "other branch:" for what the matrix-equations branch brings (remove those after merging).
+WORDING = (
+    "python-control's message wording (match=): modalspace's messages name the argument in its own "
+    "words (docs: errors)"
+)
+METHOD = (
+    "method='slycot' or an unknown method: modalspace has one solver and refuses other names with "
+    "InputError (a ValueError); python-control raises ControlSlycot/ControlArgument (TypeErrors)"
+)
+TF_DESIGN = (
+    "a transfer function given to a state-space design: TypeError (a wrong type, by the error rule); "
+    "python-control raises ValueError 'must be StateSpace'"
+)
+NN = (
+    "lqe with NN: modalspace solves the correlated-noise case that python-control refuses "
+    "(ControlNotImplemented)"
+)
+CARE = (
+    "other branch: care/dare in python-control's form (X, L, G) with S, E, stabilizing= and method="
+)
+LYAP = (
+    "other branch: lyap(A, Q, C) (Sylvester), dlyap and their dimension checks"
+)
+DISCRETE = (
+    "a discrete-time system: lsim simulates continuous time (docs: discrete-time responses stay "
+    "python-control's)"
+)
+LAYOUT = (
+    "forced_response's response-object keywords (squeeze=, interpolate=, transpose=): lsim returns "
+    "control.matlab.lsim's arrays (docs)"
+)
+TF_X0 = (
+    "X0 with a transfer function: lsim realizes it through to_ss() and takes X0 as that realization's"
+    " state; python-control warns that X0 of a transfer function is ill-defined"
+)
+LEGACY = (
+    "python-control's legacy configuration (use_legacy_defaults('0.8.4') makes forced_response return"
+    " x): lsim's layout does not follow their config"
+)
+NO_T = (
+    "no T for python-control's unspecified timebase (dt=None, stepped as dt = 1): lsim needs T "
+    "(continuous time)"
+)
+DSYS = (
+    "dlqr/dlqe of a continuous-time system: modalspace raises InputError (a ValueError); python-"
+    "control raises ControlArgument (a TypeError)"
+)
+KNV0 = (
+    "method='KNV0' with complex poles: SciPy's KNV0 refuses them (ValueError); modalspace's KNV "
+    "sweeps place complex pairs with either method name (docs)"
+)
+FULLRANK = (
+    "B of full rank n: SciPy reports rtol = nb_iter = NaN (it takes X = I without iterating); "
+    "modalspace runs and reports its sweep (docs)"
+)
+TF_TUPLE = (
+    "a (num, den) tuple: modalspace.signal.lsim takes state-space tuples and lti objects only (no "
+    "transfer-function conversion of its own; docs)"
+)
+
+# Test id (file-relative, with its [parameters]) -> why it does not apply.
 NOT_APPLICABLE: dict[str, dict[str, str]] = {
     "scipy_solvers": {},
-    "scipy_ltisys": {},
-    "control_mateqn": {},
-    "control_statefbk": {},
-    "control_stochsys": {},
-    "control_timeresp": {},
+    "scipy_ltisys": {
+        "TestLsim::test_nonequal_timesteps": TF_TUPLE,
+        "TestPlacePoles::test_errors": KNV0,
+        "TestPlacePoles::test_tricky_B": FULLRANK,
+    },
+    "control_mateqn": {
+        "TestMatrixEquations::test_care": CARE,
+        "TestMatrixEquations::test_care_g": CARE,
+        "TestMatrixEquations::test_care_g2": CARE,
+        "TestMatrixEquations::test_dare": CARE,
+        "TestMatrixEquations::test_dare_compare": CARE,
+        "TestMatrixEquations::test_dare_g": CARE,
+        "TestMatrixEquations::test_dare_g2": CARE,
+        "TestMatrixEquations::test_lyap_sylvester": LYAP,
+        "TestMatrixEquations::test_raise": LYAP,
+    },
+    "control_statefbk": {
+        "TestStatefbk::testCtrbRejectMismatch": WORDING,
+        "TestStatefbk::testGramsys": TF_DESIGN,
+        "TestStatefbk::testObsvRejectMismatch": WORDING,
+        "TestStatefbk::test_care": CARE,
+        "TestStatefbk::test_dare[True]": CARE,
+        "TestStatefbk::test_lqr_badmethod[dlqr]": METHOD,
+        "TestStatefbk::test_lqr_badmethod[lqr]": METHOD,
+        "TestStatefbk::test_lqr_call_format[dlqr]": WORDING,
+        "TestStatefbk::test_lqr_call_format[lqr]": WORDING,
+        "TestStatefbk::test_lqr_discrete": DSYS,
+        "TestStatefbk::test_lqr_errors[drss-dlqr]": WORDING,
+        "TestStatefbk::test_lqr_errors[rss-lqr]": WORDING,
+        "TestStatefbk::test_lqr_slycot_not_installed[dlqr]": METHOD,
+        "TestStatefbk::test_lqr_slycot_not_installed[lqr]": METHOD,
+    },
+    "control_stochsys": {
+        "test_lqe_call_format[dlqe]": NN,
+        "test_lqe_call_format[lqe]": NN,
+        "test_lqe_discrete": DSYS,
+    },
+    "control_timeresp": {
+        "TestTimeresp::test_forced_response_T_U[dt with rounding error, no T]": DISCRETE,
+        "TestTimeresp::test_forced_response_T_U[dt=0.2, no T]": DISCRETE,
+        "TestTimeresp::test_forced_response_T_U[dt=None, no T]": NO_T,
+        "TestTimeresp::test_forced_response_T_U[dt=True, no T]": DISCRETE,
+        "TestTimeresp::test_forced_response_T_U[dt=True, no U]": DISCRETE,
+        "TestTimeresp::test_forced_response_initial[siso_tf2-0]": TF_X0,
+        "TestTimeresp::test_forced_response_initial[siso_tf2-u0]": TF_X0,
+        "TestTimeresp::test_forced_response_invalid_c[siso_ss1]": WORDING,
+        "TestTimeresp::test_forced_response_invalid_d[siso_dss2]": WORDING,
+        "TestTimeresp::test_forced_response_legacy": LEGACY,
+        "TestTimeresp::test_forced_response_mimo[mimo_dss2-False]": DISCRETE,
+        "TestTimeresp::test_forced_response_mimo[mimo_dss2-True]": DISCRETE,
+        "TestTimeresp::test_squeeze[1-1-1-None-shape10-shape20-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[1-1-1-None-shape10-shape20-tf]": LAYOUT,
+        "TestTimeresp::test_squeeze[2-1-1-True-shape11-shape21-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[2-1-1-True-shape11-shape21-tf]": LAYOUT,
+        "TestTimeresp::test_squeeze[3-1-1-False-shape12-shape22-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[3-1-1-False-shape12-shape22-tf]": LAYOUT,
+        "TestTimeresp::test_squeeze[3-1-2-None-shape16-shape26-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[3-2-1-None-shape13-shape23-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[4-1-2-True-shape17-shape27-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[4-2-1-True-shape14-shape24-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[4-2-2-None-shape19-shape29-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[5-1-2-False-shape18-shape28-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[5-2-1-False-shape15-shape25-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[5-2-2-True-shape110-shape210-ss]": LAYOUT,
+        "TestTimeresp::test_squeeze[6-2-2-False-shape111-shape211-ss]": LAYOUT,
+        "TestTimeresp::test_time_vector[False-forced_response-mimo_dss1]": LAYOUT,
+        "TestTimeresp::test_time_vector[False-forced_response-mimo_ss2]": LAYOUT,
+        "TestTimeresp::test_time_vector[False-forced_response-siso_dss1]": LAYOUT,
+        "TestTimeresp::test_time_vector[False-forced_response-siso_dss2]": LAYOUT,
+        "TestTimeresp::test_time_vector[False-forced_response-siso_dtf1]": LAYOUT,
+        "TestTimeresp::test_time_vector[False-forced_response-siso_dtf2]": LAYOUT,
+        "TestTimeresp::test_time_vector[False-forced_response-siso_ss2]": LAYOUT,
+        "TestTimeresp::test_time_vector[False-forced_response-siso_ss2_dtnone]": LAYOUT,
+        "TestTimeresp::test_time_vector[None-forced_response-mimo_dss1]": DISCRETE,
+        "TestTimeresp::test_time_vector[None-forced_response-siso_dss1]": DISCRETE,
+        "TestTimeresp::test_time_vector[None-forced_response-siso_dss2]": DISCRETE,
+        "TestTimeresp::test_time_vector[None-forced_response-siso_dtf1]": DISCRETE,
+        "TestTimeresp::test_time_vector[None-forced_response-siso_dtf2]": DISCRETE,
+        "TestTimeresp::test_time_vector[True-forced_response-mimo_dss1]": LAYOUT,
+        "TestTimeresp::test_time_vector[True-forced_response-mimo_ss2]": LAYOUT,
+        "TestTimeresp::test_time_vector[True-forced_response-siso_dss1]": LAYOUT,
+        "TestTimeresp::test_time_vector[True-forced_response-siso_dss2]": LAYOUT,
+        "TestTimeresp::test_time_vector[True-forced_response-siso_dtf1]": LAYOUT,
+        "TestTimeresp::test_time_vector[True-forced_response-siso_dtf2]": LAYOUT,
+        "TestTimeresp::test_time_vector[True-forced_response-siso_ss2]": LAYOUT,
+        "TestTimeresp::test_time_vector[True-forced_response-siso_ss2_dtnone]": LAYOUT,
+        "TestTimeresp::test_time_vector_interpolation[siso_dtf2-False]": LAYOUT,
+        "TestTimeresp::test_time_vector_interpolation[siso_dtf2-None]": LAYOUT,
+        "TestTimeresp::test_time_vector_interpolation[siso_dtf2-True]": LAYOUT,
+        "test_timeresp_aliases": WORDING,
+    },
 }
 
 
@@ -106,8 +253,7 @@ def _short(nodeid: str) -> str:
 
 
 def _reason(key: str, test_id: str):
-    listed = NOT_APPLICABLE[key]
-    return listed.get(test_id, listed.get(test_id.split("[", 1)[0]))
+    return NOT_APPLICABLE[key].get(test_id)
 
 
 def classify(key: str, results: dict) -> dict:

@@ -9,7 +9,10 @@ After collection, each name of the table is replaced by modalspace's
 function: in the test module's globals, in the peer namespaces the tests
 call through (``control.lqr``), and in parametrized arguments that hold the
 peer's function object. Only those names: the peer's internals (its ss(),
-its StateSpace) stay its own. Each substitute counts its calls per test, so
+its StateSpace) stay its own. python-control's exception classes that the
+tests expect are read as the builtin classes they derive from, the classes
+modalspace's convention promises (ControlDimension -> ValueError,
+ControlArgument -> TypeError); message patterns (``match=``) stay theirs. Each substitute counts its calls per test, so
 a test that calls none of them is recorded as "unexercised", not as a pass.
 """
 
@@ -47,11 +50,12 @@ def forced_response_layout(sys, T=None, U=0.0, X0=0.0, return_x=None, **kw):
     U (m, n_t) in, (T, y (p, n_t)[, x (n, n_t)]) out, squeezed for SISO as forced_response
     squeezes. The keywords ms.lsim does not take (transpose, squeeze, params,
     interpolate) are refused, so those cases are reported, never passed silently."""
-    if kw:
-        raise NotImplementedError(f"forced_response keywords modalspace does not take: {sorted(kw)}")
+    layout = sorted(set(kw) & {"transpose", "squeeze", "params", "interpolate"})
+    if layout:
+        raise NotImplementedError(f"forced_response keywords modalspace does not take: {layout}")
     u = np.asarray(U, dtype=float)
     u = u if u.ndim == 0 else (u.reshape(-1) if u.ndim == 1 else u.T)
-    y, t, x = ms.lsim(sys, u, T, X0)
+    y, t, x = ms.lsim(sys, u, T, X0, **kw)
     y = y if y.ndim == 1 else y.T
     return (t, y, x.T) if return_x else (t, y)
 
@@ -98,9 +102,15 @@ _NAMESPACES = {
 }
 
 
+# python-control's exception classes -> the builtin class each derives from.
+_EXCEPTIONS = {"ControlDimension": ValueError, "ControlArgument": TypeError}
+
+
 def _substitute(session: pytest.Session) -> None:
     table = os.environ["MODALSPACE_PEER_TABLE"]
-    subs = {n: _counted(f) for n, f in TABLES[table]().items()}
+    subs: Dict[str, Any] = {n: _counted(f) for n, f in TABLES[table]().items()}
+    if table.startswith("control_"):
+        subs.update(_EXCEPTIONS)
     originals: Dict[int, Callable] = {}
     modules = {id(item.module): item.module for item in session.items if getattr(item, "module", None)}
     targets = list(modules.values()) + [__import__(ns, fromlist=["_"]) for ns in _NAMESPACES[table]]
