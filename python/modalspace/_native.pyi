@@ -196,6 +196,10 @@ class ClosedLoop:
 
 def place(A: ArrayLike, B: ArrayLike, poles: ArrayLike, *, pole_tol: Optional[float] = None) -> npt.NDArray[np.float64]:
     """K (m, n) with eig(A - B K) = poles; refuses inaccurate placements."""
+def place_poles(
+    A: ArrayLike, B: ArrayLike, poles: ArrayLike, *, rtol: float = 1e-3, maxiter: Optional[int] = None, pole_tol: Optional[float] = None
+) -> dict[str, Any]:
+    """Native part of modalspace.signal.place_poles: gain_matrix, computed_poles, nb_iter, rtol."""
 def place_observer(A: ArrayLike, C: ArrayLike, poles: ArrayLike, *, pole_tol: Optional[float] = None) -> npt.NDArray[np.float64]:
     """L (n, p) with eig(A - L C) = poles."""
 def ctrb(A: ArrayLike, B: ArrayLike) -> npt.NDArray[np.float64]: ...
@@ -262,9 +266,9 @@ def kalman(
     sensor_noise: Union[float, Sequence[float], None] = None,
 ) -> Observer: ...
 def lsim(
-    A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, U: ArrayLike, T: ArrayLike, *, X0: Optional[ArrayLike] = None, method: str = "rk4"
+    A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, U: ArrayLike, T: ArrayLike, *, X0: Optional[ArrayLike] = None, method: str = "foh"
 ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """(y (n_t, p), x (n_t, n)); U linear between samples except for "zoh"."""
+    """Native part of modalspace.lsim: (y (n_t, p), x (n_t, n)); U linear between samples except for "zoh"."""
 def read_model(path: Union[str, "os.PathLike[str]"], strict: bool = False) -> Tuple[ModalModel, dict[str, Any]]:
     """(model, report): format, mass normalisation, coordinate systems, notes, incomplete.
 

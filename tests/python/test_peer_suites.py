@@ -53,7 +53,8 @@ FILES = {
     "scipy_ltisys": ("scipy", "signal/tests/test_ltisys.py", "TestPlacePoles or TestLsim", 0),
     "control_mateqn": ("control", "tests/mateqn_test.py", None, 0),
     "control_statefbk": ("control", "tests/statefbk_test.py", None, 0),
-    "control_stochsys": ("control", "tests/stochsys_test.py", None, 0),
+    # test_mhe and test_oep (12 s) test their estimators, not lqe/dlqe.
+    "control_stochsys": ("control", "tests/stochsys_test.py", "not test_mhe and not test_oep", 0),
     "control_timeresp": (
         "control",
         "tests/timeresp_test.py",

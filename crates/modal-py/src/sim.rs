@@ -26,16 +26,18 @@ use pyo3::types::{PyAny, PyDict};
 /// Outputs and states, (n_t, p) and (n_t, n).
 type Response<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
 
-/// lsim(A, B, C, D, U, T, *, X0=None, method="rk4") -> (y, x)
+/// lsim(A, B, C, D, U, T, *, X0=None, method="foh") -> (y, x)
 ///
-/// Response of x' = A x + B u, y = C x + D u to inputs U (n_t, m) sampled at
-/// the equally spaced times T (s), as scipy.signal.lsim: U is linearly
+/// The native part of `modalspace.lsim` (python-control's layout there):
+/// the response of x' = A x + B u, y = C x + D u to inputs U (n_t, m)
+/// sampled at the equally spaced times T (s), from X0 at T[0]. U is linearly
 /// interpolated between samples, except for method="zoh" which holds each
-/// sample. method: "ode1" (Euler), "ode2" (Heun), "ode3" (Bogacki-Shampine),
-/// "ode4"/"rk4", "ode5" (Dormand-Prince), "ode8", "zoh", "foh" (exact for
-/// linear inputs). A 1-D U is one input. Returns y (n_t, p), x (n_t, n).
+/// sample. method: "foh" (default: exact for the interpolated input),
+/// "zoh", "ode1" (Euler), "ode2" (Heun), "ode3" (Bogacki-Shampine),
+/// "ode4"/"rk4", "ode5" (Dormand-Prince), "ode8". A 1-D U is one input.
+/// Returns y (n_t, p), x (n_t, n).
 #[pyfunction]
-#[pyo3(signature = (A, B, C, D, U, T, *, X0=None, method="rk4"))]
+#[pyo3(signature = (A, B, C, D, U, T, *, X0=None, method="foh"))]
 #[allow(non_snake_case)]
 pub fn lsim<'py>(
     py: Python<'py>,
