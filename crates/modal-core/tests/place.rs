@@ -100,6 +100,7 @@ fn companion_2x2_real_poles_closed_form() {
     assert!((r.k[(0, 0)] - 28.0).abs() < 1e-12, "{:?}", r.k);
     assert!((r.k[(0, 1)] - 8.0).abs() < 1e-12, "{:?}", r.k);
     assert_eq!(r.iterations, 0);
+    assert_eq!(r.rel_change, 0.0);
     check_result(a.as_ref(), b.as_ref(), &poles, &r, 1e-14);
 }
 
@@ -226,6 +227,27 @@ fn knv_improves_conditioning_over_initial_guess() {
         let knv = place(a.as_ref(), b.as_ref(), &poles).unwrap();
         assert_eq!(start.iterations, 0);
         assert!(knv.iterations >= 1);
+        // The sweeps stop on the change of |det X| (SciPy's rtol) or at max_iter.
+        let defaults = PlaceOptions::default();
+        assert!(
+            knv.rel_change <= defaults.tol || knv.iterations == defaults.max_iter,
+            "{} after {} sweeps",
+            knv.rel_change,
+            knv.iterations
+        );
+        let capped = place_with(
+            a.as_ref(),
+            b.as_ref(),
+            &poles,
+            &PlaceOptions {
+                max_iter: 1,
+                tol: 0.0,
+                ..PlaceOptions::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(capped.iterations, 1);
+        assert!(capped.rel_change > 0.0);
         sum_start += start.eigvec_cond.log10();
         sum_knv += knv.eigvec_cond.log10();
     }
