@@ -13,7 +13,9 @@ if command -v apt-get >/dev/null 2>&1 && ! command -v ccx >/dev/null 2>&1; then
     || echo "warning: could not install calculix-ccx"
 fi
 python3 -m pip install -q --upgrade pip >/dev/null 2>&1 || true
-python3 -m pip install -q "pytest>=7" "numpy>=1.21" "scipy>=1.8" "control>=0.9" "pyuff>=2.4" "matplotlib>=3.5" "maturin>=1.5,<2.0" "dask[distributed]>=2022.1"
+# SciPy and python-control pinned: tests/python/test_peer_suites.py runs their own test files
+# and counts pass / not applicable per case, so the counts need these exact versions.
+python3 -m pip install -q "pytest>=7" "numpy>=1.21" "scipy==1.17.1" "control==0.10.2" "pyuff>=2.4" "matplotlib>=3.5" "maturin>=1.5,<2.0" "dask[distributed]>=2022.1"
 
 # The interop tests (Rust and Python) must fail, not skip, when pyuff or numpy is missing.
 export MODALSPACE_REQUIRE_PYUFF=1

@@ -291,7 +291,7 @@ def lsim(*args: Any, X0: Any = None, method: str = "foh", **kw: Any):
         given = dict(zip(names, args[1:]))
         for k in kw:
             if k not in names[:2] or k in given:
-                raise TypeError(f"lsim: unrecognized or repeated keyword {k!r}")
+                raise TypeError(f"lsim: unrecognized keyword {k!r} (or given twice)")
         given.update(kw)
         if X0 is not None:
             given["X0"] = X0

@@ -17,8 +17,9 @@ records each test's outcome and how often it called a substitute. Per file:
 
 Any other failure fails the harness, and so does a pass count below the
 floor. The counts are printed and written to target/peer-suites.json; with
-MODALSPACE_PEER_TIMING=1 each file also runs without substitution, and the
-time of the exercised cases, ours vs the peer, is added (docs/benchmarks.md).
+MODALSPACE_PEER_TIMING=1 each file also runs without substitution, one run at
+a time, and the time of the cases that pass with ours, ours vs the peer's, is
+added (docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -50,16 +51,16 @@ def _peer_file(package: str, rel: str) -> pathlib.Path:
 # (the rest of those files tests other functions and would only cost time).
 FILES = {
     "scipy_solvers": ("scipy", "linalg/tests/test_solvers.py", None, 0),
-    "scipy_ltisys": ("scipy", "signal/tests/test_ltisys.py", "TestPlacePoles or TestLsim", 0),
-    "control_mateqn": ("control", "tests/mateqn_test.py", None, 0),
-    "control_statefbk": ("control", "tests/statefbk_test.py", None, 0),
+    "scipy_ltisys": ("scipy", "signal/tests/test_ltisys.py", "TestPlacePoles or TestLsim", 10),
+    "control_mateqn": ("control", "tests/mateqn_test.py", None, 1),
+    "control_statefbk": ("control", "tests/statefbk_test.py", None, 48),
     # test_mhe and test_oep (12 s) test their estimators, not lqe/dlqe.
-    "control_stochsys": ("control", "tests/stochsys_test.py", "not test_mhe and not test_oep", 0),
+    "control_stochsys": ("control", "tests/stochsys_test.py", "not test_mhe and not test_oep", 8),
     "control_timeresp": (
         "control",
         "tests/timeresp_test.py",
         "forced_response or lsim or squeeze or aliases or interpolation",
-        0,
+        13,
     ),
 }
 # SciPy's matrix-equation names come with the matrix-equations branch
@@ -219,7 +220,6 @@ NOT_APPLICABLE: dict[str, dict[str, str]] = {
         "TestTimeresp::test_time_vector_interpolation[siso_dtf2-False]": LAYOUT,
         "TestTimeresp::test_time_vector_interpolation[siso_dtf2-None]": LAYOUT,
         "TestTimeresp::test_time_vector_interpolation[siso_dtf2-True]": LAYOUT,
-        "test_timeresp_aliases": WORDING,
     },
 }
 
@@ -236,12 +236,15 @@ def _start(key: str, out: pathlib.Path, baseline: bool = False) -> subprocess.Po
     cmd += ["-W", "ignore::DeprecationWarning", "--rootdir", str(path.parent), "-o", "addopts="]
     if select:
         cmd += ["-k", select]
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Output to a file: a pipe would fill (the n.a. cases print their tracebacks) and block the child.
+    with open(out.with_suffix(".log"), "w") as log:
+        return subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)
 
 
 def _finish(key: str, proc: subprocess.Popen, out: pathlib.Path) -> dict:
-    stdout, stderr = proc.communicate(timeout=600)
-    assert out.exists(), f"{key}: the child pytest wrote no results\n{stdout[-3000:]}\n{stderr[-3000:]}"
+    proc.wait(timeout=600)
+    log = out.with_suffix(".log").read_text()
+    assert out.exists(), f"{key}: the child pytest wrote no results\n{log[-3000:]}"
     return json.loads(out.read_text())
 
 
@@ -285,14 +288,17 @@ _SUMMARY: dict = {}
 
 @pytest.fixture(scope="module")
 def children(tmp_path_factory):
-    """Every child run started at once (they wait mostly on imports), then the summary written."""
+    """Every child run started at once (they wait mostly on imports), then the summary written.
+    For timing, one run at a time (ours, then the peer's, per file), so they do not share the cores."""
     tmp = tmp_path_factory.mktemp("peers")
     timing = os.environ.get("MODALSPACE_PEER_TIMING") == "1"
     runs = {}
     for key in _keys():
         runs[key] = (_start(key, tmp / f"{key}.json"), tmp / f"{key}.json")
         if timing:
+            runs[key][0].wait()
             runs[key + "-peer"] = (_start(key, tmp / f"{key}-peer.json", baseline=True), tmp / f"{key}-peer.json")
+            runs[key + "-peer"][0].wait()
     yield runs
     for proc, _ in runs.values():
         if proc.poll() is None:
@@ -316,7 +322,7 @@ def test_peer_suite(key, children):
     timing = {}
     if key + "-peer" in children:
         base = _finish(key, *children[key + "-peer"])
-        exercised = [n for n, r in results.items() if r.get("calls", 0) > 0]
+        exercised = [n for n, r in results.items() if r.get("calls", 0) > 0 and r.get("outcome") == "passed"]
         timing = {
             "cases": len(exercised),
             "modalspace_s": sum(results[n].get("seconds", 0.0) for n in exercised),
