@@ -43,10 +43,13 @@ def test_lqr_lqe_gram_ctrb_obsv_take_every_system_object(which):
 def test_lqr_of_a_system_matches_python_control():
     (a, b, c, d), (sys, *_) = systems()
     k, x, e = ms.lqr(sys, np.diag([10.0, 1.0]), 0.5)
-    k_ref, x_ref, e_ref = ct.lqr(sys, np.diag([10.0, 1.0]), 0.5)
-    # Relative to the largest entry; measured 4e-14 (K), the beam mode at 9.9 Hz is badly scaled.
+    k_ref, x_ref, _ = ct.lqr(sys, np.diag([10.0, 1.0]), 0.5)
+    # Relative to the largest entry; measured on K 4e-14 against python-control's SciPy backend,
+    # 7e-12 against slycot (test.sh runs this file with slycot too): the beam mode is badly scaled.
+    # E against eig(A - B K) (python-control with slycot returns E in single precision).
+    e_ref = np.linalg.eigvals(a - b @ k)
     for got, want in [(k, k_ref), (x, x_ref), (np.sort_complex(e), np.sort_complex(e_ref))]:
-        assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max()
+        assert np.abs(got - want).max() <= 1e-10 * np.abs(want).max()
 
 
 def test_lqr_integral_action_matches_python_control():
