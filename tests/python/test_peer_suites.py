@@ -316,7 +316,7 @@ def test_solvers_need_the_matrix_equations_branch():
 
 
 @pytest.mark.parametrize("key", _keys())
-def test_peer_suite(key, children):
+def test_peer_suite(key, children, capsys):
     results = _finish(key, *children[key])
     c = classify(key, results)
     timing = {}
@@ -336,10 +336,33 @@ def test_peer_suite(key, children):
         "skipped_by_peer": c["skipped"],
         **({"timing": timing} if timing else {}),
     }
-    print(
-        f"\n{key}: pass {c['passed']} / fail {len(c['failed'])} / n.a. {c['not_applicable']}"
+    line = (
+        f"{key}: pass {c['passed']} / fail {len(c['failed'])} / n.a. {c['not_applicable']}"
         f" (unexercised {c['unexercised']}, skipped by the peer {c['skipped']}) {timing or ''}"
     )
+    with capsys.disabled():  # the counts show without -s
+        print("\n" + line)
     assert not c["failed"], f"{key}: failures:\n" + "\n".join(c["failed"])
     assert not c["stale"], f"{key}: stale not-applicable entries:\n" + "\n".join(c["stale"])
     assert c["passed"] >= FILES[key][3], f"{key}: {c['passed']} passes, below the floor {FILES[key][3]}"
+
+
+def test_classify_keeps_the_list_honest(monkeypatch):
+    """The rules on synthetic outcomes: a listed case that passes, or that no longer calls
+    modalspace, is stale; an unlisted failure fails; peer skips and unexercised cases count apart."""
+    listed = {"T::a": "a reason", "T::b": "a reason", "T::c": "a reason", "T::d": "other branch: x"}
+    monkeypatch.setitem(NOT_APPLICABLE, "control_mateqn", listed)
+    results = {
+        "f.py::T::a": {"outcome": "passed", "calls": 1},  # listed, passes: stale
+        "f.py::T::b": {"outcome": "failed", "calls": 2},  # listed, fails: not applicable
+        "f.py::T::c": {"outcome": "failed", "calls": 0},  # listed, calls nothing: stale
+        "f.py::T::d": {"outcome": "failed", "calls": 0},  # other branch, not yet callable: fine
+        "f.py::T::e": {"outcome": "failed", "calls": 1, "message": ["boom"]},  # unlisted failure
+        "f.py::T::f": {"outcome": "passed", "calls": 3},
+        "f.py::T::g": {"outcome": "passed", "calls": 0},
+        "f.py::T::h": {"outcome": "skipped", "calls": 0},
+    }
+    c = classify("control_mateqn", results)
+    assert c["passed"] == 2 and c["not_applicable"] == 1 and c["unexercised"] == 3 and c["skipped"] == 1
+    assert c["failed"] == ["T::e: boom"]
+    assert [s.split(":")[2] for s in c["stale"]] == ["a", "c"]
