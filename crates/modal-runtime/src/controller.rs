@@ -1,5 +1,7 @@
 //! The discrete modal controller: observer, control law and saturation.
 
+use super::dense::{DenseConfig, DenseState};
+use super::fault::Status;
 use super::Float;
 
 /// Anything that turns one sample of measurements into actuator forces:
@@ -46,108 +48,26 @@ pub fn check_matrices<T: Float>(named: &[(&'static str, &[T])]) -> Result<(), No
     }
 }
 
-/// One sample of the predictor-form modal observer controller on flat
-/// row-major slices. Sizes: `ad` nx*nx, `bd` nx*nu, `ld` nx*ny, `cd` ny*nx,
-/// `dd` ny*nu, `k` nu*nx, `u_min`/`u_max`/`u` nu, `y`/`innov` ny, `x`/`x_next` nx.
-///
-/// u = clamp(-K x, u_min, u_max); e = y - Cd x - Dd u;
-/// x <- Ad x + Bd u + Ld e. Sums run in index order, so every caller gets
-/// the same rounding. `innov` and `x_next` are scratch.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub fn step_slices<T: Float>(
-    ad: &[T],
-    bd: &[T],
-    ld: &[T],
-    cd: &[T],
-    dd: &[T],
-    k: &[T],
-    u_min: &[T],
-    u_max: &[T],
-    x: &mut [T],
-    y: &[T],
-    u: &mut [T],
-    innov: &mut [T],
-    x_next: &mut [T],
-) {
-    let (nx, ny, nu) = (x.len(), y.len(), u.len());
-    for i in 0..nu {
-        let row = &k[i * nx..(i + 1) * nx];
-        let mut acc = T::ZERO;
-        for j in 0..nx {
-            acc = acc - row[j] * x[j];
-        }
-        if acc > u_max[i] {
-            acc = u_max[i];
-        }
-        if acc < u_min[i] {
-            acc = u_min[i];
-        }
-        u[i] = acc;
-    }
-    for i in 0..ny {
-        let mut acc = y[i];
-        let crow = &cd[i * nx..(i + 1) * nx];
-        for j in 0..nx {
-            acc = acc - crow[j] * x[j];
-        }
-        let drow = &dd[i * nu..(i + 1) * nu];
-        for j in 0..nu {
-            acc = acc - drow[j] * u[j];
-        }
-        innov[i] = acc;
-    }
-    for i in 0..nx {
-        let mut acc = T::ZERO;
-        let arow = &ad[i * nx..(i + 1) * nx];
-        for j in 0..nx {
-            acc = acc + arow[j] * x[j];
-        }
-        let brow = &bd[i * nu..(i + 1) * nu];
-        for j in 0..nu {
-            acc = acc + brow[j] * u[j];
-        }
-        let lrow = &ld[i * ny..(i + 1) * ny];
-        for j in 0..ny {
-            acc = acc + lrow[j] * innov[j];
-        }
-        x_next[i] = acc;
-    }
-    x.copy_from_slice(x_next);
-}
-
-/// A discrete modal observer controller with compile-time sizes: `NX`
-/// observer states (2 per observed mode, [eta_hat; eta_hat']), `NY`
-/// measurements, `NU` actuators. Plain data, no allocation, `Copy`-able
-/// matrices; see the [module docs](super) for the update.
+/// A dense predictor-form controller with compile-time sizes: one
+/// [`DenseConfig`] and one [`DenseState`] in a struct (`NX` observer
+/// states, 2 per observed mode, [eta_hat; eta_hat'], `NY` measurements,
+/// `NU` actuators). Plain data, no allocation; see the [crate docs](crate).
 #[derive(Clone, Debug)]
 pub struct ModalController<T: Float, const NX: usize, const NY: usize, const NU: usize> {
-    /// (NX, NX) discrete state transition Ad = exp(A_o Ts).
-    pub ad: [[T; NX]; NX],
-    /// (NX, NU) discrete input matrix Bd (zero-order hold).
-    pub bd: [[T; NU]; NX],
-    /// (NX, NY) discrete observer gain Ld (predictor form).
-    pub ld: [[T; NY]; NX],
-    /// (NY, NX) output matrix of the observer modes.
-    pub cd: [[T; NX]; NY],
-    /// (NY, NU) feedthrough of the observer modes (acceleration sensors).
-    pub dd: [[T; NU]; NY],
-    /// (NU, NX) state-feedback gain: u = -K x_hat (N per unit modal state).
-    pub k: [[T; NX]; NU],
-    /// Lower force limits (N or N m).
-    pub u_min: [T; NU],
-    /// Upper force limits (N or N m).
-    pub u_max: [T; NU],
-    x_hat: [T; NX],
-    x_next: [T; NX],
-    innov: [T; NY],
+    /// The matrices, limits, sensor ranges and fault policy.
+    pub config: DenseConfig<T, NX, NY, NU>,
+    /// The estimate, the last force and the event counters.
+    pub state: DenseState<T, NX, NU>,
+    /// What the last step reported.
+    status: Status,
 }
 
 impl<T: Float, const NX: usize, const NY: usize, const NU: usize> ModalController<T, NX, NY, NU> {
-    /// A controller from its matrices, without force limits and with a zero
-    /// initial estimate. The matrices are taken as they are (a `const fn`
-    /// for generated firmware, whose matrices the design checked);
-    /// [`Self::try_new`] refuses non-finite ones.
+    /// A controller from its row-major matrices (see [`DenseConfig::new`]),
+    /// without force limits and with a zero initial estimate. The matrices
+    /// are taken as they are (a `const fn` for generated firmware, whose
+    /// matrices the design checked); [`Self::try_new`] refuses non-finite
+    /// ones.
     pub const fn new(
         ad: [[T; NX]; NX],
         bd: [[T; NU]; NX],
@@ -156,18 +76,15 @@ impl<T: Float, const NX: usize, const NY: usize, const NU: usize> ModalControlle
         dd: [[T; NU]; NY],
         k: [[T; NX]; NU],
     ) -> Self {
+        Self::from_config(DenseConfig::new(ad, bd, ld, cd, dd, k))
+    }
+
+    /// A controller running `config` from a zero state.
+    pub const fn from_config(config: DenseConfig<T, NX, NY, NU>) -> Self {
         Self {
-            ad,
-            bd,
-            ld,
-            cd,
-            dd,
-            k,
-            u_min: [T::LOWEST; NU],
-            u_max: [T::MAX; NU],
-            x_hat: [T::ZERO; NX],
-            x_next: [T::ZERO; NX],
-            innov: [T::ZERO; NY],
+            config,
+            state: DenseState::new(),
+            status: Status::OK,
         }
     }
 
@@ -181,27 +98,18 @@ impl<T: Float, const NX: usize, const NY: usize, const NU: usize> ModalControlle
         dd: [[T; NU]; NY],
         k: [[T; NX]; NU],
     ) -> Result<Self, NonFiniteMatrix> {
-        check_matrices(&[
-            ("Ad", ad.as_flattened()),
-            ("Bd", bd.as_flattened()),
-            ("Ld", ld.as_flattened()),
-            ("Cd", cd.as_flattened()),
-            ("Dd", dd.as_flattened()),
-            ("K", k.as_flattened()),
-        ])?;
-        Ok(Self::new(ad, bd, ld, cd, dd, k))
+        Ok(Self::from_config(DenseConfig::try_new(ad, bd, ld, cd, dd, k)?))
     }
 
     /// Sets symmetric or asymmetric force limits (N or N m).
-    pub fn with_limits(mut self, u_min: [T; NU], u_max: [T; NU]) -> Self {
-        self.u_min = u_min;
-        self.u_max = u_max;
+    pub const fn with_limits(mut self, u_min: [T; NU], u_max: [T; NU]) -> Self {
+        self.config.guard = self.config.guard.with_limits(u_min, u_max);
         self
     }
 
     /// Sets the observer estimate (e.g. a known initial state).
     pub fn set_estimate(&mut self, x_hat: [T; NX]) {
-        self.x_hat = x_hat;
+        self.state.x = x_hat;
     }
 
     /// One sample: see [`ControllerStep::step`]. Panics if the slices are
@@ -213,29 +121,24 @@ impl<T: Float, const NX: usize, const NY: usize, const NU: usize> ModalControlle
         self.step_arrays(y, u);
     }
 
-    /// One sample on arrays (no length checks at run time).
+    /// One sample on arrays (no length checks at run time); returns (and
+    /// keeps, see [`Self::status`]) what it did.
     #[inline]
-    pub fn step_arrays(&mut self, measurements: &[T; NY], forces_out: &mut [T; NU]) {
-        step_slices(
-            self.ad.as_flattened(),
-            self.bd.as_flattened(),
-            self.ld.as_flattened(),
-            self.cd.as_flattened(),
-            self.dd.as_flattened(),
-            self.k.as_flattened(),
-            &self.u_min,
-            &self.u_max,
-            &mut self.x_hat,
-            measurements,
-            forces_out,
-            &mut self.innov,
-            &mut self.x_next,
-        );
+    pub fn step_arrays(&mut self, measurements: &[T; NY], forces_out: &mut [T; NU]) -> Status {
+        self.status = self.config.step(&mut self.state, measurements, forces_out);
+        self.status
     }
 
-    /// Zeroes the observer estimate.
+    /// What the last step reported ([`Status::OK`] before the first).
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// Zeroes the observer estimate and the last force (the counters stay).
     pub fn reset(&mut self) {
-        self.x_hat = [T::ZERO; NX];
+        self.state.x = [T::ZERO; NX];
+        self.state.u_last = [T::ZERO; NU];
+        self.status = Status::OK;
     }
 }
 
@@ -256,7 +159,7 @@ impl<T: Float, const NX: usize, const NY: usize, const NU: usize> ControllerStep
         ModalController::reset(self)
     }
     fn estimate(&self) -> &[T] {
-        &self.x_hat
+        &self.state.x
     }
 }
 

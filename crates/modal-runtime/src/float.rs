@@ -5,7 +5,13 @@ use core::ops::{Add, Mul, Neg, Sub};
 /// The floating-point scalars the runtime runs on (`f32`, `f64`): only
 /// what the observer update needs, so it is available without `std`.
 pub trait Float:
-    Copy + PartialOrd + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
+    Copy
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Neg<Output = Self>
+    + core::fmt::Debug
 {
     /// 0.
     const ZERO: Self;
@@ -13,6 +19,10 @@ pub trait Float:
     const MAX: Self;
     /// The most negative finite value (the default lower force limit).
     const LOWEST: Self;
+    /// +inf (the default upper sensor bound).
+    const INFINITY: Self;
+    /// -inf (the default lower sensor bound).
+    const NEG_INFINITY: Self;
     /// Rounds an `f64` to this type (exact for `f64`).
     fn from_f64(v: f64) -> Self;
     /// Widens to `f64` (exact).
@@ -21,38 +31,29 @@ pub trait Float:
     fn is_finite(self) -> bool;
 }
 
-impl Float for f32 {
-    const ZERO: Self = 0.0;
-    const MAX: Self = f32::MAX;
-    const LOWEST: Self = f32::MIN;
-    #[inline(always)]
-    fn from_f64(v: f64) -> Self {
-        v as f32
-    }
-    #[inline(always)]
-    fn to_f64(self) -> f64 {
-        self as f64
-    }
-    #[inline(always)]
-    fn is_finite(self) -> bool {
-        f32::is_finite(self)
-    }
+macro_rules! float_impl {
+    ($t:ident) => {
+        impl Float for $t {
+            const ZERO: Self = 0.0;
+            const MAX: Self = $t::MAX;
+            const LOWEST: Self = $t::MIN;
+            const INFINITY: Self = $t::INFINITY;
+            const NEG_INFINITY: Self = $t::NEG_INFINITY;
+            #[inline(always)]
+            fn from_f64(v: f64) -> Self {
+                v as $t
+            }
+            #[inline(always)]
+            fn to_f64(self) -> f64 {
+                self as f64
+            }
+            #[inline(always)]
+            fn is_finite(self) -> bool {
+                $t::is_finite(self)
+            }
+        }
+    };
 }
 
-impl Float for f64 {
-    const ZERO: Self = 0.0;
-    const MAX: Self = f64::MAX;
-    const LOWEST: Self = f64::MIN;
-    #[inline(always)]
-    fn from_f64(v: f64) -> Self {
-        v
-    }
-    #[inline(always)]
-    fn to_f64(self) -> f64 {
-        self
-    }
-    #[inline(always)]
-    fn is_finite(self) -> bool {
-        f64::is_finite(self)
-    }
-}
+float_impl!(f32);
+float_impl!(f64);
