@@ -21,7 +21,9 @@
 
 use super::discrete::DiscreteDesign;
 use crate::error::{name_enum, ArgumentError};
-use crate::runtime::{step_slices, ControllerStep};
+use super::dyn_controller::{ControllerForm, FormConfig};
+use crate::runtime::kernel::{observe, DenseAd};
+use crate::runtime::ControllerStep;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT};
 use faer::Mat;
@@ -233,15 +235,11 @@ impl Allocator {
 /// runtime's predictor form and uses the allocated (applied) forces.
 #[derive(Debug)]
 pub struct AllocatingController {
-    ad: Vec<f64>,
-    bd: Vec<f64>,
-    ld: Vec<f64>,
-    cd: Vec<f64>,
-    dd: Vec<f64>,
+    /// The observer (dense predictor form; its K and limits unused).
+    observer: FormConfig,
     /// (m_c, n_x) modal gain, row-major.
     g: Vec<f64>,
     allocator: Allocator,
-    zero_k: Vec<f64>,
     x: Vec<f64>,
     x_next: Vec<f64>,
     innov: Vec<f64>,
@@ -277,13 +275,10 @@ impl AllocatingController {
                 .collect()
         };
         Ok(Self {
-            ad: flat(&design.ad),
-            bd: flat(&design.bd),
-            ld: flat(&design.ld),
-            cd: flat(&design.cd),
-            dd: flat(&design.dd),
+            observer: design
+                .form_config(ControllerForm::DensePredictor)
+                .expect("the dense predictor form has no precondition"),
             g: flat(g),
-            zero_k: vec![0.0; nu * nx],
             x: vec![0.0; nx],
             x_next: vec![0.0; nx],
             innov: vec![0.0; ny],
@@ -330,23 +325,12 @@ impl ControllerStep<f64> for AllocatingController {
             }
         }
         self.samples += 1;
-        // The runtime kernel with K = 0 and u_min = u_max = F applies F and
-        // updates the observer with it.
-        step_slices(
-            &self.ad,
-            &self.bd,
-            &self.ld,
-            &self.cd,
-            &self.dd,
-            &self.zero_k,
-            &self.forces,
-            &self.forces,
-            &mut self.x,
-            measurements,
-            forces_out,
-            &mut self.innov,
-            &mut self.x_next,
-        );
+        // The runtime's observer update with the applied forces (no
+        // measurement check: the allocation is a simulation model).
+        let c = &self.observer;
+        let m = c.observer(DenseAd(&c.ad));
+        observe(&m, false, &mut self.x, measurements, &self.forces, &mut self.innov, &mut self.x_next);
+        forces_out.copy_from_slice(&self.forces);
     }
     fn reset(&mut self) {
         self.x.iter_mut().for_each(|v| *v = 0.0);

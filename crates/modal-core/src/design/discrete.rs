@@ -7,7 +7,10 @@ use super::DesignError;
 use crate::error::ArgumentError;
 use crate::plant::ModalPlant;
 use crate::plant::ModeTransition;
-use crate::runtime::{check_matrices, step_slices, ControllerStep, Float, ModalController};
+use super::dyn_controller::{ControllerForm, DynController, FormConfig};
+use crate::runtime::{
+    check_matrices, CurrentConfig, FaultPolicy, Float, Guard, ModalBlockConfig, ModalController,
+};
 use faer::{c64, Mat};
 
 /// How the discrete observer gain Ld is chosen.
@@ -50,7 +53,36 @@ pub struct DiscreteDesign {
     pub u_min: Vec<f64>,
     /// Upper force limits (N), n_u.
     pub u_max: Vec<f64>,
+    /// Lowest accepted measurement per sensor (sensor units), n_y;
+    /// default -inf.
+    pub y_min: Vec<f64>,
+    /// Highest accepted measurement per sensor (sensor units), n_y;
+    /// default +inf.
+    pub y_max: Vec<f64>,
+    /// What a sample with a faulty measurement does (see
+    /// [`FaultPolicy`]); default [`FaultPolicy::Predict`].
+    pub fault_policy: FaultPolicy,
 }
+
+/// The gains of the current-estimator form of a [`DiscreteDesign`]
+/// (Franklin-Powell), from the design's predictor gain Ld:
+/// M = Ad^-1 Ld, so that the predictor update with Ld = Ad M has the
+/// estimation-error poles of Ad - Ld Cd, the predictor form's;
+/// x_hat = x_bar + M (y - Cd x_bar - Dd u), u = clamp(-K x_hat), which the
+/// runtime evaluates as u = clamp(v - G y), v = -H x_bar.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurrentEstimator {
+    /// (n_x, n_y) M = Ad^-1 Ld.
+    pub m: Mat<f64>,
+    /// (n_u, n_y) G = (I - K M Dd)^-1 K M.
+    pub g: Mat<f64>,
+    /// (n_u, n_x) H = (I - K M Dd)^-1 K (I - M Cd).
+    pub h: Mat<f64>,
+}
+
+/// Largest condition number of Ad and of I - K M Dd the current form
+/// accepts (beyond it G and H would carry no correct digit in f32).
+const MAX_CONDITION: f64 = 1e10;
 
 impl DiscreteDesign {
     /// Discretises `obs_plant` (the plant restricted to the observer's
@@ -123,12 +155,12 @@ impl DiscreteDesign {
             }
         };
         check_matrices(&[
-            ("Ad", &row_major(&ad)),
-            ("Bd", &row_major(&bd)),
-            ("Ld", &row_major(&ld)),
-            ("Cd", &row_major(&cd)),
-            ("Dd", &row_major(&dd)),
-            ("K", &row_major(k)),
+            ("Ad", &columns(&ad)),
+            ("Bd", &columns(&bd)),
+            ("Ld", &columns(&ld)),
+            ("Cd", &columns(&cd)),
+            ("Dd", &columns(&dd)),
+            ("K", &columns(k)),
         ])
         .map_err(|e| ArgumentError::non_finite(e.matrix))?;
         Ok(Self {
@@ -142,7 +174,34 @@ impl DiscreteDesign {
             k: k.clone(),
             u_min: vec![f64::MIN; nu],
             u_max: vec![f64::MAX; nu],
+            y_min: vec![f64::NEG_INFINITY; ny],
+            y_max: vec![f64::INFINITY; ny],
+            fault_policy: FaultPolicy::Predict,
         })
+    }
+
+    /// Sets the accepted range of each sensor (sensor units): a
+    /// measurement outside it (or non-finite) is a fault and never enters
+    /// the estimate.
+    pub fn with_sensor_range(mut self, y_min: &[f64], y_max: &[f64]) -> Result<Self, DesignError> {
+        let ny = self.cd.nrows();
+        if y_min.len() != ny || y_max.len() != ny || y_min.iter().zip(y_max).any(|(a, b)| !(a <= b)) {
+            return Err(ArgumentError::out_of_range(
+                "y_min, y_max",
+                format!("{} and {} values", y_min.len(), y_max.len()),
+                format!("{ny} pairs with y_min <= y_max"),
+            )
+            .into());
+        }
+        self.y_min = y_min.to_vec();
+        self.y_max = y_max.to_vec();
+        Ok(self)
+    }
+
+    /// Sets the fault policy.
+    pub fn with_fault_policy(mut self, policy: FaultPolicy) -> Self {
+        self.fault_policy = policy;
+        self
     }
 
     /// Sets the force limits (N), one per actuator.
@@ -174,124 +233,197 @@ impl DiscreteDesign {
         (self.ad.nrows(), self.cd.nrows(), self.k.nrows())
     }
 
-    /// The const-generic runtime controller, each entry rounded to `T`.
+    /// The const-generic runtime controller (dense predictor form), each
+    /// entry rounded to `T`.
     pub fn to_runtime<T: Float, const NX: usize, const NY: usize, const NU: usize>(
         &self,
     ) -> Result<ModalController<T, NX, NY, NU>, DesignError> {
-        if self.sizes() != (NX, NY, NU) {
-            return Err(ArgumentError::Shape {
-                arg: "NX, NY, NU".into(),
-                expected: format!("{:?}", self.sizes()),
-                found: format!("({NX}, {NY}, {NU})"),
-            }
-            .into());
-        }
-        fn arr<T: Float, const R: usize, const C: usize>(m: &Mat<f64>) -> [[T; C]; R] {
-            core::array::from_fn(|i| core::array::from_fn(|j| T::from_f64(m[(i, j)])))
-        }
-        Ok(ModalController::new(
+        self.check_sizes(NX, NY, NU)?;
+        let mut c = ModalController::new(
             arr(&self.ad),
             arr(&self.bd),
             arr(&self.ld),
             arr(&self.cd),
             arr(&self.dd),
             arr(&self.k),
+        );
+        c.config.guard = self.guard();
+        Ok(c)
+    }
+
+    /// The modal-structured runtime configuration on NM = n_x / 2 modes;
+    /// [`DesignError::NotBlockDiagonal`] if Ad has a non-zero entry outside
+    /// the 2x2 blocks of its modes (state [eta; eta']).
+    pub fn to_modal_blocks<T: Float, const NM: usize, const NY: usize, const NU: usize>(
+        &self,
+    ) -> Result<ModalBlockConfig<T, NM, NY, NU>, DesignError> {
+        self.check_sizes(2 * NM, NY, NU)?;
+        let blocks = self.modal_blocks()?;
+        let halves = |m: &Mat<f64>| -> [[[T; NU]; NM]; 2] {
+            core::array::from_fn(|h| core::array::from_fn(|r| core::array::from_fn(|j| T::from_f64(m[(h * NM + r, j)]))))
+        };
+        let ld_halves: [[[T; NY]; NM]; 2] = core::array::from_fn(|h| {
+            core::array::from_fn(|r| core::array::from_fn(|j| T::from_f64(self.ld[(h * NM + r, j)])))
+        });
+        let col_halves = |m: &Mat<f64>, i: usize| -> [[T; NM]; 2] {
+            core::array::from_fn(|h| core::array::from_fn(|r| T::from_f64(m[(i, h * NM + r)])))
+        };
+        Ok(ModalBlockConfig::new(
+            core::array::from_fn(|r| blocks[r].map(T::from_f64)),
+            halves(&self.bd),
+            ld_halves,
+            core::array::from_fn(|i| col_halves(&self.cd, i)),
+            arr(&self.dd),
+            core::array::from_fn(|i| col_halves(&self.k, i)),
         )
-        .with_limits(
-            core::array::from_fn(|i| T::from_f64(self.u_min[i])),
-            core::array::from_fn(|i| T::from_f64(self.u_max[i])),
-        ))
+        .with_guard(self.guard()))
+    }
+
+    /// The current-estimator gains M, G, H; [`DesignError::IllConditioned`]
+    /// if Ad or I - K M Dd (the algebraic loop through the feedthrough) is
+    /// singular to working precision.
+    pub fn current_estimator(&self) -> Result<CurrentEstimator, DesignError> {
+        let (nx, _, nu) = self.sizes();
+        let solve = |a: &Mat<f64>, b: &Mat<f64>, what: &'static str| -> Result<Mat<f64>, DesignError> {
+            let s = a.singular_values().map_err(|_| DesignError::NoConvergence("the SVD of the current form"))?;
+            let cond = s.first().copied().unwrap_or(0.0) / s.last().copied().unwrap_or(0.0);
+            if !(cond <= MAX_CONDITION) {
+                return Err(DesignError::IllConditioned { matrix: what, condition: cond });
+            }
+            Ok(faer::linalg::solvers::Solve::solve(&a.partial_piv_lu(), b))
+        };
+        let m = solve(&self.ad, &self.ld, "Ad")?;
+        let km = &self.k * &m;
+        let loop_ = Mat::<f64>::identity(nu, nu) - &km * &self.dd;
+        let g = solve(&loop_, &km, "I - K M Dd")?;
+        let h = solve(&loop_, &(&self.k - &km * &self.cd), "I - K M Dd")?;
+        debug_assert_eq!(h.ncols(), nx);
+        Ok(CurrentEstimator { m, g, h })
+    }
+
+    /// The const-generic current-estimator configuration (dense), each
+    /// entry rounded to `T` (G and H computed in f64 first).
+    pub fn to_current<T: Float, const NX: usize, const NY: usize, const NU: usize>(
+        &self,
+    ) -> Result<CurrentConfig<T, NX, NY, NU>, DesignError> {
+        self.check_sizes(NX, NY, NU)?;
+        let c = self.current_estimator()?;
+        Ok(CurrentConfig::new(
+            arr(&self.ad),
+            arr(&self.bd),
+            arr(&self.ld),
+            arr(&self.cd),
+            arr(&self.dd),
+            arr(&self.k),
+            arr(&c.g),
+            arr(&c.h),
+        )
+        .with_guard(self.guard()))
+    }
+
+    /// The configuration of `form` at run-time size (f64, the runtime's
+    /// column storage): what [`Self::to_dyn_form`] runs and the C export
+    /// writes.
+    pub fn form_config(&self, form: ControllerForm) -> Result<FormConfig, DesignError> {
+        let (ad, g, h) = match form {
+            ControllerForm::DensePredictor => (columns(&self.ad), vec![], vec![]),
+            ControllerForm::ModalPredictor => {
+                let b = self.modal_blocks()?;
+                let ad = (0..4).flat_map(|p| b.iter().map(move |blk| blk[p])).collect();
+                (ad, vec![], vec![])
+            }
+            ControllerForm::CurrentEstimator => {
+                let c = self.current_estimator()?;
+                (columns(&self.ad), columns(&c.g), columns(&c.h))
+            }
+        };
+        Ok(FormConfig {
+            form,
+            ad,
+            bd: columns(&self.bd),
+            ld: columns(&self.ld),
+            cd: columns(&self.cd),
+            dd: columns(&self.dd),
+            k: columns(&self.k),
+            g,
+            h,
+            u_min: self.u_min.clone(),
+            u_max: self.u_max.clone(),
+            y_min: self.y_min.clone(),
+            y_max: self.y_max.clone(),
+            policy: self.fault_policy,
+        })
     }
 
     /// A heap-backed controller of run-time size running the runtime's
-    /// kernel (the same arithmetic as [`ModalController`]).
+    /// dense predictor kernel (the same arithmetic as [`ModalController`]).
     pub fn to_dyn(&self) -> DynController {
-        let (nx, ny, _) = self.sizes();
-        DynController {
-            ad: row_major(&self.ad),
-            bd: row_major(&self.bd),
-            ld: row_major(&self.ld),
-            cd: row_major(&self.cd),
-            dd: row_major(&self.dd),
-            k: row_major(&self.k),
-            u_min: self.u_min.clone(),
-            u_max: self.u_max.clone(),
-            x_hat: vec![0.0; nx],
-            x_next: vec![0.0; nx],
-            innov: vec![0.0; ny],
+        DynController::new(
+            self.form_config(ControllerForm::DensePredictor)
+                .expect("the dense predictor form has no precondition"),
+        )
+    }
+
+    /// A heap-backed controller of run-time size running the runtime's
+    /// kernel of `form`.
+    pub fn to_dyn_form(&self, form: ControllerForm) -> Result<DynController, DesignError> {
+        Ok(DynController::new(self.form_config(form)?))
+    }
+
+    /// The 2x2 blocks [p11, p12, p21, p22] of Ad per mode (rows/columns r
+    /// and m + r), or the first entry outside them that is not zero.
+    pub fn modal_blocks(&self) -> Result<Vec<[f64; 4]>, DesignError> {
+        let n = self.ad.nrows();
+        let m = n / 2;
+        let mode = |i: usize| if i < m { i } else { i - m };
+        for j in 0..n {
+            for i in 0..n {
+                let v = self.ad[(i, j)];
+                if (n % 2 != 0 || mode(i) != mode(j)) && v != 0.0 {
+                    return Err(DesignError::NotBlockDiagonal { row: i, col: j, value: v });
+                }
+            }
         }
+        Ok((0..m)
+            .map(|r| [self.ad[(r, r)], self.ad[(r, m + r)], self.ad[(m + r, r)], self.ad[(m + r, m + r)]])
+            .collect())
+    }
+
+    fn check_sizes(&self, nx: usize, ny: usize, nu: usize) -> Result<(), DesignError> {
+        if self.sizes() != (nx, ny, nu) {
+            return Err(ArgumentError::Shape {
+                arg: "NX, NY, NU".into(),
+                expected: format!("{:?}", self.sizes()),
+                found: format!("({nx}, {ny}, {nu})"),
+            }
+            .into());
+        }
+        Ok(())
+    }
+
+    fn guard<T: Float, const NY: usize, const NU: usize>(&self) -> Guard<T, NY, NU> {
+        let v = |x: &[f64]| -> [T; NU] { core::array::from_fn(|i| T::from_f64(x[i])) };
+        let w = |x: &[f64]| -> [T; NY] { core::array::from_fn(|i| T::from_f64(x[i])) };
+        Guard::new()
+            .with_limits(v(&self.u_min), v(&self.u_max))
+            .with_sensor_range(w(&self.y_min), w(&self.y_max))
+            .with_policy(self.fault_policy)
     }
 }
 
-/// The entries of `m`, row by row.
-fn row_major(m: &Mat<f64>) -> Vec<f64> {
-    (0..m.nrows())
-        .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+/// `m` as a const-size row-major array, each entry rounded to `T`.
+fn arr<T: Float, const R: usize, const C: usize>(m: &Mat<f64>) -> [[T; C]; R] {
+    core::array::from_fn(|i| core::array::from_fn(|j| T::from_f64(m[(i, j)])))
+}
+
+/// The entries of `m`, column by column (the runtime's storage).
+fn columns(m: &Mat<f64>) -> Vec<f64> {
+    (0..m.ncols())
+        .flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)]))
         .collect()
 }
 
+
 fn place(ad: &Mat<f64>, cd: &Mat<f64>, z: &[c64], options: &PlaceOptions) -> Result<Mat<f64>, DesignError> {
     Ok(place_observer_with(ad.as_ref(), cd.as_ref(), z, options)?.k)
-}
-
-/// The runtime controller with run-time sizes (matrices row-major in
-/// `Vec`s); [`ControllerStep`] runs [`step_slices`], as the const-generic
-/// [`ModalController`] does.
-#[derive(Clone, Debug)]
-pub struct DynController {
-    ad: Vec<f64>,
-    bd: Vec<f64>,
-    ld: Vec<f64>,
-    cd: Vec<f64>,
-    dd: Vec<f64>,
-    k: Vec<f64>,
-    u_min: Vec<f64>,
-    u_max: Vec<f64>,
-    x_hat: Vec<f64>,
-    x_next: Vec<f64>,
-    innov: Vec<f64>,
-}
-
-impl DynController {
-    /// Sets the observer estimate (length n_x).
-    pub fn set_estimate(&mut self, x_hat: &[f64]) {
-        self.x_hat.copy_from_slice(x_hat);
-    }
-}
-
-impl ControllerStep<f64> for DynController {
-    fn n_inputs(&self) -> usize {
-        self.innov.len()
-    }
-    fn n_outputs(&self) -> usize {
-        self.u_min.len()
-    }
-    fn n_states(&self) -> usize {
-        self.x_hat.len()
-    }
-    fn step(&mut self, measurements: &[f64], forces_out: &mut [f64]) {
-        assert_eq!(measurements.len(), self.innov.len(), "measurements");
-        assert_eq!(forces_out.len(), self.u_min.len(), "forces_out");
-        step_slices(
-            &self.ad,
-            &self.bd,
-            &self.ld,
-            &self.cd,
-            &self.dd,
-            &self.k,
-            &self.u_min,
-            &self.u_max,
-            &mut self.x_hat,
-            measurements,
-            forces_out,
-            &mut self.innov,
-            &mut self.x_next,
-        );
-    }
-    fn reset(&mut self) {
-        self.x_hat.iter_mut().for_each(|x| *x = 0.0);
-    }
-    fn estimate(&self) -> &[f64] {
-        &self.x_hat
-    }
 }

@@ -59,6 +59,28 @@ pub enum DesignError {
     /// A Riccati equation has no (computable) stabilising solution.
     #[error(transparent)]
     Riccati(#[from] super::riccati::RiccatiError),
+    /// The modal-structured controller form needs an Ad that is block
+    /// diagonal in modal coordinates.
+    #[error(
+        "Ad is not block diagonal in modal coordinates: entry ({row}, {col}) = {value:e} lies outside the 2x2 \
+         blocks of the modes; use the dense form"
+    )]
+    NotBlockDiagonal {
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A matrix the design must invert is singular to working precision.
+    #[error("{matrix} is singular to working precision (condition number {condition:.1e})")]
+    IllConditioned {
+        /// Which matrix.
+        matrix: &'static str,
+        /// Its 2-norm condition number.
+        condition: f64,
+    },
     /// A numerical routine did not converge.
     #[error("{0} did not converge")]
     NoConvergence(&'static str),
@@ -77,7 +99,9 @@ impl crate::error::Classify for DesignError {
             | Self::NoSensors
             | Self::Uncontrollable { .. }
             | Self::Unobservable { .. }
-            | Self::InexactAllocation { .. } => ErrorKind::Input,
+            | Self::InexactAllocation { .. }
+            | Self::NotBlockDiagonal { .. }
+            | Self::IllConditioned { .. } => ErrorKind::Input,
         }
     }
 }

@@ -5,6 +5,7 @@
 pub mod allocation;
 pub mod coupled;
 pub mod discrete;
+pub mod dyn_controller;
 mod error;
 pub mod force_limit;
 pub mod imsc;
@@ -16,7 +17,8 @@ pub mod riccati;
 
 pub use allocation::{AllocatingController, AllocationError, AllocationMethod, Allocator};
 pub use coupled::{coupled_pole_placement, CoupledDesign};
-pub use discrete::{DiscreteDesign, DiscreteObserverGain, DynController};
+pub use discrete::{CurrentEstimator, DiscreteDesign, DiscreteObserverGain};
+pub use dyn_controller::{ControllerForm, DynController, FormConfig};
 pub use error::DesignError;
 pub use force_limit::{
     DesignFamily, FamilyName, ForceLimitError, ForceLimitProblem, ForceLimitSettings, ForceLimitSolution,
