@@ -5,6 +5,7 @@ use crate::case::{Built, Case};
 use crate::designs::design_all;
 use crate::error::CliError;
 use crate::performance::discrete_design;
+use modal_core::design::ControllerForm;
 use modal_core::export::{c_header, rust_source, CScalar};
 
 /// The source text of controller `index` of `case` sampled at `ts` (s).
@@ -49,8 +50,12 @@ pub fn export(case: &Case, built: &Built, index: usize, ts: f64, lang: &str, sca
             } else {
                 CScalar::Double
             };
-            format!("{header}\n{}", c_header(&design, "modal", scalar))
+            let src = c_header(&design, "modal", scalar, ControllerForm::DensePredictor).map_err(|e| CliError::of(&e))?;
+            format!("{header}\n{src}")
         }
-        _ => format!("{header}\n{}", rust_source(&design)),
+        _ => {
+            let src = rust_source(&design, ControllerForm::DensePredictor).map_err(|e| CliError::of(&e))?;
+            format!("{header}\n{src}")
+        }
     })
 }
