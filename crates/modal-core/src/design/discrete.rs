@@ -284,19 +284,26 @@ impl DiscreteDesign {
     /// singular to working precision.
     pub fn current_estimator(&self) -> Result<CurrentEstimator, DesignError> {
         let (nx, _, nu) = self.sizes();
-        let solve = |a: &Mat<f64>, b: &Mat<f64>, what: &'static str| -> Result<Mat<f64>, DesignError> {
+        // `scale` / sigma_min(a) is the condition number; for I - K M Dd the
+        // scale is 1 + ||K M Dd|| (relative to its parts, as a scalar loop
+        // 1 - k m d has no condition of its own).
+        let solve = |a: &Mat<f64>, b: &Mat<f64>, what: &'static str, scale: Option<f64>| -> Result<Mat<f64>, DesignError> {
             let s = a.singular_values().map_err(|_| DesignError::NoConvergence("the SVD of the current form"))?;
-            let cond = s.first().copied().unwrap_or(0.0) / s.last().copied().unwrap_or(0.0);
-            if !(cond <= MAX_CONDITION) {
-                return Err(DesignError::IllConditioned { matrix: what, condition: cond });
+            let (hi, lo) = (s.first().copied().unwrap_or(0.0), s.last().copied().unwrap_or(0.0));
+            let condition = scale.unwrap_or(hi) / lo;
+            if !(condition <= MAX_CONDITION) {
+                return Err(DesignError::IllConditioned { matrix: what, condition });
             }
             Ok(faer::linalg::solvers::Solve::solve(&a.partial_piv_lu(), b))
         };
-        let m = solve(&self.ad, &self.ld, "Ad")?;
+        let m = solve(&self.ad, &self.ld, "Ad", None)?;
         let km = &self.k * &m;
-        let loop_ = Mat::<f64>::identity(nu, nu) - &km * &self.dd;
-        let g = solve(&loop_, &km, "I - K M Dd")?;
-        let h = solve(&loop_, &(&self.k - &km * &self.cd), "I - K M Dd")?;
+        let kmd = &km * &self.dd;
+        let norm = kmd.singular_values().map_err(|_| DesignError::NoConvergence("the SVD of the current form"))?;
+        let loop_ = Mat::<f64>::identity(nu, nu) - &kmd;
+        let scale = Some(1.0 + norm.first().copied().unwrap_or(0.0));
+        let g = solve(&loop_, &km, "I - K M Dd", scale)?;
+        let h = solve(&loop_, &(&self.k - &km * &self.cd), "I - K M Dd", scale)?;
         debug_assert_eq!(h.ncols(), nx);
         Ok(CurrentEstimator { m, g, h })
     }
