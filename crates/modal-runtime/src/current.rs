@@ -4,7 +4,7 @@
 
 use super::controller::{check_matrices, NonFiniteMatrix};
 use super::fault::{Counters, Guard, Status};
-use super::kernel::{current_output, current_update, precompute, CurrentMut, CurrentRef, DenseAd, ObserverRef, StateMut};
+use super::kernel::{current_output, current_update, precompute, CurrentMut, CurrentRef, DenseAd, ObserverRef};
 use super::layout::columns;
 use super::Float;
 
@@ -163,8 +163,7 @@ impl<T: Float, const NX: usize, const NY: usize, const NU: usize> CurrentConfig<
     /// `output`.
     #[inline(always)]
     pub fn output(&self, state: &mut CurrentState<T, NX, NY, NU>, y: &[T; NY], u: &mut [T; NU]) -> Status {
-        let (mut innov, mut x_next) = ([T::ZERO; NY], [T::ZERO; NX]);
-        current_output(&self.view(), Self::parts(state, &mut innov, &mut x_next), y, u)
+        current_output(&self.view(), Self::parts(state), y, u)
     }
 
     /// The rest of sample k: x_bar <- Ad x_bar + Bd u_k + Ld e_k, then
@@ -172,7 +171,7 @@ impl<T: Float, const NX: usize, const NY: usize, const NU: usize> CurrentConfig<
     #[inline(always)]
     pub fn update(&self, state: &mut CurrentState<T, NX, NY, NU>) {
         let (mut innov, mut x_next) = ([T::ZERO; NY], [T::ZERO; NX]);
-        current_update(&self.view(), Self::parts(state, &mut innov, &mut x_next));
+        current_update(&self.view(), Self::parts(state), &mut innov, &mut x_next);
     }
 
     /// `output` then `update`.
@@ -189,22 +188,15 @@ impl<T: Float, const NX: usize, const NY: usize, const NU: usize> CurrentConfig<
         precompute(self.h.as_flattened(), &state.x, &mut state.v);
     }
 
-    fn parts<'a>(
-        state: &'a mut CurrentState<T, NX, NY, NU>,
-        innov: &'a mut [T; NY],
-        x_next: &'a mut [T; NX],
-    ) -> CurrentMut<'a, T> {
+    #[inline(always)]
+    fn parts(state: &mut CurrentState<T, NX, NY, NU>) -> CurrentMut<'_, T> {
         CurrentMut {
-            state: StateMut {
-                x: &mut state.x,
-                u_last: &mut state.u_last,
-                innov,
-                x_next,
-                counters: &mut state.counters,
-            },
+            x: &mut state.x,
+            u_last: &mut state.u_last,
             v: &mut state.v,
             y: &mut state.y,
             fault: &mut state.fault,
+            counters: &mut state.counters,
         }
     }
 }

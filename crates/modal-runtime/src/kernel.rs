@@ -219,19 +219,24 @@ pub struct CurrentRef<'a, T, A> {
     pub h: &'a [T],
 }
 
-/// What the current form keeps between `output` and `update`: `v` (n_u,
-/// the precomputed part of the force), `y` (n_y, the measurements of the
-/// sample) and whether they had a fault.
+/// The state of the current form as slices: the estimate x_bar (n_x), the
+/// last written force (n_u), `v` (n_u, the precomputed part of the force),
+/// `y` (n_y, the measurements of the sample), whether they had a fault,
+/// and the counters. No scratch: the latency path needs none.
 #[derive(Debug)]
 pub struct CurrentMut<'a, T> {
-    /// The predictor state.
-    pub state: StateMut<'a, T>,
+    /// The prediction x_bar.
+    pub x: &'a mut [T],
+    /// The force written last.
+    pub u_last: &'a mut [T],
     /// v = 0 - sum_j H_.j x_bar_j.
     pub v: &'a mut [T],
     /// The sample's measurements.
     pub y: &'a mut [T],
     /// The sample's measurements were refused.
     pub fault: &'a mut bool,
+    /// Event counters.
+    pub counters: &'a mut super::Counters,
 }
 
 /// The latency path of the current form: checks `y`, then
@@ -247,23 +252,28 @@ pub fn current_output<T: Float, A>(m: &CurrentRef<'_, T, A>, s: CurrentMut<'_, T
         s.y.copy_from_slice(y);
         clamp(u, m.observer.guard.u_min, m.observer.guard.u_max)
     } else {
-        force(&m.observer, true, s.state.x, s.state.u_last, u)
+        force(&m.observer, true, s.x, s.u_last, u)
     };
-    s.state.u_last.copy_from_slice(u);
+    s.u_last.copy_from_slice(u);
     *s.fault = fault.is_some();
     let status = Status { fault, saturated };
-    s.state.counters.record(status);
+    s.counters.record(status);
     status
 }
 
 /// The rest of a current-form sample, off the latency path: the observer
 /// update with the force written ([`observe`], Ld = Ad M), then
-/// v <- 0 - sum_j H_.j x_bar_j for the next `output`.
+/// v <- 0 - sum_j H_.j x_bar_j for the next `output`. `innov` (n_y) and
+/// `x_next` (n_x) are scratch.
 #[inline(always)]
-pub fn current_update<T: Float, A: Transition<T>>(m: &CurrentRef<'_, T, A>, s: CurrentMut<'_, T>) {
-    let st = s.state;
-    observe(&m.observer, *s.fault, st.x, s.y, st.u_last, st.innov, st.x_next);
-    precompute(m.h, st.x, s.v);
+pub fn current_update<T: Float, A: Transition<T>>(
+    m: &CurrentRef<'_, T, A>,
+    s: CurrentMut<'_, T>,
+    innov: &mut [T],
+    x_next: &mut [T],
+) {
+    observe(&m.observer, *s.fault, s.x, s.y, s.u_last, innov, x_next);
+    precompute(m.h, s.x, s.v);
 }
 
 /// v <- 0 - sum_j H_.j x_j: the part of the current-form force known

@@ -388,3 +388,68 @@ fn constructors_refuse_non_finite_matrices() {
     let e = DenseConfig::<f32, 2, 1, 1>::try_new(cast(&p.ad), cast(&p.bd), cast(&p.ld), cast(&p.cd), [[f32::NAN]], cast(&p.k)).unwrap_err();
     assert_eq!(e.matrix, "Dd");
 }
+
+/// ns per call of `f`, best of 5 runs of `n` calls.
+fn ns_per_call(n: u32, mut f: impl FnMut(u32)) -> f64 {
+    (0..5)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            for k in 0..n {
+                f(k);
+            }
+            t.elapsed().as_nanos() as f64 / n as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn latency<T: Float, const NM: usize, const NX: usize, const NY: usize, const NU: usize>(name: &str) {
+    use std::hint::black_box;
+    let p = plant::<NM, NX, NY, NU>(29, false);
+    let lim = [T::from_f64(10.0); NU];
+    let guard = Guard::new().with_limits(lim.map(|v| -v), lim);
+    let dense = DenseConfig::<T, NX, NY, NU>::new(cast(&p.ad), cast(&p.bd), cast(&p.ld), cast(&p.cd), cast(&p.dd), cast(&p.k))
+        .with_guard(guard);
+    let modal = ModalBlockConfig::<T, NM, NY, NU>::new(
+        cast(&p.blocks),
+        halves_rows(&p.bd),
+        halves_rows(&p.ld),
+        halves_cols(&p.cd),
+        cast(&p.dd),
+        halves_cols(&p.k),
+    )
+    .with_guard(guard);
+    let m = Rng(5).mat::<NX, NY>(0.01);
+    let current = current_config::<T, NM, NX, NY, NU>(&p, &m, 10.0);
+    let y = |k: u32| -> [T; NY] { core::array::from_fn(|i| T::from_f64(1e-3 * ((k & 255) as f64 - 128.0) * (i + 1) as f64)) };
+    let mut u = [T::ZERO; NU];
+    let n = 2_000_000 / NX as u32;
+    let (mut sd, mut sm, mut sc) = (DenseState::new(), ModalBlockState::new(), CurrentState::new());
+    let td = ns_per_call(n, |k| {
+        black_box(&dense).step(&mut sd, black_box(&y(k)), &mut u);
+        black_box(&u);
+    });
+    let tm = ns_per_call(n, |k| {
+        black_box(&modal).step(&mut sm, black_box(&y(k)), &mut u);
+        black_box(&u);
+    });
+    let to = ns_per_call(n, |k| {
+        black_box(&current).output(&mut sc, black_box(&y(k)), &mut u);
+        black_box(&u);
+    });
+    let ts = ns_per_call(n, |k| {
+        black_box(&current).step(&mut sc, black_box(&y(k)), &mut u);
+        black_box(&u);
+    });
+    println!("{name}: dense step {td:.1} ns, modal step {tm:.1} ns, current output {to:.1} ns, current step {ts:.1} ns");
+}
+
+/// A quick timing (run with `cargo test --release -p modal-runtime -- --ignored --nocapture`);
+/// the criterion benches are in `benches/`.
+#[test]
+#[ignore]
+fn step_latency() {
+    latency::<f64, 10, 20, 4, 4>("f64 (10 modes, 4, 4)");
+    latency::<f32, 10, 20, 4, 4>("f32 (10 modes, 4, 4)");
+    latency::<f64, 50, 100, 10, 10>("f64 (50 modes, 10, 10)");
+    latency::<f32, 50, 100, 10, 10>("f32 (50 modes, 10, 10)");
+}

@@ -197,23 +197,35 @@ impl ControllerStep<f64> for DynController {
                     g: &c.g,
                     h: &c.h,
                 };
-                let s = current_output(&m, CurrentMut { state, v, y, fault }, measurements, forces_out);
-                let state = StateMut {
-                    x: &mut self.x,
-                    u_last: &mut self.u_last,
-                    innov: &mut self.innov,
-                    x_next: &mut self.x_next,
-                    counters: &mut self.counters,
-                };
-                current_update(
+                let StateMut {
+                    x,
+                    u_last,
+                    innov,
+                    x_next,
+                    counters,
+                } = state;
+                let s = current_output(
                     &m,
                     CurrentMut {
-                        state,
-                        v: &mut self.v,
-                        y: &mut self.y,
-                        fault: &mut self.fault,
+                        x,
+                        u_last,
+                        v,
+                        y,
+                        fault,
+                        counters,
                     },
+                    measurements,
+                    forces_out,
                 );
+                let s2 = CurrentMut {
+                    x,
+                    u_last,
+                    v,
+                    y,
+                    fault,
+                    counters,
+                };
+                current_update(&m, s2, innov, x_next);
                 s
             }
         };
