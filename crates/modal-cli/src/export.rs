@@ -50,7 +50,8 @@ pub fn export(case: &Case, built: &Built, index: usize, ts: f64, lang: &str, sca
             } else {
                 CScalar::Double
             };
-            let src = c_header(&design, "modal", scalar, ControllerForm::DensePredictor).map_err(|e| CliError::of(&e))?;
+            let src =
+                c_header(&design, "modal", scalar, ControllerForm::DensePredictor).map_err(|e| CliError::of(&e))?;
             format!("{header}\n{src}")
         }
         _ => {

@@ -34,7 +34,10 @@ fn design(policy: FaultPolicy) -> DiscreteDesign {
         &model,
         &PlantSpec {
             modes: None,
-            actuators: &[LoadPattern::point("a7", 7, Dof::Y), LoadPattern::point("a14", 14, Dof::Y)],
+            actuators: &[
+                LoadPattern::point("a7", 7, Dof::Y),
+                LoadPattern::point("a14", 14, Dof::Y),
+            ],
             disturbances: &[],
             sensors: &[
                 Sensor::point("d7", 7, Dof::Y, Quantity::Displacement),
@@ -47,13 +50,19 @@ fn design(policy: FaultPolicy) -> DiscreteDesign {
     let k = ImscDesign::pole_placement(&ctrl, &[ImscTarget::Damping(0.7)], Allocation::RequireExact)
         .unwrap()
         .k;
-    DiscreteDesign::new(&ctrl, &k, DiscreteObserverGain::PoleFactor(2.0), 1e-4, &PlaceOptions::default())
-        .unwrap()
-        .with_limits(&[-500.0, -400.0], &[500.0, 400.0])
-        .unwrap()
-        .with_sensor_range(&[-5e-2, -1e3], &[5e-2, 1e3])
-        .unwrap()
-        .with_fault_policy(policy)
+    DiscreteDesign::new(
+        &ctrl,
+        &k,
+        DiscreteObserverGain::PoleFactor(2.0),
+        1e-4,
+        &PlaceOptions::default(),
+    )
+    .unwrap()
+    .with_limits(&[-500.0, -400.0], &[500.0, 400.0])
+    .unwrap()
+    .with_sensor_range(&[-5e-2, -1e3], &[5e-2, 1e3])
+    .unwrap()
+    .with_fault_policy(policy)
 }
 
 const N: usize = 300;
@@ -92,15 +101,27 @@ fn runtime_f32(d: &DiscreteDesign, form: ControllerForm) -> Vec<([f32; 2], Statu
     match form {
         ControllerForm::DensePredictor => {
             let (cfg, mut s) = (d.to_runtime::<f32, 4, 2, 2>().unwrap().config, DenseState::new());
-            out.extend((0..N).map(|k| (cfg.step(&mut s, &y(k), &mut u), u)).map(|(st, u)| (u, st)));
+            out.extend(
+                (0..N)
+                    .map(|k| (cfg.step(&mut s, &y(k), &mut u), u))
+                    .map(|(st, u)| (u, st)),
+            );
         }
         ControllerForm::ModalPredictor => {
             let (cfg, mut s) = (d.to_modal_blocks::<f32, 2, 2, 2>().unwrap(), ModalBlockState::new());
-            out.extend((0..N).map(|k| (cfg.step(&mut s, &y(k), &mut u), u)).map(|(st, u)| (u, st)));
+            out.extend(
+                (0..N)
+                    .map(|k| (cfg.step(&mut s, &y(k), &mut u), u))
+                    .map(|(st, u)| (u, st)),
+            );
         }
         ControllerForm::CurrentEstimator => {
             let (cfg, mut s) = (d.to_current::<f32, 4, 2, 2>().unwrap(), CurrentState::new());
-            out.extend((0..N).map(|k| (cfg.step(&mut s, &y(k), &mut u), u)).map(|(st, u)| (u, st)));
+            out.extend(
+                (0..N)
+                    .map(|k| (cfg.step(&mut s, &y(k), &mut u), u))
+                    .map(|(st, u)| (u, st)),
+            );
         }
     }
     out
@@ -112,23 +133,38 @@ fn runtime_f64(d: &DiscreteDesign, form: ControllerForm) -> Vec<([f64; 2], Statu
     match form {
         ControllerForm::DensePredictor => {
             let mut c = d.to_runtime::<f64, 4, 2, 2>().unwrap();
-            (0..N).map(|k| (c.step_arrays(&input(k), &mut u), u)).map(|(st, u)| (u, st)).collect()
+            (0..N)
+                .map(|k| (c.step_arrays(&input(k), &mut u), u))
+                .map(|(st, u)| (u, st))
+                .collect()
         }
         ControllerForm::ModalPredictor => {
             let (cfg, mut s) = (d.to_modal_blocks::<f64, 2, 2, 2>().unwrap(), ModalBlockState::new());
-            (0..N).map(|k| (cfg.step(&mut s, &input(k), &mut u), u)).map(|(st, u)| (u, st)).collect()
+            (0..N)
+                .map(|k| (cfg.step(&mut s, &input(k), &mut u), u))
+                .map(|(st, u)| (u, st))
+                .collect()
         }
         ControllerForm::CurrentEstimator => {
             let (cfg, mut s) = (d.to_current::<f64, 4, 2, 2>().unwrap(), CurrentState::new());
-            (0..N).map(|k| (cfg.output(&mut s, &input(k), &mut u), cfg.update(&mut s), u)).map(|(st, _, u)| (u, st)).collect()
+            (0..N)
+                .map(|k| (cfg.output(&mut s, &input(k), &mut u), cfg.update(&mut s), u))
+                .map(|(st, _, u)| (u, st))
+                .collect()
         }
     }
 }
 
 fn expected_status(k: usize, saturated: bool) -> Status {
     let fault = match k {
-        120 => Some(SensorFault { sensor: 1, kind: FaultKind::NonFinite }),
-        200 => Some(SensorFault { sensor: 0, kind: FaultKind::OutOfRange }),
+        120 => Some(SensorFault {
+            sensor: 1,
+            kind: FaultKind::NonFinite,
+        }),
+        200 => Some(SensorFault {
+            sensor: 0,
+            kind: FaultKind::OutOfRange,
+        }),
         _ => None,
     };
     Status { fault, saturated }
@@ -136,7 +172,10 @@ fn expected_status(k: usize, saturated: bool) -> Status {
 
 #[test]
 fn every_form_runs_the_same_bits_in_the_simulator_and_the_runtime() {
-    for (form, policy) in FORMS.into_iter().zip([FaultPolicy::HoldForce, FaultPolicy::ZeroForce, FaultPolicy::Predict]) {
+    for (form, policy) in FORMS
+        .into_iter()
+        .zip([FaultPolicy::HoldForce, FaultPolicy::ZeroForce, FaultPolicy::Predict])
+    {
         let d = design(policy);
         let sim = simulator(&d, form);
         let rt = runtime_f64(&d, form);
@@ -146,7 +185,10 @@ fn every_form_runs_the_same_bits_in_the_simulator_and_the_runtime() {
             assert_eq!(*ss, expected_status(k, ss.saturated), "{form} sample {k}");
         }
         let saturated = sim.iter().filter(|(_, s)| s.saturated).count();
-        assert!(saturated > 5 && saturated < N - 5, "{form}: {saturated} saturated samples");
+        assert!(
+            saturated > 5 && saturated < N - 5,
+            "{form}: {saturated} saturated samples"
+        );
         match policy {
             FaultPolicy::HoldForce => assert_eq!(sim[120].0, sim[119].0),
             FaultPolicy::ZeroForce => assert_eq!(sim[120].0, [0.0; 2]),
@@ -156,7 +198,11 @@ fn every_form_runs_the_same_bits_in_the_simulator_and_the_runtime() {
         // (current form; dense 4.3e-6, modal 3.8e-6).
         let peak = sim.iter().flat_map(|(u, _)| u).fold(0.0f64, |m, v| m.max(v.abs()));
         let r32 = runtime_f32(&d, form);
-        let err = sim.iter().zip(&r32).flat_map(|((a, _), (b, _))| a.iter().zip(b).map(|(x, y)| (x - *y as f64).abs())).fold(0.0, f64::max);
+        let err = sim
+            .iter()
+            .zip(&r32)
+            .flat_map(|((a, _), (b, _))| a.iter().zip(b).map(|(x, y)| (x - *y as f64).abs()))
+            .fold(0.0, f64::max);
         assert!(err < 1e-4 * peak, "{form}: f32 {err} of {peak}");
     }
 }
@@ -221,7 +267,12 @@ fn scratch(name: &str) -> PathBuf {
 
 fn run(cmd: &mut Command) -> String {
     let out = cmd.output().unwrap();
-    assert!(out.status.success(), "{:?}: {}", cmd, String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{:?}: {}",
+        cmd,
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout).unwrap()
 }
 
@@ -236,8 +287,17 @@ fn parse(text: &str) -> Vec<([f64; 2], Status)> {
                 "1" => FaultKind::NonFinite,
                 _ => FaultKind::OutOfRange,
             };
-            let fault = (sensor >= 0).then(|| SensorFault { sensor: sensor as usize, kind });
-            ([w[0].parse().unwrap(), w[1].parse().unwrap()], Status { fault, saturated: w[4] == "1" })
+            let fault = (sensor >= 0).then_some(SensorFault {
+                sensor: sensor as usize,
+                kind,
+            });
+            (
+                [w[0].parse().unwrap(), w[1].parse().unwrap()],
+                Status {
+                    fault,
+                    saturated: w[4] == "1",
+                },
+            )
         })
         .collect()
 }
@@ -247,7 +307,11 @@ fn c_input(scalar: &str) -> String {
         .flat_map(input)
         .map(|v| if v.is_nan() { "NAN".into() } else { format!("{v:.16e}") })
         .collect();
-    format!("static const double inputs[{}] = {{{}}};\ntypedef {scalar} T;\n", 2 * N, items.join(", "))
+    format!(
+        "static const double inputs[{}] = {{{}}};\ntypedef {scalar} T;\n",
+        2 * N,
+        items.join(", ")
+    )
 }
 
 fn compile_c(cc: &str, dir: &Path, header: &str, scalar: &str, form: ControllerForm) -> Vec<([f64; 2], Status)> {
@@ -265,7 +329,16 @@ fn compile_c(cc: &str, dir: &Path, header: &str, scalar: &str, form: ControllerF
     );
     std::fs::write(dir.join("main.c"), main).unwrap();
     run(Command::new(cc).current_dir(dir).args([
-        "-std=c99", "-O3", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off", "main.c", "-o", "main", "-lm",
+        "-std=c99",
+        "-O3",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        "-ffp-contract=off",
+        "main.c",
+        "-o",
+        "main",
+        "-lm",
     ]));
     parse(&run(&mut Command::new(dir.join("main"))))
 }
@@ -277,17 +350,32 @@ fn c_headers_compile_and_step_like_the_runtime_in_every_form() {
         return;
     };
     let dir = scratch("c");
-    for (form, policy) in FORMS.into_iter().zip([FaultPolicy::HoldForce, FaultPolicy::ZeroForce, FaultPolicy::Predict]) {
+    for (form, policy) in FORMS
+        .into_iter()
+        .zip([FaultPolicy::HoldForce, FaultPolicy::ZeroForce, FaultPolicy::Predict])
+    {
         let d = design(policy);
         let want = simulator(&d, form);
-        let got = compile_c(&cc, &dir, &c_header(&d, "beam", CScalar::Double, form).unwrap(), "double", form);
+        let got = compile_c(
+            &cc,
+            &dir,
+            &c_header(&d, "beam", CScalar::Double, form).unwrap(),
+            "double",
+            form,
+        );
         assert_eq!(got.len(), N);
         for (k, ((a, sa), (b, sb))) in want.iter().zip(&got).enumerate() {
             assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{form} double, sample {k}");
             assert_eq!(sa, sb, "{form} double, sample {k}");
         }
         let want = runtime_f32(&d, form);
-        let got = compile_c(&cc, &dir, &c_header(&d, "beam", CScalar::Float, form).unwrap(), "float", form);
+        let got = compile_c(
+            &cc,
+            &dir,
+            &c_header(&d, "beam", CScalar::Float, form).unwrap(),
+            "float",
+            form,
+        );
         for (k, ((a, sa), (b, sb))) in want.iter().zip(&got).enumerate() {
             assert_eq!(a.map(|v| v as f64), *b, "{form} float, sample {k}");
             assert_eq!(sa, sb, "{form} float, sample {k}");
@@ -298,24 +386,58 @@ fn c_headers_compile_and_step_like_the_runtime_in_every_form() {
 
 #[test]
 fn generated_rust_compiles_against_modal_runtime_alone_and_steps_like_the_simulator() {
-    let rustc = std::env::var("RUSTC").ok().into_iter().chain(["rustc".to_string()]).find(|c| tool(&[c]).is_some());
+    let rustc = std::env::var("RUSTC")
+        .ok()
+        .into_iter()
+        .chain(["rustc".to_string()])
+        .find(|c| tool(&[c]).is_some());
     let Some(rustc) = rustc else {
         eprintln!("no rustc: skipped");
         return;
     };
     let dir = scratch("rust");
     let runtime_src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../modal-runtime/src/lib.rs");
-    run(Command::new(&rustc).current_dir(&dir).args(["--edition", "2021", "--crate-type", "rlib", "--crate-name", "modal_runtime", "-O"]).arg(&runtime_src));
+    run(Command::new(&rustc)
+        .current_dir(&dir)
+        .args([
+            "--edition",
+            "2021",
+            "--crate-type",
+            "rlib",
+            "--crate-name",
+            "modal_runtime",
+            "-O",
+        ])
+        .arg(&runtime_src));
     let inputs: Vec<String> = (0..N)
         .map(input)
-        .map(|y| format!("[{}]", y.map(|v| if v.is_nan() { "f64::NAN".into() } else { format!("{v:.16e}") }).join(", ")))
+        .map(|y| {
+            format!(
+                "[{}]",
+                y.map(|v| if v.is_nan() {
+                    "f64::NAN".into()
+                } else {
+                    format!("{v:.16e}")
+                })
+                .join(", ")
+            )
+        })
         .collect();
-    for (form, policy) in FORMS.into_iter().zip([FaultPolicy::HoldForce, FaultPolicy::ZeroForce, FaultPolicy::Predict]) {
+    for (form, policy) in FORMS
+        .into_iter()
+        .zip([FaultPolicy::HoldForce, FaultPolicy::ZeroForce, FaultPolicy::Predict])
+    {
         let d = design(policy);
         std::fs::write(dir.join("ctrl.rs"), rust_source(&d, form).unwrap()).unwrap();
         let (state, step) = match form {
-            ControllerForm::DensePredictor => ("modal_runtime::DenseState::<f64, { ctrl::NX }, { ctrl::NU }>::new()", "cfg.step(&mut s, y, &mut u)"),
-            ControllerForm::ModalPredictor => ("modal_runtime::ModalBlockState::<f64, { ctrl::NM }, { ctrl::NU }>::new()", "cfg.step(&mut s, y, &mut u)"),
+            ControllerForm::DensePredictor => (
+                "modal_runtime::DenseState::<f64, { ctrl::NX }, { ctrl::NU }>::new()",
+                "cfg.step(&mut s, y, &mut u)",
+            ),
+            ControllerForm::ModalPredictor => (
+                "modal_runtime::ModalBlockState::<f64, { ctrl::NM }, { ctrl::NU }>::new()",
+                "cfg.step(&mut s, y, &mut u)",
+            ),
             ControllerForm::CurrentEstimator => (
                 "modal_runtime::CurrentState::<f64, { ctrl::NX }, { ctrl::NY }, { ctrl::NU }>::new()",
                 "{ let st = cfg.output(&mut s, y, &mut u); cfg.update(&mut s); st }",
@@ -329,7 +451,22 @@ fn generated_rust_compiles_against_modal_runtime_alone_and_steps_like_the_simula
             inputs.join(", ")
         );
         std::fs::write(dir.join("main.rs"), main).unwrap();
-        run(Command::new(&rustc).current_dir(&dir).args(["--edition", "2021", "-O", "-D", "warnings", "-A", "dead_code", "--extern", "modal_runtime=libmodal_runtime.rlib", "-L", ".", "main.rs", "-o", "main"]));
+        run(Command::new(&rustc).current_dir(&dir).args([
+            "--edition",
+            "2021",
+            "-O",
+            "-D",
+            "warnings",
+            "-A",
+            "dead_code",
+            "--extern",
+            "modal_runtime=libmodal_runtime.rlib",
+            "-L",
+            ".",
+            "main.rs",
+            "-o",
+            "main",
+        ]));
         let got = parse(&run(&mut Command::new(dir.join("main"))));
         let want = simulator(&d, form);
         assert_eq!(got.len(), N);

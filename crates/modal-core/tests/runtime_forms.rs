@@ -32,10 +32,20 @@ fn thesis_design() -> (ModalPlant, ModalPlant, DiscreteDesign) {
     k[(0, 6)] = k1[(0, 1)];
     let poles: Vec<faer::c64> = [-1.0, 1.0]
         .iter()
-        .flat_map(|&sign| obs.omega().iter().map(move |&w| faer::c64::new(-0.6 * w, sign * 0.8 * w)))
+        .flat_map(|&sign| {
+            obs.omega()
+                .iter()
+                .map(move |&w| faer::c64::new(-0.6 * w, sign * 0.8 * w))
+        })
         .collect();
-    let d = DiscreteDesign::new(&obs, &k, DiscreteObserverGain::ContinuousPoles(&poles), TS, &PlaceOptions::default())
-        .unwrap();
+    let d = DiscreteDesign::new(
+        &obs,
+        &k,
+        DiscreteObserverGain::ContinuousPoles(&poles),
+        TS,
+        &PlaceOptions::default(),
+    )
+    .unwrap();
     (plant, obs, d)
 }
 
@@ -55,7 +65,10 @@ fn zoh(plant: &ModalPlant, b: &Mat<f64>) -> (Mat<f64>, Mat<f64>) {
         }
     });
     let e = expm(aug.as_ref()).unwrap();
-    (Mat::from_fn(n, n, |i, j| e[(i, j)]), Mat::from_fn(n, nu, |i, j| e[(i, n + j)]))
+    (
+        Mat::from_fn(n, n, |i, j| e[(i, j)]),
+        Mat::from_fn(n, nu, |i, j| e[(i, n + j)]),
+    )
 }
 
 #[test]
@@ -63,8 +76,11 @@ fn current_estimator_closes_the_thesis_loop_like_an_independent_implementation()
     let (plant, obs, d) = thesis_design();
     let n = plant.n_modes();
     let steps = 1000; // 0.1 s
-    // The thesis's 1 N step at node 6 from rest.
-    let step = [modal_core::sim::Signal::Step { amplitude: 1.0, t0: 0.0 }];
+                      // The thesis's 1 N step at node 6 from rest.
+    let step = [modal_core::sim::Signal::Step {
+        amplitude: 1.0,
+        t0: 0.0,
+    }];
     // The simulator with the runtime's current form (exact plant).
     let mut ctrl = d.to_dyn_form(ControllerForm::CurrentEstimator).unwrap();
     let mut rec = Recorder::default();
@@ -141,7 +157,14 @@ fn accelerometer_design() -> DiscreteDesign {
     .unwrap();
     let (obs, _) = plant.split(&[1, 2]).unwrap();
     let k = Mat::from_fn(1, 4, |_, j| [3e2, -1e2, 40.0, 7.0][j]);
-    DiscreteDesign::new(&obs, &k, DiscreteObserverGain::PoleFactor(3.0), TS, &PlaceOptions::default()).unwrap()
+    DiscreteDesign::new(
+        &obs,
+        &k,
+        DiscreteObserverGain::PoleFactor(3.0),
+        TS,
+        &PlaceOptions::default(),
+    )
+    .unwrap()
 }
 
 fn max_abs(m: &Mat<f64>) -> f64 {
@@ -185,7 +208,16 @@ fn a_feedthrough_loop_without_solution_is_refused() {
     let kmd = (&d.k * &c.m * &d.dd)[(0, 0)];
     d.k = &d.k * (1.0 / kmd);
     let e = d.current_estimator().unwrap_err();
-    assert!(matches!(e, DesignError::IllConditioned { matrix: "I - K M Dd", .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            DesignError::IllConditioned {
+                matrix: "I - K M Dd",
+                ..
+            }
+        ),
+        "{e}"
+    );
     assert_eq!(e.kind(), ErrorKind::Input);
     assert!(d.to_dyn_form(ControllerForm::CurrentEstimator).is_err());
 }
@@ -195,10 +227,16 @@ fn the_modal_form_refuses_a_coupled_ad_and_otherwise_equals_the_dense_form() {
     let (_, plant) = common::thesis_plant();
     let (obs, _) = plant.split(&[1, 2, 3]).unwrap();
     let k = Mat::from_fn(1, 6, |_, j| [5.0, 0.0, 1.0, 20.0, 0.0, 2.0][j]);
-    let d3 = DiscreteDesign::new(&obs, &k, DiscreteObserverGain::PoleFactor(2.0), TS, &PlaceOptions::default())
-        .unwrap()
-        .with_limits(&[-0.02], &[0.02])
-        .unwrap();
+    let d3 = DiscreteDesign::new(
+        &obs,
+        &k,
+        DiscreteObserverGain::PoleFactor(2.0),
+        TS,
+        &PlaceOptions::default(),
+    )
+    .unwrap()
+    .with_limits(&[-0.02], &[0.02])
+    .unwrap();
     let mut dense = d3.to_dyn();
     let mut modal = d3.to_dyn_form(ControllerForm::ModalPredictor).unwrap();
     let mut saturated = 0;
@@ -223,4 +261,3 @@ fn the_modal_form_refuses_a_coupled_ad_and_otherwise_equals_the_dense_form() {
     // The dense forms still take it.
     assert!(rust_source(&coupled, ControllerForm::DensePredictor).is_ok());
 }
-

@@ -96,16 +96,20 @@ pub fn check_sensors<T: Float>(y: &[T], y_min: &[T], y_max: &[T]) -> Option<Sens
         return None;
     }
     // The slow path: which sensor, and why.
-    y.iter().zip(y_min).zip(y_max).enumerate().find_map(|(sensor, ((&v, &lo), &hi))| {
-        let kind = if !v.is_finite() {
-            FaultKind::NonFinite
-        } else if v < lo || v > hi {
-            FaultKind::OutOfRange
-        } else {
-            return None;
-        };
-        Some(SensorFault { sensor, kind })
-    })
+    y.iter()
+        .zip(y_min)
+        .zip(y_max)
+        .enumerate()
+        .find_map(|(sensor, ((&v, &lo), &hi))| {
+            let kind = if !v.is_finite() {
+                FaultKind::NonFinite
+            } else if v < lo || v > hi {
+                FaultKind::OutOfRange
+            } else {
+                return None;
+            };
+            Some(SensorFault { sensor, kind })
+        })
 }
 
 /// The force limits, sensor ranges and fault policy of a configuration

@@ -5,13 +5,7 @@ use core::ops::{Add, Mul, Neg, Sub};
 /// The floating-point scalars the runtime runs on (`f32`, `f64`): only
 /// what the observer update needs, so it is available without `std`.
 pub trait Float:
-    Copy
-    + PartialOrd
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Neg<Output = Self>
-    + core::fmt::Debug
+    Copy + PartialOrd + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self> + core::fmt::Debug
 {
     /// 0.
     const ZERO: Self;

@@ -101,7 +101,11 @@ fn reference_predictor<const NM: usize, const NX: usize, const NY: usize, const 
 /// Largest |a - b| over the largest |b| of a run.
 fn rel_error<const NU: usize>(got: &[[f64; NU]], want: &[[f64; NU]]) -> f64 {
     let scale = want.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-    let err = got.iter().flatten().zip(want.iter().flatten()).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let err = got
+        .iter()
+        .flatten()
+        .zip(want.iter().flatten())
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
     err / scale
 }
 
@@ -110,9 +114,16 @@ fn run_dense<T: Float, const NM: usize, const NX: usize, const NY: usize, const 
     lim: f64,
     n: usize,
 ) -> Vec<[f64; NU]> {
-    let cfg = DenseConfig::<T, NX, NY, NU>::try_new(cast(&p.ad), cast(&p.bd), cast(&p.ld), cast(&p.cd), cast(&p.dd), cast(&p.k))
-        .unwrap()
-        .with_guard(Guard::new().with_limits([T::from_f64(-lim); NU], [T::from_f64(lim); NU]));
+    let cfg = DenseConfig::<T, NX, NY, NU>::try_new(
+        cast(&p.ad),
+        cast(&p.bd),
+        cast(&p.ld),
+        cast(&p.cd),
+        cast(&p.dd),
+        cast(&p.k),
+    )
+    .unwrap()
+    .with_guard(Guard::new().with_limits([T::from_f64(-lim); NU], [T::from_f64(lim); NU]));
     let mut s = DenseState::new();
     (0..n)
         .map(|k| {
@@ -205,15 +216,27 @@ fn current_config<T: Float, const NM: usize, const NX: usize, const NY: usize, c
     lim: f64,
 ) -> CurrentConfig<T, NX, NY, NU> {
     // Dd = 0: G = K M, H = K (I - M Cd), Ld = Ad M.
-    let g: [[f64; NY]; NU] = core::array::from_fn(|i| core::array::from_fn(|j| (0..NX).map(|l| p.k[i][l] * m[l][j]).sum()));
+    let g: [[f64; NY]; NU] =
+        core::array::from_fn(|i| core::array::from_fn(|j| (0..NX).map(|l| p.k[i][l] * m[l][j]).sum()));
     let mc: [[f64; NX]; NX] = core::array::from_fn(|i| {
         core::array::from_fn(|j| (i == j) as u8 as f64 - (0..NY).map(|l| m[i][l] * p.cd[l][j]).sum::<f64>())
     });
-    let h: [[f64; NX]; NU] = core::array::from_fn(|i| core::array::from_fn(|j| (0..NX).map(|l| p.k[i][l] * mc[l][j]).sum()));
-    let ld: [[f64; NY]; NX] = core::array::from_fn(|i| core::array::from_fn(|j| (0..NX).map(|l| p.ad[i][l] * m[l][j]).sum()));
-    CurrentConfig::try_new(cast(&p.ad), cast(&p.bd), cast(&ld), cast(&p.cd), cast(&p.dd), cast(&p.k), cast(&g), cast(&h))
-        .unwrap()
-        .with_guard(Guard::new().with_limits([T::from_f64(-lim); NU], [T::from_f64(lim); NU]))
+    let h: [[f64; NX]; NU] =
+        core::array::from_fn(|i| core::array::from_fn(|j| (0..NX).map(|l| p.k[i][l] * mc[l][j]).sum()));
+    let ld: [[f64; NY]; NX] =
+        core::array::from_fn(|i| core::array::from_fn(|j| (0..NX).map(|l| p.ad[i][l] * m[l][j]).sum()));
+    CurrentConfig::try_new(
+        cast(&p.ad),
+        cast(&p.bd),
+        cast(&ld),
+        cast(&p.cd),
+        cast(&p.dd),
+        cast(&p.k),
+        cast(&g),
+        cast(&h),
+    )
+    .unwrap()
+    .with_guard(Guard::new().with_limits([T::from_f64(-lim); NU], [T::from_f64(lim); NU]))
 }
 
 fn run_current<T: Float, const NX: usize, const NY: usize, const NU: usize>(
@@ -257,9 +280,15 @@ fn current_estimator_matches_the_f64_reference() {
     cfg.output(&mut b, &y, &mut ub);
     cfg.update(&mut b);
     assert_eq!((ua, a), (ub, b));
-    let xh: [f64; 20] = core::array::from_fn(|i| x0[i] + mv(&m, &core::array::from_fn(|j| y[j] - mv(&p.cd, &x0)[j]))[i]);
+    let xh: [f64; 20] =
+        core::array::from_fn(|i| x0[i] + mv(&m, &core::array::from_fn(|j| y[j] - mv(&p.cd, &x0)[j]))[i]);
     let want = mv(&p.k, &xh).map(|v| -v);
-    assert!(ua.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-12 * b.abs().max(1.0)), "{ua:?} {want:?}");
+    assert!(
+        ua.iter()
+            .zip(&want)
+            .all(|(a, b)| (a - b).abs() < 1e-12 * b.abs().max(1.0)),
+        "{ua:?} {want:?}"
+    );
 }
 
 #[test]
@@ -285,14 +314,21 @@ fn a_nan_measurement_never_enters_the_estimate_and_is_named() {
         assert!(s.x.iter().all(|v| v.is_finite()));
         // The estimate is the model's prediction with the force written.
         let (ax, bu) = (mv(&p.ad, &before.x), mv(&p.bd, &u));
-        assert!(s.x.iter().zip(ax.iter().zip(&bu)).all(|(x, (a, b))| (x - (a + b)).abs() < 1e-15));
+        assert!(s
+            .x
+            .iter()
+            .zip(ax.iter().zip(&bu))
+            .all(|(x, (a, b))| (x - (a + b)).abs() < 1e-15));
         let law = mv(&p.k, &before.x).map(|v| (-v).clamp(-0.5, 0.5));
         let want = match policy {
             FaultPolicy::HoldForce => u_before,
             FaultPolicy::ZeroForce => [0.0; 2],
             FaultPolicy::Predict => law,
         };
-        assert!(u.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-15), "{policy:?}: {u:?} vs {want:?}");
+        assert!(
+            u.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-15),
+            "{policy:?}: {u:?} vs {want:?}"
+        );
         assert_eq!(s.counters.fault_samples, 1);
         // The run goes on with good measurements.
         for k in 51..60 {
@@ -332,7 +368,12 @@ fn out_of_range_and_infinite_measurements_are_faults_in_every_form() {
         assert_eq!(modal.step(&mut sm, &y, &mut u).fault, want, "{y:?}");
         assert_eq!(current.output(&mut sc, &y, &mut u).fault, want, "{y:?}");
         current.update(&mut sc);
-        assert!(sd.x.iter().chain(sm.x.as_flattened()).chain(sc.estimate()).all(|v| v.is_finite()));
+        assert!(sd
+            .x
+            .iter()
+            .chain(sm.x.as_flattened())
+            .chain(sc.estimate())
+            .all(|v| v.is_finite()));
     }
     assert_eq!(sd.counters.fault_samples, 4);
     assert_eq!(sc.counters.fault_samples, 4);
@@ -357,11 +398,26 @@ fn saturated_samples_are_counted_and_reported() {
 
 #[test]
 fn one_configuration_drives_several_channels() {
-    static CONFIG: DenseConfig<f64, 2, 1, 1> =
-        DenseConfig::new([[0.9, 0.1], [-0.1, 0.9]], [[0.0], [0.1]], [[0.2], [0.1]], [[1.0, 0.0]], [[0.0]], [[0.3, 0.4]]);
+    static CONFIG: DenseConfig<f64, 2, 1, 1> = DenseConfig::new(
+        [[0.9, 0.1], [-0.1, 0.9]],
+        [[0.0], [0.1]],
+        [[0.2], [0.1]],
+        [[1.0, 0.0]],
+        [[0.0]],
+        [[0.3, 0.4]],
+    );
     let mut channels = [DenseState::new(); 3];
     let mut alone: Vec<ModalController<f64, 2, 1, 1>> = (0..3)
-        .map(|_| ModalController::new([[0.9, 0.1], [-0.1, 0.9]], [[0.0], [0.1]], [[0.2], [0.1]], [[1.0, 0.0]], [[0.0]], [[0.3, 0.4]]))
+        .map(|_| {
+            ModalController::new(
+                [[0.9, 0.1], [-0.1, 0.9]],
+                [[0.0], [0.1]],
+                [[0.2], [0.1]],
+                [[1.0, 0.0]],
+                [[0.0]],
+                [[0.3, 0.4]],
+            )
+        })
         .collect();
     for k in 0..100 {
         for (c, (s, a)) in channels.iter_mut().zip(alone.iter_mut()).enumerate() {
@@ -380,12 +436,28 @@ fn constructors_refuse_non_finite_matrices() {
     let p = plant::<1, 2, 1, 1>(23, false);
     let mut bad = p.blocks;
     bad[0][2] = f64::NAN;
-    let e = ModalBlockConfig::<f64, 1, 1, 1>::try_new(bad, halves_rows(&p.bd), halves_rows(&p.ld), halves_cols(&p.cd), p.dd, halves_cols(&p.k))
-        .unwrap_err();
+    let e = ModalBlockConfig::<f64, 1, 1, 1>::try_new(
+        bad,
+        halves_rows(&p.bd),
+        halves_rows(&p.ld),
+        halves_cols(&p.cd),
+        p.dd,
+        halves_cols(&p.k),
+    )
+    .unwrap_err();
     assert_eq!(e.matrix, "Ad");
-    let e = CurrentConfig::<f64, 2, 1, 1>::try_new(p.ad, p.bd, p.ld, p.cd, p.dd, p.k, [[f64::INFINITY]], [[0.0; 2]]).unwrap_err();
+    let e = CurrentConfig::<f64, 2, 1, 1>::try_new(p.ad, p.bd, p.ld, p.cd, p.dd, p.k, [[f64::INFINITY]], [[0.0; 2]])
+        .unwrap_err();
     assert_eq!(e.matrix, "G");
-    let e = DenseConfig::<f32, 2, 1, 1>::try_new(cast(&p.ad), cast(&p.bd), cast(&p.ld), cast(&p.cd), [[f32::NAN]], cast(&p.k)).unwrap_err();
+    let e = DenseConfig::<f32, 2, 1, 1>::try_new(
+        cast(&p.ad),
+        cast(&p.bd),
+        cast(&p.ld),
+        cast(&p.cd),
+        [[f32::NAN]],
+        cast(&p.k),
+    )
+    .unwrap_err();
     assert_eq!(e.matrix, "Dd");
 }
 
@@ -407,8 +479,15 @@ fn latency<T: Float, const NM: usize, const NX: usize, const NY: usize, const NU
     let p = plant::<NM, NX, NY, NU>(29, false);
     let lim = [T::from_f64(10.0); NU];
     let guard = Guard::new().with_limits(lim.map(|v| -v), lim);
-    let dense = DenseConfig::<T, NX, NY, NU>::new(cast(&p.ad), cast(&p.bd), cast(&p.ld), cast(&p.cd), cast(&p.dd), cast(&p.k))
-        .with_guard(guard);
+    let dense = DenseConfig::<T, NX, NY, NU>::new(
+        cast(&p.ad),
+        cast(&p.bd),
+        cast(&p.ld),
+        cast(&p.cd),
+        cast(&p.dd),
+        cast(&p.k),
+    )
+    .with_guard(guard);
     let modal = ModalBlockConfig::<T, NM, NY, NU>::new(
         cast(&p.blocks),
         halves_rows(&p.bd),
@@ -420,7 +499,9 @@ fn latency<T: Float, const NM: usize, const NX: usize, const NY: usize, const NU
     .with_guard(guard);
     let m = Rng(5).mat::<NX, NY>(0.01);
     let current = current_config::<T, NM, NX, NY, NU>(&p, &m, 10.0);
-    let y = |k: u32| -> [T; NY] { core::array::from_fn(|i| T::from_f64(1e-3 * ((k & 255) as f64 - 128.0) * (i + 1) as f64)) };
+    let y = |k: u32| -> [T; NY] {
+        core::array::from_fn(|i| T::from_f64(1e-3 * ((k & 255) as f64 - 128.0) * (i + 1) as f64))
+    };
     let mut u = [T::ZERO; NU];
     let n = 2_000_000 / NX as u32;
     let (mut sd, mut sm, mut sc) = (DenseState::new(), ModalBlockState::new(), CurrentState::new());
@@ -440,7 +521,9 @@ fn latency<T: Float, const NM: usize, const NX: usize, const NY: usize, const NU
         black_box(&current).step(&mut sc, black_box(&y(k)), &mut u);
         black_box(&u);
     });
-    println!("{name}: dense step {td:.1} ns, modal step {tm:.1} ns, current output {to:.1} ns, current step {ts:.1} ns");
+    println!(
+        "{name}: dense step {td:.1} ns, modal step {tm:.1} ns, current output {to:.1} ns, current step {ts:.1} ns"
+    );
 }
 
 /// A quick timing (run with `cargo test --release -p modal-runtime -- --ignored --nocapture`);

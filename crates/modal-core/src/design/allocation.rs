@@ -20,8 +20,8 @@
 //! so a 1e6 N limit next to a 0.02 N one does not spoil the scaling.
 
 use super::discrete::DiscreteDesign;
-use crate::error::{name_enum, ArgumentError};
 use super::dyn_controller::{ControllerForm, FormConfig};
+use crate::error::{name_enum, ArgumentError};
 use crate::runtime::kernel::{observe, DenseAd};
 use crate::runtime::ControllerStep;
 use clarabel::algebra::CscMatrix;
@@ -329,7 +329,15 @@ impl ControllerStep<f64> for AllocatingController {
         // measurement check: the allocation is a simulation model).
         let c = &self.observer;
         let m = c.observer(DenseAd(&c.ad));
-        observe(&m, false, &mut self.x, measurements, &self.forces, &mut self.innov, &mut self.x_next);
+        observe(
+            &m,
+            false,
+            &mut self.x,
+            measurements,
+            &self.forces,
+            &mut self.innov,
+            &mut self.x_next,
+        );
         forces_out.copy_from_slice(&self.forces);
     }
     fn reset(&mut self) {

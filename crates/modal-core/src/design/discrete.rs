@@ -2,15 +2,13 @@
 //! observer-mode model and a discrete observer gain, ready for the
 //! [`runtime`](crate::runtime).
 
+use super::dyn_controller::{ControllerForm, DynController, FormConfig};
 use super::place::{place_observer_with, PlaceOptions};
 use super::DesignError;
 use crate::error::ArgumentError;
 use crate::plant::ModalPlant;
 use crate::plant::ModeTransition;
-use super::dyn_controller::{ControllerForm, DynController, FormConfig};
-use crate::runtime::{
-    check_matrices, CurrentConfig, FaultPolicy, Float, Guard, ModalBlockConfig, ModalController,
-};
+use crate::runtime::{check_matrices, CurrentConfig, FaultPolicy, Float, Guard, ModalBlockConfig, ModalController};
 use faer::{c64, Mat};
 
 /// How the discrete observer gain Ld is chosen.
@@ -184,15 +182,7 @@ impl DiscreteDesign {
     /// measurement outside it (or non-finite) is a fault and never enters
     /// the estimate.
     pub fn with_sensor_range(mut self, y_min: &[f64], y_max: &[f64]) -> Result<Self, DesignError> {
-        let ny = self.cd.nrows();
-        if y_min.len() != ny || y_max.len() != ny || y_min.iter().zip(y_max).any(|(a, b)| !(a <= b)) {
-            return Err(ArgumentError::out_of_range(
-                "y_min, y_max",
-                format!("{} and {} values", y_min.len(), y_max.len()),
-                format!("{ny} pairs with y_min <= y_max"),
-            )
-            .into());
-        }
+        ordered_pairs(y_min, y_max, self.cd.nrows(), "y_min, y_max")?;
         self.y_min = y_min.to_vec();
         self.y_max = y_max.to_vec();
         Ok(self)
@@ -206,23 +196,7 @@ impl DiscreteDesign {
 
     /// Sets the force limits (N), one per actuator.
     pub fn with_limits(mut self, u_min: &[f64], u_max: &[f64]) -> Result<Self, DesignError> {
-        let nu = self.k.nrows();
-        if u_min.len() != nu
-            || u_max.len() != nu
-            || u_min.iter().zip(u_max).any(|(a, b)| {
-                !matches!(
-                    a.partial_cmp(b),
-                    Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal)
-                )
-            })
-        {
-            return Err(ArgumentError::out_of_range(
-                "u_min, u_max",
-                format!("{} and {} values", u_min.len(), u_max.len()),
-                format!("{nu} pairs with u_min <= u_max"),
-            )
-            .into());
-        }
+        ordered_pairs(u_min, u_max, self.k.nrows(), "u_min, u_max")?;
         self.u_min = u_min.to_vec();
         self.u_max = u_max.to_vec();
         Ok(self)
@@ -260,7 +234,9 @@ impl DiscreteDesign {
         self.check_sizes(2 * NM, NY, NU)?;
         let blocks = self.modal_blocks()?;
         let halves = |m: &Mat<f64>| -> [[[T; NU]; NM]; 2] {
-            core::array::from_fn(|h| core::array::from_fn(|r| core::array::from_fn(|j| T::from_f64(m[(h * NM + r, j)]))))
+            core::array::from_fn(|h| {
+                core::array::from_fn(|r| core::array::from_fn(|j| T::from_f64(m[(h * NM + r, j)])))
+            })
         };
         let ld_halves: [[[T; NY]; NM]; 2] = core::array::from_fn(|h| {
             core::array::from_fn(|r| core::array::from_fn(|j| T::from_f64(self.ld[(h * NM + r, j)])))
@@ -287,19 +263,27 @@ impl DiscreteDesign {
         // `scale` / sigma_min(a) is the condition number; for I - K M Dd the
         // scale is 1 + ||K M Dd|| (relative to its parts, as a scalar loop
         // 1 - k m d has no condition of its own).
-        let solve = |a: &Mat<f64>, b: &Mat<f64>, what: &'static str, scale: Option<f64>| -> Result<Mat<f64>, DesignError> {
-            let s = a.singular_values().map_err(|_| DesignError::NoConvergence("the SVD of the current form"))?;
-            let (hi, lo) = (s.first().copied().unwrap_or(0.0), s.last().copied().unwrap_or(0.0));
-            let condition = scale.unwrap_or(hi) / lo;
-            if !(condition <= MAX_CONDITION) {
-                return Err(DesignError::IllConditioned { matrix: what, condition });
-            }
-            Ok(faer::linalg::solvers::Solve::solve(&a.partial_piv_lu(), b))
-        };
+        let solve =
+            |a: &Mat<f64>, b: &Mat<f64>, what: &'static str, scale: Option<f64>| -> Result<Mat<f64>, DesignError> {
+                let s = a
+                    .singular_values()
+                    .map_err(|_| DesignError::NoConvergence("the SVD of the current form"))?;
+                let (hi, lo) = (s.first().copied().unwrap_or(0.0), s.last().copied().unwrap_or(0.0));
+                let condition = scale.unwrap_or(hi) / lo;
+                if condition.is_nan() || condition > MAX_CONDITION {
+                    return Err(DesignError::IllConditioned {
+                        matrix: what,
+                        condition,
+                    });
+                }
+                Ok(faer::linalg::solvers::Solve::solve(&a.partial_piv_lu(), b))
+            };
         let m = solve(&self.ad, &self.ld, "Ad", None)?;
         let km = &self.k * &m;
         let kmd = &km * &self.dd;
-        let norm = kmd.singular_values().map_err(|_| DesignError::NoConvergence("the SVD of the current form"))?;
+        let norm = kmd
+            .singular_values()
+            .map_err(|_| DesignError::NoConvergence("the SVD of the current form"))?;
         let loop_ = Mat::<f64>::identity(nu, nu) - &kmd;
         let scale = Some(1.0 + norm.first().copied().unwrap_or(0.0));
         let g = solve(&loop_, &km, "I - K M Dd", scale)?;
@@ -386,13 +370,24 @@ impl DiscreteDesign {
         for j in 0..n {
             for i in 0..n {
                 let v = self.ad[(i, j)];
-                if (n % 2 != 0 || mode(i) != mode(j)) && v != 0.0 {
-                    return Err(DesignError::NotBlockDiagonal { row: i, col: j, value: v });
+                if (!n.is_multiple_of(2) || mode(i) != mode(j)) && v != 0.0 {
+                    return Err(DesignError::NotBlockDiagonal {
+                        row: i,
+                        col: j,
+                        value: v,
+                    });
                 }
             }
         }
         Ok((0..m)
-            .map(|r| [self.ad[(r, r)], self.ad[(r, m + r)], self.ad[(m + r, r)], self.ad[(m + r, m + r)]])
+            .map(|r| {
+                [
+                    self.ad[(r, r)],
+                    self.ad[(r, m + r)],
+                    self.ad[(m + r, r)],
+                    self.ad[(m + r, m + r)],
+                ]
+            })
             .collect())
     }
 
@@ -418,6 +413,26 @@ impl DiscreteDesign {
     }
 }
 
+/// `Err` (naming `arg`, "lo_name, hi_name") unless `lo` and `hi` are `n`
+/// long with lo <= hi pairwise (no NaN).
+fn ordered_pairs(lo: &[f64], hi: &[f64], n: usize, arg: &'static str) -> Result<(), ArgumentError> {
+    let ordered = |(a, b): (&f64, &f64)| {
+        matches!(
+            a.partial_cmp(b),
+            Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal)
+        )
+    };
+    if lo.len() != n || hi.len() != n || !lo.iter().zip(hi).all(ordered) {
+        let (lo_name, hi_name) = arg.split_once(", ").unwrap_or((arg, arg));
+        return Err(ArgumentError::out_of_range(
+            arg,
+            format!("{} and {} values", lo.len(), hi.len()),
+            format!("{n} pairs with {lo_name} <= {hi_name}"),
+        ));
+    }
+    Ok(())
+}
+
 /// `m` as a const-size row-major array, each entry rounded to `T`.
 fn arr<T: Float, const R: usize, const C: usize>(m: &Mat<f64>) -> [[T; C]; R] {
     core::array::from_fn(|i| core::array::from_fn(|j| T::from_f64(m[(i, j)])))
@@ -429,7 +444,6 @@ fn columns(m: &Mat<f64>) -> Vec<f64> {
         .flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)]))
         .collect()
 }
-
 
 fn place(ad: &Mat<f64>, cd: &Mat<f64>, z: &[c64], options: &PlaceOptions) -> Result<Mat<f64>, DesignError> {
     Ok(place_observer_with(ad.as_ref(), cd.as_ref(), z, options)?.k)

@@ -69,7 +69,11 @@ pub struct FormConfig {
 impl FormConfig {
     /// (n_x, n_y, n_u).
     pub fn sizes(&self) -> (usize, usize, usize) {
-        (self.bd.len() / self.u_min.len().max(1), self.y_min.len(), self.u_min.len())
+        (
+            self.bd.len() / self.u_min.len().max(1),
+            self.y_min.len(),
+            self.u_min.len(),
+        )
     }
 
     fn guard(&self) -> GuardRef<'_, f64> {
@@ -189,8 +193,12 @@ impl ControllerStep<f64> for DynController {
             counters,
         };
         *status = match c.form {
-            ControllerForm::DensePredictor => predictor_step(&c.observer(DenseAd(&c.ad)), state, measurements, forces_out),
-            ControllerForm::ModalPredictor => predictor_step(&c.observer(ModalAd(&c.ad)), state, measurements, forces_out),
+            ControllerForm::DensePredictor => {
+                predictor_step(&c.observer(DenseAd(&c.ad)), state, measurements, forces_out)
+            }
+            ControllerForm::ModalPredictor => {
+                predictor_step(&c.observer(ModalAd(&c.ad)), state, measurements, forces_out)
+            }
             ControllerForm::CurrentEstimator => {
                 let m = CurrentRef {
                     observer: c.observer(DenseAd(&c.ad)),

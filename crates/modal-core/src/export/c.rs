@@ -169,7 +169,12 @@ static inline {p}_status {p}_step({p}_state *s, const {t} *y, {t} *u) {
 /// runtime's arithmetic in the same order: build with `-ffp-contract=off`
 /// (and without `-ffast-math`) for results bit-identical to the Rust
 /// runtime. Errors as [`DiscreteDesign::form_config`].
-pub fn c_header(design: &DiscreteDesign, prefix: &str, scalar: CScalar, form: ControllerForm) -> Result<String, DesignError> {
+pub fn c_header(
+    design: &DiscreteDesign,
+    prefix: &str,
+    scalar: CScalar,
+    form: ControllerForm,
+) -> Result<String, DesignError> {
     let c = design.form_config(form)?;
     let (nx, ny, nu) = c.sizes();
     let t = match scalar {
@@ -198,7 +203,12 @@ pub fn c_header(design: &DiscreteDesign, prefix: &str, scalar: CScalar, form: Co
     );
     let mut array = |name: &str, v: &[f64]| {
         let items: Vec<String> = v.iter().map(|&x| number(x, scalar)).collect();
-        let _ = writeln!(s, "static const {t} {prefix}_{name}[{}] = {{{}}};", v.len().max(1), items.join(", "));
+        let _ = writeln!(
+            s,
+            "static const {t} {prefix}_{name}[{}] = {{{}}};",
+            v.len().max(1),
+            items.join(", ")
+        );
     };
     let mut named = vec![
         ("ad", &c.ad),

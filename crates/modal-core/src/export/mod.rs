@@ -1,5 +1,5 @@
 //! A designed discrete controller as source code for a firmware project,
-//! in any of the runtime's forms ([`ControllerForm`]): Rust (const arrays
+//! in any of the runtime's forms ([`ControllerForm`](crate::design::ControllerForm)): Rust (const arrays
 //! and a constructor of the `modal_runtime` configuration, [`rust_source`])
 //! or a C header (`static const` arrays and the step functions doing the
 //! runtime's arithmetic in the same order, [`c_header`]).

@@ -24,7 +24,9 @@ fn nested(values: &[f64], dims: &[usize]) -> String {
         [] | [_] => format!("[{}]", values.iter().map(|&v| number(v)).collect::<Vec<_>>().join(", ")),
         [n, rest @ ..] => {
             let step = values.len() / n.max(&1);
-            let items: Vec<String> = (0..*n).map(|i| nested(&values[i * step..(i + 1) * step], rest)).collect();
+            let items: Vec<String> = (0..*n)
+                .map(|i| nested(&values[i * step..(i + 1) * step], rest))
+                .collect();
             format!("[\n{}\n]", items.join(",\n"))
         }
     }
@@ -107,7 +109,9 @@ pub fn rust_source(design: &DiscreteDesign, form: ControllerForm) -> Result<Stri
             constant(&mut s, "CD", &cd, &[ny, 2, nm], &["NY", "2", "NM"]);
             constant(&mut s, "DD", &dd, &[ny, nu], &["NY", "NU"]);
             constant(&mut s, "K", &k, &[nu, 2, nm], &["NU", "2", "NM"]);
-            [("AD_BLOCKS", 2), ("BD", 3), ("LD", 3), ("CD", 3), ("DD", 2), ("K", 3)].map(|(n, d)| cast(n, d)).join(", ")
+            [("AD_BLOCKS", 2), ("BD", 3), ("LD", 3), ("CD", 3), ("DD", 2), ("K", 3)]
+                .map(|(n, d)| cast(n, d))
+                .join(", ")
         }
         _ => {
             constant(&mut s, "AD", &row_major(&design.ad), &[nx, nx], &["NX", "NX"]);
@@ -135,7 +139,11 @@ pub fn rust_source(design: &DiscreteDesign, form: ControllerForm) -> Result<Stri
         FaultPolicy::ZeroForce => "ZeroForce",
         FaultPolicy::Predict => "Predict",
     };
-    let n0 = if form == ControllerForm::ModalPredictor { "NM" } else { "NX" };
+    let n0 = if form == ControllerForm::ModalPredictor {
+        "NM"
+    } else {
+        "NX"
+    };
     let _ = writeln!(
         s,
         "/// What a sample with a faulty measurement does.\npub const FAULT_POLICY: FaultPolicy = FaultPolicy::{policy};\n\n\

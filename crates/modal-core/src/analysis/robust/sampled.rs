@@ -2,7 +2,7 @@
 //! structure, discretised exactly, with an exact actuator delay.
 //!
 //! The controller is the predictor-form observer controller the runtime
-//! runs (`runtime::step_slices`, without saturation): at sample k it
+//! runs (`runtime::kernel::predictor_step`, without saturation): at sample k it
 //! outputs u_k = -K x_k (x its estimate) and updates
 //! x_(k+1) = (Ad - Ld Cd) x_k + (Bd - Ld Dd) u_k + Ld y_k. The command u_k
 //! reaches the structure tau = (d + f) Ts later (d whole samples, 0 <= f < 1)
