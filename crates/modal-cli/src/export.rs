@@ -8,8 +8,18 @@ use crate::performance::discrete_design;
 use modal_core::design::ControllerForm;
 use modal_core::export::{c_header, rust_source, CScalar};
 
-/// The source text of controller `index` of `case` sampled at `ts` (s).
-pub fn export(case: &Case, built: &Built, index: usize, ts: f64, lang: &str, scalar: &str) -> Result<String, CliError> {
+/// The source text of controller `index` of `case` sampled at `ts` (s), in
+/// the runtime form named `form` (`dense`, `modal`, `current`).
+pub fn export(
+    case: &Case,
+    built: &Built,
+    index: usize,
+    ts: f64,
+    lang: &str,
+    scalar: &str,
+    form: &str,
+) -> Result<String, CliError> {
+    let form: ControllerForm = form.parse().map_err(|e| CliError::of(&e))?;
     let (loops, obs) = design_all(case, &built.plant)?;
     let Some(lp) = loops.get(index) else {
         return Err(CliError::Input(format!(
@@ -50,12 +60,11 @@ pub fn export(case: &Case, built: &Built, index: usize, ts: f64, lang: &str, sca
             } else {
                 CScalar::Double
             };
-            let src =
-                c_header(&design, "modal", scalar, ControllerForm::DensePredictor).map_err(|e| CliError::of(&e))?;
+            let src = c_header(&design, "modal", scalar, form).map_err(|e| CliError::of(&e))?;
             format!("{header}\n{src}")
         }
         _ => {
-            let src = rust_source(&design, ControllerForm::DensePredictor).map_err(|e| CliError::of(&e))?;
+            let src = rust_source(&design, form).map_err(|e| CliError::of(&e))?;
             format!("{header}\n{src}")
         }
     })

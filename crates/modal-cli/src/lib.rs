@@ -195,7 +195,8 @@ enum Command {
     /// hold at the sample time) as Rust source or a C header.
     #[command(after_help = "Examples:\n  \
         modalspace export-controller --example ssb-mode1 --lang rust > controller.rs\n  \
-        modalspace export-controller my_case.toml --lang c --controller 1 --sample-time-s 2e-4 > ctrl.h")]
+        modalspace export-controller my_case.toml --lang c --controller 1 --sample-time-s 2e-4 > ctrl.h\n  \
+        modalspace export-controller --example ssb-mode1 --lang c --form current > ctrl.h")]
     ExportController {
         #[command(flatten)]
         case: CaseArg,
@@ -211,6 +212,10 @@ enum Command {
         /// C scalar type: double or float.
         #[arg(long, default_value = "double", value_parser = ["double", "float"])]
         c_scalar: String,
+        /// The runtime form: dense (predictor, dense Ad), modal (predictor,
+        /// Ad as 2x2 blocks per mode) or current (current estimator).
+        #[arg(long, default_value = "dense", value_parser = ["dense", "modal", "current"])]
+        form: String,
     },
 }
 
@@ -342,12 +347,13 @@ fn execute(command: Command, strict: bool) -> Result<(), CliError> {
             controller,
             sample_time_s,
             c_scalar,
+            form,
         } => {
             let (case, base) = load(&case, strict)?;
             let built = case.build(&base)?;
             print!(
                 "{}",
-                export::export(&case, &built, controller, sample_time_s, &lang, &c_scalar)?
+                export::export(&case, &built, controller, sample_time_s, &lang, &c_scalar, &form)?
             );
             Ok(())
         }

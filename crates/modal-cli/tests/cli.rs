@@ -424,6 +424,13 @@ fn simulate_frf_modes_and_export() {
     let (code, out, _) = modalspace(&["export-controller", "--lang", "c", "--controller", "1"]);
     assert_eq!(code, 0);
     assert!(out.contains("imsc-optimal") && out.contains("modal_step"));
+    // The other runtime forms.
+    let (code, out, err) = modalspace(&["export-controller", "--lang", "c", "--form", "current"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("modal_output") && out.contains("modal_update"));
+    let (code, out, err) = modalspace(&["export-controller", "--lang", "rust", "--form", "modal"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("pub const NM: usize = 6;") && out.contains("ModalBlockConfig"));
     let (code, _, err) = modalspace(&["export-controller", "--lang", "c", "--controller", "9"]);
     assert_eq!(code, 2);
     assert!(err.contains("--controller 9"));

@@ -18,6 +18,28 @@
 //! | modal-structured predictor | [`ModalBlockConfig<T, NM, NY, NU>`] | [`ModalBlockState<T, NM, NU>`] | `step(..) -> Status` |
 //! | current estimator | [`CurrentConfig<T, NX, NY, NU>`] | [`CurrentState<T, NX, NY, NU>`] | `output(&mut state, &y, &mut u) -> Status`, then `update(&mut state)` |
 //!
+//! ```
+//! use modal_runtime::{DenseConfig, DenseState, FaultKind, FaultPolicy, Guard};
+//!
+//! // One configuration in flash, built at compile time ...
+//! static CONFIG: DenseConfig<f32, 2, 1, 1> = DenseConfig::new(
+//!     [[0.9, 0.1], [-0.1, 0.9]], // Ad
+//!     [[0.0], [0.1]],            // Bd
+//!     [[0.2], [0.1]],            // Ld
+//!     [[1.0, 0.0]],              // Cd
+//!     [[0.0]],                   // Dd
+//!     [[0.3, 0.4]],              // K
+//! )
+//! .with_guard(Guard::new().with_limits([-1.0], [1.0]).with_policy(FaultPolicy::HoldForce));
+//! // ... driving two channels, each with its own state.
+//! let mut channels = [DenseState::new(); 2];
+//! let mut u = [0.0f32];
+//! assert!(CONFIG.step(&mut channels[0], &[0.01], &mut u).is_ok());
+//! let status = CONFIG.step(&mut channels[1], &[f32::NAN], &mut u);
+//! assert_eq!(status.fault.map(|f| (f.sensor, f.kind)), Some((0, FaultKind::NonFinite)));
+//! assert!(channels[1].x.iter().all(|x| x.is_finite()));
+//! ```
+//!
 //! [`ModalController`] is a dense configuration and one state in a struct
 //! (the [`ControllerStep`] object the simulator drives). The [`kernel`]
 //! module holds the same steps on slices (run-time sizes), which the
