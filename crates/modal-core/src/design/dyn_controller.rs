@@ -69,11 +69,11 @@ pub struct FormConfig {
 impl FormConfig {
     /// (n_x, n_y, n_u).
     pub fn sizes(&self) -> (usize, usize, usize) {
-        (
-            self.bd.len() / self.u_min.len().max(1),
-            self.y_min.len(),
-            self.u_min.len(),
-        )
+        let nx = match self.form {
+            ControllerForm::ModalPredictor => self.ad.len() / 2,
+            _ => self.ad.len().isqrt(),
+        };
+        (nx, self.y_min.len(), self.u_min.len())
     }
 
     fn guard(&self) -> GuardRef<'_, f64> {
