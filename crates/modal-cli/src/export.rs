@@ -5,10 +5,21 @@ use crate::case::{Built, Case};
 use crate::designs::design_all;
 use crate::error::CliError;
 use crate::performance::discrete_design;
+use modal_core::design::ControllerForm;
 use modal_core::export::{c_header, rust_source, CScalar};
 
-/// The source text of controller `index` of `case` sampled at `ts` (s).
-pub fn export(case: &Case, built: &Built, index: usize, ts: f64, lang: &str, scalar: &str) -> Result<String, CliError> {
+/// The source text of controller `index` of `case` sampled at `ts` (s), in
+/// the runtime form named `form` (`dense`, `modal`, `current`).
+pub fn export(
+    case: &Case,
+    built: &Built,
+    index: usize,
+    ts: f64,
+    lang: &str,
+    scalar: &str,
+    form: &str,
+) -> Result<String, CliError> {
+    let form: ControllerForm = form.parse().map_err(|e| CliError::of(&e))?;
     let (loops, obs) = design_all(case, &built.plant)?;
     let Some(lp) = loops.get(index) else {
         return Err(CliError::Input(format!(
@@ -49,8 +60,12 @@ pub fn export(case: &Case, built: &Built, index: usize, ts: f64, lang: &str, sca
             } else {
                 CScalar::Double
             };
-            format!("{header}\n{}", c_header(&design, "modal", scalar))
+            let src = c_header(&design, "modal", scalar, form).map_err(|e| CliError::of(&e))?;
+            format!("{header}\n{src}")
         }
-        _ => format!("{header}\n{}", rust_source(&design)),
+        _ => {
+            let src = rust_source(&design, form).map_err(|e| CliError::of(&e))?;
+            format!("{header}\n{src}")
+        }
     })
 }

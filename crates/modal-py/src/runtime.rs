@@ -1,5 +1,5 @@
 //! `RuntimeController`: the firmware's discrete modal observer controller
-//! (modal-core `runtime::step_slices`, through `design::DynController`), built
+//! (the dense predictor kernel `modal_runtime::kernel::predictor_step`, through `design::DynController`), built
 //! from a design, for prototyping the exact rig loop in Python.
 
 use crate::convert::core_error;
@@ -39,7 +39,7 @@ pub(crate) fn design_gain(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Mat<f
 /// Ad = exp(A_o Ts), Bd the zero-order-hold input matrix of the design's
 /// modes; the force of sample k depends on y up to k - 1 (plus the
 /// feedthrough), and the observer uses the saturated force. The arithmetic is
-/// modal-core's `runtime::step_slices`, the kernel of the firmware and of
+/// the dense predictor kernel of modal-runtime, the kernel of the firmware and of
 /// `simulate`, so results agree to the bit.
 ///
 /// Threads: one controller steps one loop at a time. A call that steps or
