@@ -19,11 +19,17 @@
 //! The same kernel ([`step_slices`]) runs in the simulator
 //! (`modal_core::sim`), so a simulation reproduces the rig's arithmetic bit for
 //! bit.
+//!
+//! For hardware-in-the-loop benches, [`PlantStep`] is the other side: the
+//! modal plant (exact zero-order hold per mode, or fixed-step RK4) as a
+//! real-time step, so the structure can be run against a real controller.
 
 mod controller;
 mod float;
+pub mod plant;
 pub mod sos;
 
 pub use controller::{check_matrices, step_slices, ControllerStep, ModalController, NonFiniteMatrix};
 pub use float::Float;
+pub use plant::{ModeUpdate, PlantStep};
 pub use sos::Sos;

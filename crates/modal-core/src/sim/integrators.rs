@@ -101,6 +101,19 @@ impl Method {
     /// `alternative` (a solver that has no such limit).
     /// Poles with Re >= 0 (an unstable or undamped loop) grow anyway.
     pub fn check_step(self, dt_s: f64, poles: &[c64], alternative: &str) -> Result<(), SimError> {
+        self.check_step_on(dt_s, poles, alternative, |p| p.re < 0.0)
+    }
+
+    /// [`Self::check_step`] on the poles `bounded` selects (those whose true
+    /// response does not grow): the hardware-in-the-loop plant also refuses
+    /// a step at which RK4 amplifies an undamped mode (`p.re <= 0`).
+    pub(crate) fn check_step_on(
+        self,
+        dt_s: f64,
+        poles: &[c64],
+        alternative: &str,
+        bounded: impl Fn(c64) -> bool,
+    ) -> Result<(), SimError> {
         let grows = |p: c64, dt: f64| self.amplification(p * dt).norm() > 1.0 + 1e-12;
         // |R| <= 1 near dt = 0 for a decaying pole: bisect for the edge.
         let edge = |p: c64| {
@@ -115,7 +128,7 @@ impl Method {
             }
             lo
         };
-        let offending = poles.iter().copied().filter(|p| p.re < 0.0 && grows(*p, dt_s));
+        let offending = poles.iter().copied().filter(|&p| bounded(p) && grows(p, dt_s));
         // The pole with the smallest edge decides the limit.
         let Some((pole, max_dt_s)) = offending.map(|p| (p, edge(p))).min_by(|a, b| a.1.total_cmp(&b.1)) else {
             return Ok(());

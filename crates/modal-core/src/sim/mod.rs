@@ -5,6 +5,7 @@
 pub mod closed_loop_sim;
 pub mod discretize;
 pub mod eigen;
+pub mod hil;
 pub mod integrators;
 pub mod lsim;
 pub(crate) mod modal;
@@ -17,6 +18,7 @@ pub use closed_loop_sim::{
 };
 pub use discretize::{foh, zoh, Foh};
 pub use eigen::{simulate_outputs, simulate_outputs_into, Channels, EigenStepper, SignalGrid};
+pub use hil::{hil_plant, HilMethod};
 pub use integrators::{Method, OdeSystem, RungeKutta, Tableau};
 pub use lsim::{lsim, LsimMethod, Lti};
 pub use prefilter::PrefilteredController;
@@ -72,7 +74,7 @@ pub enum SimError {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error(
     "`dt_s` = {dt_s} s is past the stability limit of {solver} for the pole {pole_re:.4} +/- {pole_im:.4}i 1/s \
-     ({hz:.4} Hz): each step multiplies it by {amplification:.4} where the true response decays, so the \
+     ({hz:.4} Hz): each step multiplies it by {amplification:.4} where the true response does not grow, so the \
      result would grow and overflow; {solver} needs dt_s < {max_dt_s:.4e} s for every pole, or use {alternative}",
     hz = (pole_re * pole_re + pole_im * pole_im).sqrt() / (2.0 * std::f64::consts::PI)
 )]

@@ -429,7 +429,7 @@ fn exact_loop(
 }
 
 /// The poles of the open plant (1/s): -zeta w +/- i w sqrt(1 - zeta^2) per mode.
-fn plant_poles(plant: &ModalPlant) -> Vec<c64> {
+pub(super) fn plant_poles(plant: &ModalPlant) -> Vec<c64> {
     plant
         .omega()
         .iter()
@@ -531,7 +531,7 @@ impl Sink for Keep {
     }
 }
 
-fn check_dt(dt_s: f64) -> Result<(), SimError> {
+pub(super) fn check_dt(dt_s: f64) -> Result<(), SimError> {
     if dt_s.is_finite() && dt_s > 0.0 {
         return Ok(());
     }
