@@ -32,6 +32,18 @@ RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --quiet
 step "cargo build --no-default-features (modal-core as no_std, no alloc)"
 cargo build -p modal-core --no-default-features
 cargo build -p modal-runtime
+cargo build -p modal-runtime --features nalgebra
+cargo test -p modal-runtime --features nalgebra
+
+step "modal-runtime for a bare-metal target (thumbv7em-none-eabihf, Cortex-M4F/M7)"
+# The target's core library comes from rustup; where it cannot be installed the
+# build is skipped with a warning (the host no_std builds above still ran).
+if rustup target add thumbv7em-none-eabihf; then
+  cargo build -p modal-runtime --target thumbv7em-none-eabihf
+  cargo build -p modal-runtime --target thumbv7em-none-eabihf --features nalgebra
+else
+  echo "warning: rustup could not install thumbv7em-none-eabihf: the bare-metal build is skipped"
+fi
 
 step "cargo test"
 cargo test --workspace
@@ -40,6 +52,9 @@ step "the Rust quick start (crates/modal-core/examples/quickstart.rs)"
 # The binary `cargo test` built (examples build with the tests): `cargo run -p modal-core`
 # alone would resolve other features and rebuild modal-core (3.8 min on CI).
 "${CARGO_TARGET_DIR:-target}/debug/examples/quickstart"
+
+step "the Rust firmware quick start (crates/modal-runtime/examples/firmware.rs)"
+"${CARGO_TARGET_DIR:-target}/debug/examples/firmware"
 
 step "cargo package (the published crates; modal-cli verified against the packaged modal-core)"
 # In a target dir of its own, emptied first, and without the sources cargo unpacked from

@@ -1,49 +1,69 @@
-//! Loop latency of the runtime controller `step` for (controlled modes,
-//! sensors, actuators) = (1,1,1), (2,2,2), (10,4,4), (50,10,10), f32 and f64.
+//! Runtime kernels: one criterion group per (scalar, modes, sensors,
+//! actuators), so each kernel is timed beside the plain C reference of the
+//! same dense step (`benches/c/dense_step.c`, at -O3 and at -O3
+//! -ffast-math) in one run. `cargo run --release -p modal-benches
+//! --example runtime_ratios` prints the ratios afterwards.
+//!
+//! A new kernel is one `bench_step` line in `size`.
 
-use criterion::{criterion_group, criterion_main, Criterion};
-use modal_core::runtime::{Float, ModalController};
+use criterion::measurement::WallTime;
+use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion};
+use modal_benches::runtime_kernels::{c_reference, controller, hil_plant_of, CStep};
+use modal_core::runtime::Float;
+use modal_core::sim::HilMethod;
 use std::hint::black_box;
 
-/// A stable, dense controller with deterministic entries.
-fn controller<T: Float, const NX: usize, const NY: usize, const NU: usize>() -> ModalController<T, NX, NY, NU> {
-    let mut rng = modal_benches::rng::XorShift64(0x9e3779b97f4a7c15);
-    let mut r = move || rng.centred();
-    let ad = core::array::from_fn(|i| {
-        core::array::from_fn(|j| T::from_f64(if i == j { 0.9 } else { 0.1 * r() / NX as f64 }))
-    });
-    let bd = core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(1e-3 * r())));
-    let ld = core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(0.1 * r())));
-    let cd = core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(r())));
-    let dd = core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(0.0)));
-    let k = core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(r())));
-    ModalController::new(ad, bd, ld, cd, dd, k).with_limits([T::from_f64(-10.0); NU], [T::from_f64(10.0); NU])
-}
-
-fn bench_one<T: Float, const NX: usize, const NY: usize, const NU: usize>(c: &mut Criterion, name: &str) {
-    let mut ctrl = controller::<T, NX, NY, NU>();
-    let mut y = [T::from_f64(0.0); NY];
-    let mut u = [T::from_f64(0.0); NU];
-    let mut k = 0u32;
-    c.bench_function(name, |b| {
+/// Times `step` (NI inputs to NO outputs) under `name`, with a changing
+/// first input so no call repeats the previous one.
+fn bench_step<T: Float, const NI: usize, const NO: usize>(
+    g: &mut BenchmarkGroup<'_, WallTime>,
+    name: &str,
+    mut step: impl FnMut(&[T; NI], &mut [T; NO]),
+) {
+    let (mut input, mut output, mut k) = ([T::ZERO; NI], [T::ZERO; NO], 0u32);
+    g.bench_function(name, |b| {
         b.iter(|| {
             k = k.wrapping_add(1);
-            y[0] = T::from_f64(((k & 255) as f64 - 128.0) * 1e-3);
-            ctrl.step(black_box(&y), &mut u);
-            black_box(&u);
+            input[0] = T::from_f64(((k & 255) as f64 - 128.0) * 1e-3);
+            step(black_box(&input), &mut output);
+            black_box(&output);
         })
     });
 }
 
+/// Every kernel at one size: `NX` = 2 `NM` states, `NY` sensors, `NU`
+/// actuators; `c` the two C references of the size.
+fn size<T: Float, const NM: usize, const NX: usize, const NY: usize, const NU: usize>(
+    c: &mut Criterion,
+    scalar: &str,
+    (c_o3, c_fast): (CStep<T>, CStep<T>),
+) {
+    let mut g = c.benchmark_group(format!("runtime {scalar} ({NM} modes, {NY} sensors, {NU} actuators)"));
+    let mut dense = controller::<T, NX, NY, NU>();
+    bench_step(&mut g, "dense", |y, u| dense.step_arrays(y, u));
+    for (name, f) in [("C dense -O3", c_o3), ("C dense -O3 -ffast-math", c_fast)] {
+        let mut reference = c_reference(controller::<T, NX, NY, NU>(), f);
+        bench_step(&mut g, name, |y, u| reference.step(y, u));
+    }
+    let mut zoh = hil_plant_of::<T, NM, NU, NY>(HilMethod::Zoh).0;
+    bench_step(&mut g, "HIL plant ZOH", |u, y| zoh.step(u, y));
+    let (mut rk4, substeps) = hil_plant_of::<T, NM, NU, NY>(HilMethod::Rk4 {
+        substeps: 1.try_into().unwrap(),
+    });
+    bench_step(&mut g, &format!("HIL plant RK4 x{substeps}"), |u, y| rk4.step(u, y));
+    g.finish();
+}
+
 fn runtime(c: &mut Criterion) {
-    bench_one::<f64, 2, 1, 1>(c, "step f64 (1 mode, 1 sensor, 1 actuator)");
-    bench_one::<f32, 2, 1, 1>(c, "step f32 (1 mode, 1 sensor, 1 actuator)");
-    bench_one::<f64, 4, 2, 2>(c, "step f64 (2 modes, 2 sensors, 2 actuators)");
-    bench_one::<f32, 4, 2, 2>(c, "step f32 (2 modes, 2 sensors, 2 actuators)");
-    bench_one::<f64, 20, 4, 4>(c, "step f64 (10 modes, 4 sensors, 4 actuators)");
-    bench_one::<f32, 20, 4, 4>(c, "step f32 (10 modes, 4 sensors, 4 actuators)");
-    bench_one::<f64, 100, 10, 10>(c, "step f64 (50 modes, 10 sensors, 10 actuators)");
-    bench_one::<f32, 100, 10, 10>(c, "step f32 (50 modes, 10 sensors, 10 actuators)");
+    use modal_benches::runtime_kernels::c::*;
+    size::<f64, 1, 2, 1, 1>(c, "f64", (dense_step_f64_2_1_1_o3, dense_step_f64_2_1_1_fast));
+    size::<f32, 1, 2, 1, 1>(c, "f32", (dense_step_f32_2_1_1_o3, dense_step_f32_2_1_1_fast));
+    size::<f64, 2, 4, 2, 2>(c, "f64", (dense_step_f64_4_2_2_o3, dense_step_f64_4_2_2_fast));
+    size::<f32, 2, 4, 2, 2>(c, "f32", (dense_step_f32_4_2_2_o3, dense_step_f32_4_2_2_fast));
+    size::<f64, 10, 20, 4, 4>(c, "f64", (dense_step_f64_20_4_4_o3, dense_step_f64_20_4_4_fast));
+    size::<f32, 10, 20, 4, 4>(c, "f32", (dense_step_f32_20_4_4_o3, dense_step_f32_20_4_4_fast));
+    size::<f64, 50, 100, 10, 10>(c, "f64", (dense_step_f64_100_10_10_o3, dense_step_f64_100_10_10_fast));
+    size::<f32, 50, 100, 10, 10>(c, "f32", (dense_step_f32_100_10_10_o3, dense_step_f32_100_10_10_fast));
 }
 
 criterion_group!(benches, runtime);

@@ -4,4 +4,5 @@ pub mod care_systems;
 // included by path so that tests and benchmarks draw the same streams.
 #[path = "../../crates/modal-core/tests/common/rng.rs"]
 pub mod rng;
+pub mod runtime_kernels;
 pub mod thesis_loop;

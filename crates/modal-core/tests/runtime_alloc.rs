@@ -1,9 +1,14 @@
-//! The runtime controller never touches the heap: a counting global
-//! allocator sees no allocation across many `step` calls, f32 and f64.
+//! The runtime controller and the HIL plant step never touch the heap: a
+//! counting global allocator sees no allocation across many `step` calls,
+//! f32 and f64.
 
 use modal_core::runtime::{ControllerStep, ModalController};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// The allocator counts every thread's allocations: the tests take turns.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 struct Counting;
 
@@ -37,6 +42,7 @@ fn controller<T: modal_core::runtime::Float>() -> ModalController<T, 4, 2, 2> {
 
 #[test]
 fn step_does_not_allocate() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let mut c64 = controller::<f64>();
     let mut c32 = controller::<f32>();
     let dynamic: &mut dyn ControllerStep<f64> = &mut controller::<f64>();
@@ -53,4 +59,45 @@ fn step_does_not_allocate() {
     let after = ALLOCS.load(Ordering::SeqCst);
     assert_eq!(after - before, 0, "allocations during step");
     assert!(u64_.iter().chain(&ud).all(|v| v.is_finite()) && u32_.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn hil_plant_step_does_not_allocate() {
+    use core::num::NonZeroU32;
+    use modal_core::model::Dof;
+    use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+    use modal_core::sim::{hil_plant, HilMethod};
+    use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default()).unwrap();
+    let spec = PlantSpec {
+        modes: None,
+        actuators: &[LoadPattern::point("a", 11, Dof::Y)],
+        disturbances: &[LoadPattern::point("w", 6, Dof::Y)],
+        sensors: &[
+            Sensor::point("d", 10, Dof::Y, Quantity::Displacement),
+            Sensor::point("a", 4, Dof::Y, Quantity::Acceleration),
+        ],
+    };
+    let plant = ModalPlant::new(&beam, &spec).unwrap();
+    let rk4 = HilMethod::Rk4 {
+        substeps: NonZeroU32::new(2).unwrap(),
+    };
+    let mut zoh64 = hil_plant::<f64, 6, 2, 2>(&plant, 1e-4, HilMethod::Zoh).unwrap();
+    let mut rk64 = hil_plant::<f64, 6, 2, 2>(&plant, 1e-4, rk4).unwrap();
+    let mut zoh32 = hil_plant::<f32, 6, 2, 2>(&plant, 1e-4, HilMethod::Zoh).unwrap();
+    let (mut y64, mut y32) = ([0.0f64; 2], [0.0f32; 2]);
+    let before = ALLOCS.load(Ordering::SeqCst);
+    for k in 0..10_000 {
+        let u = (k as f64 * 1e-3).sin();
+        zoh64.step(&[u, -u], &mut y64);
+        rk64.step(&[u, 0.5 * u], &mut y64);
+        zoh32.step(&[u as f32, 0.0], &mut y32);
+        zoh64.output(&[u, u], &mut y64);
+    }
+    zoh64.reset();
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert_eq!(after - before, 0, "allocations during the plant step");
+    assert!(y64.iter().all(|v| v.is_finite()) && y32.iter().all(|v| v.is_finite()) && y32[0] != 0.0);
 }

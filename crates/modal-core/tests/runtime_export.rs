@@ -146,3 +146,33 @@ fn c_header_compiles_and_steps_like_the_runtime() {
     assert_eq!(c_u.len(), n);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The firmware quick start (`crates/modal-runtime/examples/firmware.rs`)
+/// embeds this design's export, number for number, and the root README
+/// quotes its sample loop verbatim.
+#[test]
+fn firmware_example_embeds_the_export_and_the_readme_quotes_its_loop() {
+    let example = include_str!("../../modal-runtime/examples/firmware.rs");
+    let exported = rust_source(&design());
+    for name in ["AD", "BD", "LD", "CD", "DD", "K", "U_MIN", "U_MAX"] {
+        let (ours, theirs) = (numbers_of(example, name), numbers_of(&exported, name));
+        assert!(!ours.is_empty(), "{name}");
+        assert_eq!(
+            ours.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            theirs.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            "{name}: the example's numbers are not the export's"
+        );
+    }
+    let begin = example.find("// README: firmware loop begin\n").expect("begin marker");
+    let end = example.find("    // README: firmware loop end").expect("end marker");
+    let body = &example[example[begin..].find('\n').unwrap() + begin + 1..end];
+    let dedented: String = body
+        .lines()
+        .map(|l| format!("{}\n", l.strip_prefix("    ").unwrap_or(l)))
+        .collect();
+    let readme = include_str!("../../../README.md");
+    assert!(
+        readme.contains(&format!("```rust\n{dedented}```")),
+        "README.md's firmware loop differs from the example's:\n{dedented}"
+    );
+}

@@ -23,11 +23,17 @@
 //! For hardware-in-the-loop benches, [`PlantStep`] is the other side: the
 //! modal plant (exact zero-order hold per mode, or fixed-step RK4) as a
 //! real-time step, so the structure can be run against a real controller.
+//!
+//! Feature `nalgebra` (off by default, `no_std`): `from_nalgebra`
+//! constructors from `SMatrix` and `step_vector` on `SVector` for both,
+//! bit-identical to the array API.
 
 mod controller;
 mod float;
 pub mod plant;
 pub mod sos;
+#[cfg(feature = "nalgebra")]
+mod with_nalgebra;
 
 pub use controller::{check_matrices, step_slices, ControllerStep, ModalController, NonFiniteMatrix};
 pub use float::Float;
