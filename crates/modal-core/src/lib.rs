@@ -113,7 +113,7 @@
 //! | `io` | `error`, `model` | UFF, Nastran, CalculiX, NPZ, JSON, CSV readers |
 //! | `plant` | `error`, `model` | the modal state space, actuators, sensors |
 //! | `analysis` | `cancel`, `error`, `memory`, `linalg`, `plant` | closed loops, FRFs, metrics, filters, robustness |
-//! | `sim` | `cancel`, `error`, `memory`, `linalg`, `model`, `plant`, `analysis` | integrators, signals, the closed-loop simulation |
+//! | `sim` | `cancel`, `error`, `memory`, `linalg`, `model`, `plant`, `analysis` | integrators, signals, the closed-loop simulation, the HIL plant step |
 //! | `design` | `error`, `linalg`, `model`, `plant`, `analysis`, `sim` | Riccati, pole placement, IMSC, LQR, observers, the discrete design, allocation, force-limited design |
 //! | `export` | `design` | generated Rust and C controllers |
 #![cfg_attr(not(feature = "std"), no_std)]

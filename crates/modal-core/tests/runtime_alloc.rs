@@ -4,19 +4,23 @@
 
 use modal_core::runtime::{ControllerStep, ModalController};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-
-/// The allocator counts every thread's allocations: the tests take turns.
-static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+use std::cell::Cell;
 
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread: the test harness and the other
+    /// tests allocate on their own threads meanwhile.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|n| n.set(n.get() + 1));
         System.alloc(layout)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -42,12 +46,11 @@ fn controller<T: modal_core::runtime::Float>() -> ModalController<T, 4, 2, 2> {
 
 #[test]
 fn step_does_not_allocate() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let mut c64 = controller::<f64>();
     let mut c32 = controller::<f32>();
     let dynamic: &mut dyn ControllerStep<f64> = &mut controller::<f64>();
     let (mut u64_, mut u32_, mut ud) = ([0.0f64; 2], [0.0f32; 2], [0.0f64; 2]);
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     for k in 0..10_000 {
         let y = (k as f64 * 1e-3).sin();
         c64.step(&[y, -y], &mut u64_);
@@ -56,7 +59,7 @@ fn step_does_not_allocate() {
         c64.step_arrays(&[y, 0.5 * y], &mut u64_);
     }
     c64.reset();
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocs();
     assert_eq!(after - before, 0, "allocations during step");
     assert!(u64_.iter().chain(&ud).all(|v| v.is_finite()) && u32_.iter().all(|v| v.is_finite()));
 }
@@ -69,7 +72,6 @@ fn hil_plant_step_does_not_allocate() {
     use modal_core::sim::{hil_plant, HilMethod};
     use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default()).unwrap();
     let spec = PlantSpec {
         modes: None,
@@ -88,7 +90,7 @@ fn hil_plant_step_does_not_allocate() {
     let mut rk64 = hil_plant::<f64, 6, 2, 2>(&plant, 1e-4, rk4).unwrap();
     let mut zoh32 = hil_plant::<f32, 6, 2, 2>(&plant, 1e-4, HilMethod::Zoh).unwrap();
     let (mut y64, mut y32) = ([0.0f64; 2], [0.0f32; 2]);
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     for k in 0..10_000 {
         let u = (k as f64 * 1e-3).sin();
         zoh64.step(&[u, -u], &mut y64);
@@ -97,7 +99,10 @@ fn hil_plant_step_does_not_allocate() {
         zoh64.output(&[u, u], &mut y64);
     }
     zoh64.reset();
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocs();
     assert_eq!(after - before, 0, "allocations during the plant step");
+    // The counter sees this thread's allocations.
+    let probe = std::hint::black_box(Box::new(0u8));
+    assert_eq!(allocs(), after + 1, "{probe}");
     assert!(y64.iter().all(|v| v.is_finite()) && y32.iter().all(|v| v.is_finite()) && y32[0] != 0.0);
 }

@@ -157,16 +157,22 @@ impl<T: Float, const NM: usize, const NU: usize, const NY: usize> PlantStep<T, N
     /// effect: y = C_eta eta + C_v eta' + D u.
     #[inline]
     pub fn output(&self, u: &[T; NU], y: &mut [T; NY]) {
-        *y = [T::ZERO; NY];
+        // Three sums in a fixed order, y = (C_eta eta + C_v eta') + D u: two
+        // independent chains over the modes halve the latency of the sum.
+        let (mut y_eta, mut y_vel) = ([T::ZERO; NY], [T::ZERO; NY]);
+        for r in 0..NM {
+            let (e, v) = (self.eta[r], self.eta_dot[r]);
+            for i in 0..NY {
+                y_eta[i] = y_eta[i] + self.c_eta_t[r][i] * e;
+                y_vel[i] = y_vel[i] + self.c_vel_t[r][i] * v;
+            }
+        }
+        for i in 0..NY {
+            y[i] = y_eta[i] + y_vel[i];
+        }
         for (col, &uj) in self.d_t.iter().zip(u) {
             for (yi, &c) in y.iter_mut().zip(col) {
                 *yi = *yi + c * uj;
-            }
-        }
-        for r in 0..NM {
-            let (e, v) = (self.eta[r], self.eta_dot[r]);
-            for ((yi, &ce), &cv) in y.iter_mut().zip(&self.c_eta_t[r]).zip(&self.c_vel_t[r]) {
-                *yi = *yi + ce * e + cv * v;
             }
         }
     }
