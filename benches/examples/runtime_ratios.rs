@@ -18,8 +18,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let target = std::env::var("CARGO_TARGET_DIR").unwrap_or_else(|_| "target".into());
         PathBuf::from(target).join("criterion")
     });
-    // group -> function -> median (ns)
-    let mut groups: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
+    // (modes, group) -> function -> median (ns): sizes in increasing order.
+    let mut groups: BTreeMap<(u32, String), BTreeMap<String, f64>> = BTreeMap::new();
+    let modes = |g: &str| {
+        g.split('(')
+            .nth(1)
+            .and_then(|t| t.split(' ').next()?.parse().ok())
+            .unwrap_or(0)
+    };
     for group in std::fs::read_dir(&dir).map_err(|e| format!("{}: {e}", dir.display()))? {
         for bench in std::fs::read_dir(group?.path())? {
             let new = bench?.path().join("new");
@@ -39,13 +45,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 continue;
             };
             if g.starts_with("runtime ") {
-                groups.entry(g.into()).or_default().insert(f.into(), median);
+                groups.entry((modes(g), g.into())).or_default().insert(f.into(), median);
             }
         }
     }
     println!("| group | kernel | median | / C -O3 | / C -O3 -ffast-math |");
     println!("|---|---|---|---|---|");
-    for (g, kernels) in &groups {
+    for ((_, g), kernels) in &groups {
         let (o3, fast) = (kernels.get(C_O3).copied(), kernels.get(C_FAST).copied());
         for (k, t) in kernels {
             let ratio = |c: Option<f64>| c.map_or("-".to_string(), |c| format!("{:.2}x", t / c));
