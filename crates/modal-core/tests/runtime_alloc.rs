@@ -1,20 +1,28 @@
-//! The runtime controller never touches the heap: a counting global
-//! allocator sees no allocation across many `step` calls, f32 and f64,
-//! every form, faults included.
+//! The runtime controller and the HIL plant step never touch the heap: a
+//! counting global allocator sees no allocation across many `step` calls,
+//! f32 and f64, every controller form, faults included.
 
 use modal_core::runtime::{
     ControllerStep, CurrentConfig, CurrentState, Float, Guard, ModalBlockConfig, ModalBlockState, ModalController,
 };
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread: the test harness and the other
+    /// tests allocate on their own threads meanwhile.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|n| n.set(n.get() + 1));
         System.alloc(layout)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -76,7 +84,7 @@ fn step_does_not_allocate() {
     let mut c32 = controller::<f32>();
     let dynamic: &mut dyn ControllerStep<f64> = &mut controller::<f64>();
     let (mut u64_, mut u32_, mut ud) = ([0.0f64; 2], [0.0f32; 2], [0.0f64; 2]);
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     for k in 0..10_000 {
         let y = (k as f64 * 1e-3).sin();
         c64.step(&[y, -y], &mut u64_);
@@ -92,8 +100,51 @@ fn step_does_not_allocate() {
         cur32.step(&mut sc32, &[y as f32, y2 as f32], &mut u32_);
     }
     c64.reset();
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocs();
     assert_eq!(after - before, 0, "allocations during step");
     assert!(u64_.iter().chain(&ud).all(|v| v.is_finite()) && u32_.iter().all(|v| v.is_finite()));
     assert_eq!((sm64.counters.fault_samples, sc32.counters.fault_samples), (1000, 1000));
+}
+
+#[test]
+fn hil_plant_step_does_not_allocate() {
+    use core::num::NonZeroU32;
+    use modal_core::model::Dof;
+    use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
+    use modal_core::sim::{hil_plant, HilMethod};
+    use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
+
+    let beam = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default()).unwrap();
+    let spec = PlantSpec {
+        modes: None,
+        actuators: &[LoadPattern::point("a", 11, Dof::Y)],
+        disturbances: &[LoadPattern::point("w", 6, Dof::Y)],
+        sensors: &[
+            Sensor::point("d", 10, Dof::Y, Quantity::Displacement),
+            Sensor::point("a", 4, Dof::Y, Quantity::Acceleration),
+        ],
+    };
+    let plant = ModalPlant::new(&beam, &spec).unwrap();
+    let rk4 = HilMethod::Rk4 {
+        substeps: NonZeroU32::new(2).unwrap(),
+    };
+    let mut zoh64 = hil_plant::<f64, 6, 2, 2>(&plant, 1e-4, HilMethod::Zoh).unwrap();
+    let mut rk64 = hil_plant::<f64, 6, 2, 2>(&plant, 1e-4, rk4).unwrap();
+    let mut zoh32 = hil_plant::<f32, 6, 2, 2>(&plant, 1e-4, HilMethod::Zoh).unwrap();
+    let (mut y64, mut y32) = ([0.0f64; 2], [0.0f32; 2]);
+    let before = allocs();
+    for k in 0..10_000 {
+        let u = (k as f64 * 1e-3).sin();
+        zoh64.step(&[u, -u], &mut y64);
+        rk64.step(&[u, 0.5 * u], &mut y64);
+        zoh32.step(&[u as f32, 0.0], &mut y32);
+        zoh64.output(&[u, u], &mut y64);
+    }
+    zoh64.reset();
+    let after = allocs();
+    assert_eq!(after - before, 0, "allocations during the plant step");
+    // The counter sees this thread's allocations.
+    let probe = std::hint::black_box(Box::new(0u8));
+    assert_eq!(allocs(), after + 1, "{probe}");
+    assert!(y64.iter().all(|v| v.is_finite()) && y32.iter().all(|v| v.is_finite()) && y32[0] != 0.0);
 }

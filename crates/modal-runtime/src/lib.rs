@@ -112,6 +112,14 @@
 //! state counts the samples with a fault and those with a clamped force.
 //! Constructors `try_new` refuse non-finite matrices ([`NonFiniteMatrix`]).
 
+//! For hardware-in-the-loop benches, [`PlantStep`] is the other side: the
+//! modal plant (exact zero-order hold per mode, or fixed-step RK4) as a
+//! real-time step, so the structure can be run against a real controller.
+//!
+//! Feature `nalgebra` (off by default, `no_std`): `from_nalgebra`
+//! constructors from `SMatrix` and `step_vector` on `SVector` for
+//! [`ModalController`] and [`PlantStep`], bit-identical to the array API.
+
 mod controller;
 mod current;
 mod dense;
@@ -119,7 +127,10 @@ mod fault;
 pub mod kernel;
 mod layout;
 mod modal;
+pub mod plant;
 pub mod sos;
+#[cfg(feature = "nalgebra")]
+mod with_nalgebra;
 
 pub use controller::{check_matrices, ControllerStep, ModalController, NonFiniteMatrix};
 pub use current::{CurrentConfig, CurrentState};
@@ -127,6 +138,7 @@ pub use dense::{DenseConfig, DenseState};
 pub use fault::{check_sensors, Counters, FaultKind, FaultPolicy, Guard, GuardRef, SensorFault, Status};
 pub use float::Float;
 pub use modal::{ModalBlockConfig, ModalBlockState};
+pub use plant::{ModeUpdate, PlantStep};
 pub use sos::Sos;
 
 mod float;

@@ -511,7 +511,7 @@ impl Sink for Keep {
     }
 }
 
-fn check_dt(dt_s: f64) -> Result<(), SimError> {
+pub(super) fn check_dt(dt_s: f64) -> Result<(), SimError> {
     if dt_s.is_finite() && dt_s > 0.0 {
         return Ok(());
     }
