@@ -8,24 +8,25 @@
 
 use criterion::measurement::WallTime;
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion};
-use modal_benches::runtime_kernels::{c_reference, controller, hil_plant_of, CStep};
+use modal_benches::runtime_kernels::{c_reference, controller, current, hil_plant_of, modal_blocks, CStep};
 use modal_core::runtime::Float;
+use modal_core::runtime::{CurrentState, ModalBlockState};
 use modal_core::sim::HilMethod;
 use std::hint::black_box;
 
 /// Times `step` (NI inputs to NO outputs) under `name`, with a changing
 /// first input so no call repeats the previous one.
-fn bench_step<T: Float, const NI: usize, const NO: usize>(
+fn bench_step<T: Float, R, const NI: usize, const NO: usize>(
     g: &mut BenchmarkGroup<'_, WallTime>,
     name: &str,
-    mut step: impl FnMut(&[T; NI], &mut [T; NO]),
+    mut step: impl FnMut(&[T; NI], &mut [T; NO]) -> R,
 ) {
     let (mut input, mut output, mut k) = ([T::ZERO; NI], [T::ZERO; NO], 0u32);
     g.bench_function(name, |b| {
         b.iter(|| {
             k = k.wrapping_add(1);
             input[0] = T::from_f64(((k & 255) as f64 - 128.0) * 1e-3);
-            step(black_box(&input), &mut output);
+            black_box(step(black_box(&input), &mut output));
             black_box(&output);
         })
     });
@@ -41,8 +42,17 @@ fn size<T: Float, const NM: usize, const NX: usize, const NY: usize, const NU: u
     let mut g = c.benchmark_group(format!("runtime {scalar} ({NM} modes, {NY} sensors, {NU} actuators)"));
     let mut dense = controller::<T, NX, NY, NU>();
     bench_step(&mut g, "dense", |y, u| dense.step_arrays(y, u));
+    let modal = modal_blocks::<T, NM, NY, NU>();
+    let mut modal_state = ModalBlockState::new();
+    bench_step(&mut g, "modal blocks", |y, u| modal.step(&mut modal_state, y, u));
+    let cur = current::<T, NX, NY, NU>();
+    let mut cur_state = CurrentState::new();
+    // The latency path alone (the estimate does not move), then output + update.
+    bench_step(&mut g, "current output", |y, u| cur.output(&mut cur_state, y, u));
+    let mut cur_state = CurrentState::new();
+    bench_step(&mut g, "current output+update", |y, u| cur.step(&mut cur_state, y, u));
     for (name, f) in [("C dense -O3", c_o3), ("C dense -O3 -ffast-math", c_fast)] {
-        let mut reference = c_reference(controller::<T, NX, NY, NU>(), f);
+        let mut reference = c_reference::<T, NX, NY, NU>(f);
         bench_step(&mut g, name, |y, u| reference.step(y, u));
     }
     let mut zoh = hil_plant_of::<T, NM, NU, NY>(HilMethod::Zoh).0;

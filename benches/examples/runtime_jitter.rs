@@ -36,12 +36,22 @@ fn main() {
     println!("|---|---|---|---|");
     row("clock alone (Instant::now pair)", jitter::<1, 1>(|_, _| {}));
     let mut dense = controller::<f64, 20, 4, 4>();
-    row("dense (10, 4, 4)", jitter(|y, u| dense.step_arrays(y, u)));
-    let mut c_o3 = c_reference(controller::<f64, 20, 4, 4>(), c::dense_step_f64_20_4_4_o3);
+    row(
+        "dense (10, 4, 4)",
+        jitter(|y, u| {
+            dense.step_arrays(y, u);
+        }),
+    );
+    let mut c_o3 = c_reference::<f64, 20, 4, 4>(c::dense_step_f64_20_4_4_o3);
     row("C dense -O3 (10, 4, 4)", jitter(|y, u| c_o3.step(y, u)));
     let mut dense = controller::<f64, 100, 10, 10>();
-    row("dense (50, 10, 10)", jitter(|y, u| dense.step_arrays(y, u)));
-    let mut c_o3 = c_reference(controller::<f64, 100, 10, 10>(), c::dense_step_f64_100_10_10_o3);
+    row(
+        "dense (50, 10, 10)",
+        jitter(|y, u| {
+            dense.step_arrays(y, u);
+        }),
+    );
+    let mut c_o3 = c_reference::<f64, 100, 10, 10>(c::dense_step_f64_100_10_10_o3);
     row("C dense -O3 (50, 10, 10)", jitter(|y, u| c_o3.step(y, u)));
     let mut zoh = hil_plant_of::<f64, 50, 10, 10>(HilMethod::Zoh).0;
     row("HIL plant ZOH (50, 10, 10)", jitter(|u, y| zoh.step(u, y)));

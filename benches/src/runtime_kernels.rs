@@ -5,15 +5,27 @@
 use core::num::NonZeroU32;
 use modal_core::model::Dof;
 use modal_core::plant::{LoadPattern, ModalPlant, PlantSpec, Quantity, Sensor};
-use modal_core::runtime::{Float, ModalController, PlantStep};
+use modal_core::runtime::{CurrentConfig, Float, Guard, ModalBlockConfig, ModalController, PlantStep};
 use modal_core::sim::{hil_plant, HilMethod, SimError};
 use modal_core::structures::{simply_supported_beam, AnalyticBeamOptions, Beam};
 
 /// The sample time of the HIL plant (s): 10 kHz.
 pub const DT_S: f64 = 1e-4;
 
+/// The test controller's matrices, row-major as the C reference reads them.
+pub struct Matrices<T: Float, const NX: usize, const NY: usize, const NU: usize> {
+    ad: [[T; NX]; NX],
+    bd: [[T; NU]; NX],
+    ld: [[T; NY]; NX],
+    cd: [[T; NX]; NY],
+    dd: [[T; NU]; NY],
+    k: [[T; NX]; NU],
+    u_min: [T; NU],
+    u_max: [T; NU],
+}
+
 /// A stable, dense controller with deterministic entries.
-pub fn controller<T: Float, const NX: usize, const NY: usize, const NU: usize>() -> ModalController<T, NX, NY, NU> {
+pub fn matrices<T: Float, const NX: usize, const NY: usize, const NU: usize>() -> Matrices<T, NX, NY, NU> {
     let mut rng = crate::rng::XorShift64(0x9e3779b97f4a7c15);
     let mut r = move || rng.centred();
     let ad = core::array::from_fn(|i| {
@@ -26,7 +38,52 @@ pub fn controller<T: Float, const NX: usize, const NY: usize, const NU: usize>()
     let cd = core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(r())));
     let dd = core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(0.0)));
     let k = core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(r())));
-    ModalController::new(ad, bd, ld, cd, dd, k).with_limits([T::from_f64(-10.0); NU], [T::from_f64(10.0); NU])
+    Matrices {
+        ad,
+        bd,
+        ld,
+        cd,
+        dd,
+        k,
+        u_min: [T::from_f64(-10.0); NU],
+        u_max: [T::from_f64(10.0); NU],
+    }
+}
+
+/// The runtime's dense controller on [`matrices`].
+pub fn controller<T: Float, const NX: usize, const NY: usize, const NU: usize>() -> ModalController<T, NX, NY, NU> {
+    let m = matrices::<T, NX, NY, NU>();
+    ModalController::new(m.ad, m.bd, m.ld, m.cd, m.dd, m.k).with_limits(m.u_min, m.u_max)
+}
+
+/// The current-estimator form on [`matrices`], with deterministic G (NU, NY)
+/// and H (NU, NX) (timing only: any finite numbers run the same arithmetic).
+pub fn current<T: Float, const NX: usize, const NY: usize, const NU: usize>() -> CurrentConfig<T, NX, NY, NU> {
+    let m = matrices::<T, NX, NY, NU>();
+    let mut rng = crate::rng::XorShift64(0x2545f4914f6cdd1d);
+    let mut r = move || rng.centred();
+    let g = core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(r())));
+    let h = core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(r() / NX as f64)));
+    CurrentConfig::new(m.ad, m.bd, m.ld, m.cd, m.dd, m.k, g, h).with_guard(Guard::new().with_limits(m.u_min, m.u_max))
+}
+
+/// The modal-structured form with `NM` stable 2x2 blocks (a rotation
+/// scaled by 0.9 per mode) and the thin matrices of [`matrices`]' entries.
+pub fn modal_blocks<T: Float, const NM: usize, const NY: usize, const NU: usize>() -> ModalBlockConfig<T, NM, NY, NU> {
+    let mut rng = crate::rng::XorShift64(0x9e3779b97f4a7c15);
+    let mut r = move || rng.centred();
+    let blocks = core::array::from_fn(|i| {
+        let (s, c) = (0.9 * (0.01 * (i + 1) as f64).sin(), 0.9 * (0.01 * (i + 1) as f64).cos());
+        [T::from_f64(c), T::from_f64(s), T::from_f64(-s), T::from_f64(c)]
+    });
+    let nx = (2 * NM) as f64;
+    let bd = core::array::from_fn(|_| core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(1e-3 * r()))));
+    let ld = core::array::from_fn(|_| core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(0.1 * r() / nx))));
+    let cd = core::array::from_fn(|_| core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(r()))));
+    let dd = [[T::ZERO; NU]; NY];
+    let k = core::array::from_fn(|_| core::array::from_fn(|_| core::array::from_fn(|_| T::from_f64(r()))));
+    ModalBlockConfig::new(blocks, bd, ld, cd, dd, k)
+        .with_guard(Guard::new().with_limits([T::from_f64(-10.0); NU], [T::from_f64(10.0); NU]))
 }
 
 /// The C reference step: (ad, bd, ld, cd, dd, k, u_min, u_max, x, y, u),
@@ -71,19 +128,22 @@ pub mod c {
     }
 }
 
-/// A C reference step bound to a controller's matrices and its own state.
+/// A C reference step bound to the test controller's matrices and its own state.
 pub struct CReference<T: Float, const NX: usize, const NY: usize, const NU: usize> {
-    m: ModalController<T, NX, NY, NU>,
+    m: Matrices<T, NX, NY, NU>,
     x: [T; NX],
     f: CStep<T>,
 }
 
-/// The C step `f` on the matrices of `m` (compiled for its sizes), from x = 0.
+/// The C step `f` (compiled for these sizes) on [`matrices`], from x = 0.
 pub fn c_reference<T: Float, const NX: usize, const NY: usize, const NU: usize>(
-    m: ModalController<T, NX, NY, NU>,
     f: CStep<T>,
 ) -> CReference<T, NX, NY, NU> {
-    CReference { m, x: [T::ZERO; NX], f }
+    CReference {
+        m: matrices(),
+        x: [T::ZERO; NX],
+        f,
+    }
 }
 
 impl<T: Float, const NX: usize, const NY: usize, const NU: usize> CReference<T, NX, NY, NU> {

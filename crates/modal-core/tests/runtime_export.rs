@@ -478,13 +478,45 @@ fn generated_rust_compiles_against_modal_runtime_alone_and_steps_like_the_simula
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The design of the firmware quick start: the thesis beam's mode 1, an
+/// actuator at node 11 and a displacement sensor at node 10, IMSC to
+/// damping 0.7, a Luenberger observer at twice the plant's poles, 10 kHz,
+/// +-2 mN.
+fn thesis_mode1_design() -> DiscreteDesign {
+    let model = simply_supported_beam(&Beam::THESIS, &AnalyticBeamOptions::default()).unwrap();
+    let plant = ModalPlant::new(
+        &model,
+        &PlantSpec {
+            modes: None,
+            actuators: &[LoadPattern::point("actuator", 11, Dof::Y)],
+            disturbances: &[],
+            sensors: &[Sensor::point("sensor", 10, Dof::Y, Quantity::Displacement)],
+        },
+    )
+    .unwrap();
+    let (ctrl, _) = plant.split(&[1]).unwrap();
+    let k = ImscDesign::pole_placement(&ctrl, &[ImscTarget::Damping(0.7)], Allocation::RequireExact)
+        .unwrap()
+        .k;
+    DiscreteDesign::new(
+        &ctrl,
+        &k,
+        DiscreteObserverGain::PoleFactor(2.0),
+        1e-4,
+        &PlaceOptions::default(),
+    )
+    .unwrap()
+    .with_limits(&[-2e-3], &[2e-3])
+    .unwrap()
+}
+
 /// The firmware quick start (`crates/modal-runtime/examples/firmware.rs`)
-/// embeds this design's export, number for number, and the root README
-/// quotes its sample loop verbatim.
+/// embeds the export of [`thesis_mode1_design`], number for number, and
+/// the root README quotes its sample loop verbatim.
 #[test]
 fn firmware_example_embeds_the_export_and_the_readme_quotes_its_loop() {
     let example = include_str!("../../modal-runtime/examples/firmware.rs");
-    let exported = rust_source(&design());
+    let exported = rust_source(&thesis_mode1_design(), ControllerForm::DensePredictor).unwrap();
     for name in ["AD", "BD", "LD", "CD", "DD", "K", "U_MIN", "U_MAX"] {
         let (ours, theirs) = (numbers_of(example, name), numbers_of(&exported, name));
         assert!(!ours.is_empty(), "{name}");
