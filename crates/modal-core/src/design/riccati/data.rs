@@ -21,13 +21,25 @@ pub(super) struct Data<'a> {
     pub(super) m: usize,
 }
 
-pub(super) fn validate<'a>(
+/// The arguments after the checks of shapes, finiteness and symmetry
+/// (`S` zero if absent).
+pub(super) struct Checked<'a> {
+    pub(super) a: MatRef<'a, f64>,
+    pub(super) b: MatRef<'a, f64>,
+    pub(super) q: MatRef<'a, f64>,
+    pub(super) r: MatRef<'a, f64>,
+    pub(super) s: Mat<f64>,
+}
+
+/// Checks shapes (`a` `n x n`, `b` `n x m`, `q` `n x n`, `r` `m x m`, `s`
+/// `n x m`), finiteness and the symmetry of `q` and `r`.
+pub(super) fn check<'a>(
     a: MatRef<'a, f64>,
     b: MatRef<'a, f64>,
     q: MatRef<'a, f64>,
     r: MatRef<'a, f64>,
     s: Option<MatRef<'a, f64>>,
-) -> Result<Data<'a>, RiccatiError> {
+) -> Result<Checked<'a>, RiccatiError> {
     let n = a.nrows().max(1);
     check_matrix(a, "a", n, n)?;
     let m = b.ncols().max(1);
@@ -47,26 +59,35 @@ pub(super) fn validate<'a>(
     if !is_symmetric(r) {
         return Err(LinalgError::from(crate::error::ArgumentError::not_symmetric("r")).into());
     }
-    let rs = symmetrize(r);
-    let r_llt = rs
-        .llt(Side::Lower)
-        .map_err(|_| RiccatiError::NotPositiveDefinite { arg: "r" })?;
-    let rinv_bt = r_llt.solve(b.transpose());
-    let g = symmetrize((b * rinv_bt).as_ref());
-    if !is_finite(g.as_ref()) {
-        return Err(RiccatiError::NotPositiveDefinite { arg: "r" });
+    Ok(Checked { a, b, q, r, s })
+}
+
+impl<'a> Data<'a> {
+    /// The data of checked arguments; [`RiccatiError::NotPositiveDefinite`]
+    /// if `R` is not positive definite.
+    pub(super) fn new(c: &Checked<'a>) -> Result<Self, RiccatiError> {
+        let (a, b, q, r, s) = (c.a, c.b, c.q, c.r, c.s.clone());
+        let rs = symmetrize(r);
+        let r_llt = rs
+            .llt(Side::Lower)
+            .map_err(|_| RiccatiError::NotPositiveDefinite { arg: "r" })?;
+        let rinv_bt = r_llt.solve(b.transpose());
+        let g = symmetrize((b * rinv_bt).as_ref());
+        if !is_finite(g.as_ref()) {
+            return Err(RiccatiError::NotPositiveDefinite { arg: "r" });
+        }
+        Ok(Data {
+            a,
+            b,
+            q,
+            r,
+            s,
+            r_llt,
+            g,
+            n: a.nrows().max(1),
+            m: b.ncols().max(1),
+        })
     }
-    Ok(Data {
-        a,
-        b,
-        q,
-        r,
-        s,
-        r_llt,
-        g,
-        n,
-        m,
-    })
 }
 
 /// Scaled data: `D^-1 A D`, `D^-1 B`, `D Q D / rho`, `R / rho`,

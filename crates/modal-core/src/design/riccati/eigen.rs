@@ -51,6 +51,6 @@ pub(super) fn care_eigen_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>
         });
     }
     let qb = basis.qr().compute_thin_Q();
-    let xs = solution_from_subspace(qb.as_ref(), n)?;
+    let (xs, _) = solution_from_subspace(qb.as_ref(), n)?;
     Ok(unscale(xs.as_ref(), &sc))
 }

@@ -11,6 +11,15 @@ pub enum RiccatiError {
         /// Name of the offending argument.
         arg: &'static str,
     },
+    /// A matrix that must be inverted is (numerically) singular: `r` in the
+    /// continuous equation, `r + b'xb` at the solution of the discrete one.
+    #[error("`{arg}` is singular (reciprocal condition {rcond:.1e})")]
+    Singular {
+        /// The matrix.
+        arg: &'static str,
+        /// Its reciprocal 1-norm condition number.
+        rcond: f64,
+    },
     /// The Hamiltonian (symplectic) pencil has eigenvalues on or
     /// numerically near the imaginary axis (unit circle): no stabilising
     /// solution exists, or it cannot be computed reliably.
@@ -81,6 +90,7 @@ impl crate::error::Classify for RiccatiError {
         use crate::error::ErrorKind;
         match self {
             Self::NotPositiveDefinite { .. } => ErrorKind::Input,
+            Self::Singular { arg, .. } if *arg == "r" => ErrorKind::Input,
             Self::Linalg(e) => crate::error::Classify::kind(e),
             _ => ErrorKind::Computation,
         }

@@ -93,6 +93,7 @@ mod data;
 mod doubling;
 mod eigen;
 mod error;
+mod pencil;
 mod refine;
 mod schur;
 mod settings;
@@ -104,9 +105,10 @@ pub use error::RiccatiError;
 pub use settings::{CareMethod, RiccatiSettings, RiccatiSolution};
 
 use crate::error::ArgumentError;
-use data::{care_boundary_norm, validate, Data};
+use data::{care_boundary_norm, check, Data};
 use eigen::care_eigen_initial;
 use faer::MatRef;
+use pencil::{check_e, General};
 use refine::{finish, refine};
 use schur::{care_schur_initial, dare_schur_initial};
 use subspace::near_axis;
@@ -186,17 +188,79 @@ pub fn care_with(
     s: Option<MatRef<'_, f64>>,
     settings: &RiccatiSettings,
 ) -> Result<RiccatiSolution, RiccatiError> {
-    let d = validate(a, b, q, r, s)?;
+    care_general(a, b, q, r, s, None, settings)
+}
+
+/// The generalized (descriptor) continuous-time equation
+/// `A^T X E + E^T X A - (E^T X B + S) R^-1 (B^T X E + S^T) + Q = 0`
+/// (python-control `care(A, B, Q, R, S, E)`, SciPy
+/// `solve_continuous_are(a, b, q, r, e, s)`), gain
+/// `K = R^-1 (B^T X E + S^T)`, closed loop the pencil `(A - B K, E)`.
+///
+/// Shapes: as [`care`], `e` `n x n` nonsingular (`None`: the identity).
+/// With `e = None`, `R` positive definite and the stabilising solution
+/// asked for, this is [`care_with`]; otherwise (or with
+/// [`CareMethod::Pencil`]) the extended pencil ([`CareMethod::Pencil`]).
+/// `R` must be positive definite.
+///
+/// # Errors
+/// See [`RiccatiError`]; a singular `e` is an argument error naming it.
+pub fn care_general(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: Option<MatRef<'_, f64>>,
+    e: Option<MatRef<'_, f64>>,
+    settings: &RiccatiSettings,
+) -> Result<RiccatiSolution, RiccatiError> {
+    let sol = match prepare(false, a, b, q, r, s, e, settings)? {
+        Prepared::Standard(d) => match settings.method {
+            CareMethod::Schur => care_schur(&d, settings),
+            CareMethod::EigenNewton => care_eigen_newton(&d, settings),
+            CareMethod::Doubling => care_doubling(&d, settings, f64::INFINITY),
+            CareMethod::Auto | CareMethod::Pencil => care_auto(&d, settings),
+        },
+        Prepared::Pencil(g) => pencil::solve(&g, false, settings.stabilizing, settings.balance),
+    }?;
+    accurate(sol, settings)
+}
+
+/// Which route the checked arguments take.
+enum Prepared<'a> {
+    /// `E = I`, `R` positive definite, the stabilising solution.
+    Standard(Data<'a>),
+    /// The extended pencil.
+    Pencil(General<'a>),
+}
+
+/// Checks the arguments and the settings and picks the route: the
+/// Hamiltonian routes when they apply, else the extended pencil. `R` must
+/// be positive definite in the continuous equation (`discrete = false`).
+fn prepare<'a>(
+    discrete: bool,
+    a: MatRef<'a, f64>,
+    b: MatRef<'a, f64>,
+    q: MatRef<'a, f64>,
+    r: MatRef<'a, f64>,
+    s: Option<MatRef<'a, f64>>,
+    e: Option<MatRef<'a, f64>>,
+    settings: &RiccatiSettings,
+) -> Result<Prepared<'a>, RiccatiError> {
     if !(settings.max_residual.is_finite() && settings.max_residual > 0.0) {
         return Err(ArgumentError::out_of_range("max_residual", settings.max_residual, "finite and > 0").into());
     }
-    let sol = match settings.method {
-        CareMethod::Schur => care_schur(&d, settings),
-        CareMethod::EigenNewton => care_eigen_newton(&d, settings),
-        CareMethod::Doubling => care_doubling(&d, settings, f64::INFINITY),
-        CareMethod::Auto => care_auto(&d, settings),
-    }?;
-    accurate(sol, settings)
+    let c = check(a, b, q, r, s)?;
+    if let Some(e) = e {
+        check_e(e, c.a.nrows())?;
+    }
+    let standard = e.is_none() && settings.stabilizing && settings.method != CareMethod::Pencil;
+    match Data::new(&c) {
+        Ok(d) if standard => Ok(Prepared::Standard(d)),
+        Ok(_) => Ok(Prepared::Pencil(General::new(c, e))),
+        Err(RiccatiError::NotPositiveDefinite { .. }) if discrete => Ok(Prepared::Pencil(General::new(c, e))),
+        Err(err) => Err(err),
+    }
 }
 
 /// The [`CareMethod::Auto`] chain: each path until one reaches
@@ -270,8 +334,9 @@ pub fn dare(
     dare_with(a, b, q, r, s, &RiccatiSettings::default())
 }
 
-/// [`dare`] with explicit settings (`method` is ignored: the Schur method
-/// on the extended symplectic pencil is always used).
+/// [`dare`] with explicit settings (`method` other than
+/// [`CareMethod::Pencil`] is ignored: the Schur method on the extended
+/// symplectic pencil with Newton refinement is used when it applies).
 ///
 /// # Errors
 /// See [`RiccatiError`].
@@ -283,8 +348,40 @@ pub fn dare_with(
     s: Option<MatRef<'_, f64>>,
     settings: &RiccatiSettings,
 ) -> Result<RiccatiSolution, RiccatiError> {
-    let d = validate(a, b, q, r, s)?;
-    let (x0, hnorm) = dare_schur_initial(&d, settings.balance)?;
-    let refined = refine(&d, x0, settings.refine_steps, false, true)?;
-    accurate(finish(&d, refined, CareMethod::Schur, hnorm, true)?, settings)
+    dare_general(a, b, q, r, s, None, settings)
+}
+
+/// The generalized (descriptor) discrete-time equation
+/// `A^T X A - E^T X E - (A^T X B + S) (R + B^T X B)^-1 (B^T X A + S^T) + Q
+/// = 0` (python-control `dare(A, B, Q, R, S, E)`, SciPy
+/// `solve_discrete_are(a, b, q, r, e, s)`), gain
+/// `K = (R + B^T X B)^-1 (B^T X A + S^T)`, closed loop `(A - B K, E)`.
+///
+/// Shapes: as [`dare`], `e` `n x n` nonsingular (`None`: the identity).
+/// `R` need not be positive definite (SciPy and SLICOT need only
+/// `R + B^T X B > 0` at the solution): then, with `e`, for the
+/// anti-stabilising solution or with [`CareMethod::Pencil`], the extended
+/// pencil without refinement ([`CareMethod::Pencil`]); otherwise
+/// [`dare_with`]'s Schur method.
+///
+/// # Errors
+/// See [`RiccatiError`]; a singular `e` is an argument error naming it.
+pub fn dare_general(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: Option<MatRef<'_, f64>>,
+    e: Option<MatRef<'_, f64>>,
+    settings: &RiccatiSettings,
+) -> Result<RiccatiSolution, RiccatiError> {
+    let sol = match prepare(true, a, b, q, r, s, e, settings)? {
+        Prepared::Standard(d) => {
+            let (x0, hnorm) = dare_schur_initial(&d, settings.balance)?;
+            let refined = refine(&d, x0, settings.refine_steps, false, true)?;
+            finish(&d, refined, CareMethod::Schur, hnorm, true)
+        }
+        Prepared::Pencil(g) => pencil::solve(&g, true, settings.stabilizing, settings.balance),
+    }?;
+    accurate(sol, settings)
 }

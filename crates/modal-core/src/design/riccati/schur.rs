@@ -5,7 +5,7 @@
 use super::data::{hamiltonian, r_condition, scale, unscale, Data, Scaled};
 use super::error::RiccatiError;
 use super::subspace::{
-    check_near_axis, compress, near_axis, select_stable, select_stable_schur, solution_from_subspace,
+    check_near_axis, compress, near_axis, select, select_stable_schur, solution_from_subspace,
 };
 use crate::linalg::qz::{qz, GeneralizedSchur};
 use crate::linalg::schur::schur_in_place;
@@ -90,7 +90,7 @@ pub(super) fn care_schur_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>
         Some((mut t, mut u)) => (select_stable_schur(&mut t, &mut u, n, hnorm)?, u),
         None => {
             let mut gs = extended_pencil_qz(d, &sc)?;
-            (select_stable(&mut gs, n, hnorm, false)?, gs.z)
+            (select(&mut gs, n, hnorm, false, true)?, gs.z)
         }
     };
     if suspect {
@@ -99,7 +99,7 @@ pub(super) fn care_schur_initial(d: &Data<'_>, balance: bool) -> Result<Mat<f64>
         let lam: Vec<c64> = (0..2 * n).map(|i| evd.S()[i]).collect();
         check_near_axis(h.norm_l2(), evd.U(), &lam, &near_axis(&lam))?;
     }
-    let xs = solution_from_subspace(z.as_ref(), n)?;
+    let (xs, _) = solution_from_subspace(z.as_ref(), n)?;
     Ok(unscale(xs.as_ref(), &sc))
 }
 
@@ -126,7 +126,7 @@ pub(super) fn dare_schur_initial(d: &Data<'_>, balance: bool) -> Result<(Mat<f64
     let (lt, mt) = compress(l, mm, w);
     let mut gs = qz(lt.as_ref(), mt.as_ref())?;
     let hnorm = norm_fro(sc.a.as_ref()) + norm_fro(sc.g.as_ref()) + norm_fro(sc.q.as_ref());
-    select_stable(&mut gs, n, hnorm, true)?;
-    let xs = solution_from_subspace(gs.z.as_ref(), n)?;
+    select(&mut gs, n, hnorm, true, true)?;
+    let (xs, _) = solution_from_subspace(gs.z.as_ref(), n)?;
     Ok((unscale(xs.as_ref(), &sc), hnorm))
 }

@@ -18,12 +18,29 @@ pub enum CareMethod {
     /// Structured doubling algorithm (SDA) +
     /// Newton-Kleinman refinement.
     Doubling,
+    /// QZ of the extended `(2n+m)` pencil with the descriptor matrix `E`,
+    /// no inverse of `R` formed, no refinement (SciPy's and SLICOT
+    /// `sg02ad`'s method): what [`care_general`](super::care_general) and
+    /// [`dare_general`](super::dare_general) use when `E` is given, `R` is
+    /// not positive definite or the anti-stabilising solution is asked for.
+    Pencil,
 }
+
+crate::error::name_enum!(CareMethod, "method", {
+    Auto => "auto",
+    Schur => "schur",
+    EigenNewton => "eigen-newton",
+    Doubling => "doubling",
+    Pencil => "pencil",
+});
 
 /// Settings of [`care_with`](super::care_with) and [`dare_with`](super::dare_with).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RiccatiSettings {
-    /// Algorithm (ignored by [`dare_with`](super::dare_with), which always uses Schur).
+    /// Algorithm. [`dare_with`](super::dare_with) uses Schur for any
+    /// method but [`CareMethod::Pencil`]; the Pencil path is taken anyway
+    /// when `E` is given, `R` is not positive definite or
+    /// [`stabilizing`](Self::stabilizing) is `false`.
     pub method: CareMethod,
     /// Apply symplectic balancing before the eigenvalue computation.
     pub balance: bool,
@@ -38,6 +55,10 @@ pub struct RiccatiSettings {
     /// path aims at 1e-12; badly scaled equations can miss it (SciPy then
     /// returns its result silently).
     pub max_residual: f64,
+    /// The stabilising solution (default); `false` asks for the
+    /// anti-stabilising one (closed loop in the open right half plane /
+    /// outside the unit circle), which only [`CareMethod::Pencil`] computes.
+    pub stabilizing: bool,
 }
 
 impl Default for RiccatiSettings {
@@ -48,6 +69,7 @@ impl Default for RiccatiSettings {
             refine_steps: 2,
             newton_max_iter: 12,
             max_residual: 1e-8,
+            stabilizing: true,
         }
     }
 }
@@ -71,6 +93,9 @@ pub struct RiccatiSolution {
     /// (Stein) equation with identity right-hand side, for the closed loop
     /// of the last Newton iterate before `X`; discrete: `||A||`
     /// replaced by `||A||^2`). In `[0, 1]`; small means ill-conditioned.
+    /// [`CareMethod::Pencil`]: the reciprocal 1-norm condition number of
+    /// `E U1` in the orthonormal basis of the deflating subspace (SLICOT
+    /// `sg02ad`'s `RCONDU`), a bound on how accurately `X` is formed.
     pub rcond: f64,
     /// Eigenvalues of `A - B K` (`n` values).
     pub closed_loop_eigs: Vec<c64>,

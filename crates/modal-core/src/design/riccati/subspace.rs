@@ -80,8 +80,9 @@ pub(super) fn compress(l: Mat<f64>, mm: Mat<f64>, w: Mat<f64>) -> (Mat<f64>, Mat
     (q2.transpose() * l, q2.transpose() * mm)
 }
 
-/// `X = U21 U11^-1` from the leading `n` columns of `z` (`2n x 2n`).
-pub(super) fn solution_from_subspace(z: MatRef<'_, f64>, n: usize) -> Result<Mat<f64>, RiccatiError> {
+/// `X = U21 U11^-1` from the leading `n` columns of `z` (`2n x 2n`, or
+/// `2n x n`), with the reciprocal 1-norm condition number of `U11`.
+pub(super) fn solution_from_subspace(z: MatRef<'_, f64>, n: usize) -> Result<(Mat<f64>, f64), RiccatiError> {
     let u11 = z.submatrix(0, 0, n, n);
     let u21 = z.submatrix(n, 0, n, n);
     let lu = u11.transpose().partial_piv_lu();
@@ -94,7 +95,7 @@ pub(super) fn solution_from_subspace(z: MatRef<'_, f64>, n: usize) -> Result<Mat
     }
     // U11^T X^T = U21^T.
     let xt = lu.solve(u21.transpose());
-    Ok(symmetrize(xt.transpose()))
+    Ok((symmetrize(xt.transpose()), rcond))
 }
 
 /// `true` if `re + i im` is stable (open left half-plane, or inside the unit
@@ -109,14 +110,16 @@ pub(super) fn is_stable(re: f64, im: f64, discrete: bool) -> bool {
 
 /// Checks boundary distance and the stable count of the spectrum `eigs`
 /// (`(block size, eigenvalue or None if infinite)` per diagonal block), then
-/// reorders the stable blocks to the top with `reorder` (given the stability
-/// predicate, returns the selected dimension). Returns `true` if an
-/// eigenvalue is near the imaginary axis (see [`SUSPECT_REL`]).
+/// reorders the stable blocks (`stabilizing`; else the unstable ones,
+/// infinite eigenvalues included) to the top with `reorder` (given the
+/// selection predicate on finite eigenvalues, returns the selected
+/// dimension). Returns `true` if an eigenvalue is near the imaginary axis
+/// (see [`SUSPECT_REL`]).
 pub(super) fn check_and_select(
     eigs: impl Iterator<Item = (usize, Option<(f64, f64)>)>,
     n: usize,
     hnorm: f64,
-    discrete: bool,
+    (discrete, stabilizing): (bool, bool),
     reorder: impl FnOnce(&dyn Fn(f64, f64) -> bool) -> Result<usize, LinalgError>,
 ) -> Result<bool, RiccatiError> {
     let mut count = 0;
@@ -126,9 +129,11 @@ pub(super) fn check_and_select(
         if let Some((re, im)) = e {
             dist = dist.min(boundary_distance(re, im, hnorm, discrete));
             suspect |= !discrete && re.abs() <= SUSPECT_REL * re.hypot(im);
-            if is_stable(re, im, discrete) {
+            if is_stable(re, im, discrete) == stabilizing {
                 count += sz;
             }
+        } else if !stabilizing {
+            count += sz;
         }
     }
     if dist <= 1.0 {
@@ -140,7 +145,7 @@ pub(super) fn check_and_select(
             expected: n,
         });
     }
-    let dim = reorder(&|re, im| is_stable(re, im, discrete))?;
+    let dim = reorder(&|re, im| is_stable(re, im, discrete) == stabilizing)?;
     if dim != n {
         return Err(RiccatiError::NoStabilizingSolution {
             stable: dim,
@@ -150,12 +155,14 @@ pub(super) fn check_and_select(
     Ok(suspect)
 }
 
-/// [`check_and_select`] on a QZ form (generalized block swaps).
-pub(super) fn select_stable(
+/// [`check_and_select`] on a QZ form (generalized block swaps): the stable
+/// eigenvalues to the top, or (not `stabilizing`) the unstable ones.
+pub(super) fn select(
     gs: &mut GeneralizedSchur,
     n: usize,
     hnorm: f64,
     discrete: bool,
+    stabilizing: bool,
 ) -> Result<bool, RiccatiError> {
     standardize(gs);
     let eigs = block_eigenvalues(gs.s.as_ref(), gs.t.as_ref());
@@ -163,8 +170,8 @@ pub(super) fn select_stable(
         eigs.iter().map(|((_, sz), e)| (*sz, e.finite())),
         n,
         hnorm,
-        discrete,
-        |stable| reorder(gs, |e| e.finite().is_some_and(|(re, im)| stable(re, im))),
+        (discrete, stabilizing),
+        |chosen| reorder(gs, |e| e.finite().map_or(!stabilizing, |(re, im)| chosen(re, im))),
     )
 }
 
@@ -181,7 +188,7 @@ pub(super) fn select_stable_schur(
         eigs.iter().map(|((_, sz), e)| (*sz, Some(*e))),
         n,
         hnorm,
-        false,
+        (false, true),
         |stable| schur_reorder::reorder(t.as_mut(), u.as_mut(), stable),
     )
 }

@@ -167,8 +167,10 @@ fn invalid_input_is_a_typed_error() {
     );
     let e = care(a.as_ref(), b.as_ref(), q.as_ref(), mat![[-1.0]].as_ref(), None).unwrap_err();
     assert!(matches!(e, RiccatiError::NotPositiveDefinite { arg: "r" }), "{e}");
+    // R = 0 is accepted by the DARE (the extended pencil needs only
+    // R + B'XB > 0); A = I has three unit-circle modes one input cannot all move.
     let e = dare(a.as_ref(), b.as_ref(), q.as_ref(), mat![[0.0]].as_ref(), None).unwrap_err();
-    assert!(matches!(e, RiccatiError::NotPositiveDefinite { arg: "r" }), "{e}");
+    assert!(matches!(e, RiccatiError::EigenvaluesOnBoundary { .. }), "{e}");
 }
 
 #[test]
