@@ -57,9 +57,9 @@ pub fn dlyap(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgE
 pub(crate) fn lyap_schur(schur: &RealSchur, q: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgError> {
     let n = schur.t.nrows();
     check_matrix(q, "q", n, n)?;
-    check_separation(schur.t.as_ref(), false)?;
+    check_separation(schur.t.as_ref(), schur.t.as_ref(), false)?;
     let c = -(schur.u.transpose() * q * &schur.u);
-    let y = solve_continuous_quasi_triangular(schur.t.as_ref(), c.as_ref());
+    let y = solve_continuous_quasi_triangular(schur.t.as_ref(), schur.t.as_ref(), c.as_ref());
     let x = &schur.u * y * schur.u.transpose();
     Ok(if is_symmetric(q) { symmetrize(x.as_ref()) } else { x })
 }
@@ -71,9 +71,9 @@ pub(crate) fn lyap_schur(schur: &RealSchur, q: MatRef<'_, f64>) -> Result<Mat<f6
 pub(crate) fn dlyap_schur(schur: &RealSchur, q: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgError> {
     let n = schur.t.nrows();
     check_matrix(q, "q", n, n)?;
-    check_separation(schur.t.as_ref(), true)?;
+    check_separation(schur.t.as_ref(), schur.t.as_ref(), true)?;
     let c = -(schur.u.transpose() * q * &schur.u);
-    let y = solve_discrete_quasi_triangular(schur.t.as_ref(), c.as_ref());
+    let y = solve_discrete_quasi_triangular(schur.t.as_ref(), schur.t.as_ref(), c.as_ref());
     let x = &schur.u * y * schur.u.transpose();
     Ok(if is_symmetric(q) { symmetrize(x.as_ref()) } else { x })
 }
@@ -103,16 +103,19 @@ fn to_c64(ev: Vec<(f64, f64)>) -> Vec<c64> {
     ev.into_iter().map(|(re, im)| c64::new(re, im)).collect()
 }
 
-/// Rejects (numerically) singular Lyapunov/Stein operators.
-fn check_separation(t: MatRef<'_, f64>, discrete: bool) -> Result<(), LinalgError> {
-    let n = t.nrows();
-    let ev = quasi_triangular_eigenvalues(t);
-    let tn = t.norm_l2().max(f64::MIN_POSITIVE);
+/// Rejects (numerically) singular Lyapunov/Stein operators, and their
+/// Sylvester forms: eigenvalues `l_i` of `t1` and `m_j` of `t2` (both
+/// quasi-triangular) with `l_i + m_j ~ 0` (continuous) or `l_i m_j ~ 1`
+/// (discrete), relative to the norms.
+pub(crate) fn check_separation(t1: MatRef<'_, f64>, t2: MatRef<'_, f64>, discrete: bool) -> Result<(), LinalgError> {
+    let n = t1.nrows().max(t2.nrows());
+    let (ev1, ev2) = (quasi_triangular_eigenvalues(t1), quasi_triangular_eigenvalues(t2));
+    let tn = t1.norm_l2().max(t2.norm_l2()).max(f64::MIN_POSITIVE);
     let mut sep = f64::INFINITY;
-    for (i, &(ar, ai)) in ev.iter().enumerate() {
-        for &(br, bi) in &ev[i..] {
+    for &(ar, ai) in &ev1 {
+        for &(br, bi) in &ev2 {
             let d = if discrete {
-                // |1 - l_i l_j|
+                // |1 - l_i m_j|
                 let (pr, pi) = (ar * br - ai * bi, ar * bi + ai * br);
                 (1.0 - pr).hypot(pi) / (1.0 + tn * tn)
             } else {
@@ -129,9 +132,10 @@ fn check_separation(t: MatRef<'_, f64>, discrete: bool) -> Result<(), LinalgErro
 }
 
 /// Solves the small Sylvester-type system for one block `Y` (`kb x lb`):
-/// continuous `Tk Y + Y Tl^T = R`, discrete `Tk Y Tl^T - Y = R`.
+/// continuous `Tk Y + Y Tl^T = R`, discrete `Tk Y Tl^T - Y = R`, with `Tk`
+/// the diagonal block of `t1` at `k0` and `Tl` that of `t2` at `l0`.
 fn small_block_solve(
-    t: MatRef<'_, f64>,
+    (t1, t2): (MatRef<'_, f64>, MatRef<'_, f64>),
     (k0, kb): (usize, usize),
     (l0, lb): (usize, usize),
     rhs: &[[f64; 2]; 2],
@@ -148,16 +152,16 @@ fn small_block_solve(
             if discrete {
                 for mm in 0..kb {
                     for rr in 0..lb {
-                        m[row][mm + rr * kb] += t[(k0 + r, k0 + mm)] * t[(l0 + c, l0 + rr)];
+                        m[row][mm + rr * kb] += t1[(k0 + r, k0 + mm)] * t2[(l0 + c, l0 + rr)];
                     }
                 }
                 m[row][row] -= 1.0;
             } else {
                 for mm in 0..kb {
-                    m[row][mm + c * kb] += t[(k0 + r, k0 + mm)];
+                    m[row][mm + c * kb] += t1[(k0 + r, k0 + mm)];
                 }
                 for mm in 0..lb {
-                    m[row][r + mm * kb] += t[(l0 + c, l0 + mm)];
+                    m[row][r + mm * kb] += t2[(l0 + c, l0 + mm)];
                 }
             }
         }
@@ -172,31 +176,33 @@ fn small_block_solve(
     y
 }
 
-/// Solves `T Y + Y T^T = C` for upper quasi-triangular `T` (`n x n`).
-pub(crate) fn solve_continuous_quasi_triangular(t: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Mat<f64> {
-    let n = t.nrows();
-    let blk = blocks(t);
-    let mut y = Mat::<f64>::zeros(n, n);
-    for &(l0, lb) in blk.iter().rev() {
+/// Solves `T1 Y + Y T2^T = C` for upper quasi-triangular `T1` (`n x n`)
+/// and `T2` (`m x m`); `C` and `Y` are `n x m` (the Lyapunov form has
+/// `T1 = T2`).
+pub(crate) fn solve_continuous_quasi_triangular(t1: MatRef<'_, f64>, t2: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Mat<f64> {
+    let (n, m) = (t1.nrows(), t2.nrows());
+    let (blk1, blk2) = (blocks(t1), blocks(t2));
+    let mut y = Mat::<f64>::zeros(n, m);
+    for &(l0, lb) in blk2.iter().rev() {
         let le = l0 + lb;
-        // W = C[:, l] - Y[:, le..] T[l, le..]^T
+        // W = C[:, l] - Y[:, le..] T2[l, le..]^T
         let mut w = c.subcols(l0, lb).to_owned();
-        if le < n {
-            w -= y.as_ref().subcols(le, n - le) * t.submatrix(l0, le, lb, n - le).transpose();
+        if le < m {
+            w -= y.as_ref().subcols(le, m - le) * t2.submatrix(l0, le, lb, m - le).transpose();
         }
-        for &(k0, kb) in blk.iter().rev() {
+        for &(k0, kb) in blk1.iter().rev() {
             let ke = k0 + kb;
             let mut rhs = [[0.0; 2]; 2];
             for r in 0..kb {
                 for cc in 0..lb {
                     let mut acc = w[(k0 + r, cc)];
                     for i in ke..n {
-                        acc -= t[(k0 + r, i)] * y[(i, l0 + cc)];
+                        acc -= t1[(k0 + r, i)] * y[(i, l0 + cc)];
                     }
                     rhs[r][cc] = acc;
                 }
             }
-            let yk = small_block_solve(t, (k0, kb), (l0, lb), &rhs, false);
+            let yk = small_block_solve((t1, t2), (k0, kb), (l0, lb), &rhs, false);
             for r in 0..kb {
                 for cc in 0..lb {
                     y[(k0 + r, l0 + cc)] = yk[r][cc];
@@ -207,20 +213,22 @@ pub(crate) fn solve_continuous_quasi_triangular(t: MatRef<'_, f64>, c: MatRef<'_
     y
 }
 
-/// Solves `T Y T^T - Y = C` for upper quasi-triangular `T` (`n x n`).
-pub(crate) fn solve_discrete_quasi_triangular(t: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Mat<f64> {
-    let n = t.nrows();
-    let blk = blocks(t);
-    let mut y = Mat::<f64>::zeros(n, n);
-    for &(l0, lb) in blk.iter().rev() {
+/// Solves `T1 Y T2^T - Y = C` for upper quasi-triangular `T1` (`n x n`)
+/// and `T2` (`m x m`); `C` and `Y` are `n x m` (the Stein form has
+/// `T1 = T2`).
+pub(crate) fn solve_discrete_quasi_triangular(t1: MatRef<'_, f64>, t2: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Mat<f64> {
+    let (n, m) = (t1.nrows(), t2.nrows());
+    let (blk1, blk2) = (blocks(t1), blocks(t2));
+    let mut y = Mat::<f64>::zeros(n, m);
+    for &(l0, lb) in blk2.iter().rev() {
         let le = l0 + lb;
-        // W = C[:, l] - T P, P = Y[:, le..] T[l, le..]^T
+        // W = C[:, l] - T1 P, P = Y[:, le..] T2[l, le..]^T
         let mut w = c.subcols(l0, lb).to_owned();
-        if le < n {
-            let p = y.as_ref().subcols(le, n - le) * t.submatrix(l0, le, lb, n - le).transpose();
-            w -= t * p;
+        if le < m {
+            let p = y.as_ref().subcols(le, m - le) * t2.submatrix(l0, le, lb, m - le).transpose();
+            w -= t1 * p;
         }
-        for &(k0, kb) in blk.iter().rev() {
+        for &(k0, kb) in blk1.iter().rev() {
             let ke = k0 + kb;
             // V = sum_{i > k} T_ki Y_il  (kb x lb), rhs = W_k - V T_ll^T
             let mut v = [[0.0; 2]; 2];
@@ -228,7 +236,7 @@ pub(crate) fn solve_discrete_quasi_triangular(t: MatRef<'_, f64>, c: MatRef<'_, 
                 for cc in 0..lb {
                     let mut acc = 0.0;
                     for i in ke..n {
-                        acc += t[(k0 + r, i)] * y[(i, l0 + cc)];
+                        acc += t1[(k0 + r, i)] * y[(i, l0 + cc)];
                     }
                     v[r][cc] = acc;
                 }
@@ -238,12 +246,12 @@ pub(crate) fn solve_discrete_quasi_triangular(t: MatRef<'_, f64>, c: MatRef<'_, 
                 for cc in 0..lb {
                     let mut acc = w[(k0 + r, cc)];
                     for mm in 0..lb {
-                        acc -= v[r][mm] * t[(l0 + cc, l0 + mm)];
+                        acc -= v[r][mm] * t2[(l0 + cc, l0 + mm)];
                     }
                     rhs[r][cc] = acc;
                 }
             }
-            let yk = small_block_solve(t, (k0, kb), (l0, lb), &rhs, true);
+            let yk = small_block_solve((t1, t2), (k0, kb), (l0, lb), &rhs, true);
             for r in 0..kb {
                 for cc in 0..lb {
                     y[(k0 + r, l0 + cc)] = yk[r][cc];

@@ -1,7 +1,9 @@
 //! Dense linear algebra that faer 0.24 does not export.
 //!
 //! Public: [`lyap()`] and [`dlyap()`] (continuous and discrete Lyapunov
-//! equations, Bartels-Stewart on the real Schur form), [`expm()`] (matrix
+//! equations, Bartels-Stewart on the real Schur form), their Sylvester
+//! forms [`sylvester()`] and [`dsylvester()`] and descriptor forms
+//! [`lyap_descriptor()`] and [`dlyap_descriptor()`], [`expm()`] (matrix
 //! exponential by scaling and squaring, Higham 2005), [`eigenvalues()`] (of a
 //! real matrix after exact balancing), [`pinv()`] (the Moore-Penrose
 //! pseudo-inverse by faer's SVD) and their errors.
@@ -30,6 +32,7 @@ pub(crate) mod random;
 pub(crate) mod schur;
 pub(crate) mod schur_reorder;
 mod small;
+mod sylvester;
 
 pub use eig::eigenvalues;
 pub use eigenbasis::EigenbasisError;
@@ -37,6 +40,7 @@ pub use expm::expm;
 pub use gen_sym_eigen::GenEigenError;
 pub use lyapunov::{dlyap, lyap};
 pub use pinv::pinv;
+pub use sylvester::{dlyap_descriptor, dsylvester, lyap_descriptor, sylvester};
 
 use crate::error::ArgumentError;
 
@@ -124,6 +128,19 @@ pub(crate) fn norm_1(m: faer::MatRef<'_, f64>) -> f64 {
     (0..m.ncols())
         .map(|j| (0..m.nrows()).map(|i| m[(i, j)].abs()).sum::<f64>())
         .fold(0.0, f64::max)
+}
+
+/// The reciprocal 1-norm condition number of a square matrix, by its LU
+/// inverse (0 when it is exactly singular or the estimate is not finite).
+pub(crate) fn rcond_1(m: faer::MatRef<'_, f64>) -> f64 {
+    use faer::linalg::solvers::DenseSolveCore;
+    let inv = m.partial_piv_lu().inverse();
+    let rcond = 1.0 / (norm_1(m) * norm_1(inv.as_ref()));
+    if rcond.is_finite() {
+        rcond
+    } else {
+        0.0
+    }
 }
 
 /// Frobenius norm by a plain sum of squares (faer's `norm_l2` is built for

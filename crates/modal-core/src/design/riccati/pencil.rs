@@ -29,8 +29,8 @@ use crate::error::ArgumentError;
 use crate::linalg::balance::Balancing;
 use crate::linalg::qz::{block_eigenvalues, qz};
 use crate::linalg::qz_reorder::standardize;
-use crate::linalg::{check_matrix, eigenvalues, norm_1, norm_fro, symmetrize, LinalgError};
-use faer::linalg::solvers::{DenseSolveCore, Solve};
+use crate::linalg::{check_matrix, eigenvalues, norm_fro, rcond_1, symmetrize, LinalgError};
+use faer::linalg::solvers::Solve;
 use faer::{c64, Mat, MatRef};
 
 /// The data of a generalized equation: the checked arguments and `E`
@@ -56,7 +56,7 @@ impl<'a> General<'a> {
 /// pencil infinite eigenvalues and the equation no solution).
 pub(super) fn check_e(e: MatRef<'_, f64>, n: usize) -> Result<(), RiccatiError> {
     check_matrix(e, "e", n, n)?;
-    let rcond = reciprocal_condition(e);
+    let rcond = rcond_1(e);
     if rcond <= f64::EPSILON {
         return Err(ArgumentError::out_of_range(
             "e",
@@ -68,21 +68,9 @@ pub(super) fn check_e(e: MatRef<'_, f64>, n: usize) -> Result<(), RiccatiError> 
     Ok(())
 }
 
-/// The reciprocal 1-norm condition number of a square matrix (0 when it is
-/// exactly singular or the estimate is not finite).
-fn reciprocal_condition(m: MatRef<'_, f64>) -> f64 {
-    let inv = m.partial_piv_lu().inverse();
-    let rcond = 1.0 / (norm_1(m) * norm_1(inv.as_ref()));
-    if rcond.is_finite() {
-        rcond
-    } else {
-        0.0
-    }
-}
-
 /// Refuses a (numerically) singular `m` (named `arg`) that the gain needs.
 fn nonsingular(m: MatRef<'_, f64>, arg: &'static str) -> Result<(), RiccatiError> {
-    let rcond = reciprocal_condition(m);
+    let rcond = rcond_1(m);
     if rcond <= f64::EPSILON {
         return Err(RiccatiError::Singular { arg, rcond });
     }
