@@ -1,11 +1,12 @@
 //! Controllability and observability Gramians: exact, by Lyapunov solves
-//! (python-control's `gram`), and the per-mode closed form of a lightly
-//! damped modal system.
+//! (python-control's `gram`, continuous and discrete, the Gramians or their
+//! Cholesky factors), and the per-mode closed form of a lightly damped modal
+//! system.
 
 use crate::error::ArgumentError;
-use crate::linalg::{check_matrix, eigenvalues, lyap, LinalgError};
+use crate::linalg::{check_matrix, dlyap, eigenvalues, lyap, symmetrize, LinalgError};
 use crate::plant::{ModalPlant, Quantity};
-use faer::{Mat, MatRef};
+use faer::{Mat, MatRef, Side};
 
 /// Which Gramian.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -14,36 +15,82 @@ pub enum GramKind {
     Controllability,
     /// W_o: A' W + W A + C' C = 0 (pass C).
     Observability,
+    /// The upper triangular Cholesky factor `R_c` of W_c, `W_c = R_c' R_c`
+    /// with a positive diagonal (python-control's `'cf'`; pass B).
+    ControllabilityFactor,
+    /// The upper triangular Cholesky factor `R_o` of W_o, `W_o = R_o' R_o`
+    /// (python-control's `'of'`; pass C).
+    ObservabilityFactor,
 }
 
-/// The Gramian of a stable system (A Hurwitz); `bc` is B (n, m) for
-/// [`GramKind::Controllability`] or C (p, n) for [`GramKind::Observability`].
+/// The Gramian of a stable continuous system (A Hurwitz); `bc` is B (n, m)
+/// for the controllability kinds or C (p, n) for the observability ones.
+/// The factor kinds return the Cholesky factor of the Gramian computed
+/// first (not Hammarling's direct factorisation): a Gramian that is not
+/// numerically positive definite (a state that `bc` barely reaches) is
+/// refused.
 ///
 /// # Errors
 /// An [`ArgumentError`] naming `A` (not square, non-finite, or unstable: an
 /// eigenvalue with Re >= 0 1/s, where the Lyapunov solution is not the
 /// Gramian; python-control refuses it too) or `BC` (wrong shape,
-/// non-finite); a singular Lyapunov operator as [`lyap`].
+/// non-finite, or a Gramian without a Cholesky factor); a singular
+/// Lyapunov operator as [`lyap`].
 pub fn gram(a: MatRef<'_, f64>, bc: MatRef<'_, f64>, kind: GramKind) -> Result<Mat<f64>, LinalgError> {
+    gramian(a, bc, kind, false)
+}
+
+/// [`gram`] of a stable discrete system (every eigenvalue of A inside the
+/// unit circle): `A W A' - W + B B' = 0` or `A' W A - W + C' C = 0`
+/// ([`dlyap`]).
+///
+/// # Errors
+/// As [`gram`], with stability meaning `|z| < 1`.
+pub fn dgram(a: MatRef<'_, f64>, bc: MatRef<'_, f64>, kind: GramKind) -> Result<Mat<f64>, LinalgError> {
+    gramian(a, bc, kind, true)
+}
+
+fn gramian(a: MatRef<'_, f64>, bc: MatRef<'_, f64>, kind: GramKind, discrete: bool) -> Result<Mat<f64>, LinalgError> {
     let n = a.nrows();
     check_matrix(a, "A", n, n)?;
-    match kind {
-        GramKind::Controllability => check_matrix(bc, "BC", n, bc.ncols())?,
-        GramKind::Observability => check_matrix(bc, "BC", bc.nrows(), n)?,
+    let controllability = matches!(kind, GramKind::Controllability | GramKind::ControllabilityFactor);
+    if controllability {
+        check_matrix(bc, "BC", n, bc.ncols())?;
+    } else {
+        check_matrix(bc, "BC", bc.nrows(), n)?;
     }
     let eigs = eigenvalues(a).ok_or(LinalgError::NoConvergence)?;
-    if let Some(z) = eigs.iter().find(|z| z.re >= 0.0) {
+    let unstable = |z: &&faer::c64| if discrete { z.norm() >= 1.0 } else { z.re >= 0.0 };
+    if let Some(z) = eigs.iter().find(unstable) {
+        let (unit, want) = if discrete {
+            ("", "a stable system (every eigenvalue with |z| < 1) for a Gramian")
+        } else {
+            (" 1/s", "a stable system (every eigenvalue with Re < 0) for a Gramian")
+        };
         return Err(ArgumentError::out_of_range(
             "A",
-            format!("a system with the eigenvalue {:e}{:+e}i 1/s", z.re, z.im),
-            "a stable system (every eigenvalue with Re < 0) for a Gramian",
+            format!("a system with the eigenvalue {:e}{:+e}i{unit}", z.re, z.im),
+            want,
         )
         .into());
     }
-    match kind {
-        GramKind::Controllability => lyap(a, (bc * bc.transpose()).as_ref()),
-        GramKind::Observability => lyap(a.transpose(), (bc.transpose() * bc).as_ref()),
+    let solve = if discrete { dlyap } else { lyap };
+    let w = if controllability {
+        solve(a, (bc * bc.transpose()).as_ref())?
+    } else {
+        solve(a.transpose(), (bc.transpose() * bc).as_ref())?
+    };
+    if matches!(kind, GramKind::Controllability | GramKind::Observability) {
+        return Ok(w);
     }
+    let llt = symmetrize(w.as_ref()).llt(Side::Lower).map_err(|_| {
+        ArgumentError::out_of_range(
+            "BC",
+            "a pair whose Gramian is not numerically positive definite",
+            "a pair (A, BC) that reaches every state, for a Cholesky factor",
+        )
+    })?;
+    Ok(llt.L().transpose().to_owned())
 }
 
 /// Per-mode controllability from each actuator: the displacement entry of
@@ -108,6 +155,31 @@ mod tests {
         let wo = gram(a.as_ref(), c.as_ref(), GramKind::Observability).unwrap();
         let res = a.transpose() * &wo + &wo * &a + c.transpose() * &c;
         assert!(res.norm_max() < 1e-10 * wo.norm_max());
+    }
+
+    #[test]
+    fn factors_and_discrete_gramians_match_python_control() {
+        // python-control's testGramRc / testGramRo (slycot sb03od values, 8
+        // decimals) and the discrete Gramian of testGramWc2's c2d(sys, 0.2).
+        let a = faer::mat![[1.0, -2.0], [3.0, -4.0]];
+        let b = faer::mat![[5.0, 6.0], [7.0, 8.0]];
+        let c = faer::mat![[4.0, 5.0], [6.0, 7.0]];
+        let rc = gram(a.as_ref(), b.as_ref(), GramKind::ControllabilityFactor).unwrap();
+        let ro = gram(a.as_ref(), c.as_ref(), GramKind::ObservabilityFactor).unwrap();
+        let rc_true = faer::mat![[4.30116263, 5.6961343], [0.0, 0.23249528]];
+        let ro_true = faer::mat![[16.04680654, -5.8890222], [0.0, 4.67112593]];
+X
+        assert!((&rc - &rc_true).norm_max() < 1e-8, "{:?}", rc);
+        assert!((&ro - &ro_true).norm_max() < 1e-8, "{:?}", ro);
+        // A discrete system: the Stein residual, and the factor squares back.
+        let ad = faer::mat![[0.5, 0.2], [-0.1, 0.3]];
+        let wd = dgram(ad.as_ref(), b.as_ref(), GramKind::Controllability).unwrap();
+        let res = &ad * &wd * ad.transpose() - &wd + &b * b.transpose();
+        assert!(res.norm_max() < 1e-12 * wd.norm_max(), "{:e}", res.norm_max());
+        let rd = dgram(ad.as_ref(), b.as_ref(), GramKind::ControllabilityFactor).unwrap();
+        assert!((rd.transpose() * &rd - &wd).norm_max() < 1e-13 * wd.norm_max());
+        let e = dgram(faer::mat![[1.5]].as_ref(), faer::mat![[1.0]].as_ref(), GramKind::Controllability).unwrap_err();
+        assert!(e.to_string().contains("|z| < 1"), "{e}");
     }
 
     #[test]

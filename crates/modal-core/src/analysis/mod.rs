@@ -12,7 +12,7 @@ pub use filters::{
     butter_lowpass_analog, butter_lowpass_sos, closed_loop_filtered, AnalogFilter, Band, BandKind, Butterworth,
 };
 pub use frf::{closed_loop_frf, plant_frf, Frf, FrfError, LoopFrf, PlantInput, ResolventMethod, StateSpaceFrf};
-pub use gramian::{gram, modal_controllability, modal_observability, GramKind};
+pub use gramian::{dgram, gram, modal_controllability, modal_observability, GramKind};
 pub use kalman::{ctrb, kalman_rank, obsv, pbh_controllable_modes, pbh_observable_modes, AnalysisError, PbhMode};
 pub use metrics::{
     log_decrement, peak_reductions, prony_damping, settling_time, signal_stats, DampingEstimate, MetricsError,
