@@ -168,7 +168,7 @@ mod tests {
         let ro = gram(a.as_ref(), c.as_ref(), GramKind::ObservabilityFactor).unwrap();
         let rc_true = faer::mat![[4.30116263, 5.6961343], [0.0, 0.23249528]];
         let ro_true = faer::mat![[16.04680654, -5.8890222], [0.0, 4.67112593]];
-X
+        // The references carry 8 decimals (rounding <= 5e-9).
         assert!((&rc - &rc_true).norm_max() < 1e-8, "{:?}", rc);
         assert!((&ro - &ro_true).norm_max() < 1e-8, "{:?}", ro);
         // A discrete system: the Stein residual, and the factor squares back.
