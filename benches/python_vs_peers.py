@@ -74,7 +74,7 @@ def bench_care():
     for n in [10, 20, 100, 400]:
         a, b, q, r = modal_system(n)
         reps = 15 if n <= 20 else (5 if n == 100 else 1)
-        t_ms, x_ms = timed(lambda: ms.care(a, b, q, r), max(reps, 3))
+        t_ms, x_ms = timed(lambda: ms.care(a, b, q, r)[0], max(reps, 3))
         t_sp, x_sp = peer_timed(f"scipy CARE n={n}", lambda: sl.solve_continuous_are(a, b, q, r), reps)
         t_ct, _ = peer_timed(f"control.care n={n}", lambda: control.care(a, b, q, r), reps)
         sp = "failed" if x_sp is None else f"{residual(a, b, q, r, x_sp):.1e}"

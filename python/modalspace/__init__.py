@@ -25,6 +25,7 @@ from ._native import (
     ctrb,
     dare,
     dlqe,
+    dlyap,
     dlqr,
     gram,
     imsc_optimal,
@@ -71,6 +72,7 @@ __all__ = [
     "lqe",
     "dlqe",
     "lyap",
+    "dlyap",
     "gram",
     "coupled_pole_placement",
     "coupled_lqr",
@@ -105,3 +107,8 @@ from ._native import RobustProblem  # noqa: E402
 from .robust import RobustnessResult, robustness  # noqa: E402
 
 __all__ += ["robustness", "RobustnessResult", "RobustProblem"]
+
+# Matrix equations in SciPy's form (issue 17): modalspace.linalg.
+from . import linalg  # noqa: E402
+
+__all__ += ["linalg"]

@@ -237,18 +237,59 @@ class StateFeedback:
 
 Gain = Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.complex128]]
 
-def care(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, S: Optional[ArrayLike] = None) -> npt.NDArray[np.float64]: ...
-def dare(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, S: Optional[ArrayLike] = None) -> npt.NDArray[np.float64]: ...
+Xlg = Tuple[npt.NDArray[np.float64], npt.NDArray[np.complex128], npt.NDArray[np.float64]]
+
+def care(
+    A: ArrayLike,
+    B: ArrayLike,
+    Q: ArrayLike,
+    R: Optional[ArrayLike] = None,
+    S: Optional[ArrayLike] = None,
+    E: Optional[ArrayLike] = None,
+    *,
+    stabilizing: bool = True,
+    method: Optional[str] = None,
+) -> Xlg:
+    """(X, L, G): python-control's care; G = R^-1 (B'XE + S'), L = eig(A - B G, E)."""
+def dare(
+    A: ArrayLike,
+    B: ArrayLike,
+    Q: ArrayLike,
+    R: Optional[ArrayLike] = None,
+    S: Optional[ArrayLike] = None,
+    E: Optional[ArrayLike] = None,
+    *,
+    stabilizing: bool = True,
+    method: Optional[str] = None,
+) -> Xlg:
+    """(X, L, G): python-control's dare; G = (B'XB + R)^-1 (B'XA + S')."""
+def _solve_are(
+    a: ArrayLike,
+    b: ArrayLike,
+    q: ArrayLike,
+    r: ArrayLike,
+    e: Optional[ArrayLike],
+    s: Optional[ArrayLike],
+    balanced: bool,
+    discrete: bool,
+) -> npt.NDArray[np.float64]: ...
+def _solve_lyapunov(kind: str, a: ArrayLike, q: ArrayLike, b: Optional[ArrayLike] = None) -> npt.NDArray[np.float64]: ...
 def lqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, N: Optional[ArrayLike] = None) -> Gain:
     """(K, X, E): u = -K x, E = eig(A - B K)."""
 def dlqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, N: Optional[ArrayLike] = None) -> Gain: ...
 def lqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike, NN: Optional[ArrayLike] = None) -> Gain:
     """(L, P, E): steady-state Kalman gain, E = eig(A - L C)."""
 def dlqe(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: ArrayLike, NN: Optional[ArrayLike] = None) -> Gain: ...
-def lyap(A: ArrayLike, Q: ArrayLike) -> npt.NDArray[np.float64]:
-    """X with A X + X A' + Q = 0."""
-def gram(A: ArrayLike, BC: ArrayLike, type: str) -> npt.NDArray[np.float64]:
-    """Controllability ("c") or observability ("o") Gramian."""
+def lyap(
+    A: ArrayLike, Q: ArrayLike, C: Optional[ArrayLike] = None, E: Optional[ArrayLike] = None, *, method: Optional[str] = None
+) -> npt.NDArray[np.float64]:
+    """X with A X + X A' + Q = 0; A X + X Q + C = 0 with C; A X E' + E X A' + Q = 0 with E."""
+def dlyap(
+    A: ArrayLike, Q: ArrayLike, C: Optional[ArrayLike] = None, E: Optional[ArrayLike] = None, *, method: Optional[str] = None
+) -> npt.NDArray[np.float64]:
+    """X with A X A' - X + Q = 0; A X Q' - X + C = 0 with C; A X A' - E X E' + Q = 0 with E."""
+def gram(A: ArrayLike, BC: ArrayLike, type: str, *, discrete: bool = False) -> npt.NDArray[np.float64]:
+    """Controllability ("c"), observability ("o") Gramian, or its upper Cholesky factor ("cf", "of": W = R'R)."""
 def coupled_pole_placement(
     plant: StateSpace, modes: Sequence[int], *, damping: Union[float, Sequence[float], None] = None, pole_tol: Optional[float] = None
 ) -> StateFeedback: ...

@@ -42,7 +42,7 @@ def care_residual(a, b, q, r, x):
 @pytest.mark.parametrize("seed", range(50))
 def test_care_matches_scipy_on_random_systems(seed):
     a, b, q, r = random_care(seed)
-    x = ms.care(a, b, q, r)
+    x, _, _ = ms.care(a, b, q, r)
     ref = scipy.linalg.solve_continuous_are(a, b, q, r)
     assert care_residual(a, b, q, r, x) < 1e-12
     np.testing.assert_allclose(x, ref, rtol=1e-6, atol=1e-9 * np.abs(ref).max())
@@ -88,7 +88,7 @@ def test_dare_dlqr_dlqe_match_scipy_and_control(seed):
     b = rng.normal(size=(n, m))
     q = np.eye(n)
     r = np.eye(m)
-    x = ms.dare(a, b, q, r)
+    x, _, _ = ms.dare(a, b, q, r)
     np.testing.assert_allclose(x, scipy.linalg.solve_discrete_are(a, b, q, r), rtol=1e-7, atol=1e-10)
     k, _, _ = ms.dlqr(a, b, q, r)
     np.testing.assert_allclose(k, control.dlqr(a, b, q, r)[0], rtol=1e-7, atol=1e-10)
@@ -100,7 +100,7 @@ def test_dare_dlqr_dlqe_match_scipy_and_control(seed):
 @pytest.mark.parametrize("n_modes", [5, 10, 50, 100])
 def test_care_on_lightly_damped_modal_systems(n_modes):
     a, b, q, r = modal_system(n_modes)
-    x = ms.care(a, b, q, r)
+    x, _, _ = ms.care(a, b, q, r)
     assert care_residual(a, b, q, r, x) < 1e-13
     k, _, e = ms.lqr(a, b, q, r)
     assert e.real.max() < 0

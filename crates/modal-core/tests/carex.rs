@@ -1042,3 +1042,43 @@ fn carex_doubling_method() {
     }
     assert_eq!(converged, 18);
 }
+
+/// CAREX 2.4 (eps = 1e-7): X has eigenvalues 4 and 2.4e-7, the closed loop
+/// an eigenvalue near -1.4e-7, the condition estimate rcond 2.9e-8. SciPy 1.17
+/// reaches 5.4e-11 from the closed form, SLICOT 3.0e-11. Measured here:
+///
+/// * `Auto` (doubling, one Newton step): 5.8e-10, relative residual 8.4e-17;
+/// * every path with a Newton step lands on the same 5.8e-10, whatever its
+///   start (doubling 1.6e-9, balanced Schur 5.4e-10, balanced
+///   eigenvectors): the correction solves a Lyapunov equation whose closed
+///   loop has separation ~3e-7, and its right-hand side, the residual, carries
+///   the rounding of terms of size ||A'X|| ~ 16 that cancel to ||Q|| = 1e-14;
+///   the step's error is that rounding over the separation, ~ eps 16 / 3e-7;
+/// * the balanced Schur start itself is 5.4e-10 off because the scalar scaling
+///   (rho = 2^-23 from ||Q|| / ||G||, needed for CAREX 2.6) makes
+///   ||X'|| = ||X|| / rho ~ 3e7 and U11 ill-conditioned; without balancing the
+///   Schur method gives 4.1e-16 and no Newton step is taken (residual 9.3e-17);
+/// * `Pencil` (SciPy's method, no Newton step): 6.1e-11, SciPy's figure.
+///
+/// All are within the first-order bound cond * eps ~ 8e-9; `method = Pencil`
+/// or `balance = false` give SciPy's accuracy or better on such equations.
+#[test]
+fn carex_2_4_accuracy_by_path() {
+    let ex = group2().into_iter().find(|e| e.name == "2.4").unwrap();
+    let exact = ex.exact.clone().unwrap();
+    let err = |method, balance| {
+        let st = RiccatiSettings {
+            method,
+            balance,
+            ..RiccatiSettings::default()
+        };
+        let sol = care_with(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), None, &st).unwrap();
+        let e = (&sol.x - &exact).norm_l2() / exact.norm_l2();
+        println!("CAREX 2.4 {method:?} balance {balance}: error {e:.2e}, residual {:.2e}", sol.residual);
+        e
+    };
+    // Measured: 5.8e-10, 6.1e-11, 4.1e-16.
+    assert!(err(CareMethod::Auto, true) < 6e-9);
+    assert!(err(CareMethod::Pencil, true) < 6e-10);
+    assert!(err(CareMethod::Schur, false) < 4e-15);
+}

@@ -6,14 +6,13 @@ use crate::convert::{f64_matrix, f64_vector, matrix_to_numpy};
 use crate::model::PyStateSpace;
 use faer::{c64, MatRef};
 use modal_core::analysis::closed_loop::{closed_loop as core_closed_loop, ClosedLoop};
-use modal_core::analysis::gramian::{gram as core_gram, GramKind};
 use modal_core::analysis::kalman as kalman_matrices;
 use modal_core::design::coupled::coupled_pole_placement as core_coupled;
 use modal_core::design::imsc::{Allocation, ImscDesign, ImscTarget, KeptFrequency};
 use modal_core::design::lqr::{self as core_lqr, GainSolution};
 use modal_core::design::observer::{luenberger as core_luenberger, luenberger_at, ObserverDesign};
 use modal_core::design::place::{place_observer_with, place_with, PlaceOptions};
-use modal_core::design::riccati::{self, RiccatiError};
+use modal_core::design::riccati::RiccatiError;
 use numpy::PyArray2;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict};
@@ -515,51 +514,6 @@ fn riccati_call<'py, const N: usize, T: Send>(
     .map_err(|e| core_error(py, &e))
 }
 
-/// care(A, B, Q, R, S=None) -> X
-///
-/// Stabilising solution of A'X + XA - (XB + S) R^-1 (B'X + S') + Q = 0
-/// (scipy.linalg.solve_continuous_are semantics). Structured doubling
-/// (n < 256, or a narrow spectrum) or an eigenvector basis (large n), then
-/// Newton-Kleinman refinement; a result that misses a relative residual of
-/// 1e-12 falls back to the Hamiltonian Schur method, whose eigenvalue
-/// tests decide. ComputationError when no stabilising solution exists.
-#[pyfunction]
-#[pyo3(signature = (A, B, Q, R, S=None))]
-#[allow(non_snake_case)]
-pub fn care<'py>(
-    py: Python<'py>,
-    A: &Bound<'py, PyAny>,
-    B: &Bound<'py, PyAny>,
-    Q: &Bound<'py, PyAny>,
-    R: &Bound<'py, PyAny>,
-    S: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let args = [(A, "A"), (B, "B"), (Q, "Q"), (R, "R")];
-    let sol = riccati_call(py, args, (S, "S"), |[a, b, q, r], s| riccati::care(a, b, q, r, s))?;
-    Ok(matrix_to_numpy(py, &sol.x))
-}
-
-/// dare(A, B, Q, R, S=None) -> X
-///
-/// Stabilising solution of the discrete ARE
-/// A'XA - X - (A'XB + S)(B'XB + R)^-1 (B'XA + S') + Q = 0
-/// (scipy.linalg.solve_discrete_are semantics).
-#[pyfunction]
-#[pyo3(signature = (A, B, Q, R, S=None))]
-#[allow(non_snake_case)]
-pub fn dare<'py>(
-    py: Python<'py>,
-    A: &Bound<'py, PyAny>,
-    B: &Bound<'py, PyAny>,
-    Q: &Bound<'py, PyAny>,
-    R: &Bound<'py, PyAny>,
-    S: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let args = [(A, "A"), (B, "B"), (Q, "Q"), (R, "R")];
-    let sol = riccati_call(py, args, (S, "S"), |[a, b, q, r], s| riccati::dare(a, b, q, r, s))?;
-    Ok(matrix_to_numpy(py, &sol.x))
-}
-
 /// lqr(A, B, Q, R, N=None) -> (K, X, E)
 ///
 /// python-control's lqr: u = -K x, K = R^-1 (B'X + N'), E = eig(A - B K).
@@ -638,41 +592,6 @@ pub fn dlqe<'py>(
         core_lqr::dlqe(a, g, c, qn, rn, nn)
     })?;
     gain_tuple(py, &sol)
-}
-
-/// lyap(A, Q) -> X solving A X + X A' + Q = 0 (python-control semantics).
-#[pyfunction]
-#[allow(non_snake_case)]
-pub fn lyap<'py>(py: Python<'py>, A: &Bound<'py, PyAny>, Q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let (a, q) = (f64_matrix(A, "A")?, f64_matrix(Q, "Q")?);
-    let x = modal_core::linalg::lyap(a.as_ref(), q.as_ref()).map_err(|e| core_error(py, &e))?;
-    Ok(matrix_to_numpy(py, &x))
-}
-
-/// gram(A, BC, type) -> W: the controllability ("c", pass B) or
-/// observability ("o", pass C) Gramian of a stable system.
-#[pyfunction]
-#[pyo3(signature = (A, BC, r#type))]
-#[allow(non_snake_case)]
-pub fn gram<'py>(
-    py: Python<'py>,
-    A: &Bound<'py, PyAny>,
-    BC: &Bound<'py, PyAny>,
-    r#type: &str,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let kind = match r#type {
-        "c" => GramKind::Controllability,
-        "o" => GramKind::Observability,
-        t => {
-            return Err(core_error(
-                py,
-                &modal_core::error::ArgumentError::unknown_name("type", t, &["c", "o"]),
-            ))
-        }
-    };
-    let (a, bc) = (f64_matrix(A, "A")?, f64_matrix(BC, "BC")?);
-    let w = core_gram(a.as_ref(), bc.as_ref(), kind).map_err(|e| core_error(py, &e))?;
-    Ok(matrix_to_numpy(py, &w))
 }
 
 /// A state-feedback gain on the controlled modes with its closed-loop poles.

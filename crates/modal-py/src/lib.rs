@@ -10,6 +10,7 @@ mod convert;
 mod design;
 mod frf;
 mod interrupt;
+mod mateqn;
 mod model;
 mod robust;
 mod runtime;
@@ -57,14 +58,17 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design::closed_loop, m)?)?;
     m.add_class::<design::PyStateFeedback>()?;
     for f in [
-        wrap_pyfunction!(design::care, m)?,
-        wrap_pyfunction!(design::dare, m)?,
+        wrap_pyfunction!(mateqn::care, m)?,
+        wrap_pyfunction!(mateqn::dare, m)?,
+        wrap_pyfunction!(mateqn::lyap, m)?,
+        wrap_pyfunction!(mateqn::dlyap, m)?,
+        wrap_pyfunction!(mateqn::gram, m)?,
+        wrap_pyfunction!(mateqn::_solve_are, m)?,
+        wrap_pyfunction!(mateqn::_solve_lyapunov, m)?,
         wrap_pyfunction!(design::lqr, m)?,
         wrap_pyfunction!(design::dlqr, m)?,
         wrap_pyfunction!(design::lqe, m)?,
         wrap_pyfunction!(design::dlqe, m)?,
-        wrap_pyfunction!(design::lyap, m)?,
-        wrap_pyfunction!(design::gram, m)?,
         wrap_pyfunction!(design::coupled_pole_placement, m)?,
         wrap_pyfunction!(design::coupled_lqr, m)?,
         wrap_pyfunction!(design::kalman, m)?,

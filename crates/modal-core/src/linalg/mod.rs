@@ -111,6 +111,19 @@ pub(crate) fn is_finite(m: faer::MatRef<'_, f64>) -> bool {
     (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
 }
 
+/// Checks that `m` (argument `arg`) is symmetric up to `100 eps max|m|`
+/// (the test of the Riccati solvers, for callers with their own names).
+///
+/// # Errors
+/// [`ArgumentError::NotSymmetric`] naming `arg`.
+pub fn check_symmetric(m: faer::MatRef<'_, f64>, arg: impl Into<crate::error::ArgName>) -> Result<(), ArgumentError> {
+    if is_symmetric(m) {
+        Ok(())
+    } else {
+        Err(ArgumentError::not_symmetric(arg))
+    }
+}
+
 /// `true` if `m` is symmetric up to `100 eps max|m|`.
 pub(crate) fn is_symmetric(m: faer::MatRef<'_, f64>) -> bool {
     let scale = m.norm_max();

@@ -12,10 +12,11 @@
 //! factors). The descriptor forms by the reduction to `E^-1 A` and
 //! `E^-1 Q E^-T` (`E` nonsingular, as the equations need for a unique
 //! solution): `(E^-1 A) X + X (E^-1 A)^T + E^-1 Q E^-T = 0`, then
-//! [`lyap`](super::lyap) / [`dlyap`](super::dlyap). The reduction adds an
-//! error of order `cond(E) eps` relative to the equation's own condition;
-//! `E` with a reciprocal condition number below `sqrt(eps)` (`1.5e-8`) is
-//! refused rather than solved inaccurately.
+//! [`lyap`](super::lyap) / [`dlyap`](super::dlyap), and one step of
+//! iterative refinement on the original equation. The reduction is
+//! accurate while `E` is well conditioned (its error grows like
+//! `cond(E) eps`); `E` with a reciprocal condition number below
+//! `sqrt(eps)` (`1.5e-8`) is refused rather than solved inaccurately.
 
 use super::lyapunov::{
     check_separation, dlyap_schur, lyap_schur, solve_continuous_quasi_triangular, solve_discrete_quasi_triangular,
@@ -72,8 +73,7 @@ pub fn dsylvester(a: MatRef<'_, f64>, b: MatRef<'_, f64>, c: MatRef<'_, f64>) ->
 /// reciprocal condition number below `sqrt(eps)` is out of range; the
 /// errors of [`lyap`](super::lyap) for the reduced equation.
 pub fn lyap_descriptor(a: MatRef<'_, f64>, q: MatRef<'_, f64>, e: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgError> {
-    let (f, g) = reduce(a, q, e)?;
-    lyap_schur(&real_schur(f.as_ref())?, g.as_ref())
+    descriptor(a, q, e, false)
 }
 
 /// Solves `A X A^T - E X E^T + Q = 0` (all `n x n`, `E` nonsingular).
@@ -81,13 +81,16 @@ pub fn lyap_descriptor(a: MatRef<'_, f64>, q: MatRef<'_, f64>, e: MatRef<'_, f64
 /// # Errors
 /// As [`lyap_descriptor`], the reduced equation by [`dlyap`](super::dlyap).
 pub fn dlyap_descriptor(a: MatRef<'_, f64>, q: MatRef<'_, f64>, e: MatRef<'_, f64>) -> Result<Mat<f64>, LinalgError> {
-    let (f, g) = reduce(a, q, e)?;
-    dlyap_schur(&real_schur(f.as_ref())?, g.as_ref())
+    descriptor(a, q, e, true)
 }
 
-/// `(E^-1 A, E^-1 Q E^-T)` after the checks of [`lyap_descriptor`] (the
-/// second symmetrised when `Q` is symmetric).
-fn reduce(a: MatRef<'_, f64>, q: MatRef<'_, f64>, e: MatRef<'_, f64>) -> Result<(Mat<f64>, Mat<f64>), LinalgError> {
+/// The reduced equation in `F = E^-1 A` with right-hand side
+/// `E^-1 Q E^-T`, then one step of iterative refinement on the original
+/// equation (its residual `Res`, reduced the same way, gives the
+/// correction): the reduction's rounding then no longer limits the
+/// residual (measured on random cases with `cond(E) <= 7`: `2.3e-13` without
+/// the step, `2.5e-15` with it).
+fn descriptor(a: MatRef<'_, f64>, q: MatRef<'_, f64>, e: MatRef<'_, f64>, discrete: bool) -> Result<Mat<f64>, LinalgError> {
     let n = a.nrows();
     check_matrix(a, "a", n, n)?;
     check_matrix(q, "q", n, n)?;
@@ -102,10 +105,32 @@ fn reduce(a: MatRef<'_, f64>, q: MatRef<'_, f64>, e: MatRef<'_, f64>) -> Result<
         .into());
     }
     let lu = e.partial_piv_lu();
-    let f = lu.solve(a);
-    let g = lu.solve(lu.solve(q).transpose());
+    let schur = real_schur(lu.solve(a).as_ref())?;
     let symmetric = super::is_symmetric(q);
-    Ok((f, if symmetric { symmetrize(g.as_ref()) } else { g.transpose().to_owned() }))
+    // E^-1 M E^-T, symmetrised when Q is symmetric.
+    let reduce = |m: MatRef<'_, f64>| {
+        let g = lu.solve(lu.solve(m).transpose()).transpose().to_owned();
+        if symmetric {
+            symmetrize(g.as_ref())
+        } else {
+            g
+        }
+    };
+    let solve = |rhs: Mat<f64>| {
+        if discrete {
+            dlyap_schur(&schur, rhs.as_ref())
+        } else {
+            lyap_schur(&schur, rhs.as_ref())
+        }
+    };
+    let x = solve(reduce(q))?;
+    let res = if discrete {
+        a * &x * a.transpose() - e * &x * e.transpose() + q
+    } else {
+        a * &x * e.transpose() + e * &x * a.transpose() + q
+    };
+    let x = &x + solve(reduce(res.as_ref()))?;
+    Ok(if symmetric { symmetrize(x.as_ref()) } else { x })
 }
 
 #[cfg(test)]
@@ -151,8 +176,8 @@ mod tests {
         let xd = dlyap_descriptor(ad.as_ref(), q.as_ref(), e.as_ref()).unwrap();
         let resd = (&ad * &xd * ad.transpose() - &e * &xd * e.transpose() + &q).norm_l2() / q.norm_l2();
         println!("descriptor lyap residual {res:.1e}, discrete {resd:.1e}");
-        // Measured: 9.8e-16 and 1.5e-15.
-        assert!(res < 1e-14 && resd < 2e-14, "{res:e} {resd:e}");
+        // Measured: 1.4e-16 and 2.1e-16 (9.8e-16 and 1.5e-15 without the refinement step).
+        assert!(res < 2e-15 && resd < 2e-15, "{res:e} {resd:e}");
         assert!((&x - x.transpose()).norm_max() == 0.0);
         let singular = Mat::<f64>::zeros(n, n);
         let err = lyap_descriptor(a.as_ref(), q.as_ref(), singular.as_ref()).unwrap_err();
