@@ -124,8 +124,9 @@ def test_lqr_errors_name_n_and_r(solve):
     a = A if solve is ms.lqr else 0.1 * A
     with raises(ms.InputError, "N"):
         solve(a, B, np.eye(2), I1, np.zeros((3, 1)))
+    # R = [[0]] is a valid DARE weight (only R + B'XB must be definite): an indefinite R.
     with raises(ms.InputError, "R"):
-        solve(a, B, np.eye(2), [[0.0]])
+        solve(a, B, np.eye(2), [[-1.0]])
 
 
 def test_gram_names_bc():

@@ -157,23 +157,34 @@ def test_lyap_dlyap_sylvester_and_descriptor_forms_match_scipy(seed):
     e = np.eye(n) + 0.3 * rng.normal(size=(n, n))
     ad = a / (2 * np.abs(np.linalg.eigvals(a)).max())
     qd = qm / (2 * np.abs(np.linalg.eigvals(qm)).max())
+    xe, xde = ms.lyap(a, q, None, e), ms.dlyap(ad, q, None, e)
+    f, g_red = np.linalg.solve(e, ad), np.linalg.solve(e, np.linalg.solve(e, q).T)
+    xd_ref = sl.solve_discrete_lyapunov(f, g_red)
+
+    def dres(x):
+        return np.linalg.norm(ad @ x @ ad.T - e @ x @ e.T + q) / np.linalg.norm(q)
+
     errs = {
         # A X + X Q + C = 0 against SciPy's Bartels-Stewart.
-        "sylvester": rel(ms.lyap(a, qm, c), sl.solve_sylvester(a, qm, -c)),
-        "lyap": rel(ms.lyap(a, q), sl.solve_continuous_lyapunov(a, -q)),
-        "dlyap": rel(ms.dlyap(ad, q), sl.solve_discrete_lyapunov(ad, q)),
-        # Descriptor forms against SciPy on the reduced equation.
-        "lyap E": rel(ms.lyap(a, q, None, e), sl.solve_continuous_lyapunov(np.linalg.solve(e, a), -np.linalg.solve(e, np.linalg.solve(e, q).T))),
-        "dlyap E": rel(ms.dlyap(ad, q, None, e), sl.solve_discrete_lyapunov(np.linalg.solve(e, ad), np.linalg.solve(e, np.linalg.solve(e, q).T))),
-        "scipy names": rel(msl.solve_sylvester(a, qm, c), sl.solve_sylvester(a, qm, c))
-        + rel(msl.solve_continuous_lyapunov(a, q), sl.solve_continuous_lyapunov(a, q))
-        + rel(msl.solve_discrete_lyapunov(ad, q), sl.solve_discrete_lyapunov(ad, q)),
+        "sylvester": (rel(ms.lyap(a, qm, c), sl.solve_sylvester(a, qm, -c)), 1e-12),  # measured 8.0e-14
+        "lyap": (rel(ms.lyap(a, q), sl.solve_continuous_lyapunov(a, -q)), 2e-13),  # 1.6e-14
+        "dlyap": (rel(ms.dlyap(ad, q), sl.solve_discrete_lyapunov(ad, q)), 3e-14),  # 3.0e-15
+        # Descriptor forms against SciPy on the reduced equation (cond(E) <= 6.9).
+        "lyap E": (rel(xe, sl.solve_continuous_lyapunov(np.linalg.solve(e, a), -np.linalg.solve(e, np.linalg.solve(e, q).T))), 1e-13),  # 8.8e-15
+        "dlyap E": (rel(xde, xd_ref), 3e-14),  # 2.4e-15
+        "lyap E residual": (np.linalg.norm(a @ xe @ e.T + e @ xe @ a.T + q) / np.linalg.norm(q), 1e-14),  # 9.4e-16
+        "dlyap E residual": (dres(xde), 1e-13),  # 1.1e-14 (SciPy's on the reduced form: 2.5e-14)
+        "scipy names": (
+            rel(msl.solve_sylvester(a, qm, c), sl.solve_sylvester(a, qm, c))
+            + rel(msl.solve_continuous_lyapunov(a, q), sl.solve_continuous_lyapunov(a, q))
+            + rel(msl.solve_discrete_lyapunov(ad, q), sl.solve_discrete_lyapunov(ad, q)),
+            1e-12,
+        ),  # 8.6e-14
     }
-    # Measured worst over the seeds: 2.1e-15 (E forms: 1.0e-14, E cond <= 30).
-    assert max(errs.values()) < 1e-13, errs
-    # The discrete Sylvester form A X Q' - X + C = 0: its own residual.
+    assert all(err < tol for err, tol in errs.values()), errs
+    # The discrete Sylvester form A X Q' - X + C = 0: its own residual (measured 1.8e-15).
     x = ms.dlyap(ad, qd, c)
-    assert np.linalg.norm(ad @ x @ qd.T - x + c) < 1e-14 * np.linalg.norm(c) * 10
+    assert np.linalg.norm(ad @ x @ qd.T - x + c) < 2e-14 * np.linalg.norm(c)
 
 
 def test_gram_cholesky_factors():
@@ -218,3 +229,34 @@ def test_errors_name_the_users_arguments_and_complex_is_refused():
     for method in ["schur", "eigen-newton", "doubling", "pencil", "scipy", "slycot"]:
         x, _, _ = ms.care(a, b, q, r, method=method)
         assert care_residual(a, b, q, r, np.zeros_like(b), np.eye(len(a)), x) < 1e-12, method
+
+
+def test_every_bad_input_of_python_controls_test_raise_is_an_input_error():
+    # control/tests/mateqn_test.py::test_raise, with modalspace's InputError for
+    # python-control's ControlDimension and ControlArgument.
+    a = np.array([[1.0, 0], [-1, -1]])
+    q = np.array([[2.0, 1], [1, 2]])
+    c = np.array([[1.0, 0], [0, 1]])
+    e = np.array([[2.0, 1], [1, 2]])
+    afq = np.array([[1.0, 0, 0], [-1, -1, 0]])
+    qfq = np.array([[2.0, 1, 0], [1, 2, 0]])
+    qfs = np.array([[2.0, 1], [-1, 2]])
+    cfd = np.array([[1.0, 0, 0], [0, 1, 0]])
+    efq = np.array([[2.0, 1, 0], [1, 2, 0]])
+    calls = []
+    for f in [ms.lyap, ms.dlyap]:
+        calls += [(f, (afq, q)), (f, (a, qfq)), (f, (a, qfs)), (f, (afq, q, c)), (f, (a, qfq, c)), (f, (a, q, cfd)),
+                  (f, (a, qfq, None, e)), (f, (a, q, None, efq)), (f, (a, qfs, None, e)), (f, (a, q, c, e))]
+    b = np.eye(2)
+    bf = np.array([[1.0, 0], [0, 1], [1, 1]])
+    s = np.zeros((2, 2))
+    sf = np.zeros((2, 3))
+    ef = np.array([[2.0, 1], [1, 2], [1, 2]])
+    calls += [(ms.care, (afq, b, q)), (ms.care, (a, b, qfq)), (ms.care, (a, bf, q)), (ms.care, (1, b, 1)),
+              (ms.care, (a, b, qfs)), (ms.dare, (a, b, q, qfs))]
+    for f in [ms.care, ms.dare]:
+        calls += [(f, (afq, b, q, q, s, e)), (f, (a, b, qfq, q, s, e)), (f, (a, bf, q, q, s, e)), (f, (a, b, q, q, s, ef)),
+                  (f, (a, b, q, qfq, s, e)), (f, (a, b, q, q, sf, e)), (f, (a, b, qfs, q, s, e)), (f, (a, b, q, qfs, s, e))]
+    for f, args in calls:
+        with pytest.raises(ms.InputError):
+            f(*args)

@@ -1074,7 +1074,10 @@ fn carex_2_4_accuracy_by_path() {
         };
         let sol = care_with(ex.a.as_ref(), ex.b.as_ref(), ex.q.as_ref(), ex.r.as_ref(), None, &st).unwrap();
         let e = (&sol.x - &exact).norm_l2() / exact.norm_l2();
-        println!("CAREX 2.4 {method:?} balance {balance}: error {e:.2e}, residual {:.2e}", sol.residual);
+        println!(
+            "CAREX 2.4 {method:?} balance {balance}: error {e:.2e}, residual {:.2e}",
+            sol.residual
+        );
         e
     };
     // Measured: 5.8e-10, 6.1e-11, 4.1e-16.

@@ -61,7 +61,10 @@ const SCIPY_SYLVESTER: Names = Names(&[("c", "q")]);
 impl Names {
     /// The user's name of the core's argument `arg` (unchanged if unknown).
     fn of(&self, arg: &str) -> &'static str {
-        self.0.iter().find(|(core, _)| *core == arg).map_or("", |(_, user)| user)
+        self.0
+            .iter()
+            .find(|(core, _)| *core == arg)
+            .map_or("", |(_, user)| user)
     }
 
     fn argument(&self, e: ArgumentError) -> ArgumentError {
@@ -86,7 +89,10 @@ impl Names {
         match e {
             RiccatiError::Linalg(l) => RiccatiError::Linalg(self.linalg(l)),
             RiccatiError::NotPositiveDefinite { arg } => RiccatiError::NotPositiveDefinite { arg: rename(arg) },
-            RiccatiError::Singular { arg, rcond } => RiccatiError::Singular { arg: rename(arg), rcond },
+            RiccatiError::Singular { arg, rcond } => RiccatiError::Singular {
+                arg: rename(arg),
+                rcond,
+            },
             other => other,
         }
     }
@@ -130,14 +136,25 @@ fn lyapunov_method(py: Python<'_>, method: Option<&str>) -> PyResult<()> {
 
 /// The Riccati arguments converted: `A, B, Q, R` (identity if `None`),
 /// `S`, `E`.
-type RiccatiArgs = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, Option<Mat<f64>>, Option<Mat<f64>>);
+type RiccatiArgs = (
+    Mat<f64>,
+    Mat<f64>,
+    Mat<f64>,
+    Mat<f64>,
+    Option<Mat<f64>>,
+    Option<Mat<f64>>,
+);
 
 fn riccati_args(
     [a, b, q]: [&Bound<'_, PyAny>; 3],
     [r, s, e]: [Option<&Bound<'_, PyAny>>; 3],
     names: [&str; 6],
 ) -> PyResult<RiccatiArgs> {
-    let (a, b, q) = (matrix_arg(a, names[0])?, matrix_arg(b, names[1])?, matrix_arg(q, names[2])?);
+    let (a, b, q) = (
+        matrix_arg(a, names[0])?,
+        matrix_arg(b, names[1])?,
+        matrix_arg(q, names[2])?,
+    );
     let r = match r {
         Some(r) => matrix_arg(r, names[3])?,
         None => Mat::identity(b.ncols(), b.ncols()),
@@ -287,7 +304,11 @@ fn lyapunov<'py>(
             solve_linalg(py, names, || solver(a.as_ref(), q.as_ref()))?
         }
         (Some(c), None) => {
-            let solver = if discrete { linalg::dsylvester } else { linalg::sylvester };
+            let solver = if discrete {
+                linalg::dsylvester
+            } else {
+                linalg::sylvester
+            };
             solve_linalg(py, names, || solver(a.as_ref(), q.as_ref(), c.as_ref()))?
         }
         (None, Some(e)) => {

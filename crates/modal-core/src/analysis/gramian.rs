@@ -178,7 +178,12 @@ mod tests {
         assert!(res.norm_max() < 1e-12 * wd.norm_max(), "{:e}", res.norm_max());
         let rd = dgram(ad.as_ref(), b.as_ref(), GramKind::ControllabilityFactor).unwrap();
         assert!((rd.transpose() * &rd - &wd).norm_max() < 1e-13 * wd.norm_max());
-        let e = dgram(faer::mat![[1.5]].as_ref(), faer::mat![[1.0]].as_ref(), GramKind::Controllability).unwrap_err();
+        let e = dgram(
+            faer::mat![[1.5]].as_ref(),
+            faer::mat![[1.0]].as_ref(),
+            GramKind::Controllability,
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("|z| < 1"), "{e}");
     }
 

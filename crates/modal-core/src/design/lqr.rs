@@ -389,7 +389,8 @@ mod tests {
             let e = solve(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), Some(n.as_ref())).unwrap_err();
             assert_eq!(arg_of(&e), "N", "{e}");
             assert!(e.to_string().contains("`N`"), "{e}");
-            let bad_r = faer::mat![[0.0]];
+            // Indefinite: refused by both (dlqr takes a semidefinite R, as SciPy).
+            let bad_r = faer::mat![[-1.0]];
             let e = solve(a.as_ref(), b.as_ref(), q.as_ref(), bad_r.as_ref(), None).unwrap_err();
             assert_eq!(arg_of(&e), "R", "{e}");
         }

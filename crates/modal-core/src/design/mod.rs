@@ -28,7 +28,10 @@ pub use place::{place, place_observer, place_observer_with, place_with, PlaceErr
 pub use placement::{
     Candidate, Criterion, PlacementError, PlacementProblem, PlacementSettings, Ranking, Role, Selection,
 };
-pub use riccati::{care, care_general, care_with, dare, dare_general, dare_with, CareMethod, RiccatiError, RiccatiSettings, RiccatiSolution};
+pub use riccati::{
+    care, care_general, care_with, dare, dare_general, dare_with, CareMethod, RiccatiError, RiccatiSettings,
+    RiccatiSolution,
+};
 
 /// `v` as `n` values: one value repeated, or `n` given (one per `each`, e.g.
 /// `"controlled mode"`); any other length is a shape error of `arg`.

@@ -179,7 +179,11 @@ fn small_block_solve(
 /// Solves `T1 Y + Y T2^T = C` for upper quasi-triangular `T1` (`n x n`)
 /// and `T2` (`m x m`); `C` and `Y` are `n x m` (the Lyapunov form has
 /// `T1 = T2`).
-pub(crate) fn solve_continuous_quasi_triangular(t1: MatRef<'_, f64>, t2: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Mat<f64> {
+pub(crate) fn solve_continuous_quasi_triangular(
+    t1: MatRef<'_, f64>,
+    t2: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> Mat<f64> {
     let (n, m) = (t1.nrows(), t2.nrows());
     let (blk1, blk2) = (blocks(t1), blocks(t2));
     let mut y = Mat::<f64>::zeros(n, m);
@@ -216,7 +220,11 @@ pub(crate) fn solve_continuous_quasi_triangular(t1: MatRef<'_, f64>, t2: MatRef<
 /// Solves `T1 Y T2^T - Y = C` for upper quasi-triangular `T1` (`n x n`)
 /// and `T2` (`m x m`); `C` and `Y` are `n x m` (the Stein form has
 /// `T1 = T2`).
-pub(crate) fn solve_discrete_quasi_triangular(t1: MatRef<'_, f64>, t2: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Mat<f64> {
+pub(crate) fn solve_discrete_quasi_triangular(
+    t1: MatRef<'_, f64>,
+    t2: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> Mat<f64> {
     let (n, m) = (t1.nrows(), t2.nrows());
     let (blk1, blk2) = (blocks(t1), blocks(t2));
     let mut y = Mat::<f64>::zeros(n, m);

@@ -111,12 +111,21 @@ pub(crate) fn is_finite(m: faer::MatRef<'_, f64>) -> bool {
     (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
 }
 
-/// Checks that `m` (argument `arg`) is symmetric up to `100 eps max|m|`
-/// (the test of the Riccati solvers, for callers with their own names).
+/// Checks that `m` (argument `arg`) is square and symmetric up to
+/// `100 eps max|m|` (the test of the Riccati solvers, for callers with
+/// their own names).
 ///
 /// # Errors
-/// [`ArgumentError::NotSymmetric`] naming `arg`.
+/// [`ArgumentError::Shape`] (not square) or [`ArgumentError::NotSymmetric`],
+/// naming `arg`.
 pub fn check_symmetric(m: faer::MatRef<'_, f64>, arg: impl Into<crate::error::ArgName>) -> Result<(), ArgumentError> {
+    if m.nrows() != m.ncols() {
+        return Err(ArgumentError::shape(
+            arg,
+            (m.nrows(), m.nrows()),
+            (m.nrows(), m.ncols()),
+        ));
+    }
     if is_symmetric(m) {
         Ok(())
     } else {

@@ -88,9 +88,15 @@ pub fn dlyap_descriptor(a: MatRef<'_, f64>, q: MatRef<'_, f64>, e: MatRef<'_, f6
 /// `E^-1 Q E^-T`, then one step of iterative refinement on the original
 /// equation (its residual `Res`, reduced the same way, gives the
 /// correction): the reduction's rounding then no longer limits the
-/// residual (measured on random cases with `cond(E) <= 7`: `2.3e-13` without
-/// the step, `2.5e-15` with it).
-fn descriptor(a: MatRef<'_, f64>, q: MatRef<'_, f64>, e: MatRef<'_, f64>, discrete: bool) -> Result<Mat<f64>, LinalgError> {
+/// residual (measured on the discrete form, ten random cases with
+/// `cond(E) <= 7`: worst relative residual `2.3e-13` without the step,
+/// `1.1e-14` with it; SciPy on the reduced equation `2.5e-14`).
+fn descriptor(
+    a: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    e: MatRef<'_, f64>,
+    discrete: bool,
+) -> Result<Mat<f64>, LinalgError> {
     let n = a.nrows();
     check_matrix(a, "a", n, n)?;
     check_matrix(q, "q", n, n)?;

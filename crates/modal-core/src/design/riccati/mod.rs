@@ -107,7 +107,7 @@ pub use settings::{CareMethod, RiccatiSettings, RiccatiSolution};
 use crate::error::ArgumentError;
 use data::{care_boundary_norm, check, Data};
 use eigen::care_eigen_initial;
-use faer::MatRef;
+use faer::{Mat, MatRef};
 use pencil::{check_e, General};
 use refine::{finish, refine};
 use schur::{care_schur_initial, dare_schur_initial};
@@ -234,9 +234,21 @@ enum Prepared<'a> {
     Pencil(General<'a>),
 }
 
+/// `true` if the symmetric `r` is positive semidefinite: `r + delta I`
+/// positive definite with `delta = 100 eps m ||r||_F`.
+fn semidefinite(r: MatRef<'_, f64>) -> bool {
+    let m = r.nrows();
+    let delta = 100.0 * f64::EPSILON * m as f64 * crate::linalg::norm_fro(r);
+    delta == 0.0
+        || (r + Mat::<f64>::identity(m, m) * faer::Scale(delta))
+            .llt(faer::Side::Lower)
+            .is_ok()
+}
+
 /// Checks the arguments and the settings and picks the route: the
 /// Hamiltonian routes when they apply, else the extended pencil. `R` must
-/// be positive definite in the continuous equation (`discrete = false`).
+/// be positive definite in the continuous equation (`discrete = false`),
+/// positive semidefinite in the discrete one.
 fn prepare<'a>(
     discrete: bool,
     a: MatRef<'a, f64>,
@@ -257,8 +269,10 @@ fn prepare<'a>(
     let standard = e.is_none() && settings.stabilizing && settings.method != CareMethod::Pencil;
     match Data::new(&c) {
         Ok(d) if standard => Ok(Prepared::Standard(d)),
-        Ok(_) => Ok(Prepared::Pencil(General::new(c, e))),
-        Err(RiccatiError::NotPositiveDefinite { .. }) if discrete => Ok(Prepared::Pencil(General::new(c, e))),
+        Ok(_) => Ok(Prepared::Pencil(General { c, e })),
+        Err(RiccatiError::NotPositiveDefinite { .. }) if discrete && semidefinite(c.r) => {
+            Ok(Prepared::Pencil(General { c, e }))
+        }
         Err(err) => Err(err),
     }
 }
@@ -358,8 +372,9 @@ pub fn dare_with(
 /// `K = (R + B^T X B)^-1 (B^T X A + S^T)`, closed loop `(A - B K, E)`.
 ///
 /// Shapes: as [`dare`], `e` `n x n` nonsingular (`None`: the identity).
-/// `R` need not be positive definite (SciPy and SLICOT need only
-/// `R + B^T X B > 0` at the solution): then, with `e`, for the
+/// `R` need only be positive semidefinite (SciPy and SLICOT need only
+/// `R + B^T X B > 0` at the solution; an indefinite `R` is refused as
+/// [`RiccatiError::NotPositiveDefinite`]): then, with `e`, for the
 /// anti-stabilising solution or with [`CareMethod::Pencil`], the extended
 /// pencil without refinement ([`CareMethod::Pencil`]); otherwise
 /// [`dare_with`]'s Schur method.

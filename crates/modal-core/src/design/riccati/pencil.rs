@@ -34,22 +34,10 @@ use faer::linalg::solvers::Solve;
 use faer::{c64, Mat, MatRef};
 
 /// The data of a generalized equation: the checked arguments and `E`
-/// (`None`: the identity).
+/// (`None`: the identity; checked by [`check_e`]).
 pub(super) struct General<'a> {
-    pub(super) a: MatRef<'a, f64>,
-    pub(super) b: MatRef<'a, f64>,
-    pub(super) q: MatRef<'a, f64>,
-    pub(super) r: MatRef<'a, f64>,
-    pub(super) s: Mat<f64>,
+    pub(super) c: Checked<'a>,
     pub(super) e: Option<MatRef<'a, f64>>,
-}
-
-impl<'a> General<'a> {
-    /// From checked arguments and a checked `e` ([`check_e`]).
-    pub(super) fn new(c: Checked<'a>, e: Option<MatRef<'a, f64>>) -> Self {
-        let Checked { a, b, q, r, s } = c;
-        Self { a, b, q, r, s, e }
-    }
 }
 
 /// Checks `e` (`n x n`, finite, nonsingular: a singular `E` gives the
@@ -84,38 +72,38 @@ fn e_or_identity(g: &General<'_>, n: usize) -> Mat<f64> {
 
 /// The extended pencil `(L, M)` (`(2n+m) x (2n+m)`) of the module docs.
 fn pencil(g: &General<'_>, discrete: bool) -> (Mat<f64>, Mat<f64>) {
-    let (n, m) = (g.a.nrows(), g.b.ncols());
+    let (n, m) = (g.c.a.nrows(), g.c.b.ncols());
     let e = e_or_identity(g, n);
     let nn = 2 * n + m;
     let mut l = Mat::<f64>::zeros(nn, nn);
     let mut mm = Mat::<f64>::zeros(nn, nn);
     for i in 0..n {
         for j in 0..n {
-            l[(i, j)] = g.a[(i, j)];
-            l[(n + i, j)] = -g.q[(i, j)];
+            l[(i, j)] = g.c.a[(i, j)];
+            l[(n + i, j)] = -g.c.q[(i, j)];
             mm[(i, j)] = e[(i, j)];
             if discrete {
                 l[(n + i, n + j)] = e[(j, i)];
-                mm[(n + i, n + j)] = g.a[(j, i)];
+                mm[(n + i, n + j)] = g.c.a[(j, i)];
             } else {
-                l[(n + i, n + j)] = -g.a[(j, i)];
+                l[(n + i, n + j)] = -g.c.a[(j, i)];
                 mm[(n + i, n + j)] = e[(j, i)];
             }
         }
         for j in 0..m {
-            l[(i, 2 * n + j)] = g.b[(i, j)];
-            l[(n + i, 2 * n + j)] = -g.s[(i, j)];
-            l[(2 * n + j, i)] = g.s[(i, j)];
+            l[(i, 2 * n + j)] = g.c.b[(i, j)];
+            l[(n + i, 2 * n + j)] = -g.c.s[(i, j)];
+            l[(2 * n + j, i)] = g.c.s[(i, j)];
             if discrete {
-                mm[(2 * n + j, n + i)] = -g.b[(i, j)];
+                mm[(2 * n + j, n + i)] = -g.c.b[(i, j)];
             } else {
-                l[(2 * n + j, n + i)] = g.b[(i, j)];
+                l[(2 * n + j, n + i)] = g.c.b[(i, j)];
             }
         }
     }
     for i in 0..m {
         for j in 0..m {
-            l[(2 * n + i, 2 * n + j)] = g.r[(i, j)];
+            l[(2 * n + i, 2 * n + j)] = g.c.r[(i, j)];
         }
     }
     (l, mm)
@@ -128,7 +116,13 @@ fn pencil(g: &General<'_>, discrete: bool) -> (Mat<f64>, Mat<f64>) {
 /// symmetric (SciPy's symplectic constraint, Benner 2000).
 fn pencil_scaling(l: MatRef<'_, f64>, mm: MatRef<'_, f64>, n: usize) -> Vec<f64> {
     let nn = l.nrows();
-    let abs = Mat::from_fn(nn, nn, |i, j| if i == j { 0.0 } else { l[(i, j)].abs() + mm[(i, j)].abs() });
+    let abs = Mat::from_fn(nn, nn, |i, j| {
+        if i == j {
+            0.0
+        } else {
+            l[(i, j)].abs() + mm[(i, j)].abs()
+        }
+    });
     let (_, bal) = Balancing::of_matrix(abs.as_ref());
     let d = bal.d();
     let mut c = d.to_vec();
@@ -143,8 +137,13 @@ fn pencil_scaling(l: MatRef<'_, f64>, mm: MatRef<'_, f64>, n: usize) -> Vec<f64>
 /// `X` (`n x n`, symmetric) of the generalized equation and the
 /// reciprocal 1-norm condition of `E U1` in the orthonormal basis (SLICOT
 /// `sg02ad`'s `RCONDU`).
-fn pencil_solution(g: &General<'_>, discrete: bool, stabilizing: bool, balance: bool) -> Result<(Mat<f64>, f64), RiccatiError> {
-    let (n, m) = (g.a.nrows(), g.b.ncols());
+fn pencil_solution(
+    g: &General<'_>,
+    discrete: bool,
+    stabilizing: bool,
+    balance: bool,
+) -> Result<(Mat<f64>, f64), RiccatiError> {
+    let (n, m) = (g.c.a.nrows(), g.c.b.ncols());
     let (mut l, mut mm) = pencil(g, discrete);
     let nn = 2 * n + m;
     let c = if balance {
@@ -194,9 +193,9 @@ pub(super) fn solve(
     stabilizing: bool,
     balance: bool,
 ) -> Result<RiccatiSolution, RiccatiError> {
-    let n = g.a.nrows();
+    let n = g.c.a.nrows();
     if !discrete {
-        nonsingular(g.r, "r")?;
+        nonsingular(g.c.r, "r")?;
     }
     let (x, rcond) = pencil_solution(g, discrete, stabilizing, balance)?;
     let e = e_or_identity(g, n);
@@ -204,26 +203,32 @@ pub(super) fn solve(
     // Continuous: K = R^-1 (B^T X E + S^T); discrete:
     // K = (R + B^T X B)^-1 (B^T X A + S^T).
     let (lhs, nt) = if discrete {
-        (symmetrize((g.r + g.b.transpose() * &x * g.b).as_ref()), g.b.transpose() * &x * g.a + g.s.transpose())
+        (
+            symmetrize((g.c.r + g.c.b.transpose() * &x * g.c.b).as_ref()),
+            g.c.b.transpose() * &x * g.c.a + g.c.s.transpose(),
+        )
     } else {
-        (g.r.to_owned(), g.b.transpose() * &xe + g.s.transpose())
+        (g.c.r.to_owned(), g.c.b.transpose() * &xe + g.c.s.transpose())
     };
     nonsingular(lhs.as_ref(), if discrete { "r + b'xb" } else { "r" })?;
     let k = lhs.partial_piv_lu().solve(&nt);
     let nk = nt.transpose() * &k;
     let (res, denom) = if discrete {
-        let atxa = g.a.transpose() * &x * g.a;
+        let atxa = g.c.a.transpose() * &x * g.c.a;
         let etxe = e.transpose() * &xe;
-        let res = &atxa - &etxe - &nk + g.q;
-        let denom = norm_fro(g.q) + norm_fro(atxa.as_ref()) + norm_fro(etxe.as_ref()) + norm_fro(nk.as_ref());
+        let res = &atxa - &etxe - &nk + g.c.q;
+        let denom = norm_fro(g.c.q) + norm_fro(atxa.as_ref()) + norm_fro(etxe.as_ref()) + norm_fro(nk.as_ref());
         (res, denom)
     } else {
-        let atxe = g.a.transpose() * &xe;
-        let res = &atxe + atxe.transpose() - &nk + g.q;
-        (res, norm_fro(g.q) + 2.0 * norm_fro(atxe.as_ref()) + norm_fro(nk.as_ref()))
+        let atxe = g.c.a.transpose() * &xe;
+        let res = &atxe + atxe.transpose() - &nk + g.c.q;
+        (
+            res,
+            norm_fro(g.c.q) + 2.0 * norm_fro(atxe.as_ref()) + norm_fro(nk.as_ref()),
+        )
     };
     let residual = norm_fro(symmetrize(res.as_ref()).as_ref()) / denom.max(f64::MIN_POSITIVE);
-    let ac = g.a - g.b * &k;
+    let ac = g.c.a - g.c.b * &k;
     let eigs = closed_loop_eigenvalues(ac.as_ref(), g.e)?;
     if stabilizing {
         let margin = eigs
@@ -279,10 +284,7 @@ mod tests {
 
     /// The generalized DARE residual, computed here:
     /// `A'XA - E'XE - (A'XB + S)(R + B'XB)^-1 (B'XA + S') + Q`, and `K`.
-    fn dare_residual(
-        [a, b, q, r, s, e]: [MatRef<'_, f64>; 6],
-        x: MatRef<'_, f64>,
-    ) -> (f64, Mat<f64>) {
+    fn dare_residual([a, b, q, r, s, e]: [MatRef<'_, f64>; 6], x: MatRef<'_, f64>) -> (f64, Mat<f64>) {
         let nt = b.transpose() * x * a + s.transpose();
         let k = (r + b.transpose() * x * b).partial_piv_lu().solve(&nt);
         let res = a.transpose() * x * a - e.transpose() * x * e - nt.transpose() * &k + q;
@@ -354,7 +356,12 @@ mod tests {
         // SciPy's test_solve_discrete_are cases 6 and 7 (DAREX 3 and 4):
         // R = [[0]] and R = [[9, 3], [3, 1]] (rank 1).
         let cases = [
-            (mat![[2.0, -1.0], [1.0, 0.0]], mat![[1.0], [0.0]], mat![[0.0, 0.0], [0.0, 1.0]], mat![[0.0]]),
+            (
+                mat![[2.0, -1.0], [1.0, 0.0]],
+                mat![[1.0], [0.0]],
+                mat![[0.0, 0.0], [0.0, 1.0]],
+                mat![[0.0]],
+            ),
             (
                 mat![[0.0, 1.0], [0.0, -1.0]],
                 mat![[1.0, 0.0], [2.0, 1.0]],
@@ -364,8 +371,16 @@ mod tests {
         ];
         for (i, (a, b, q, r)) in cases.iter().enumerate() {
             let (n, m) = (a.nrows(), b.ncols());
-            let sol = dare_general(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None, None, &settings(true))
-                .unwrap_or_else(|e| panic!("case {i}: {e}"));
+            let sol = dare_general(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                None,
+                None,
+                &settings(true),
+            )
+            .unwrap_or_else(|e| panic!("case {i}: {e}"));
             let (s, e) = (Mat::<f64>::zeros(n, m), Mat::<f64>::identity(n, n));
             let (res, k) = dare_residual(
                 [a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), s.as_ref(), e.as_ref()],
@@ -392,7 +407,10 @@ mod tests {
             &settings(true),
         )
         .unwrap_err();
-        assert!(e.to_string().contains("`e`") && e.to_string().contains("singular"), "{e}");
+        assert!(
+            e.to_string().contains("`e`") && e.to_string().contains("singular"),
+            "{e}"
+        );
         let e = care_general(
             one.as_ref(),
             one.as_ref(),
@@ -400,6 +418,18 @@ mod tests {
             mat![[-1.0]].as_ref(),
             None,
             Some(mat![[2.0]].as_ref()),
+            &settings(true),
+        )
+        .unwrap_err();
+        assert!(matches!(e, RiccatiError::NotPositiveDefinite { arg: "r" }), "{e}");
+        // The DARE takes a semidefinite R (above), not an indefinite one.
+        let e = dare_general(
+            mat![[2.0]].as_ref(),
+            one.as_ref(),
+            one.as_ref(),
+            mat![[-1.0]].as_ref(),
+            None,
+            None,
             &settings(true),
         )
         .unwrap_err();

@@ -4,9 +4,7 @@
 
 use super::data::{hamiltonian, r_condition, scale, unscale, Data, Scaled};
 use super::error::RiccatiError;
-use super::subspace::{
-    check_near_axis, compress, near_axis, select, select_stable_schur, solution_from_subspace,
-};
+use super::subspace::{check_near_axis, compress, near_axis, select, select_stable_schur, solution_from_subspace};
 use crate::linalg::qz::{qz, GeneralizedSchur};
 use crate::linalg::schur::schur_in_place;
 use crate::linalg::{norm_fro, LinalgError};
