@@ -105,7 +105,7 @@ pub use error::RiccatiError;
 pub use settings::{CareMethod, RiccatiSettings, RiccatiSolution};
 
 use crate::error::ArgumentError;
-use data::{care_boundary_norm, check, Data};
+use data::{care_boundary_norm, check, Checked, Data};
 use eigen::care_eigen_initial;
 use faer::{Mat, MatRef};
 use pencil::{check_e, General};
@@ -214,7 +214,7 @@ pub fn care_general(
     e: Option<MatRef<'_, f64>>,
     settings: &RiccatiSettings,
 ) -> Result<RiccatiSolution, RiccatiError> {
-    let sol = match prepare(false, a, b, q, r, s, e, settings)? {
+    let sol = match prepare(false, check(a, b, q, r, s)?, e, settings)? {
         Prepared::Standard(d) => match settings.method {
             CareMethod::Schur => care_schur(&d, settings),
             CareMethod::EigenNewton => care_eigen_newton(&d, settings),
@@ -251,18 +251,13 @@ fn semidefinite(r: MatRef<'_, f64>) -> bool {
 /// positive semidefinite in the discrete one.
 fn prepare<'a>(
     discrete: bool,
-    a: MatRef<'a, f64>,
-    b: MatRef<'a, f64>,
-    q: MatRef<'a, f64>,
-    r: MatRef<'a, f64>,
-    s: Option<MatRef<'a, f64>>,
+    c: Checked<'a>,
     e: Option<MatRef<'a, f64>>,
     settings: &RiccatiSettings,
 ) -> Result<Prepared<'a>, RiccatiError> {
     if !(settings.max_residual.is_finite() && settings.max_residual > 0.0) {
         return Err(ArgumentError::out_of_range("max_residual", settings.max_residual, "finite and > 0").into());
     }
-    let c = check(a, b, q, r, s)?;
     if let Some(e) = e {
         check_e(e, c.a.nrows())?;
     }
@@ -390,7 +385,7 @@ pub fn dare_general(
     e: Option<MatRef<'_, f64>>,
     settings: &RiccatiSettings,
 ) -> Result<RiccatiSolution, RiccatiError> {
-    let sol = match prepare(true, a, b, q, r, s, e, settings)? {
+    let sol = match prepare(true, check(a, b, q, r, s)?, e, settings)? {
         Prepared::Standard(d) => {
             let (x0, hnorm) = dare_schur_initial(&d, settings.balance)?;
             let refined = refine(&d, x0, settings.refine_steps, false, true)?;
