@@ -56,19 +56,19 @@ def test_descriptor_care_matches_scipy_and_returns_x_l_g(seed):
     # SciPy 1.17 with balanced=True and e fails on 11 of these 20 cases ("eigenvalues
     # too close to the imaginary axis"): it scales the pencil, then multiplies the
     # scaled basis by the unscaled E. Its balanced=False is the oracle.
-    # Measured worst: X 1.9e-12 from SciPy, residual 2.1e-13 (SciPy's 6.3e-13),
-    # L 5.1e-13, G 4.1e-15.
+    # Measured worst: X 1.4e-12 from SciPy, residual 4.2e-15 (SciPy's 6.3e-13;
+    # ours 2.1e-13 before the Newton step), L 3.7e-13, G 1.2e-14.
     assert rel(x, ref) < 2e-11
-    assert care_residual(a, b, q, r, s, e, x) < 2e-12
+    assert care_residual(a, b, q, r, s, e, x) < 5e-14
     g_ref = np.linalg.solve(r, b.T @ x @ e + s.T)
-    assert np.abs(g - g_ref).max() < 4e-14 * np.abs(g_ref).max()
+    assert np.abs(g - g_ref).max() < 2e-13 * np.abs(g_ref).max()
     ref_l = sl.eigvals(a - b @ g, e)
     assert spectrum_distance(l, ref_l) < 5e-12
     assert l.real.max() < 0
     # modalspace.linalg: SciPy's call and return.
     np.testing.assert_allclose(msl.solve_continuous_are(a, b, q, r, e, s), x, rtol=1e-13, atol=1e-14 * np.abs(x).max())
     xb = msl.solve_continuous_are(a, b, q, r, e=e, s=s, balanced=False)
-    # Measured worst: 1.2e-12.
+    # Measured worst: 1.4e-12.
     assert rel(xb, ref) < 2e-11
 
 
@@ -77,10 +77,10 @@ def test_descriptor_dare_matches_scipy(seed):
     a, b, q, r, s, e = random_problem(100 + seed, spread=0.1)
     x, l, g = ms.dare(a, b, q, r, s, e)
     ref = sl.solve_discrete_are(a, b, q, r, e=e, s=s, balanced=False)
-    # Measured worst: X 1.4e-12 from SciPy (balanced=False, as above), residual
-    # 1.5e-13 (SciPy's 4.8e-14), G 1.9e-15.
-    assert rel(x, ref) < 2e-11
-    assert dare_residual(a, b, q, r, s, e, x) < 2e-12
+    # Measured worst: X 2.1e-13 from SciPy (balanced=False, as above), residual
+    # 6.0e-16 (SciPy's 4.8e-14; ours 1.5e-13 before the Newton step), G 1.5e-15.
+    assert rel(x, ref) < 3e-12
+    assert dare_residual(a, b, q, r, s, e, x) < 1e-14
     g_ref = np.linalg.solve(r + b.T @ x @ b, b.T @ x @ a + s.T)
     assert np.abs(g - g_ref).max() < 2e-14 * np.abs(g_ref).max()
     assert np.abs(l).max() < 1
@@ -123,8 +123,8 @@ def test_anti_stabilising_solutions_are_the_other_root():
     x, l, g = ms.care(a, b, q, r, stabilizing=False)
     n, m = b.shape
     assert l.real.min() > 0
-    # Measured: 1.8e-14.
-    assert care_residual(a, b, q, r, np.zeros((n, m)), np.eye(n), x) < 2e-13
+    # Measured: 5.6e-16.
+    assert care_residual(a, b, q, r, np.zeros((n, m)), np.eye(n), x) < 1e-14
 
 
 def test_python_control_conventions():

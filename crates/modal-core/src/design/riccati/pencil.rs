@@ -179,8 +179,9 @@ fn pencil_solution(
 /// The generalized continuous (`discrete = false`) or discrete equation by
 /// the extended pencil: `X`, the gain, the relative residual and the
 /// closed-loop eigenvalues (generalized eigenvalues of `(A - B K, E)`);
-/// `rcond` is that of `E U1` (see [`pencil_solution`]). No Newton step
-/// follows (SciPy and SLICOT take none either).
+/// `rcond` is that of `E U1` (see [`pencil_solution`]). One Newton step
+/// follows when the relative residual is above `2 eps`, kept if it lowers
+/// it (SciPy and SLICOT take none).
 ///
 /// # Errors
 /// [`RiccatiError::Singular`] for a singular `R` (continuous) or
@@ -199,9 +200,61 @@ pub(super) fn solve(
     }
     let (x, rcond) = pencil_solution(g, discrete, stabilizing, balance)?;
     let e = e_or_identity(g, n);
-    let xe = &x * &e;
-    // Continuous: K = R^-1 (B^T X E + S^T); discrete:
-    // K = (R + B^T X B)^-1 (B^T X A + S^T).
+    let first = evaluate(g, &e, x, discrete)?;
+    // One Newton step unless the residual is at rounding level already (as
+    // `refine`: a step there only moves X within the equation's condition,
+    // CAREX 2.4), kept only if it lowers the residual.
+    let step = if first.rel > 2.0 * f64::EPSILON {
+        newton_step(g, &e, &first, discrete)
+    } else {
+        None
+    };
+    let (
+        Evaluated {
+            x, k, rel: residual, ..
+        },
+        steps,
+    ) = match step {
+        Some(next) if next.rel < first.rel => (next, 1),
+        _ => (first, 0),
+    };
+    let ac = g.c.a - g.c.b * &k;
+    let eigs = closed_loop_eigenvalues(ac.as_ref(), g.e)?;
+    if stabilizing {
+        let margin = eigs
+            .iter()
+            .map(|l| if discrete { l.norm() - 1.0 } else { l.re })
+            .fold(f64::NEG_INFINITY, f64::max);
+        if margin.is_nan() || margin >= 0.0 {
+            return Err(RiccatiError::NotStabilizing { margin });
+        }
+    }
+    Ok(RiccatiSolution {
+        x,
+        gain: k,
+        residual,
+        rcond,
+        closed_loop_eigs: eigs,
+        method: CareMethod::Pencil,
+        newton_steps: steps,
+    })
+}
+
+/// A candidate `X` with its gain `K`, residual matrix and relative residual.
+struct Evaluated {
+    x: Mat<f64>,
+    k: Mat<f64>,
+    res: Mat<f64>,
+    rel: f64,
+}
+
+/// Gain and residual of `x`: continuous `K = R^-1 (B^T X E + S^T)`,
+/// `Res = A^T X E + E^T X A - (E^T X B + S) K + Q`; discrete
+/// `K = (R + B^T X B)^-1 (B^T X A + S^T)`,
+/// `Res = A^T X A - E^T X E - (A^T X B + S) K + Q`; the relative residual
+/// divides by the norms of the terms.
+fn evaluate(g: &General<'_>, e: &Mat<f64>, x: Mat<f64>, discrete: bool) -> Result<Evaluated, RiccatiError> {
+    let xe = &x * e;
     let (lhs, nt) = if discrete {
         (
             symmetrize((g.c.r + g.c.b.transpose() * &x * g.c.b).as_ref()),
@@ -222,32 +275,31 @@ pub(super) fn solve(
     } else {
         let atxe = g.c.a.transpose() * &xe;
         let res = &atxe + atxe.transpose() - &nk + g.c.q;
-        (
-            res,
-            norm_fro(g.c.q) + 2.0 * norm_fro(atxe.as_ref()) + norm_fro(nk.as_ref()),
-        )
+        let denom = norm_fro(g.c.q) + 2.0 * norm_fro(atxe.as_ref()) + norm_fro(nk.as_ref());
+        (res, denom)
     };
-    let residual = norm_fro(symmetrize(res.as_ref()).as_ref()) / denom.max(f64::MIN_POSITIVE);
-    let ac = g.c.a - g.c.b * &k;
-    let eigs = closed_loop_eigenvalues(ac.as_ref(), g.e)?;
-    if stabilizing {
-        let margin = eigs
-            .iter()
-            .map(|l| if discrete { l.norm() - 1.0 } else { l.re })
-            .fold(f64::NEG_INFINITY, f64::max);
-        if margin.is_nan() || margin >= 0.0 {
-            return Err(RiccatiError::NotStabilizing { margin });
-        }
+    let res = symmetrize(res.as_ref());
+    let rel = norm_fro(res.as_ref()) / denom.max(f64::MIN_POSITIVE);
+    Ok(Evaluated { x, k, res, rel })
+}
+
+/// One Newton (Kleinman / Hewer) step of the generalized equation: with
+/// `F = (A - B K) E^-1`, `F^T D + D F + E^-T Res E^-1 = 0` (continuous) or
+/// `F^T D F - D + E^-T Res E^-1 = 0` (discrete), then `X + D`; `None` if
+/// a solve fails.
+fn newton_step(g: &General<'_>, e: &Mat<f64>, cur: &Evaluated, discrete: bool) -> Option<Evaluated> {
+    let ac = g.c.a - g.c.b * &cur.k;
+    let lu = e.transpose().partial_piv_lu();
+    // F^T = E^-T Ac^T, E^-T Res E^-1.
+    let ft = lu.solve(ac.transpose());
+    let rhs = symmetrize(lu.solve(lu.solve(cur.res.as_ref()).transpose()).as_ref());
+    let d = if discrete {
+        crate::linalg::dlyap(ft.as_ref(), rhs.as_ref())
+    } else {
+        crate::linalg::lyap(ft.as_ref(), rhs.as_ref())
     }
-    Ok(RiccatiSolution {
-        x,
-        gain: k,
-        residual,
-        rcond,
-        closed_loop_eigs: eigs,
-        method: CareMethod::Pencil,
-        newton_steps: 0,
-    })
+    .ok()?;
+    evaluate(g, e, symmetrize((&cur.x + &d).as_ref()), discrete).ok()
 }
 
 /// Eigenvalues of `A - B K` (`e = None`) or generalized eigenvalues of the
@@ -315,7 +367,7 @@ mod tests {
             let kerr = (sol.gain[(0, 0)] - 2.0 * exact).abs();
             let lerr = (sol.closed_loop_eigs[0].re - (1.0 - 2.0 * exact) / 2.0).abs();
             println!("stabilizing {stab}: x error {err:.1e}, gain error {kerr:.1e}, eigenvalue error {lerr:.1e}");
-            // Measured (stabilising): 8.9e-16, 1.8e-15, 8.9e-16.
+            // Measured (stabilising): 8.9e-16, 1.8e-15, 8.9e-16 (no Newton step: residual < 2 eps).
             assert!(err < 1e-14, "{stab}: {}", sol.x[(0, 0)]);
             assert_eq!(sol.method, CareMethod::Pencil);
             // K = R^-1 B X E, closed loop (a - k) / e.
