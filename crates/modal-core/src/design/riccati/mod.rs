@@ -65,7 +65,13 @@
 //! on the modal one it needs 21 doubling steps and takes 1.2x the time of
 //! EigenNewton; the modal crossover lies between n = 200 and 300.
 //!
-//! [`dare`] always uses the Schur method on the extended symplectic pencil.
+//! [`dare`] uses the Schur method on the extended symplectic pencil.
+//!
+//! [`CareMethod::Pencil`] ([`care_general`], [`dare_general`]; module
+//! `pencil`): the descriptor equations (`E != I`), a DARE whose `R` is only
+//! positive semidefinite, and the anti-stabilising solution
+//! ([`RiccatiSettings::stabilizing`]) by the QZ of SciPy's extended
+//! `(2n+m)` pencil with `E`, then one Newton step.
 //!
 //! # Errors
 //!
@@ -371,7 +377,7 @@ pub fn dare_with(
 /// `R + B^T X B > 0` at the solution; an indefinite `R` is refused as
 /// [`RiccatiError::NotPositiveDefinite`]): then, with `e`, for the
 /// anti-stabilising solution or with [`CareMethod::Pencil`], the extended
-/// pencil without refinement ([`CareMethod::Pencil`]); otherwise
+/// pencil ([`CareMethod::Pencil`]); otherwise
 /// [`dare_with`]'s Schur method.
 ///
 /// # Errors

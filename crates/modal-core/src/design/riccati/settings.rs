@@ -19,8 +19,8 @@ pub enum CareMethod {
     /// Newton-Kleinman refinement.
     Doubling,
     /// QZ of the extended `(2n+m)` pencil with the descriptor matrix `E`,
-    /// no inverse of `R` formed, no refinement (SciPy's and SLICOT
-    /// `sg02ad`'s method): what [`care_general`](super::care_general) and
+    /// no inverse of `R` formed (SciPy's and SLICOT `sg02ad`'s method),
+    /// then one Newton step when the residual is above `2 eps`: what [`care_general`](super::care_general) and
     /// [`dare_general`](super::dare_general) use when `E` is given, `R` is
     /// not positive definite or the anti-stabilising solution is asked for.
     Pencil,
