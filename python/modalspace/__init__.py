@@ -23,6 +23,7 @@ from ._native import (
     coupled_lqr,
     coupled_pole_placement,
     dare,
+    dlyap,
     imsc_optimal,
     imsc_pole_placement,
     kalman,
@@ -64,6 +65,7 @@ __all__ = [
     "lqe",
     "dlqe",
     "lyap",
+    "dlyap",
     "gram",
     "coupled_pole_placement",
     "coupled_lqr",
@@ -99,3 +101,8 @@ from ._native import RobustProblem  # noqa: E402
 from .robust import RobustnessResult, robustness  # noqa: E402
 
 __all__ += ["robustness", "RobustnessResult", "RobustProblem"]
+
+# Matrix equations in SciPy's form (issue 17): modalspace.linalg.
+from . import linalg  # noqa: E402
+
+__all__ += ["linalg"]

@@ -237,7 +237,9 @@ def gram(sys: Any, type: str, *args: Any) -> np.ndarray:
     """gram(sys, type) or gram(A, BC, type) -> W
 
     python-control's gram: the controllability ("c", from B) or
-    observability ("o", from C) Gramian of a stable continuous-time system.
+    observability ("o", from C) Gramian of a stable system, or its upper
+    Cholesky factor R with W = R'R ("cf", "of"); a system with a sampling
+    time gets the discrete Gramian.
     The matrix form (A, BC, type) is modalspace's own.
     """
     if not _is_system(sys):
@@ -245,12 +247,10 @@ def gram(sys: Any, type: str, *args: Any) -> np.ndarray:
             raise TypeError("gram: expected gram(sys, type) or gram(A, BC, type)")
         return _native.gram(sys, type, args[0])
     a, b, c, _, discrete = _as_abcd(sys)
-    if discrete:
-        raise InputError("sys: a discrete-time system; gram takes continuous-time systems")
     if not isinstance(type, str):
         raise TypeError(f"type: expected a string, got {type.__class__.__name__}")
     bc = c if type.startswith("o") else b
-    return _native.gram(a, bc, type)
+    return _native.gram(a, bc, type, discrete=discrete)
 
 
 def _squeeze_siso(y: np.ndarray, siso: bool) -> np.ndarray:
