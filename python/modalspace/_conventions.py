@@ -233,8 +233,8 @@ def obsv(A: Any, C: Any = None, t: Any = None) -> np.ndarray:
     return w if k is None else w[: k * np.shape(c)[0], :]
 
 
-def gram(sys: Any, type: str, *args: Any) -> np.ndarray:
-    """gram(sys, type) or gram(A, BC, type) -> W
+def gram(sys: Any, type: str, *args: Any, discrete: bool = False) -> np.ndarray:
+    """gram(sys, type) or gram(A, BC, type, discrete=False) -> W
 
     python-control's gram: the controllability ("c", from B) or
     observability ("o", from C) Gramian of a stable system, or its upper
@@ -245,7 +245,7 @@ def gram(sys: Any, type: str, *args: Any) -> np.ndarray:
     if not _is_system(sys):
         if not args:
             raise TypeError("gram: expected gram(sys, type) or gram(A, BC, type)")
-        return _native.gram(sys, type, args[0])
+        return _native.gram(sys, type, args[0], discrete=discrete)
     a, b, c, _, discrete = _as_abcd(sys)
     if not isinstance(type, str):
         raise TypeError(f"type: expected a string, got {type.__class__.__name__}")

@@ -8,8 +8,10 @@ records each test's outcome and how often it called a substitute. Per file:
 - pass: the test called modalspace and passed with the peer's own assertions
   and tolerances;
 - not applicable: the test called modalspace and failed for a reason listed
-  in NOT_APPLICABLE below (by test id, parameters included) (a decision in docs/coming-from-python-control.md,
-  or "other branch:" for the matrix-equations branch's features). A listed
+  in NOT_APPLICABLE below (by test id, parameters included), or whose message
+  shows one documented refusal (NOT_APPLICABLE_BY_MESSAGE: the real-only
+  TypeError of the matrix equations), each a decision in
+  docs/coming-from-python-control.md. A listed
   test that passes fails this harness, so the list stays honest;
 - unexercised: the test called none of the substitutes (their tests of
   transfer functions, plotting, their own internals): not counted;
@@ -50,10 +52,10 @@ def _peer_file(package: str, rel: str) -> pathlib.Path:
 # selections keep the classes and tests that call the substituted functions
 # (the rest of those files tests other functions and would only cost time).
 FILES = {
-    "scipy_solvers": ("scipy", "linalg/tests/test_solvers.py", None, 0),
+    "scipy_solvers": ("scipy", "linalg/tests/test_solvers.py", None, 125),
     "scipy_ltisys": ("scipy", "signal/tests/test_ltisys.py", "TestPlacePoles or TestLsim", 10),
-    "control_mateqn": ("control", "tests/mateqn_test.py", None, 1),
-    "control_statefbk": ("control", "tests/statefbk_test.py", None, 48),
+    "control_mateqn": ("control", "tests/mateqn_test.py", None, 10),
+    "control_statefbk": ("control", "tests/statefbk_test.py", None, 49),
     # test_mhe and test_oep (12 s) test their estimators, not lqe/dlqe.
     "control_stochsys": ("control", "tests/stochsys_test.py", "not test_mhe and not test_oep", 8),
     "control_timeresp": (
@@ -63,12 +65,8 @@ FILES = {
         13,
     ),
 }
-# SciPy's matrix-equation names come with the matrix-equations branch
-# (modalspace.linalg); without it that file has nothing to substitute.
-HAS_LINALG = importlib.util.find_spec("modalspace.linalg") is not None
 
-# Why a case does not apply: each a decision in docs/coming-from-python-control.md, or
-# "other branch:" for what the matrix-equations branch brings (remove those after merging).
+# Why a case does not apply: each a decision in docs/coming-from-python-control.md.
 WORDING = (
     "python-control's message wording (match=): modalspace's messages name the argument in its own "
     "words (docs: errors)"
@@ -85,11 +83,32 @@ NN = (
     "lqe with NN: modalspace solves the correlated-noise case that python-control refuses "
     "(ControlNotImplemented)"
 )
-CARE = (
-    "other branch: care/dare in python-control's form (X, L, G) with S, E, stabilizing= and method="
+REAL_ONLY = (
+    "complex matrices: the Riccati and Lyapunov solvers are real-only and refuse complex input with "
+    "a TypeError that says so (docs: matrix equations)"
 )
-LYAP = (
-    "other branch: lyap(A, Q, C) (Sylvester), dlyap and their dimension checks"
+NOT_STABILISING = (
+    "no stabilising solution: the Hamiltonian has eigenvalues on the imaginary axis (the closed loop "
+    "of SciPy's X has poles -3.8e-8 +- 1j, a rounding of +-1j); modalspace raises LinAlgError, as for "
+    "every CARE/DARE without a stabilising solution (docs: stabilising solutions only)"
+)
+EXACT_TOL = (
+    "the case's tolerance, atol 1.5e-18 on a residual whose terms are O(1), is below one rounding "
+    "(eps = 2.2e-16): SciPy's X happens to be exactly I, modalspace's is I to 6.5e-17 (residual "
+    "8.9e-16, 4 eps)"
+)
+ANTI_STABILISING = (
+    "stabilizing=False: modalspace computes the anti-stabilising solution (as python-control does "
+    "with slycot, whose branch of this test passes); without slycot python-control refuses it "
+    "(ControlArgument) and this branch of its test expects the refusal"
+)
+NONSYMMETRIC_Q = (
+    "a non-symmetric Q: modalspace raises InputError (a ValueError: a bad value, not a wrong type, by "
+    "the error rule); python-control raises ControlArgument (a TypeError)"
+)
+INDEFINITE_R = (
+    "a CARE with an indefinite R: refused as bad input (InputError, a ValueError) naming r before any "
+    "solve; SciPy attempts the pencil and raises LinAlgError (docs: matrix equations)"
 )
 DISCRETE = (
     "a discrete-time system: lsim simulates continuous time (docs: discrete-time responses stay "
@@ -130,29 +149,24 @@ TF_TUPLE = (
 
 # Test id (file-relative, with its [parameters]) -> why it does not apply.
 NOT_APPLICABLE: dict[str, dict[str, str]] = {
-    "scipy_solvers": {},
+    "scipy_solvers": {
+        "TestSolveContinuousAre::test_solve_continuous_are[10-case10]": NOT_STABILISING,
+        "TestSolveDiscreteAre::test_solve_discrete_are[6-case6]": EXACT_TOL,
+        "TestSolveDiscreteAre::test_infeasible": INDEFINITE_R,
+    },
     "scipy_ltisys": {
         "TestLsim::test_nonequal_timesteps": TF_TUPLE,
         "TestPlacePoles::test_errors": KNV0,
         "TestPlacePoles::test_tricky_B": FULLRANK,
     },
     "control_mateqn": {
-        "TestMatrixEquations::test_care": CARE,
-        "TestMatrixEquations::test_care_g": CARE,
-        "TestMatrixEquations::test_care_g2": CARE,
-        "TestMatrixEquations::test_dare": CARE,
-        "TestMatrixEquations::test_dare_compare": CARE,
-        "TestMatrixEquations::test_dare_g": CARE,
-        "TestMatrixEquations::test_dare_g2": CARE,
-        "TestMatrixEquations::test_lyap_sylvester": LYAP,
-        "TestMatrixEquations::test_raise": LYAP,
+        "TestMatrixEquations::test_raise": NONSYMMETRIC_Q,
     },
     "control_statefbk": {
         "TestStatefbk::testCtrbRejectMismatch": WORDING,
         "TestStatefbk::testGramsys": TF_DESIGN,
         "TestStatefbk::testObsvRejectMismatch": WORDING,
-        "TestStatefbk::test_care": CARE,
-        "TestStatefbk::test_dare[True]": CARE,
+        "TestStatefbk::test_care": ANTI_STABILISING,
         "TestStatefbk::test_lqr_badmethod[dlqr]": METHOD,
         "TestStatefbk::test_lqr_badmethod[lqr]": METHOD,
         "TestStatefbk::test_lqr_call_format[dlqr]": WORDING,
@@ -249,7 +263,17 @@ def _finish(key: str, proc: subprocess.Popen, out: pathlib.Path) -> dict:
 
 
 def _keys() -> list:
-    return [k for k in FILES if k != "scipy_solvers" or HAS_LINALG]
+    return list(FILES)
+
+
+# A failure whose message holds the text is not applicable for the reason given: cases too many
+# to list by id that all meet one documented refusal (the message proves which).
+NOT_APPLICABLE_BY_MESSAGE: dict[str, list] = {
+    "scipy_solvers": [("TypeError: a: complex matrices are not supported", REAL_ONLY),
+                      ("TypeError: b: complex matrices are not supported", REAL_ONLY),
+                      ("TypeError: q: complex matrices are not supported", REAL_ONLY),
+                      ("TypeError: r: complex matrices are not supported", REAL_ONLY)],
+}
 
 
 def _short(nodeid: str) -> str:
@@ -258,6 +282,10 @@ def _short(nodeid: str) -> str:
 
 def _reason(key: str, test_id: str):
     return NOT_APPLICABLE[key].get(test_id)
+
+
+def _reason_by_message(key: str, message: str):
+    return next((why for text, why in NOT_APPLICABLE_BY_MESSAGE.get(key, []) if text in message), None)
 
 
 def classify(key: str, results: dict) -> dict:
@@ -270,13 +298,13 @@ def classify(key: str, results: dict) -> dict:
             counts["skipped"] += 1
         elif r.get("calls", 0) == 0:
             counts["unexercised"] += 1
-            if reason is not None and not reason.startswith("other branch:"):
+            if reason is not None:
                 counts["stale"].append(f"{test_id}: listed, but calls no modalspace function")
         elif outcome in ("passed", "xpassed"):
             counts["passed"] += 1
             if reason is not None:
                 counts["stale"].append(f"{test_id}: listed as not applicable ({reason}), but passes")
-        elif reason is not None:
+        elif reason is not None or _reason_by_message(key, " ".join(r.get("message", []))):
             counts["not_applicable"] += 1
         else:
             counts["failed"].append(f"{test_id}: {' '.join(r.get('message', []))}")
@@ -306,13 +334,6 @@ def children(tmp_path_factory):
     target = ROOT / "target"
     target.mkdir(exist_ok=True)
     (target / "peer-suites.json").write_text(json.dumps(_SUMMARY, indent=1, sort_keys=True))
-
-
-def test_solvers_need_the_matrix_equations_branch():
-    """Without modalspace.linalg, SciPy's test_solvers.py has nothing to substitute (counted 0)."""
-    if HAS_LINALG:
-        pytest.skip("modalspace.linalg present: test_solvers.py runs in test_peer_suite")
-    _SUMMARY["scipy_solvers"] = {"pass": 0, "fail": 0, "not_applicable": 0, "note": "other branch: modalspace.linalg"}
 
 
 @pytest.mark.parametrize("key", _keys())
@@ -350,19 +371,20 @@ def test_peer_suite(key, children, capsys):
 def test_classify_keeps_the_list_honest(monkeypatch):
     """The rules on synthetic outcomes: a listed case that passes, or that no longer calls
     modalspace, is stale; an unlisted failure fails; peer skips and unexercised cases count apart."""
-    listed = {"T::a": "a reason", "T::b": "a reason", "T::c": "a reason", "T::d": "other branch: x"}
+    listed = {"T::a": "a reason", "T::b": "a reason", "T::c": "a reason"}
     monkeypatch.setitem(NOT_APPLICABLE, "control_mateqn", listed)
+    monkeypatch.setitem(NOT_APPLICABLE_BY_MESSAGE, "control_mateqn", [("TypeError: a: real-only", "why")])
     results = {
         "f.py::T::a": {"outcome": "passed", "calls": 1},  # listed, passes: stale
         "f.py::T::b": {"outcome": "failed", "calls": 2},  # listed, fails: not applicable
         "f.py::T::c": {"outcome": "failed", "calls": 0},  # listed, calls nothing: stale
-        "f.py::T::d": {"outcome": "failed", "calls": 0},  # other branch, not yet callable: fine
+        "f.py::T::d": {"outcome": "failed", "calls": 1, "message": ["x TypeError: a: real-only y"]},  # by message
         "f.py::T::e": {"outcome": "failed", "calls": 1, "message": ["boom"]},  # unlisted failure
         "f.py::T::f": {"outcome": "passed", "calls": 3},
         "f.py::T::g": {"outcome": "passed", "calls": 0},
         "f.py::T::h": {"outcome": "skipped", "calls": 0},
     }
     c = classify("control_mateqn", results)
-    assert c["passed"] == 2 and c["not_applicable"] == 1 and c["unexercised"] == 3 and c["skipped"] == 1
+    assert c["passed"] == 2 and c["not_applicable"] == 2 and c["unexercised"] == 2 and c["skipped"] == 1
     assert c["failed"] == ["T::e: boom"]
     assert [s.split(":")[2] for s in c["stale"]] == ["a", "c"]

@@ -110,7 +110,7 @@ enum Loop {
         l: Mat<f64>,
     },
     Sampled {
-        ctrl: DynController,
+        ctrl: Box<DynController>,
         ts: f64,
     },
 }
@@ -204,7 +204,10 @@ pub fn simulate<'py>(
                     }
                     ctrl.set_estimate(&xh);
                 }
-                Loop::Sampled { ctrl, ts: rt.design.ts }
+                Loop::Sampled {
+                    ctrl: Box::new(ctrl),
+                    ts: rt.design.ts,
+                }
             }
             Err(_) => {
                 let (k, modes) = design_gain(c, "controller")?;
@@ -240,7 +243,7 @@ pub fn simulate<'py>(
                 l,
             },
             Loop::Sampled { ctrl, ts } => Controller::Sampled {
-                controller: ctrl,
+                controller: &mut **ctrl,
                 sample_time_s: *ts,
                 prefilter: pre_rows.as_deref(),
             },
