@@ -68,10 +68,21 @@ CHILD = textwrap.dedent(
 MAX_LATENCY_S = 1.0
 
 
+def _default_sigint():
+    """The child's SIGINT at its default before exec: a test run started in the background of a
+    shell without job control inherits SIGINT ignored, and Python then installs no
+    KeyboardInterrupt handler (seen: a CI run under `(nohup ... &)` failed this test so)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("call", ["simulate", "frf", "monte_carlo"])
 def test_sigint_stops_a_long_call_with_keyboard_interrupt(call):
     proc = subprocess.Popen(
-        [sys.executable, "-c", CHILD, call], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-c", CHILD, call],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_default_sigint,
     )
     try:
         assert proc.stdout.readline().strip() == "ready"
